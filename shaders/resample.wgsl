@@ -1,0 +1,113 @@
+// resample.wgsl: one separable resampling pass over linear RGBA f32.
+// SPDX-License-Identifier: MIT OR Apache-2.0
+// Part of nyquist. CPU twin: src/cpu/resample.rs (same loop order).
+//
+// Entry points (workgroup size 64x1x1, one invocation per output pixel;
+// dispatch (ceil(dst_width / 64), dst_rows, 1)):
+//   resample_h  output (x, y) = sum_t w[t] * src[y][map(first + t) - tap_base]
+//               using table row (x + table_offset)
+//   resample_v  output (x, y) = sum_t w[t] * src[map(first + t) - tap_base][x]
+//               using table row (y + table_offset)
+//
+// Bindings (all group 0):
+//   0  uniform                Params (32 bytes, layout below)
+//   1  storage, read          taps:    array<vec4<u32>>  one per table row
+//   2  storage, read          weights: array<f32>
+//   3  storage, read          src:     array<vec4<f32>>  src_rows x src_width, row-major
+//   4  storage, read_write    dst:     array<vec4<f32>>  dst_rows x dst_width, row-major
+//
+// Params (std140-compatible, 8 x 4 bytes):
+//   offset 0  src_width    u32  pixels per src row (the row stride)
+//   offset 4  src_rows     u32  rows in src
+//   offset 8  dst_width    u32  pixels per dst row (the row stride)
+//   offset 12 dst_rows     u32  rows in dst
+//   offset 16 axis_len     u32  length n of the filtered axis, for edge mapping
+//   offset 20 tap_base     i32  subtracted from each mapped tap index
+//   offset 24 table_offset u32  added to the output index to pick a table row
+//   offset 28 (padding)
+//
+// Tap row (vec4<u32>): x = first input index (an i32, bit-cast; may be
+//   negative or >= axis_len when EDGE != 0), y = tap count, z = offset of the
+//   first weight in `weights`, w = 0. Taps are contiguous: tap t reads index
+//   first + t with weight weights[z + t]. Each row's weights sum to 1.
+//
+// Overrides:
+//   EDGE: u32 = 0   0 = indices are in range (renormalise, zero, or the host
+//                   gathered the tile), 1 = clamp, 2 = reflect (half-sample
+//                   symmetric), 3 = wrap. Range 0..3.
+//
+// Accuracy: an f32 sum of n taps errs by at most about n * 2^-24 * sum|w_i x_i|
+// (plus the f32 rounding of each weight, relative 2^-24).
+
+struct Params {
+    src_width: u32,
+    src_rows: u32,
+    dst_width: u32,
+    dst_rows: u32,
+    axis_len: u32,
+    tap_base: i32,
+    table_offset: u32,
+    pad: u32,
+}
+
+override EDGE: u32 = 0u;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>;
+@group(0) @binding(2) var<storage, read> weights: array<f32>;
+@group(0) @binding(3) var<storage, read> src: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> dst: array<vec4<f32>>;
+
+// Maps a tap index to the index it reads, as EdgeMode::map does on the CPU.
+fn map_edge(j: i32) -> i32 {
+    let n = i32(params.axis_len);
+    if (EDGE == 1u) {
+        return clamp(j, 0, n - 1);
+    } else if (EDGE == 2u) {
+        let p = 2 * n;
+        var m = j % p;
+        if (m < 0) { m = m + p; }
+        if (m >= n) { m = p - 1 - m; }
+        return m;
+    } else if (EDGE == 3u) {
+        var m = j % n;
+        if (m < 0) { m = m + n; }
+        return m;
+    }
+    return j;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let x = gid.x;
+    let y = gid.y;
+    if (x >= params.dst_width || y >= params.dst_rows) {
+        return;
+    }
+    let row = taps[x + params.table_offset];
+    let first = bitcast<i32>(row.x);
+    let row_start = y * params.src_width;
+    var acc = vec4<f32>(0.0);
+    for (var t = 0u; t < row.y; t = t + 1u) {
+        let j = u32(map_edge(first + i32(t)) - params.tap_base);
+        acc = acc + weights[row.z + t] * src[row_start + j];
+    }
+    dst[y * params.dst_width + x] = acc;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let x = gid.x;
+    let y = gid.y;
+    if (x >= params.dst_width || y >= params.dst_rows) {
+        return;
+    }
+    let row = taps[y + params.table_offset];
+    let first = bitcast<i32>(row.x);
+    var acc = vec4<f32>(0.0);
+    for (var t = 0u; t < row.y; t = t + 1u) {
+        let j = u32(map_edge(first + i32(t)) - params.tap_base);
+        acc = acc + weights[row.z + t] * src[j * params.src_width + x];
+    }
+    dst[y * params.dst_width + x] = acc;
+}

@@ -1,0 +1,87 @@
+//! The `nyquist` command line.
+//!
+//! Exit codes: 0 on success, 2 for usage errors (bad options or values,
+//! caught before any work), 1 for runtime errors (unreadable input, GPU
+//! failure, write failure).
+
+mod info;
+mod resize;
+
+use clap::{Parser, Subcommand};
+
+/// Errors that end a command, with their exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad options or values: exit code 2.
+    #[error("{0}")]
+    Usage(String),
+    /// The work itself failed: exit code 1.
+    #[error("{0}")]
+    Runtime(String),
+}
+
+impl CliError {
+    /// The process exit code.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Usage(_) => 2,
+            CliError::Runtime(_) => 1,
+        }
+    }
+}
+
+/// Image sampling and reconstruction on the GPU.
+#[derive(Debug, Parser)]
+#[command(name = "nyquist", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Resize, shift or crop one image with a chosen filter.
+    Resize(resize::ResizeArgs),
+    /// Print the GPU adapter, backend, limits and features nyquist will use.
+    Info,
+    /// List every filter with its parameters and support.
+    Filters,
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            // --help and --version print to stdout and exit 0; errors exit 2.
+            let code = e.exit_code();
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Resize(args) => resize::run(&args),
+        Command::Info => info::info(),
+        Command::Filters => {
+            info::filters();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+/// Parses `A,B` (or `AxB`) into two numbers.
+pub(crate) fn parse_pair<T: std::str::FromStr>(s: &str, what: &str, sep: &[char]) -> Result<(T, T), String> {
+    let parts: Vec<&str> = s.split(sep).collect();
+    if parts.len() != 2 {
+        return Err(format!("expected {what}, got '{s}'"));
+    }
+    let p = |t: &str| t.trim().parse::<T>().map_err(|_| format!("expected {what}, got '{s}'"));
+    Ok((p(parts[0])?, p(parts[1])?))
+}

@@ -1,0 +1,297 @@
+//! `nyquist resize`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use super::{parse_pair, CliError};
+use crate::filter::{Filter, FilterParams};
+use crate::gpu::{GpuContext, GpuResampler};
+use crate::image_io::{self, Layout, Light, OutFormat};
+use crate::plan::{Plan, ResizeSpec};
+use crate::resize::{resize_stored, Engine};
+use crate::weights::EdgeMode;
+
+/// Where the filtering runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// The GPU (wgpu; lavapipe counts), in f32.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+/// Which values are filtered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LightArg {
+    /// Decode sRGB to linear light first (correct).
+    Linear,
+    /// Filter the stored sRGB-encoded values (what most tools do).
+    Srgb,
+}
+
+/// Options shared by every command that resamples.
+#[derive(Debug, Args, Clone)]
+pub struct FilterArgs {
+    /// Filter name; `nyquist filters` lists them. Default mitchell, or
+    /// cubic when --b/--c are given, or keys when --a is given.
+    #[arg(long, short = 'f', value_name = "NAME")]
+    pub filter: Option<String>,
+    /// Cubic B (with --filter cubic).
+    #[arg(long = "b", value_name = "B", allow_negative_numbers = true)]
+    pub b: Option<f64>,
+    /// Cubic C (with --filter cubic).
+    #[arg(long = "c", value_name = "C", allow_negative_numbers = true)]
+    pub c: Option<f64>,
+    /// Keys' a (with --filter keys): B = 0, C = -a. OpenCV uses -0.75.
+    #[arg(long = "a", value_name = "A", allow_negative_numbers = true)]
+    pub a: Option<f64>,
+    /// Lobes of a sinc filter, 1 to 64 (default 3).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub lobes: Option<i64>,
+    /// Window of `--filter windowed`: lanczos, hann, hamming, blackman, kaiser, welch.
+    #[arg(long, value_name = "NAME")]
+    pub window: Option<String>,
+    /// Kaiser β, 0 to 700 (default 6.5).
+    #[arg(long, value_name = "BETA", allow_negative_numbers = true)]
+    pub beta: Option<f64>,
+    /// Gaussian σ in pixels, 0.05 to 1000 (default 0.5).
+    #[arg(long, value_name = "SIGMA", allow_negative_numbers = true)]
+    pub sigma: Option<f64>,
+}
+
+impl FilterArgs {
+    /// The filter these options describe.
+    pub fn filter(&self) -> Result<Filter, CliError> {
+        let name = match &self.filter {
+            Some(n) => n.clone(),
+            None if self.b.is_some() || self.c.is_some() => "cubic".into(),
+            None if self.a.is_some() => "keys".into(),
+            None if self.window.is_some() => "windowed".into(),
+            None => "mitchell".into(),
+        };
+        let params = FilterParams {
+            b: self.b,
+            c: self.c,
+            a: self.a,
+            lobes: self.lobes,
+            window: self.window.clone(),
+            beta: self.beta,
+            sigma: self.sigma,
+        };
+        let f = Filter::from_name(&name, &params).map_err(|e| CliError::Usage(e.to_string()))?;
+        // A parameter the filter ignores is almost always a mistake.
+        let unused = |flag: &str, given: bool, used: bool| -> Result<(), CliError> {
+            if given && !used {
+                Err(CliError::Usage(format!("{flag} does not apply to --filter {name}")))
+            } else {
+                Ok(())
+            }
+        };
+        let lname = name.to_ascii_lowercase();
+        let is_cubic_bc = matches!(lname.as_str(), "cubic" | "bicubic");
+        unused("--b", self.b.is_some(), is_cubic_bc)?;
+        unused("--c", self.c.is_some(), is_cubic_bc)?;
+        unused("--a", self.a.is_some(), lname == "keys")?;
+        unused("--lobes", self.lobes.is_some(), matches!(f, Filter::Sinc { .. } | Filter::WindowedSinc { .. }))?;
+        unused("--window", self.window.is_some(), matches!(lname.as_str(), "windowed" | "windowed-sinc"))?;
+        unused(
+            "--beta",
+            self.beta.is_some(),
+            matches!(f, Filter::WindowedSinc { window: crate::filter::Window::Kaiser { .. }, .. }),
+        )?;
+        unused("--sigma", self.sigma.is_some(), matches!(f, Filter::Gaussian { .. }))?;
+        Ok(f)
+    }
+}
+
+/// Geometry options: output size, shift, crop, edges.
+#[derive(Debug, Args, Clone)]
+pub struct GeometryArgs {
+    /// Output width; alone, the height follows the aspect ratio.
+    #[arg(long, short = 'W', value_name = "W", conflicts_with_all = ["size", "scale"])]
+    pub width: Option<usize>,
+    /// Output height; alone, the width follows the aspect ratio.
+    #[arg(long, short = 'H', value_name = "H", conflicts_with_all = ["size", "scale"])]
+    pub height: Option<usize>,
+    /// Output size WxH.
+    #[arg(long, short = 's', value_name = "WxH", conflicts_with = "scale")]
+    pub size: Option<String>,
+    /// Scale factor: each side becomes max(1, round(side·S)).
+    #[arg(long, short = 'S', value_name = "S")]
+    pub scale: Option<f64>,
+    /// Sub-pixel shift DX,DY of the output grid, in input pixels.
+    #[arg(long, value_name = "DX,DY", allow_hyphen_values = true)]
+    pub shift: Option<String>,
+    /// Source window X,Y,W,H in input pixels (fractions allowed); sizes
+    /// default to its size.
+    #[arg(long, value_name = "X,Y,W,H", allow_hyphen_values = true)]
+    pub crop: Option<String>,
+    /// What pixels outside the input read.
+    #[arg(long, value_name = "MODE", default_value = "renormalise",
+          value_parser = ["renormalise", "renormalize", "clamp", "reflect", "wrap", "zero"])]
+    pub edge: String,
+    /// Run both passes even when one is an exact copy (for testing).
+    #[arg(long)]
+    pub no_skip: bool,
+}
+
+/// Largest |shift| and crop coordinate accepted, in pixels: f64 keeps
+/// sub-pixel accuracy far beyond it.
+pub const MAX_COORDINATE: f64 = 1e9;
+
+impl GeometryArgs {
+    /// Builds the job for an input of `src` size.
+    pub fn spec(&self, filter: Filter, src: (usize, usize)) -> Result<ResizeSpec, CliError> {
+        let usage = CliError::Usage;
+        let coord_ok = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
+        let shift = match &self.shift {
+            Some(s) => {
+                let (dx, dy): (f64, f64) = parse_pair(s, "--shift DX,DY", &[',']).map_err(usage)?;
+                if !coord_ok(dx) || !coord_ok(dy) {
+                    return Err(CliError::Usage(format!("--shift {s}: values must be finite and within ±{MAX_COORDINATE}")));
+                }
+                (dx, dy)
+            }
+            None => (0.0, 0.0),
+        };
+        let crop = match &self.crop {
+            Some(s) => {
+                let v: Vec<f64> = s
+                    .split(',')
+                    .map(|t| t.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| CliError::Usage(format!("--crop: expected X,Y,W,H, got '{s}'")))?;
+                if v.len() != 4 || !v.iter().all(|&x| coord_ok(x)) || v[2] <= 0.0 || v[3] <= 0.0 {
+                    return Err(CliError::Usage(format!(
+                        "--crop {s}: expected four finite numbers X,Y,W,H with W, H > 0"
+                    )));
+                }
+                Some([v[0], v[1], v[2], v[3]])
+            }
+            None => None,
+        };
+        let (cw, ch) = crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
+        let round = |v: f64| (v.round() as usize).max(1);
+        let dst = if let Some(s) = &self.size {
+            parse_pair::<usize>(s, "--size WxH", &['x', 'X']).map_err(usage)?
+        } else if let Some(s) = self.scale {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(CliError::Usage(format!("--scale must be a positive finite number, got {s}")));
+            }
+            (round(cw * s), round(ch * s))
+        } else {
+            match (self.width, self.height) {
+                (Some(w), Some(h)) => (w, h),
+                (Some(w), None) => (w, round(w as f64 * ch / cw)),
+                (None, Some(h)) => (round(h as f64 * cw / ch), h),
+                (None, None) if crop.is_some() || self.shift.is_some() => (round(cw), round(ch)),
+                (None, None) => {
+                    return Err(CliError::Usage("give the output size: --width, --height, --size WxH or --scale S".into()))
+                }
+            }
+        };
+        if dst.0 == 0 || dst.1 == 0 {
+            return Err(CliError::Usage(format!("output size must be at least 1x1, got {}x{}", dst.0, dst.1)));
+        }
+        let edge = EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
+        Ok(ResizeSpec { filter, src, dst, crop, shift, edge, force_both_passes: self.no_skip })
+    }
+}
+
+/// `nyquist resize IN -o OUT ...`
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:\n  nyquist resize in.png -o out.png --width 800\n  nyquist resize in.png -o out.png --scale 0.5 --filter lanczos3\n  nyquist resize in.png -o out.exr --size 640x480 --filter cubic --b 0 --c 0.5")]
+pub struct ResizeArgs {
+    /// Input image (PNG, JPEG, TIFF, EXR, and what else the image crate reads).
+    #[arg(value_name = "IN")]
+    pub input: PathBuf,
+    /// Output image; the format follows the extension (.png .jpg .jpeg .tif .tiff .exr).
+    #[arg(long, short = 'o', value_name = "OUT")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub geometry: GeometryArgs,
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// linear: filter in linear light (correct); srgb: filter stored values.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub light: LightArg,
+    /// gpu (f32, the default) or cpu (the f64 reference).
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub backend: BackendArg,
+    /// JPEG quality, 1 to 100.
+    #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
+          value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: u8,
+    /// Print nothing on success.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+impl From<LightArg> for Light {
+    fn from(l: LightArg) -> Light {
+        match l {
+            LightArg::Linear => Light::Linear,
+            LightArg::Srgb => Light::Srgb,
+        }
+    }
+}
+
+pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
+    let start = Instant::now();
+    // Everything that can be checked without reading the input is checked
+    // first, so a usage error never waits for a decode.
+    let format = OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
+    let filter = args.filter.filter()?;
+    let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let src = (img.width() as usize, img.height() as usize);
+    let spec = args.geometry.spec(filter, src)?;
+    let plan = Plan::new(&spec).map_err(|e| CliError::Usage(e.to_string()))?;
+    let (gh, gv) = plan.guarded_rows();
+    if gh + gv > 0 {
+        eprintln!(
+            "warning: {} of {} output rows/columns had a weight sum near zero with {filter} and fell back to the nearest pixel",
+            gh + gv,
+            plan.dst_width() + plan.dst_height()
+        );
+    }
+    let in_layout = Layout::of(&img);
+    let out_layout = format.layout_for(in_layout);
+    if in_layout.channels.has_alpha() && !out_layout.channels.has_alpha() {
+        eprintln!("warning: {} has no alpha channel; alpha is dropped", args.output.display());
+    }
+    let light = Light::from(args.light);
+    let gpu;
+    let (engine, backend_name) = match args.backend {
+        BackendArg::Gpu => {
+            let ctx = GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
+            gpu = GpuResampler::new(&ctx);
+            (Engine::Gpu(&gpu), format!("gpu: {}", ctx.info.name))
+        }
+        BackendArg::Cpu => (Engine::Cpu, "cpu f64 reference".to_string()),
+    };
+    let work_start = Instant::now();
+    let out = resize_stored(&img, &plan, light, out_layout, engine).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let work = work_start.elapsed();
+    image_io::save(&out, &args.output, format, args.quality).map_err(|e| CliError::Runtime(e.to_string()))?;
+    if !args.quiet {
+        eprintln!(
+            "{} {}x{} -> {} {}x{}  {filter}, {} light, {backend_name}, {}: resample {:.1} ms, total {:.1} ms",
+            args.input.display(),
+            src.0,
+            src.1,
+            args.output.display(),
+            plan.dst_width(),
+            plan.dst_height(),
+            match light {
+                Light::Linear => "linear",
+                Light::Srgb => "srgb",
+            },
+            plan.skipped_summary(),
+            work.as_secs_f64() * 1e3,
+            start.elapsed().as_secs_f64() * 1e3,
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! The f64 CPU reference. Each file here is the twin of one shader in
+//! `shaders/`, with the same loop order, so reading one explains the other.
+
+pub mod resample;
+
+pub use resample::{resample, resample_h, resample_v};
+
+/// Runs `f(row_index, row)` over the rows of `out` on all cores.
+pub(crate) fn par_rows<T: Send>(out: &mut [T], width: usize, f: impl Fn(usize, &mut [T]) + Sync) {
+    if width == 0 || out.is_empty() {
+        return;
+    }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows = out.len() / width;
+    let per = rows.div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        for (chunk_i, chunk) in out.chunks_mut(per * width).enumerate() {
+            let f = &f;
+            s.spawn(move || {
+                for (k, row) in chunk.chunks_mut(width).enumerate() {
+                    f(chunk_i * per + k, row);
+                }
+            });
+        }
+    });
+}

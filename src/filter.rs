@@ -1,0 +1,510 @@
+//! Reconstruction and pixel filters as small value types.
+//!
+//! Every filter is a 1-D, even kernel `k(x)` with a finite support radius `R`
+//! (`k(x) = 0` for `|x| ≥ R`). Separable 2-D filtering uses `k(x)·k(y)`.
+//! Everything here is f64: the GPU never evaluates these functions, it reads
+//! tables built from them (see [`crate::weights`]).
+
+use std::f64::consts::PI;
+use std::fmt;
+
+/// Errors in a filter's name or parameters.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum FilterError {
+    /// The name matches no filter or preset.
+    #[error("unknown filter '{0}' (run `nyquist filters` for the list)")]
+    UnknownFilter(String),
+    /// The name matches no window.
+    #[error("unknown window '{0}' (expected one of lanczos, hann, hamming, blackman, kaiser, welch)")]
+    UnknownWindow(String),
+    /// A parameter is NaN or infinite.
+    #[error("filter parameter {name} must be finite, got {value}")]
+    NotFinite {
+        /// Parameter name as the CLI spells it.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// A parameter lies outside its documented range.
+    #[error("filter parameter {name} = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        /// Parameter name as the CLI spells it.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The accepted range, in words.
+        expected: &'static str,
+    },
+}
+
+/// The window applied to a sinc, defined on `t = x / lobes ∈ [−1, 1]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Window {
+    /// `sinc(t)`: Lanczos.
+    Lanczos,
+    /// `0.5 + 0.5·cos(πt)`.
+    Hann,
+    /// `0.54 + 0.46·cos(πt)`.
+    Hamming,
+    /// `0.42 + 0.5·cos(πt) + 0.08·cos(2πt)`.
+    Blackman,
+    /// `I₀(β·√(1 − t²)) / I₀(β)`.
+    Kaiser {
+        /// Shape parameter β ≥ 0; 0 is a rectangular window.
+        beta: f64,
+    },
+    /// `1 − t²`.
+    Welch,
+}
+
+impl Window {
+    /// Default Kaiser β (ImageMagick's choice; a good ringing/blur balance).
+    pub const DEFAULT_KAISER_BETA: f64 = 6.5;
+
+    /// Parses a window name; `beta` is used by kaiser only.
+    pub fn parse(name: &str, beta: Option<f64>) -> Result<Window, FilterError> {
+        Ok(match name.to_ascii_lowercase().as_str() {
+            "lanczos" | "sinc" => Window::Lanczos,
+            "hann" | "hanning" => Window::Hann,
+            "hamming" => Window::Hamming,
+            "blackman" => Window::Blackman,
+            "kaiser" => Window::Kaiser {
+                beta: beta.unwrap_or(Self::DEFAULT_KAISER_BETA),
+            },
+            "welch" => Window::Welch,
+            _ => return Err(FilterError::UnknownWindow(name.to_string())),
+        })
+    }
+
+    /// The window's name as the CLI spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Window::Lanczos => "lanczos",
+            Window::Hann => "hann",
+            Window::Hamming => "hamming",
+            Window::Blackman => "blackman",
+            Window::Kaiser { .. } => "kaiser",
+            Window::Welch => "welch",
+        }
+    }
+
+    /// Evaluates the window at `t ∈ [−1, 1]` (callers guarantee the range).
+    pub fn eval(&self, t: f64) -> f64 {
+        match *self {
+            Window::Lanczos => sinc(t),
+            Window::Hann => 0.5 + 0.5 * cos_pi(t),
+            Window::Hamming => 0.54 + 0.46 * cos_pi(t),
+            Window::Blackman => 0.42 + 0.5 * cos_pi(t) + 0.08 * cos_pi(2.0 * t),
+            Window::Kaiser { beta } => {
+                let s = (1.0 - t * t).max(0.0).sqrt();
+                // Ratio of exponentially scaled Bessel functions: stays finite
+                // for any β where I₀(β) alone would overflow.
+                bessel_i0_scaled(beta * s) / bessel_i0_scaled(beta) * (beta * (s - 1.0)).exp()
+            }
+            Window::Welch => 1.0 - t * t,
+        }
+    }
+}
+
+/// A 1-D filter kernel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Filter {
+    /// Mitchell–Netravali cubic with parameters (B, C); support 2.
+    Cubic {
+        /// Blur parameter B.
+        b: f64,
+        /// Ringing parameter C.
+        c: f64,
+    },
+    /// `sinc(x)` cut off at `|x| = lobes`.
+    Sinc {
+        /// Number of lobes on each side (support radius).
+        lobes: u32,
+    },
+    /// `sinc(x)·w(x/lobes)` for `|x| < lobes`.
+    WindowedSinc {
+        /// The window.
+        window: Window,
+        /// Number of lobes on each side (support radius).
+        lobes: u32,
+    },
+    /// 1 on `[−½, ½)`: area average when downscaling, nearest when upscaling.
+    Box,
+    /// `1 − |x|` (tent, bilinear); support 1.
+    Triangle,
+    /// `exp(−x²/2σ²)` cut off at 4σ.
+    Gaussian {
+        /// Standard deviation in pixels.
+        sigma: f64,
+    },
+}
+
+/// Robidoux's cubic: the B, C on B + 2C = 1 that makes the filter exact on
+/// a linear gradient under EWA (Nicolas Robidoux, via ImageMagick).
+pub fn robidoux_bc() -> (f64, f64) {
+    let s2 = 2f64.sqrt();
+    (12.0 / (19.0 + 9.0 * s2), 113.0 / (58.0 + 216.0 * s2))
+}
+
+/// Robidoux's sharpened cubic.
+pub fn robidoux_sharp_bc() -> (f64, f64) {
+    let s2 = 2f64.sqrt();
+    (6.0 / (13.0 + 7.0 * s2), 7.0 / (2.0 + 12.0 * s2))
+}
+
+/// Optional parameters that refine a named filter (the CLI's `--b --c --a
+/// --lobes --window --beta --sigma`). `None` means "the filter's default".
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FilterParams {
+    /// Cubic B.
+    pub b: Option<f64>,
+    /// Cubic C.
+    pub c: Option<f64>,
+    /// Keys' a (B = 0, C = −a).
+    pub a: Option<f64>,
+    /// Sinc lobes.
+    pub lobes: Option<i64>,
+    /// Window name for `windowed`.
+    pub window: Option<String>,
+    /// Kaiser β.
+    pub beta: Option<f64>,
+    /// Gaussian σ.
+    pub sigma: Option<f64>,
+}
+
+/// The largest lobe count accepted: 64 lobes already means 128 taps per
+/// output pixel at scale 1, far past any useful sharpness.
+pub const MAX_LOBES: i64 = 64;
+
+/// One row of the filter table printed by `nyquist filters`.
+#[derive(Debug, Clone)]
+pub struct FilterInfo {
+    /// Name accepted by `--filter`.
+    pub name: &'static str,
+    /// Parameters it accepts, with defaults.
+    pub params: &'static str,
+    /// What it is.
+    pub about: &'static str,
+}
+
+/// Every name `--filter` accepts.
+pub const FILTERS: &[FilterInfo] = &[
+    FilterInfo { name: "cubic", params: "--b B --c C (default 1/3, 1/3)", about: "Mitchell–Netravali (B, C) cubic" },
+    FilterInfo { name: "bspline", params: "", about: "cubic B=1, C=0: positive, smooth, blurry" },
+    FilterInfo { name: "hermite", params: "", about: "cubic B=0, C=0" },
+    FilterInfo { name: "catmull-rom", params: "", about: "cubic B=0, C=1/2: interpolating (Pillow BICUBIC, Keys a=-0.5)" },
+    FilterInfo { name: "mitchell", params: "", about: "cubic B=1/3, C=1/3: the recommended compromise" },
+    FilterInfo { name: "robidoux", params: "", about: "cubic B=12/(19+9√2), C=113/(58+216√2)" },
+    FilterInfo { name: "robidoux-sharp", params: "", about: "cubic B=6/(13+7√2), C=7/(2+12√2)" },
+    FilterInfo { name: "keys", params: "--a A (default -0.5)", about: "cubic B=0, C=-a (OpenCV: a=-0.75)" },
+    FilterInfo { name: "sinc", params: "--lobes N (default 3)", about: "truncated sinc: sharp, rings" },
+    FilterInfo { name: "windowed", params: "--window W --lobes N (default 3) [--beta β]", about: "windowed sinc; W is lanczos, hann, hamming, blackman, kaiser, welch" },
+    FilterInfo { name: "lanczos", params: "--lobes N (default 3)", about: "sinc(x)·sinc(x/N)" },
+    FilterInfo { name: "lanczos2, lanczos3, lanczos4", params: "", about: "lanczos with 2, 3 or 4 lobes" },
+    FilterInfo { name: "hann, hamming, blackman, welch", params: "--lobes N (default 3)", about: "sinc with that window" },
+    FilterInfo { name: "kaiser", params: "--beta β (default 6.5) --lobes N (default 3)", about: "Kaiser-windowed sinc" },
+    FilterInfo { name: "box", params: "", about: "1 on [-1/2, 1/2): area average / nearest" },
+    FilterInfo { name: "triangle", params: "", about: "1-|x|: bilinear" },
+    FilterInfo { name: "gaussian", params: "--sigma σ (default 0.5)", about: "exp(-x²/2σ²), cut at 4σ" },
+];
+
+fn finite(name: &'static str, v: f64) -> Result<f64, FilterError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(FilterError::NotFinite { name, value: v })
+    }
+}
+
+impl Filter {
+    /// Mitchell–Netravali (1/3, 1/3).
+    pub const MITCHELL: Filter = Filter::Cubic { b: 1.0 / 3.0, c: 1.0 / 3.0 };
+    /// Catmull-Rom (0, 1/2).
+    pub const CATMULL_ROM: Filter = Filter::Cubic { b: 0.0, c: 0.5 };
+    /// Cubic B-spline (1, 0).
+    pub const BSPLINE: Filter = Filter::Cubic { b: 1.0, c: 0.0 };
+    /// Hermite (0, 0).
+    pub const HERMITE: Filter = Filter::Cubic { b: 0.0, c: 0.0 };
+    /// Lanczos with 3 lobes.
+    pub const LANCZOS3: Filter = Filter::WindowedSinc { window: Window::Lanczos, lobes: 3 };
+
+    /// Keys' cubic convolution with parameter `a` (B = 0, C = −a).
+    pub fn keys(a: f64) -> Filter {
+        Filter::Cubic { b: 0.0, c: -a }
+    }
+
+    /// Builds a filter from its CLI name and optional parameters, checking
+    /// every value. Parameters a filter does not use are ignored.
+    pub fn from_name(name: &str, p: &FilterParams) -> Result<Filter, FilterError> {
+        let lname = name.to_ascii_lowercase();
+        let lobes = |default: i64| -> Result<u32, FilterError> {
+            let n = p.lobes.unwrap_or(default);
+            if !(1..=MAX_LOBES).contains(&n) {
+                return Err(FilterError::OutOfRange {
+                    name: "--lobes",
+                    value: n as f64,
+                    expected: "an integer from 1 to 64",
+                });
+            }
+            Ok(n as u32)
+        };
+        let beta = p.beta.map(|b| finite("--beta", b)).transpose()?;
+        if let Some(b) = beta {
+            if !(0.0..=700.0).contains(&b) {
+                return Err(FilterError::OutOfRange { name: "--beta", value: b, expected: "0 ≤ β ≤ 700" });
+            }
+        }
+        let windowed = |w: Window, default_lobes: i64| -> Result<Filter, FilterError> {
+            Ok(Filter::WindowedSinc { window: w, lobes: lobes(default_lobes)? })
+        };
+        let f = match lname.as_str() {
+            "cubic" | "bicubic" => {
+                let b = finite("--b", p.b.unwrap_or(1.0 / 3.0))?;
+                let c = finite("--c", p.c.unwrap_or(1.0 / 3.0))?;
+                Filter::Cubic { b, c }
+            }
+            "bspline" | "b-spline" => Filter::BSPLINE,
+            "hermite" => Filter::HERMITE,
+            "catmull-rom" | "catmullrom" | "catrom" => Filter::CATMULL_ROM,
+            "mitchell" => Filter::MITCHELL,
+            "robidoux" => {
+                let (b, c) = robidoux_bc();
+                Filter::Cubic { b, c }
+            }
+            "robidoux-sharp" | "robidouxsharp" => {
+                let (b, c) = robidoux_sharp_bc();
+                Filter::Cubic { b, c }
+            }
+            "keys" => Filter::keys(finite("--a", p.a.unwrap_or(-0.5))?),
+            "sinc" => Filter::Sinc { lobes: lobes(3)? },
+            "windowed" | "windowed-sinc" => {
+                let w = Window::parse(p.window.as_deref().unwrap_or("lanczos"), beta)?;
+                windowed(w, 3)?
+            }
+            "lanczos" => windowed(Window::Lanczos, 3)?,
+            "lanczos2" | "lanczos3" | "lanczos4" => {
+                let n = i64::from(lname.as_bytes()[7] - b'0');
+                if p.lobes.is_some_and(|l| l != n) {
+                    return Err(FilterError::OutOfRange {
+                        name: "--lobes",
+                        value: p.lobes.unwrap_or(n) as f64,
+                        expected: "nothing, or the lobe count in the name (use --filter lanczos --lobes N)",
+                    });
+                }
+                Filter::WindowedSinc { window: Window::Lanczos, lobes: n as u32 }
+            }
+            "hann" | "hamming" | "blackman" | "welch" | "kaiser" => windowed(Window::parse(&lname, beta)?, 3)?,
+            "box" | "nearest" => Filter::Box,
+            "triangle" | "linear" | "bilinear" | "tent" => Filter::Triangle,
+            "gaussian" => {
+                let sigma = finite("--sigma", p.sigma.unwrap_or(0.5))?;
+                if !(0.05..=1000.0).contains(&sigma) {
+                    return Err(FilterError::OutOfRange {
+                        name: "--sigma",
+                        value: sigma,
+                        expected: "0.05 ≤ σ ≤ 1000",
+                    });
+                }
+                Filter::Gaussian { sigma }
+            }
+            _ => return Err(FilterError::UnknownFilter(name.to_string())),
+        };
+        Ok(f)
+    }
+
+    /// Support radius `R`: `k(x) = 0` for `|x| ≥ R`.
+    pub fn support(&self) -> f64 {
+        match *self {
+            Filter::Cubic { .. } => 2.0,
+            Filter::Sinc { lobes } | Filter::WindowedSinc { lobes, .. } => f64::from(lobes),
+            Filter::Box => 0.5,
+            Filter::Triangle => 1.0,
+            Filter::Gaussian { sigma } => 4.0 * sigma,
+        }
+    }
+
+    /// Evaluates the kernel at `x`.
+    pub fn eval(&self, x: f64) -> f64 {
+        match *self {
+            Filter::Cubic { b, c } => cubic(b, c, x),
+            Filter::Sinc { lobes } => {
+                if x.abs() < f64::from(lobes) {
+                    sinc(x)
+                } else {
+                    0.0
+                }
+            }
+            Filter::WindowedSinc { window, lobes } => {
+                let n = f64::from(lobes);
+                if x.abs() < n {
+                    sinc(x) * window.eval(x / n)
+                } else {
+                    0.0
+                }
+            }
+            // Half-open so that abutting boxes never count a sample twice.
+            Filter::Box => {
+                if (-0.5..0.5).contains(&x) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Filter::Triangle => (1.0 - x.abs()).max(0.0),
+            Filter::Gaussian { sigma } => {
+                if x.abs() < 4.0 * sigma {
+                    (-x * x / (2.0 * sigma * sigma)).exp()
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// `k(0) = 1` and `k(n) = 0` for every other integer n: the filter
+    /// reproduces its samples at scale 1 (up to the row normalisation).
+    pub fn is_interpolating(&self) -> bool {
+        match *self {
+            Filter::Cubic { b, .. } => b == 0.0,
+            Filter::Sinc { .. } | Filter::WindowedSinc { .. } | Filter::Box | Filter::Triangle => true,
+            Filter::Gaussian { .. } => false,
+        }
+    }
+
+    /// A short canonical name, for messages and file names.
+    pub fn label(&self) -> String {
+        match *self {
+            Filter::Cubic { b, c } => format!("cubic(B={b:.4},C={c:.4})"),
+            Filter::Sinc { lobes } => format!("sinc{lobes}"),
+            Filter::WindowedSinc { window: Window::Lanczos, lobes } => format!("lanczos{lobes}"),
+            Filter::WindowedSinc { window: Window::Kaiser { beta }, lobes } => format!("kaiser{lobes}(β={beta})"),
+            Filter::WindowedSinc { window, lobes } => format!("{}{lobes}", window.name()),
+            Filter::Box => "box".into(),
+            Filter::Triangle => "triangle".into(),
+            Filter::Gaussian { sigma } => format!("gaussian(σ={sigma})"),
+        }
+    }
+}
+
+impl fmt::Display for Filter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.label())
+    }
+}
+
+/// The Mitchell–Netravali cubic, in the Horner form of DESIGN §2.
+pub fn cubic(b: f64, c: f64, x: f64) -> f64 {
+    let x = x.abs();
+    if x < 1.0 {
+        (((12.0 - 9.0 * b - 6.0 * c) * x + (-18.0 + 12.0 * b + 6.0 * c)) * x * x + (6.0 - 2.0 * b)) / 6.0
+    } else if x < 2.0 {
+        ((((-b - 6.0 * c) * x + (6.0 * b + 30.0 * c)) * x + (-12.0 * b - 48.0 * c)) * x + (8.0 * b + 24.0 * c)) / 6.0
+    } else {
+        0.0
+    }
+}
+
+/// Reduces `x` to `r ∈ [−1, 1]` with `x ≡ r (mod 2)`; exact in f64.
+fn reduce_mod2(x: f64) -> f64 {
+    x - 2.0 * (x * 0.5).round()
+}
+
+/// `sin(πx)`, exact zero at every integer: the argument is reduced mod 2
+/// first and folded into `[−½, ½]`, so large x keeps its accuracy.
+pub fn sin_pi(x: f64) -> f64 {
+    let r = reduce_mod2(x);
+    // sin(πr) = sin(π(1 − r)) folds [½, 1] onto [0, ½].
+    let folded = if r > 0.5 {
+        1.0 - r
+    } else if r < -0.5 {
+        -1.0 - r
+    } else {
+        r
+    };
+    (PI * folded).sin()
+}
+
+/// `cos(πx)`, with the same reduction as [`sin_pi`].
+pub fn cos_pi(x: f64) -> f64 {
+    let r = reduce_mod2(x).abs();
+    // cos(πr) = −cos(π(1 − r)): keep the argument in [0, ½].
+    if r > 0.5 {
+        -(PI * (1.0 - r)).cos()
+    } else {
+        (PI * r).cos()
+    }
+}
+
+/// `sin(πx)/(πx)`, 1 at 0. Near 0 the quotient is 0/0-like, so a Taylor
+/// series is used there.
+pub fn sinc(x: f64) -> f64 {
+    let ax = x.abs();
+    if ax < 1e-4 {
+        // 1 − (πx)²/6 + (πx)⁴/120: error below 1e-25 for |x| < 1e-4.
+        let p2 = (PI * x) * (PI * x);
+        1.0 - p2 / 6.0 + p2 * p2 / 120.0
+    } else {
+        sin_pi(x) / (PI * x)
+    }
+}
+
+/// `I₀(x)·e^(−|x|)`, the exponentially scaled modified Bessel function of
+/// order 0 (power series below 15, asymptotic expansion above).
+pub fn bessel_i0_scaled(x: f64) -> f64 {
+    let ax = x.abs();
+    if ax < 15.0 {
+        let q = ax * ax / 4.0;
+        let mut term = 1.0;
+        let mut sum = 1.0;
+        let mut k = 1.0;
+        while term > 1e-17 * sum {
+            term *= q / (k * k);
+            sum += term;
+            k += 1.0;
+        }
+        sum * (-ax).exp()
+    } else {
+        // e^x/√(2πx) · Σ ((2k−1)!!)² / (k! (8x)^k)
+        let mut term = 1.0;
+        let mut sum = 1.0;
+        for k in 1..30 {
+            let kf = f64::from(k);
+            let next = term * (2.0 * kf - 1.0) * (2.0 * kf - 1.0) / (kf * 8.0 * ax);
+            if next.abs() > term.abs() {
+                break;
+            }
+            term = next;
+            sum += term;
+            if term.abs() < 1e-17 * sum {
+                break;
+            }
+        }
+        sum / (2.0 * PI * ax).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bessel_i0_matches_known_values() {
+        // I₀(1) = 1.2660658777520082, I₀(20) = 4.355828255955353e7
+        assert!((bessel_i0_scaled(1.0) * 1f64.exp() - 1.266_065_877_752_008_2).abs() < 1e-14);
+        let i20 = bessel_i0_scaled(20.0) * 20f64.exp();
+        assert!((i20 / 4.355_828_255_955_353e7 - 1.0).abs() < 1e-12);
+        let i14 = bessel_i0_scaled(14.9) * 14.9f64.exp();
+        let i15 = bessel_i0_scaled(15.1) * 15.1f64.exp();
+        assert!(i14 < i15 && i15 / i14 < 1.3);
+    }
+
+    #[test]
+    fn sin_pi_is_exact_at_integers_and_accurate_far_out() {
+        for n in -10..=10 {
+            assert_eq!(sin_pi(f64::from(n)), 0.0);
+        }
+        assert!((sin_pi(1e6 + 0.5) - 1.0).abs() < 1e-15);
+        assert!((cos_pi(1e6 + 1.0) + 1.0).abs() < 1e-15);
+        assert!((sin_pi(0.25) - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15);
+    }
+}

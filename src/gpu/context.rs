@@ -1,0 +1,102 @@
+//! Adapter and device selection.
+
+use std::sync::{Arc, Mutex};
+
+use super::GpuError;
+
+/// A device and queue, with what nyquist needs to know about them.
+#[derive(Debug, Clone)]
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter the device came from.
+    pub info: wgpu::AdapterInfo,
+    /// Set by the device-lost callback when the context created the device.
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+impl GpuContext {
+    /// Opens a device on the preferred adapter: the one whose name contains
+    /// `WGPU_ADAPTER_NAME` (case-insensitive) if that is set, on the backends
+    /// `WGPU_BACKEND` allows, else the default adapter. The device gets all of
+    /// the adapter's limits (lavapipe's 128 MiB storage bindings, say) and
+    /// timestamp queries where offered.
+    pub fn new() -> Result<GpuContext, GpuError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    async fn new_async() -> Result<GpuContext, GpuError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
+        let adapter = match std::env::var("WGPU_ADAPTER_NAME") {
+            Ok(wanted) if !wanted.is_empty() => {
+                let adapters = instance.enumerate_adapters(backends).await;
+                let lw = wanted.to_lowercase();
+                let names: Vec<String> =
+                    adapters.iter().map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend)).collect();
+                match adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&lw)) {
+                    Some(a) => a,
+                    None if names.is_empty() => return Err(GpuError::NoAdapter(format!(" (WGPU_ADAPTER_NAME={wanted})"))),
+                    None => return Err(GpuError::AdapterNotFound { wanted, available: names.join(", ") }),
+                }
+            }
+            _ => instance
+                .request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
+                    ..Default::default()
+                })
+                .await
+                .map_err(|e| GpuError::NoAdapter(format!(" ({e})")))?,
+        };
+        let info = adapter.get_info();
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("nyquist"),
+                required_features: features,
+                required_limits: adapter.limits(),
+                experimental_features: wgpu::ExperimentalFeatures::disabled(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                trace: wgpu::Trace::Off,
+            })
+            .await
+            .map_err(|source| GpuError::RequestDevice { adapter: info.name.clone(), source })?;
+        let lost = Arc::new(Mutex::new(None));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            if let Ok(mut g) = flag.lock() {
+                *g = Some(format!("{reason:?}: {msg}"));
+            }
+        });
+        Ok(GpuContext { device, queue, info, lost })
+    }
+
+    /// Wraps a device and queue that the caller already owns (an engine, the
+    /// viewer). nyquist never creates a second device next to it.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> GpuContext {
+        let info = device.adapter_info();
+        GpuContext { device, queue, info, lost: Arc::new(Mutex::new(None)) }
+    }
+
+    /// The device-lost message, if the device has been lost.
+    pub fn lost_reason(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|g| g.clone())
+    }
+
+    /// Waits for all submitted work, turning a lost device or a poll error
+    /// into [`GpuError::DeviceLost`].
+    pub fn wait(&self) -> Result<(), GpuError> {
+        let r = self.device.poll(wgpu::PollType::wait_indefinitely());
+        if let Some(reason) = self.lost_reason() {
+            return Err(GpuError::DeviceLost(reason));
+        }
+        r.map(|_| ()).map_err(|e| GpuError::DeviceLost(e.to_string()))
+    }
+
+    /// One line naming the adapter, for messages.
+    pub fn describe(&self) -> String {
+        format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
+    }
+}

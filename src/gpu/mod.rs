@@ -1,0 +1,51 @@
+//! The GPU path: a context (adapter, device, queue), the resampling
+//! pipelines, and host-side tiling for images larger than one binding.
+//!
+//! Everything takes an existing [`wgpu::Device`] and [`wgpu::Queue`] through
+//! [`GpuContext::from_device`], so an engine or the viewer shares its device.
+
+pub mod context;
+pub mod resample;
+
+pub use context::GpuContext;
+pub use resample::{GpuResampler, TileLimits};
+
+/// Errors on the GPU boundary.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter at all.
+    #[error(
+        "no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu: apt-get install mesa-vulkan-drivers, which provides lavapipe), or use --backend cpu"
+    )]
+    NoAdapter(String),
+    /// `WGPU_ADAPTER_NAME` names no adapter.
+    #[error("WGPU_ADAPTER_NAME={wanted} matches no adapter; available: {available}")]
+    AdapterNotFound {
+        /// What was asked for.
+        wanted: String,
+        /// The adapters that exist.
+        available: String,
+    },
+    /// The device could not be created.
+    #[error("could not create a device on '{adapter}': {source}")]
+    RequestDevice {
+        /// Adapter name.
+        adapter: String,
+        /// The cause.
+        source: wgpu::RequestDeviceError,
+    },
+    /// The device was lost (driver reset, watchdog, out of memory).
+    #[error("GPU device lost: {0}")]
+    DeviceLost(String),
+    /// A validation or out-of-memory error from wgpu.
+    #[error("GPU error during {stage}: {message}")]
+    Wgpu {
+        /// What was being done.
+        stage: &'static str,
+        /// wgpu's message.
+        message: String,
+    },
+    /// The job does not fit the device even after tiling.
+    #[error("job does not fit the device: {0}")]
+    TooLarge(String),
+}

@@ -1,0 +1,572 @@
+//! Host side of `shaders/resample.wgsl`: pipelines, table upload, passes
+//! recorded into a caller's encoder, and tiling for large images.
+//!
+//! Two ways to run a plan:
+//! * **direct**: input, intermediate and output each fit one storage binding
+//!   and the work fits one submission. Both passes are recorded into one
+//!   encoder, the intermediate never leaves the device, and the shader maps
+//!   edge indices itself (its `EDGE` override).
+//! * **tiled**: otherwise each pass runs on its own over output tiles. For a
+//!   tile the host gathers exactly the input lines the tile's taps read, with
+//!   edge mapping already applied, so every binding stays under the limit and
+//!   every submission stays short (DESIGN §4: watchdogs, and lavapipe is slow).
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use wgpu::util::DeviceExt;
+
+use super::{GpuContext, GpuError};
+use crate::image::Image;
+use crate::plan::{PassOrder, Plan};
+use crate::weights::{EdgeMode, WeightTable};
+
+/// The shader source, embedded so that the binary is self-contained.
+pub const RESAMPLE_WGSL: &str = include_str!("../../shaders/resample.wgsl");
+
+/// Workgroup width of both entry points (see the shader header).
+pub const WORKGROUP_X: u32 = 64;
+
+/// Bytes per RGBA f32 pixel.
+const PIXEL_BYTES: u64 = 16;
+
+/// Limits that shape tiles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TileLimits {
+    /// Largest buffer bound as one storage binding, in bytes.
+    pub max_binding_bytes: u64,
+    /// Largest number of workgroups per dispatch dimension.
+    pub max_groups: u32,
+    /// Most tap evaluations (output pixels × taps) in one submission: about
+    /// 0.1 s on lavapipe, far less on a GPU, so no watchdog ever fires.
+    pub max_work: u64,
+}
+
+impl TileLimits {
+    /// Default work budget per submission, in tap evaluations.
+    pub const DEFAULT_MAX_WORK: u64 = 1 << 25;
+
+    /// The limits of a device.
+    pub fn for_device(device: &wgpu::Device) -> TileLimits {
+        let l = device.limits();
+        TileLimits {
+            max_binding_bytes: u64::from(l.max_storage_buffer_binding_size).min(l.max_buffer_size),
+            max_groups: l.max_compute_workgroups_per_dimension,
+            max_work: Self::DEFAULT_MAX_WORK,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Axis {
+    H,
+    V,
+}
+
+impl Axis {
+    fn entry(self) -> &'static str {
+        match self {
+            Axis::H => "resample_h",
+            Axis::V => "resample_v",
+        }
+    }
+}
+
+/// The shader's `Params` uniform (layout in the shader header).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    src_width: u32,
+    src_rows: u32,
+    dst_width: u32,
+    dst_rows: u32,
+    axis_len: u32,
+    tap_base: i32,
+    table_offset: u32,
+    pad: u32,
+}
+
+/// A weight table on the device.
+struct GpuTable {
+    taps: wgpu::Buffer,
+    weights: wgpu::Buffer,
+}
+
+/// Resampling pipelines on one device. Pipelines are built once per
+/// (entry point, edge mode) and cached.
+pub struct GpuResampler {
+    ctx: GpuContext,
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<(Axis, u32), wgpu::ComputePipeline>>,
+    /// Tile shaping limits; lower them to force tiling in tests.
+    pub limits: TileLimits,
+}
+
+impl std::fmt::Debug for GpuResampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuResampler").field("adapter", &self.ctx.describe()).field("limits", &self.limits).finish()
+    }
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// Device buffers must not be empty; every buffer is at least one pixel.
+fn buffer_size(bytes: u64) -> u64 {
+    bytes.max(PIXEL_BYTES).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT)
+}
+
+impl GpuResampler {
+    /// Compiles the shader on `ctx`'s device.
+    pub fn new(ctx: &GpuContext) -> GpuResampler {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("resample.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(RESAMPLE_WGSL.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("resample"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
+                    },
+                    count: None,
+                },
+                storage_entry(1, true),
+                storage_entry(2, true),
+                storage_entry(3, true),
+                storage_entry(4, false),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("resample"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        GpuResampler {
+            ctx: ctx.clone(),
+            module,
+            layout,
+            pipeline_layout,
+            pipelines: Mutex::new(HashMap::new()),
+            limits: TileLimits::for_device(device),
+        }
+    }
+
+    /// The context this resampler runs on.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    fn pipeline(&self, axis: Axis, edge: u32) -> wgpu::ComputePipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        cache
+            .entry((axis, edge))
+            .or_insert_with(|| {
+                self.ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(axis.entry()),
+                    layout: Some(&self.pipeline_layout),
+                    module: &self.module,
+                    entry_point: Some(axis.entry()),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[("EDGE", f64::from(edge))],
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                })
+            })
+            .clone()
+    }
+
+    fn upload_table(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
+        let taps: Vec<[u32; 4]> =
+            table.rows.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset, 0]).collect();
+        let weights: Vec<f32> = table.weights.iter().map(|&w| w as f32).collect();
+        let bytes = (taps.len() * 16).max(weights.len() * 4) as u64;
+        if bytes > self.limits.max_binding_bytes {
+            return Err(GpuError::TooLarge(format!(
+                "a weight table needs {bytes} bytes, more than one storage binding ({})",
+                self.limits.max_binding_bytes
+            )));
+        }
+        let mk = |label, data: &[u8]| {
+            let mut padded = data.to_vec();
+            padded.resize(buffer_size(data.len() as u64) as usize, 0);
+            self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &padded,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        Ok(GpuTable { taps: mk("taps", bytemuck::cast_slice(&taps)), weights: mk("weights", bytemuck::cast_slice(&weights)) })
+    }
+
+    fn storage_buffer(&self, label: &str, bytes: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: buffer_size(bytes),
+            usage: wgpu::BufferUsages::STORAGE | extra,
+            mapped_at_creation: false,
+        })
+    }
+
+    fn uniform(&self, p: &Params) -> wgpu::Buffer {
+        self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("resample params"),
+            contents: bytemuck::bytes_of(p),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        })
+    }
+
+    fn bind_group(&self, params: &wgpu::Buffer, table: &GpuTable, src: &wgpu::Buffer, dst: &wgpu::Buffer) -> wgpu::BindGroup {
+        self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("resample"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: table.taps.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: table.weights.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: src.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: dst.as_entire_binding() },
+            ],
+        })
+    }
+
+    /// Records one pass into `encoder`.
+    fn record(&self, encoder: &mut wgpu::CommandEncoder, axis: Axis, edge: u32, p: &Params, bind: &wgpu::BindGroup) {
+        let pipeline = self.pipeline(axis, edge);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(axis.entry()), timestamp_writes: None });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        pass.dispatch_workgroups(p.dst_width.div_ceil(WORKGROUP_X), p.dst_rows, 1);
+    }
+
+    /// Whether a plan runs as one direct submission on this device.
+    pub fn fits_direct(&self, plan: &Plan) -> bool {
+        let (sw, sh) = plan.spec.src;
+        let (dw, dh) = plan.spec.dst;
+        let (mw, mh) = match plan.order {
+            PassOrder::HorizontalFirst => (dw, sh),
+            PassOrder::VerticalFirst => (sw, dh),
+        };
+        let max_px = self.limits.max_binding_bytes / PIXEL_BYTES;
+        let groups_ok = |w: usize, h: usize| {
+            (w as u64).div_ceil(u64::from(WORKGROUP_X)) <= u64::from(self.limits.max_groups)
+                && h as u64 <= u64::from(self.limits.max_groups)
+        };
+        [(sw, sh), (mw, mh), (dw, dh)].iter().all(|&(w, h)| (w * h) as u64 <= max_px && groups_ok(w, h))
+            && plan.taps_evaluated() as u64 <= self.limits.max_work
+            && i32::try_from(sw.max(sh)).is_ok()
+    }
+
+    /// Runs a plan on a host image and reads the result back.
+    pub fn run(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+        if !plan.run_h && !plan.run_v {
+            return Ok(src.clone());
+        }
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let result = if self.fits_direct(plan) { self.run_direct(plan, src) } else { self.run_tiled(plan, src) };
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            drop(scope);
+            return Err(GpuError::Wgpu { stage: "resampling (out of memory)", message: e.to_string() });
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Wgpu { stage: "resampling", message: e.to_string() });
+        }
+        result
+    }
+
+    fn run_direct(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+        let (sw, sh) = plan.spec.src;
+        let (dw, dh) = plan.spec.dst;
+        let edge = plan.spec.edge.shader_code();
+        let input = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("resample src"),
+            contents: bytemuck::cast_slice(&src.pixels),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let out = self.storage_buffer("resample dst", (dw * dh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample") });
+        let mut keep = Vec::new();
+        // The passes that run, in order: (axis, table, input size, output size).
+        let mut passes = Vec::new();
+        let (mut w, mut h) = (sw, sh);
+        let axes = match plan.order {
+            PassOrder::HorizontalFirst => [Axis::H, Axis::V],
+            PassOrder::VerticalFirst => [Axis::V, Axis::H],
+        };
+        for axis in axes {
+            let (run, table) = match axis {
+                Axis::H => (plan.run_h, &plan.h),
+                Axis::V => (plan.run_v, &plan.v),
+            };
+            if run {
+                let (nw, nh) = if axis == Axis::H { (dw, h) } else { (w, dh) };
+                passes.push((axis, table, (w, h), (nw, nh)));
+                (w, h) = (nw, nh);
+            }
+        }
+        let mut current = input;
+        for (k, &(axis, table, (w, h), (nw, nh))) in passes.iter().enumerate() {
+            let gt = self.upload_table(table)?;
+            let target = if k + 1 == passes.len() {
+                out.clone()
+            } else {
+                self.storage_buffer("resample mid", (nw * nh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::empty())
+            };
+            let p = Params {
+                src_width: w as u32,
+                src_rows: h as u32,
+                dst_width: nw as u32,
+                dst_rows: nh as u32,
+                axis_len: if axis == Axis::H { w as u32 } else { h as u32 },
+                tap_base: 0,
+                table_offset: 0,
+                pad: 0,
+            };
+            let ub = self.uniform(&p);
+            let bind = self.bind_group(&ub, &gt, &current, &target);
+            self.record(&mut encoder, axis, edge, &p, &bind);
+            keep.push((gt, ub, bind));
+            current = target;
+        }
+        let pixels = self.read_back(encoder, &out, dw * dh)?;
+        Ok(Image { width: dw, height: dh, pixels })
+    }
+
+    /// Submits `encoder` with a copy of `buf` into a staging buffer, waits,
+    /// and returns the first `n` pixels.
+    fn read_back(&self, mut encoder: wgpu::CommandEncoder, buf: &wgpu::Buffer, n: usize) -> Result<Vec<[f32; 4]>, GpuError> {
+        let bytes = n as u64 * PIXEL_BYTES;
+        let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("resample readback"),
+            size: buffer_size(bytes),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        encoder.copy_buffer_to_buffer(buf, 0, &staging, 0, buffer_size(bytes));
+        self.ctx.queue.submit([encoder.finish()]);
+        self.map_read(&staging, bytes)
+    }
+
+    fn map_read(&self, staging: &wgpu::Buffer, bytes: u64) -> Result<Vec<[f32; 4]>, GpuError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx.wait()?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(GpuError::Wgpu { stage: "reading back", message: e.to_string() }),
+            Err(_) => return Err(GpuError::DeviceLost("the map callback never ran".into())),
+        }
+        let view = staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
+        let out: Vec<[f32; 4]> = bytemuck::cast_slice(&view[..bytes as usize]).to_vec();
+        drop(view);
+        staging.unmap();
+        Ok(out)
+    }
+
+    fn run_tiled(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+        let mut img = src.clone();
+        let axes = match plan.order {
+            PassOrder::HorizontalFirst => [Axis::H, Axis::V],
+            PassOrder::VerticalFirst => [Axis::V, Axis::H],
+        };
+        for axis in axes {
+            match axis {
+                Axis::H if plan.run_h => img = self.pass_tiled(Axis::H, &plan.h, &img)?,
+                Axis::V if plan.run_v => img = self.pass_tiled(Axis::V, &plan.v, &img)?,
+                _ => {}
+            }
+        }
+        Ok(img)
+    }
+
+    /// Chooses a tile size (along, across) for one pass, where "along" is the
+    /// filtered axis: every gathered input tile, output tile and submission
+    /// must fit the limits. Returns `None` if even one output pixel cannot.
+    fn tile_shape(&self, table: &WeightTable, across_len: usize) -> Option<(usize, usize)> {
+        let max_px = self.limits.max_binding_bytes / PIXEL_BYTES;
+        let max_lines = (self.limits.max_groups as usize).min(1 << 16);
+        let n_out = table.n_out();
+        let mut along = n_out.min(max_lines * WORKGROUP_X as usize);
+        let mut across = across_len.min(max_lines);
+        loop {
+            // The widest gathered span over all tiles of this length.
+            let span = (0..n_out)
+                .step_by(along)
+                .map(|a0| {
+                    let (lo, hi) = table.span(a0..(a0 + along).min(n_out));
+                    (hi - lo).max(1) as u64
+                })
+                .max()
+                .unwrap_or(1);
+            let taps = table.max_taps().max(1) as u64;
+            let a = along as u64;
+            let c = across as u64;
+            let fits = span * c <= max_px && a * c <= max_px && a * c * taps <= self.limits.max_work;
+            if fits {
+                return Some((along, across));
+            }
+            if across > 1 {
+                across = across.div_ceil(2);
+            } else if along > 1 {
+                along = along.div_ceil(2);
+            } else {
+                return None;
+            }
+        }
+    }
+
+    /// One pass over a host image, in tiles.
+    fn pass_tiled(&self, axis: Axis, table: &WeightTable, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+        let (n_in, across_len) = match axis {
+            Axis::H => (src.width, src.height),
+            Axis::V => (src.height, src.width),
+        };
+        let n_out = table.n_out();
+        let (along, across) = self.tile_shape(table, across_len).ok_or_else(|| {
+            GpuError::TooLarge(format!(
+                "one output pixel needs {} taps of {} bytes each, more than one storage binding",
+                table.max_taps(),
+                PIXEL_BYTES
+            ))
+        })?;
+        let gt = self.upload_table(table)?;
+        let (out_w, out_h) = match axis {
+            Axis::H => (n_out, src.height),
+            Axis::V => (src.width, n_out),
+        };
+        let mut out = Image::new(out_w, out_h);
+        // Buffers sized for the largest tile, reused by every tile.
+        let max_span = (0..n_out)
+            .step_by(along)
+            .map(|a0| {
+                let (lo, hi) = table.span(a0..(a0 + along).min(n_out));
+                (hi - lo).max(1) as usize
+            })
+            .max()
+            .unwrap_or(1);
+        let in_buf = self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
+        let out_buf = self.storage_buffer("tile dst", (along * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
+        let ub = self.uniform(&Params::zeroed());
+        let bind = self.bind_group(&ub, &gt, &in_buf, &out_buf);
+        let edge = table.edge;
+        let mut gathered: Vec<[f32; 4]> = Vec::with_capacity(max_span * across);
+        for c0 in (0..across_len).step_by(across) {
+            let c1 = (c0 + across).min(across_len);
+            for a0 in (0..n_out).step_by(along) {
+                let a1 = (a0 + along).min(n_out);
+                let (lo, hi) = table.span(a0..a1);
+                let hi = hi.max(lo + 1);
+                let span = (hi - lo) as usize;
+                gathered.clear();
+                // Gather the input the tile reads, in the shader's layout
+                // (rows of `src_width` pixels), with edge mapping applied.
+                match axis {
+                    Axis::H => {
+                        for y in c0..c1 {
+                            let row = &src.pixels[y * src.width..(y + 1) * src.width];
+                            gather_line(&mut gathered, row, lo, hi, edge, n_in);
+                        }
+                    }
+                    Axis::V => {
+                        for j in lo..hi {
+                            let y = map_or_clamp(edge, j, n_in);
+                            let row = &src.pixels[y * src.width..(y + 1) * src.width];
+                            gathered.extend_from_slice(&row[c0..c1]);
+                        }
+                    }
+                }
+                let (p, tile_w, tile_h) = match axis {
+                    Axis::H => (
+                        Params {
+                            src_width: span as u32,
+                            src_rows: (c1 - c0) as u32,
+                            dst_width: (a1 - a0) as u32,
+                            dst_rows: (c1 - c0) as u32,
+                            axis_len: span as u32,
+                            tap_base: lo as i32,
+                            table_offset: a0 as u32,
+                            pad: 0,
+                        },
+                        a1 - a0,
+                        c1 - c0,
+                    ),
+                    Axis::V => (
+                        Params {
+                            src_width: (c1 - c0) as u32,
+                            src_rows: span as u32,
+                            dst_width: (c1 - c0) as u32,
+                            dst_rows: (a1 - a0) as u32,
+                            axis_len: span as u32,
+                            tap_base: lo as i32,
+                            table_offset: a0 as u32,
+                            pad: 0,
+                        },
+                        c1 - c0,
+                        a1 - a0,
+                    ),
+                };
+                self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&gathered));
+                self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
+                let mut encoder =
+                    self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
+                self.record(&mut encoder, axis, 0, &p, &bind);
+                let px = self.read_back(encoder, &out_buf, tile_w * tile_h)?;
+                let (ox, oy) = match axis {
+                    Axis::H => (a0, c0),
+                    Axis::V => (c0, a0),
+                };
+                for (r, line) in px.chunks(tile_w).enumerate() {
+                    let start = (oy + r) * out.width + ox;
+                    out.pixels[start..start + tile_w].copy_from_slice(line);
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Maps an index for reading on the host. For the non-mapping modes the
+/// table keeps indices in range; the clamp only guards the padding of
+/// an empty row.
+fn map_or_clamp(edge: EdgeMode, j: i64, n: usize) -> usize {
+    edge.map(j, n as i64).clamp(0, n as i64 - 1) as usize
+}
+
+/// Appends input indices `lo..hi` of `line` (edge-mapped) to `out`.
+fn gather_line(out: &mut Vec<[f32; 4]>, line: &[[f32; 4]], lo: i64, hi: i64, edge: EdgeMode, n: usize) {
+    if lo >= 0 && hi <= n as i64 {
+        out.extend_from_slice(&line[lo as usize..hi as usize]);
+    } else {
+        out.extend((lo..hi).map(|j| line[map_or_clamp(edge, j, n)]));
+    }
+}
+
+impl Params {
+    fn zeroed() -> Params {
+        bytemuck::Zeroable::zeroed()
+    }
+}

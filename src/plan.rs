@@ -1,0 +1,161 @@
+//! What a resampling job needs: its two weight tables, which passes run and
+//! in which order. Both backends execute the same plan, so the GPU and the
+//! reference do the same work (DESIGN §5: leave out what is not needed).
+
+use crate::filter::Filter;
+use crate::weights::{AxisSpec, EdgeMode, WeightTable, WeightsError};
+
+/// Largest output width or height accepted.
+pub const MAX_DIMENSION: usize = 1 << 20;
+/// Largest output area accepted: 2²⁹ pixels is 8 GiB as RGBA f32, which
+/// still fits next to its input in this project's 24 GiB machines.
+pub const MAX_OUTPUT_PIXELS: usize = 1 << 29;
+
+/// A resampling job, before any table is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResizeSpec {
+    /// The kernel.
+    pub filter: Filter,
+    /// Input size (width, height).
+    pub src: (usize, usize),
+    /// Output size (width, height).
+    pub dst: (usize, usize),
+    /// Source window `(x, y, w, h)` in input pixels; `None` is the whole image.
+    pub crop: Option<[f64; 4]>,
+    /// Sub-pixel shift `(dx, dy)` of every output centre, in input pixels.
+    pub shift: (f64, f64),
+    /// What pixels outside the input read.
+    pub edge: EdgeMode,
+    /// Run both passes even when a table is the identity (for tests that
+    /// must exercise both).
+    pub force_both_passes: bool,
+}
+
+impl ResizeSpec {
+    /// A plain resize with default edges and no crop or shift.
+    pub fn new(filter: Filter, src: (usize, usize), dst: (usize, usize)) -> ResizeSpec {
+        ResizeSpec { filter, src, dst, crop: None, shift: (0.0, 0.0), edge: EdgeMode::default(), force_both_passes: false }
+    }
+
+    fn axes(&self) -> (AxisSpec, AxisSpec) {
+        let [cx, cy, cw, ch] = self.crop.unwrap_or([0.0, 0.0, self.src.0 as f64, self.src.1 as f64]);
+        (
+            AxisSpec { n_in: self.src.0, n_out: self.dst.0, crop_start: cx, crop_len: cw, shift: self.shift.0 },
+            AxisSpec { n_in: self.src.1, n_out: self.dst.1, crop_start: cy, crop_len: ch, shift: self.shift.1 },
+        )
+    }
+}
+
+/// Errors in planning a job.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum PlanError {
+    /// A width or height of zero.
+    #[error("image size must be at least 1x1, got {0}x{1}")]
+    EmptySize(usize, usize),
+    /// Output past the documented limits.
+    #[error("output {0}x{1} is too large (limits: {MAX_DIMENSION} per side, {MAX_OUTPUT_PIXELS} pixels in all)")]
+    TooLarge(usize, usize),
+    /// A weight table could not be built.
+    #[error("{axis} axis: {source}")]
+    Weights {
+        /// "horizontal" or "vertical".
+        axis: &'static str,
+        /// The cause.
+        source: WeightsError,
+    },
+}
+
+/// Which axis is filtered first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PassOrder {
+    /// Horizontal pass, then vertical.
+    HorizontalFirst,
+    /// Vertical pass, then horizontal.
+    VerticalFirst,
+}
+
+/// A planned job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The job it was built from.
+    pub spec: ResizeSpec,
+    /// Horizontal weights (one row per output column).
+    pub h: WeightTable,
+    /// Vertical weights (one row per output row).
+    pub v: WeightTable,
+    /// Whether the horizontal pass runs (false when its table is the identity).
+    pub run_h: bool,
+    /// Whether the vertical pass runs.
+    pub run_v: bool,
+    /// Pass order, chosen by tap count when both run.
+    pub order: PassOrder,
+}
+
+impl Plan {
+    /// Checks the sizes, builds both tables and decides the passes.
+    pub fn new(spec: &ResizeSpec) -> Result<Plan, PlanError> {
+        let (sw, sh) = spec.src;
+        let (dw, dh) = spec.dst;
+        if sw == 0 || sh == 0 {
+            return Err(PlanError::EmptySize(sw, sh));
+        }
+        if dw == 0 || dh == 0 {
+            return Err(PlanError::EmptySize(dw, dh));
+        }
+        if dw > MAX_DIMENSION || dh > MAX_DIMENSION || dw.saturating_mul(dh) > MAX_OUTPUT_PIXELS {
+            return Err(PlanError::TooLarge(dw, dh));
+        }
+        let (ax, ay) = spec.axes();
+        let h = WeightTable::new(&spec.filter, &ax, spec.edge)
+            .map_err(|source| PlanError::Weights { axis: "horizontal", source })?;
+        let v = WeightTable::new(&spec.filter, &ay, spec.edge)
+            .map_err(|source| PlanError::Weights { axis: "vertical", source })?;
+        let run_h = spec.force_both_passes || !h.is_identity();
+        let run_v = spec.force_both_passes || !v.is_identity();
+        // Taps evaluated by each order: the first pass runs over every input
+        // line of the other axis, the second over the output lines.
+        let cost_hv = h.total_taps() * sh + v.total_taps() * dw;
+        let cost_vh = v.total_taps() * sw + h.total_taps() * dh;
+        let order = if cost_vh < cost_hv { PassOrder::VerticalFirst } else { PassOrder::HorizontalFirst };
+        Ok(Plan { spec: spec.clone(), h, v, run_h, run_v, order })
+    }
+
+    /// Output width.
+    pub fn dst_width(&self) -> usize {
+        self.spec.dst.0
+    }
+
+    /// Output height.
+    pub fn dst_height(&self) -> usize {
+        self.spec.dst.1
+    }
+
+    /// Taps evaluated by the passes that run, in the chosen order.
+    pub fn taps_evaluated(&self) -> usize {
+        let (sw, sh) = self.spec.src;
+        let (dw, dh) = self.spec.dst;
+        let (h_lines, v_lines) = match (self.run_h, self.run_v, self.order) {
+            (true, true, PassOrder::HorizontalFirst) => (sh, dw),
+            (true, true, PassOrder::VerticalFirst) => (dh, sw),
+            (true, false, _) => (sh, 0),
+            (false, true, _) => (0, sw),
+            (false, false, _) => (0, 0),
+        };
+        self.h.total_taps() * h_lines * usize::from(self.run_h) + self.v.total_taps() * v_lines * usize::from(self.run_v)
+    }
+
+    /// Rows whose weight sum was near zero, per axis (horizontal, vertical).
+    pub fn guarded_rows(&self) -> (usize, usize) {
+        (self.h.guarded_rows.len(), self.v.guarded_rows.len())
+    }
+
+    /// One line saying what was left out, for reports and `-v` output.
+    pub fn skipped_summary(&self) -> String {
+        match (self.run_h, self.run_v) {
+            (true, true) => format!("both passes run, {:?}", self.order),
+            (false, true) => "horizontal pass skipped (identity)".into(),
+            (true, false) => "vertical pass skipped (identity)".into(),
+            (false, false) => "both passes skipped (identity)".into(),
+        }
+    }
+}

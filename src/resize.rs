@@ -1,0 +1,61 @@
+//! A whole resampling job on a stored image: stored values → working image
+//! (linear light, premultiplied) → a backend → stored values again.
+
+use image::DynamicImage;
+
+use crate::gpu::{GpuError, GpuResampler};
+use crate::image::{Image, Sample};
+use crate::image_io::{from_working, to_working, working_is_linear, Layout, Light};
+use crate::plan::Plan;
+
+/// Where the filtering runs.
+#[derive(Debug, Clone, Copy)]
+pub enum Engine<'a> {
+    /// The GPU, in f32.
+    Gpu(&'a GpuResampler),
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+/// Premultiplies (unless opaque: the multiply by 1 is skipped), runs `f`,
+/// and un-premultiplies.
+pub fn with_premultiplied<T: Sample, E>(
+    mut img: Image<T>,
+    f: impl FnOnce(&Image<T>) -> Result<Image<T>, E>,
+) -> Result<Image<T>, E> {
+    let opaque = img.is_opaque();
+    if !opaque {
+        img.premultiply();
+    }
+    let mut out = f(&img)?;
+    if !opaque {
+        out.unpremultiply();
+    }
+    Ok(out)
+}
+
+/// Resamples a working image (straight alpha) on the GPU.
+pub fn resample_gpu(gpu: &GpuResampler, plan: &Plan, img: Image<f32>) -> Result<Image<f32>, GpuError> {
+    with_premultiplied(img, |i| gpu.run(plan, i))
+}
+
+/// Resamples a working image (straight alpha) with the f64 reference.
+pub fn resample_cpu(plan: &Plan, img: Image<f64>) -> Image<f64> {
+    with_premultiplied(img, |i| Ok::<_, std::convert::Infallible>(crate::cpu::resample(plan, i)))
+        .unwrap_or_else(|e| match e {})
+}
+
+/// Resamples a stored image and returns it in `out_layout`.
+pub fn resize_stored(
+    img: &DynamicImage,
+    plan: &Plan,
+    light: Light,
+    out_layout: Layout,
+    engine: Engine<'_>,
+) -> Result<DynamicImage, GpuError> {
+    let linear = working_is_linear(Layout::of(img).depth, light);
+    Ok(match engine {
+        Engine::Gpu(gpu) => from_working(&resample_gpu(gpu, plan, to_working::<f32>(img, light))?, out_layout, linear),
+        Engine::Cpu => from_working(&resample_cpu(plan, to_working::<f64>(img, light)), out_layout, linear),
+    })
+}

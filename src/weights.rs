@@ -1,0 +1,363 @@
+//! Weight tables for one axis, computed in f64 in the layout the shader reads.
+//!
+//! Axis convention (DESIGN §2, shared by Pillow, zimg, stb and ImageMagick):
+//! output pixel `i` has centre `c = crop_start + (i + ½)·crop_len/n_out + shift`
+//! in input coordinates, input pixel `j` sits at `j + ½`, the kernel is widened
+//! by `s = max(crop_len/n_out, 1)`, and the weight of `j` is
+//! `k((j + ½ − c)/s)` over `|j + ½ − c| < R·s`, each row divided by its sum.
+//!
+//! # Layout and invariants
+//!
+//! A table has one [`TapRow`] per output pixel and one flat `weights` array.
+//! Row `i` reads the input indices `first, first + 1, …, first + count − 1`
+//! with the weights `weights[offset .. offset + count]`:
+//!
+//! * taps are contiguous; zero weights are trimmed from both ends of a row,
+//!   and interior zeros are kept (so a row never needs an index list);
+//! * `offset` of row `i + 1` is `offset + count` of row `i` (rows are packed);
+//! * every row's weights sum to 1 (in f64), except `count == 0` rows, which
+//!   produce 0 (possible only with [`EdgeMode::Zero`] when the whole support
+//!   lies outside the input);
+//! * for [`EdgeMode::Renormalise`] and [`EdgeMode::Zero`] every index is inside
+//!   `[0, n_in)`; for the other modes an index may lie outside and the reader
+//!   maps it with [`EdgeMode::map`] (the shader does the same, specialised by
+//!   its `EDGE` override).
+
+use crate::filter::Filter;
+
+/// What an input index outside `[0, n)` reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum EdgeMode {
+    /// Drop the outside taps and renormalise the row (Pillow, fast_image_resize).
+    #[default]
+    Renormalise,
+    /// The edge pixel repeats.
+    Clamp,
+    /// Half-sample symmetric: `−1` reads 0, `−2` reads 1.
+    Reflect,
+    /// Periodic.
+    Wrap,
+    /// Transparent black outside.
+    Zero,
+}
+
+impl EdgeMode {
+    /// All modes, in CLI order.
+    pub const ALL: [EdgeMode; 5] = [
+        EdgeMode::Renormalise,
+        EdgeMode::Clamp,
+        EdgeMode::Reflect,
+        EdgeMode::Wrap,
+        EdgeMode::Zero,
+    ];
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            EdgeMode::Renormalise => "renormalise",
+            EdgeMode::Clamp => "clamp",
+            EdgeMode::Reflect => "reflect",
+            EdgeMode::Wrap => "wrap",
+            EdgeMode::Zero => "zero",
+        }
+    }
+
+    /// Parses a CLI name (`renormalize` is accepted too).
+    pub fn parse(s: &str) -> Option<EdgeMode> {
+        match s.to_ascii_lowercase().as_str() {
+            "renormalise" | "renormalize" => Some(EdgeMode::Renormalise),
+            "clamp" => Some(EdgeMode::Clamp),
+            "reflect" | "mirror" => Some(EdgeMode::Reflect),
+            "wrap" | "periodic" => Some(EdgeMode::Wrap),
+            "zero" => Some(EdgeMode::Zero),
+            _ => None,
+        }
+    }
+
+    /// The shader's `EDGE` override value: 0 means "indices are already in
+    /// range" (renormalise, zero, and pre-gathered tiles).
+    pub fn shader_code(self) -> u32 {
+        match self {
+            EdgeMode::Renormalise | EdgeMode::Zero => 0,
+            EdgeMode::Clamp => 1,
+            EdgeMode::Reflect => 2,
+            EdgeMode::Wrap => 3,
+        }
+    }
+
+    /// Whether table indices can fall outside `[0, n)` and need [`Self::map`].
+    pub fn maps_indices(self) -> bool {
+        self.shader_code() != 0
+    }
+
+    /// Maps a possibly outside index to the one it reads, for `n ≥ 1`.
+    pub fn map(self, j: i64, n: i64) -> i64 {
+        match self {
+            EdgeMode::Renormalise | EdgeMode::Zero => j,
+            EdgeMode::Clamp => j.clamp(0, n - 1),
+            EdgeMode::Reflect => {
+                let m = j.rem_euclid(2 * n);
+                if m >= n {
+                    2 * n - 1 - m
+                } else {
+                    m
+                }
+            }
+            EdgeMode::Wrap => j.rem_euclid(n),
+        }
+    }
+}
+
+/// The geometry of one axis of a resampling job.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisSpec {
+    /// Input length in pixels (≥ 1).
+    pub n_in: usize,
+    /// Output length in pixels (≥ 1).
+    pub n_out: usize,
+    /// Start of the source window, in input pixels (0 for no crop).
+    pub crop_start: f64,
+    /// Length of the source window, in input pixels (`n_in` for no crop).
+    pub crop_len: f64,
+    /// Sub-pixel shift of every output centre, in input pixels.
+    pub shift: f64,
+}
+
+impl AxisSpec {
+    /// A plain resize of the whole axis.
+    pub fn resize(n_in: usize, n_out: usize) -> AxisSpec {
+        AxisSpec { n_in, n_out, crop_start: 0.0, crop_len: n_in as f64, shift: 0.0 }
+    }
+
+    /// Input pixels per output pixel.
+    pub fn ratio(&self) -> f64 {
+        self.crop_len / self.n_out as f64
+    }
+
+    /// Centre of output pixel `i` in input coordinates, in f64 so that
+    /// sub-pixel parts survive at any offset.
+    pub fn centre(&self, i: usize) -> f64 {
+        self.crop_start + self.shift + (i as f64 + 0.5) * self.ratio()
+    }
+}
+
+/// One output pixel's run of taps (see the module docs for the invariants).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TapRow {
+    /// First input index; may be negative or ≥ n for the mapping edge modes.
+    pub first: i64,
+    /// Number of taps.
+    pub count: u32,
+    /// Index of the first weight in [`WeightTable::weights`].
+    pub offset: u32,
+}
+
+/// Weights below this (after normalisation) are zero for trimming: they are
+/// under a millionth of f32's resolution at 1.
+pub const ZERO_WEIGHT: f64 = 1e-12;
+
+/// A row whose weight sum is at most this fraction of its L1 norm is
+/// "near zero": dividing by it would amplify the input without bound.
+pub const GUARD_RATIO: f64 = 1e-6;
+
+/// Upper bound on the taps in one row, so that a table never allocates
+/// without bound; well above any legal job (support 128 × ratio 10⁴ × 2).
+pub const MAX_TAPS_PER_ROW: usize = 1 << 24;
+
+/// Errors in building a table.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum WeightsError {
+    /// A length of zero.
+    #[error("axis length must be at least 1 (input {n_in}, output {n_out})")]
+    EmptyAxis {
+        /// Input length.
+        n_in: usize,
+        /// Output length.
+        n_out: usize,
+    },
+    /// A crop or shift value is not finite or the crop is empty.
+    #[error("crop/shift must be finite with a positive length (start {start}, length {len}, shift {shift})")]
+    BadWindow {
+        /// Crop start.
+        start: f64,
+        /// Crop length.
+        len: f64,
+        /// Shift.
+        shift: f64,
+    },
+    /// The kernel is too wide for this ratio.
+    #[error("a row would need {taps} taps (limit {MAX_TAPS_PER_ROW}): the downscale ratio is too large for this filter")]
+    TooManyTaps {
+        /// Taps one row would need.
+        taps: usize,
+    },
+}
+
+/// The weights of one axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightTable {
+    /// Input length.
+    pub n_in: usize,
+    /// Edge mode the indices are meant for.
+    pub edge: EdgeMode,
+    /// One row per output pixel.
+    pub rows: Vec<TapRow>,
+    /// All weights, packed row after row, each row summing to 1.
+    pub weights: Vec<f64>,
+    /// Output pixels whose weight sum was near zero (|Σw| ≤ GUARD_RATIO·Σ|w|)
+    /// and which fell back to the nearest input pixel.
+    pub guarded_rows: Vec<usize>,
+}
+
+impl WeightTable {
+    /// Builds the table for `filter` over `axis` with edge mode `edge`.
+    pub fn new(filter: &Filter, axis: &AxisSpec, edge: EdgeMode) -> Result<WeightTable, WeightsError> {
+        if axis.n_in == 0 || axis.n_out == 0 {
+            return Err(WeightsError::EmptyAxis { n_in: axis.n_in, n_out: axis.n_out });
+        }
+        if !(axis.crop_start.is_finite() && axis.crop_len.is_finite() && axis.shift.is_finite())
+            || axis.crop_len <= 0.0
+        {
+            return Err(WeightsError::BadWindow { start: axis.crop_start, len: axis.crop_len, shift: axis.shift });
+        }
+        let n = axis.n_in as i64;
+        let s = axis.ratio().max(1.0);
+        let reach = filter.support() * s;
+        let max_taps = (2.0 * reach).ceil() as usize + 2;
+        if max_taps > MAX_TAPS_PER_ROW {
+            return Err(WeightsError::TooManyTaps { taps: max_taps });
+        }
+        let mut rows = Vec::with_capacity(axis.n_out);
+        let mut weights = Vec::with_capacity(axis.n_out * max_taps.min(64));
+        let mut guarded_rows = Vec::new();
+        let mut raw: Vec<f64> = Vec::with_capacity(max_taps);
+        for i in 0..axis.n_out {
+            let c = axis.centre(i);
+            // |j + ½ − c| < reach  ⇔  c − ½ − reach < j < c − ½ + reach
+            let mut lo = (c - 0.5 - reach).floor() as i64 + 1;
+            let mut hi = (c - 0.5 + reach).ceil() as i64 - 1;
+            if edge == EdgeMode::Renormalise {
+                lo = lo.max(0);
+                hi = hi.min(n - 1);
+            }
+            raw.clear();
+            let mut sum = 0.0;
+            let mut l1 = 0.0;
+            for j in lo..=hi {
+                let w = filter.eval((j as f64 + 0.5 - c) / s);
+                raw.push(w);
+                sum += w;
+                l1 += w.abs();
+            }
+            let mut first = lo;
+            if edge == EdgeMode::Zero {
+                // The outside taps stay in the sum (they read 0) but are dropped.
+                let skip = (-lo).clamp(0, raw.len() as i64) as usize;
+                let keep_end = (n - lo).clamp(0, raw.len() as i64) as usize;
+                let keep_end = keep_end.max(skip);
+                raw.truncate(keep_end);
+                raw.drain(..skip);
+                first = lo + skip as i64;
+            }
+            if !(sum.abs() > GUARD_RATIO * l1 && sum > 0.0) {
+                // Near-zero or negative sum: fall back to the nearest pixel.
+                guarded_rows.push(i);
+                let nearest = (c.floor() as i64).clamp(0, n - 1);
+                rows.push(TapRow { first: nearest, count: 1, offset: weights.len() as u32 });
+                weights.push(1.0);
+                continue;
+            }
+            for w in raw.iter_mut() {
+                *w /= sum;
+            }
+            let start = raw.iter().position(|w| w.abs() > ZERO_WEIGHT).unwrap_or(raw.len());
+            let end = raw.iter().rposition(|w| w.abs() > ZERO_WEIGHT).map_or(start, |e| e + 1);
+            rows.push(TapRow {
+                first: first + start as i64,
+                count: (end - start) as u32,
+                offset: weights.len() as u32,
+            });
+            weights.extend_from_slice(&raw[start..end]);
+        }
+        Ok(WeightTable { n_in: axis.n_in, edge, rows, weights, guarded_rows })
+    }
+
+    /// Output length.
+    pub fn n_out(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The weights of output pixel `i`.
+    pub fn row_weights(&self, i: usize) -> &[f64] {
+        let r = self.rows[i];
+        &self.weights[r.offset as usize..r.offset as usize + r.count as usize]
+    }
+
+    /// The largest tap count of any row.
+    pub fn max_taps(&self) -> usize {
+        self.rows.iter().map(|r| r.count as usize).max().unwrap_or(0)
+    }
+
+    /// Total taps over all rows (the work of one pass, per line).
+    pub fn total_taps(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// True when every output pixel copies input pixel `i` with weight 1:
+    /// the pass is a copy and can be skipped.
+    pub fn is_identity(&self) -> bool {
+        self.rows.len() == self.n_in
+            && self
+                .rows
+                .iter()
+                .enumerate()
+                .all(|(i, r)| r.count == 1 && r.first == i as i64 && self.weights[r.offset as usize] == 1.0)
+    }
+
+    /// The range of input indices (before edge mapping) that rows
+    /// `rows` read, as `[min, max)`; empty rows read nothing.
+    pub fn span(&self, rows: std::ops::Range<usize>) -> (i64, i64) {
+        let mut lo = i64::MAX;
+        let mut hi = i64::MIN;
+        for r in &self.rows[rows] {
+            if r.count > 0 {
+                lo = lo.min(r.first);
+                hi = hi.max(r.first + i64::from(r.count));
+            }
+        }
+        if lo > hi {
+            (0, 0)
+        } else {
+            (lo, hi)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reflect_is_half_sample_symmetric() {
+        let e = EdgeMode::Reflect;
+        assert_eq!(e.map(-1, 5), 0);
+        assert_eq!(e.map(-2, 5), 1);
+        assert_eq!(e.map(5, 5), 4);
+        assert_eq!(e.map(6, 5), 3);
+        assert_eq!(e.map(-1, 1), 0);
+        assert_eq!(e.map(7, 1), 0);
+        assert_eq!(EdgeMode::Wrap.map(-1, 5), 4);
+        assert_eq!(EdgeMode::Clamp.map(-3, 5), 0);
+    }
+
+    #[test]
+    fn zero_mode_keeps_outside_taps_in_the_sum() {
+        let t = WeightTable::new(&Filter::Triangle, &AxisSpec::resize(4, 2), EdgeMode::Zero).unwrap();
+        // Output 0 has centre 1.0 and s = 2: taps −1 (outside), 0, 1, 2 with
+        // raw weights .25, .75, .75, .25; the sum is 2 and only 1.75 is kept.
+        let w = t.row_weights(0);
+        let sum: f64 = w.iter().sum();
+        assert_eq!(t.rows[0].first, 0);
+        assert!((sum - 1.75 / 2.0).abs() < 1e-12, "sum {sum}");
+    }
+}
