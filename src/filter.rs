@@ -68,9 +68,7 @@ impl Window {
             "hann" | "hanning" => Window::Hann,
             "hamming" => Window::Hamming,
             "blackman" => Window::Blackman,
-            "kaiser" => Window::Kaiser {
-                beta: beta.unwrap_or(Self::DEFAULT_KAISER_BETA),
-            },
+            "kaiser" => Window::Kaiser { beta: beta.unwrap_or(Self::DEFAULT_KAISER_BETA) },
             "welch" => Window::Welch,
             _ => return Err(FilterError::UnknownWindow(name.to_string())),
         })
@@ -192,17 +190,33 @@ pub const FILTERS: &[FilterInfo] = &[
     FilterInfo { name: "cubic", params: "--b B --c C (default 1/3, 1/3)", about: "Mitchell–Netravali (B, C) cubic" },
     FilterInfo { name: "bspline", params: "", about: "cubic B=1, C=0: positive, smooth, blurry" },
     FilterInfo { name: "hermite", params: "", about: "cubic B=0, C=0" },
-    FilterInfo { name: "catmull-rom", params: "", about: "cubic B=0, C=1/2: interpolating (Pillow BICUBIC, Keys a=-0.5)" },
+    FilterInfo {
+        name: "catmull-rom",
+        params: "",
+        about: "cubic B=0, C=1/2: interpolating (Pillow BICUBIC, Keys a=-0.5)",
+    },
     FilterInfo { name: "mitchell", params: "", about: "cubic B=1/3, C=1/3: the recommended compromise" },
     FilterInfo { name: "robidoux", params: "", about: "cubic B=12/(19+9√2), C=113/(58+216√2)" },
     FilterInfo { name: "robidoux-sharp", params: "", about: "cubic B=6/(13+7√2), C=7/(2+12√2)" },
     FilterInfo { name: "keys", params: "--a A (default -0.5)", about: "cubic B=0, C=-a (OpenCV: a=-0.75)" },
     FilterInfo { name: "sinc", params: "--lobes N (default 3)", about: "truncated sinc: sharp, rings" },
-    FilterInfo { name: "windowed", params: "--window W --lobes N (default 3) [--beta β]", about: "windowed sinc; W is lanczos, hann, hamming, blackman, kaiser, welch" },
+    FilterInfo {
+        name: "windowed",
+        params: "--window W --lobes N (default 3) [--beta β]",
+        about: "windowed sinc; W is lanczos, hann, hamming, blackman, kaiser, welch",
+    },
     FilterInfo { name: "lanczos", params: "--lobes N (default 3)", about: "sinc(x)·sinc(x/N)" },
     FilterInfo { name: "lanczos2, lanczos3, lanczos4", params: "", about: "lanczos with 2, 3 or 4 lobes" },
-    FilterInfo { name: "hann, hamming, blackman, welch", params: "--lobes N (default 3)", about: "sinc with that window" },
-    FilterInfo { name: "kaiser", params: "--beta β (default 6.5) --lobes N (default 3)", about: "Kaiser-windowed sinc" },
+    FilterInfo {
+        name: "hann, hamming, blackman, welch",
+        params: "--lobes N (default 3)",
+        about: "sinc with that window",
+    },
+    FilterInfo {
+        name: "kaiser",
+        params: "--beta β (default 6.5) --lobes N (default 3)",
+        about: "Kaiser-windowed sinc",
+    },
     FilterInfo { name: "box", params: "", about: "1 on [-1/2, 1/2): area average / nearest" },
     FilterInfo { name: "triangle", params: "", about: "1-|x|: bilinear" },
     FilterInfo { name: "gaussian", params: "--sigma σ (default 0.5)", about: "exp(-x²/2σ²), cut at 4σ" },
@@ -300,9 +314,7 @@ impl Filter {
                 let sigma = finite("--sigma", p.sigma.unwrap_or(0.5))?;
                 if !(0.05..=1000.0).contains(&sigma) {
                     return Err(FilterError::OutOfRange {
-                        name: "--sigma",
-                        value: sigma,
-                        expected: "0.05 ≤ σ ≤ 1000",
+                        name: "--sigma", value: sigma, expected: "0.05 ≤ σ ≤ 1000"
                     });
                 }
                 Filter::Gaussian { sigma }

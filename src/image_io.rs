@@ -176,7 +176,9 @@ impl OutFormat {
             c => c,
         };
         match self {
-            OutFormat::Png => Layout { channels: src.channels, depth: if src.depth == Depth::U8 { Depth::U8 } else { Depth::U16 } },
+            OutFormat::Png => {
+                Layout { channels: src.channels, depth: if src.depth == Depth::U8 { Depth::U8 } else { Depth::U16 } }
+            }
             OutFormat::Jpeg => Layout { channels: no_alpha(src.channels), depth: Depth::U8 },
             OutFormat::Tiff | OutFormat::Exr => Layout { channels: colour(src.channels), depth: Depth::F32 },
         }
@@ -256,7 +258,9 @@ pub fn to_working<T: Sample>(img: &DynamicImage, light: Light) -> Image<T> {
             expand(w, h, b.as_raw(), 4, |s| [0, 1, 2].map(|i| t(colour16(s[i]))), |s| t(f64::from(s[3]) / 65535.0))
         }
         ImageRgb32F(b) => expand(w, h, b.as_raw(), 3, |s| [0, 1, 2].map(|i| t(f64::from(s[i]))), |_| t(1.0)),
-        ImageRgba32F(b) => expand(w, h, b.as_raw(), 4, |s| [0, 1, 2].map(|i| t(f64::from(s[i]))), |s| t(f64::from(s[3]))),
+        ImageRgba32F(b) => {
+            expand(w, h, b.as_raw(), 4, |s| [0, 1, 2].map(|i| t(f64::from(s[i]))), |s| t(f64::from(s[3])))
+        }
         other => to_working(&normalise(other.clone()), light),
     }
 }

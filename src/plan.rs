@@ -34,7 +34,15 @@ pub struct ResizeSpec {
 impl ResizeSpec {
     /// A plain resize with default edges and no crop or shift.
     pub fn new(filter: Filter, src: (usize, usize), dst: (usize, usize)) -> ResizeSpec {
-        ResizeSpec { filter, src, dst, crop: None, shift: (0.0, 0.0), edge: EdgeMode::default(), force_both_passes: false }
+        ResizeSpec {
+            filter,
+            src,
+            dst,
+            crop: None,
+            shift: (0.0, 0.0),
+            edge: EdgeMode::default(),
+            force_both_passes: false,
+        }
     }
 
     fn axes(&self) -> (AxisSpec, AxisSpec) {
@@ -141,7 +149,8 @@ impl Plan {
             (false, true, _) => (0, sw),
             (false, false, _) => (0, 0),
         };
-        self.h.total_taps() * h_lines * usize::from(self.run_h) + self.v.total_taps() * v_lines * usize::from(self.run_v)
+        self.h.total_taps() * h_lines * usize::from(self.run_h)
+            + self.v.total_taps() * v_lines * usize::from(self.run_v)
     }
 
     /// Rows whose weight sum was near zero, per axis (horizontal, vertical).

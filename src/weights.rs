@@ -43,13 +43,8 @@ pub enum EdgeMode {
 
 impl EdgeMode {
     /// All modes, in CLI order.
-    pub const ALL: [EdgeMode; 5] = [
-        EdgeMode::Renormalise,
-        EdgeMode::Clamp,
-        EdgeMode::Reflect,
-        EdgeMode::Wrap,
-        EdgeMode::Zero,
-    ];
+    pub const ALL: [EdgeMode; 5] =
+        [EdgeMode::Renormalise, EdgeMode::Clamp, EdgeMode::Reflect, EdgeMode::Wrap, EdgeMode::Zero];
 
     /// The CLI name.
     pub fn name(self) -> &'static str {
@@ -186,7 +181,9 @@ pub enum WeightsError {
         shift: f64,
     },
     /// The kernel is too wide for this ratio.
-    #[error("a row would need {taps} taps (limit {MAX_TAPS_PER_ROW}): the downscale ratio is too large for this filter")]
+    #[error(
+        "a row would need {taps} taps (limit {MAX_TAPS_PER_ROW}): the downscale ratio is too large for this filter"
+    )]
     TooManyTaps {
         /// Taps one row would need.
         taps: usize,
@@ -215,8 +212,7 @@ impl WeightTable {
         if axis.n_in == 0 || axis.n_out == 0 {
             return Err(WeightsError::EmptyAxis { n_in: axis.n_in, n_out: axis.n_out });
         }
-        if !(axis.crop_start.is_finite() && axis.crop_len.is_finite() && axis.shift.is_finite())
-            || axis.crop_len <= 0.0
+        if !(axis.crop_start.is_finite() && axis.crop_len.is_finite() && axis.shift.is_finite()) || axis.crop_len <= 0.0
         {
             return Err(WeightsError::BadWindow { start: axis.crop_start, len: axis.crop_len, shift: axis.shift });
         }

@@ -15,7 +15,11 @@ pub(super) fn info() -> Result<(), CliError> {
     println!("driver:       {} {}", i.driver, i.driver_info);
     println!("vendor/device: {:#06x}/{:#06x}", i.vendor, i.device);
     println!("limits:");
-    println!("  max storage buffer binding: {} bytes ({} MiB)", l.max_storage_buffer_binding_size, l.max_storage_buffer_binding_size >> 20);
+    println!(
+        "  max storage buffer binding: {} bytes ({} MiB)",
+        l.max_storage_buffer_binding_size,
+        l.max_storage_buffer_binding_size >> 20
+    );
     println!("  max buffer size:            {} bytes", l.max_buffer_size);
     println!("  max workgroups per dim:     {}", l.max_compute_workgroups_per_dimension);
     println!("  max invocations per group:  {}", l.max_compute_invocations_per_workgroup);
@@ -38,9 +42,8 @@ pub(super) fn filters() {
     println!("{:<32} {:<46} {:>8}  about", "name", "parameters", "support");
     for f in FILTERS {
         let first = f.name.split(',').next().unwrap_or(f.name).trim();
-        let support = Filter::from_name(first, &FilterParams::default())
-            .map(|k| format!("{}", k.support()))
-            .unwrap_or_default();
+        let support =
+            Filter::from_name(first, &FilterParams::default()).map(|k| format!("{}", k.support())).unwrap_or_default();
         println!("{:<32} {:<46} {:>8}  {}", f.name, f.params, support, f.about);
     }
     println!();

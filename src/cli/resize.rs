@@ -150,7 +150,9 @@ impl GeometryArgs {
             Some(s) => {
                 let (dx, dy): (f64, f64) = parse_pair(s, "--shift DX,DY", &[',']).map_err(usage)?;
                 if !coord_ok(dx) || !coord_ok(dy) {
-                    return Err(CliError::Usage(format!("--shift {s}: values must be finite and within ±{MAX_COORDINATE}")));
+                    return Err(CliError::Usage(format!(
+                        "--shift {s}: values must be finite and within ±{MAX_COORDINATE}"
+                    )));
                 }
                 (dx, dy)
             }
@@ -188,21 +190,26 @@ impl GeometryArgs {
                 (None, Some(h)) => (round(h as f64 * cw / ch), h),
                 (None, None) if crop.is_some() || self.shift.is_some() => (round(cw), round(ch)),
                 (None, None) => {
-                    return Err(CliError::Usage("give the output size: --width, --height, --size WxH or --scale S".into()))
+                    return Err(CliError::Usage(
+                        "give the output size: --width, --height, --size WxH or --scale S".into(),
+                    ))
                 }
             }
         };
         if dst.0 == 0 || dst.1 == 0 {
             return Err(CliError::Usage(format!("output size must be at least 1x1, got {}x{}", dst.0, dst.1)));
         }
-        let edge = EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
+        let edge =
+            EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
         Ok(ResizeSpec { filter, src, dst, crop, shift, edge, force_both_passes: self.no_skip })
     }
 }
 
 /// `nyquist resize IN -o OUT ...`
 #[derive(Debug, Args)]
-#[command(after_help = "Examples:\n  nyquist resize in.png -o out.png --width 800\n  nyquist resize in.png -o out.png --scale 0.5 --filter lanczos3\n  nyquist resize in.png -o out.exr --size 640x480 --filter cubic --b 0 --c 0.5")]
+#[command(
+    after_help = "Examples:\n  nyquist resize in.png -o out.png --width 800\n  nyquist resize in.png -o out.png --scale 0.5 --filter lanczos3\n  nyquist resize in.png -o out.exr --size 640x480 --filter cubic --b 0 --c 0.5"
+)]
 pub struct ResizeArgs {
     /// Input image (PNG, JPEG, TIFF, EXR, and what else the image crate reads).
     #[arg(value_name = "IN")]

@@ -38,13 +38,16 @@ impl GpuContext {
                     adapters.iter().map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend)).collect();
                 match adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&lw)) {
                     Some(a) => a,
-                    None if names.is_empty() => return Err(GpuError::NoAdapter(format!(" (WGPU_ADAPTER_NAME={wanted})"))),
+                    None if names.is_empty() => {
+                        return Err(GpuError::NoAdapter(format!(" (WGPU_ADAPTER_NAME={wanted})")))
+                    }
                     None => return Err(GpuError::AdapterNotFound { wanted, available: names.join(", ") }),
                 }
             }
             _ => instance
                 .request_adapter(&wgpu::RequestAdapterOptions {
-                    power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
+                    power_preference: wgpu::PowerPreference::from_env()
+                        .unwrap_or(wgpu::PowerPreference::HighPerformance),
                     ..Default::default()
                 })
                 .await

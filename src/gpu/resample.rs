@@ -196,8 +196,7 @@ impl GpuResampler {
     }
 
     fn upload_table(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
-        let taps: Vec<[u32; 4]> =
-            table.rows.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset, 0]).collect();
+        let taps: Vec<[u32; 4]> = table.rows.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset, 0]).collect();
         let weights: Vec<f32> = table.weights.iter().map(|&w| w as f32).collect();
         let bytes = (taps.len() * 16).max(weights.len() * 4) as u64;
         if bytes > self.limits.max_binding_bytes {
@@ -215,7 +214,10 @@ impl GpuResampler {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         };
-        Ok(GpuTable { taps: mk("taps", bytemuck::cast_slice(&taps)), weights: mk("weights", bytemuck::cast_slice(&weights)) })
+        Ok(GpuTable {
+            taps: mk("taps", bytemuck::cast_slice(&taps)),
+            weights: mk("weights", bytemuck::cast_slice(&weights)),
+        })
     }
 
     fn storage_buffer(&self, label: &str, bytes: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -235,7 +237,13 @@ impl GpuResampler {
         })
     }
 
-    fn bind_group(&self, params: &wgpu::Buffer, table: &GpuTable, src: &wgpu::Buffer, dst: &wgpu::Buffer) -> wgpu::BindGroup {
+    fn bind_group(
+        &self,
+        params: &wgpu::Buffer,
+        table: &GpuTable,
+        src: &wgpu::Buffer,
+        dst: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
         self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("resample"),
             layout: &self.layout,
@@ -252,7 +260,8 @@ impl GpuResampler {
     /// Records one pass into `encoder`.
     fn record(&self, encoder: &mut wgpu::CommandEncoder, axis: Axis, edge: u32, p: &Params, bind: &wgpu::BindGroup) {
         let pipeline = self.pipeline(axis, edge);
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(axis.entry()), timestamp_writes: None });
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(axis.entry()), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, bind, &[]);
         pass.dispatch_workgroups(p.dst_width.div_ceil(WORKGROUP_X), p.dst_rows, 1);
@@ -304,7 +313,8 @@ impl GpuResampler {
             usage: wgpu::BufferUsages::STORAGE,
         });
         let out = self.storage_buffer("resample dst", (dw * dh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample") });
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample") });
         let mut keep = Vec::new();
         // The passes that run, in order: (axis, table, input size, output size).
         let mut passes = Vec::new();
@@ -354,7 +364,12 @@ impl GpuResampler {
 
     /// Submits `encoder` with a copy of `buf` into a staging buffer, waits,
     /// and returns the first `n` pixels.
-    fn read_back(&self, mut encoder: wgpu::CommandEncoder, buf: &wgpu::Buffer, n: usize) -> Result<Vec<[f32; 4]>, GpuError> {
+    fn read_back(
+        &self,
+        mut encoder: wgpu::CommandEncoder,
+        buf: &wgpu::Buffer,
+        n: usize,
+    ) -> Result<Vec<[f32; 4]>, GpuError> {
         let bytes = n as u64 * PIXEL_BYTES;
         let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("resample readback"),
@@ -468,8 +483,10 @@ impl GpuResampler {
             })
             .max()
             .unwrap_or(1);
-        let in_buf = self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
-        let out_buf = self.storage_buffer("tile dst", (along * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
+        let in_buf =
+            self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
+        let out_buf =
+            self.storage_buffer("tile dst", (along * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
         let ub = self.uniform(&Params::zeroed());
         let bind = self.bind_group(&ub, &gt, &in_buf, &out_buf);
         let edge = table.edge;
@@ -531,8 +548,10 @@ impl GpuResampler {
                 };
                 self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&gathered));
                 self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
-                let mut encoder =
-                    self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
+                let mut encoder = self
+                    .ctx
+                    .device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
                 self.record(&mut encoder, axis, 0, &p, &bind);
                 let px = self.read_back(encoder, &out_buf, tile_w * tile_h)?;
                 let (ox, oy) = match axis {

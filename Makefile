@@ -1,0 +1,40 @@
+# nyquist: `make demo` and `make test` do everything on a fresh Debian/Ubuntu
+# machine (they install what is missing; run as root or with sudo).
+
+SHELL := /bin/bash
+CARGO ?= cargo
+# wgpu/Mesa warn when this is unset; any private directory will do.
+export XDG_RUNTIME_DIR ?= /tmp/nyquist-xdg-$(shell id -u)
+
+.PHONY: demo test build vulkan deps fmt clippy unit clean-out
+
+demo: vulkan build
+	@bash scripts/demo.sh
+
+build:
+	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
+	$(CARGO) build
+
+# lavapipe (Mesa's CPU Vulkan driver) when no Vulkan driver is installed.
+vulkan:
+	@bash scripts/ensure-vulkan.sh
+
+# Everything the tests need: a Vulkan driver, ImageMagick and Pillow (the
+# peers the convention tests compare against).
+deps:
+	@bash scripts/install-test-deps.sh
+
+fmt:
+	$(CARGO) fmt --check
+
+clippy:
+	$(CARGO) clippy --all-targets -- -D warnings
+
+unit:
+	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
+	$(CARGO) test
+
+test: deps fmt clippy unit
+
+clean-out:
+	rm -rf out

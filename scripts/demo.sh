@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Resizes the bundled photos with several filters into out/ and says what
+# it wrote and how long each took (nyquist prints one line per job).
+set -euo pipefail
+bin=target/debug/nyquist
+mkdir -p out
+"$bin" info | head -3
+echo
+run() { "$bin" resize "$@"; }
+for f in mitchell lanczos3 catmull-rom box; do
+  run assets/astronaut.png -o "out/astronaut-$f-256.png" --width 256 --filter "$f"
+done
+run assets/coffee.png -o out/coffee-robidoux-300.png --width 300 --filter robidoux
+run assets/coffee.png -o out/coffee-lanczos3-300-srgb.png --width 300 --filter lanczos3 --light srgb
+run assets/camera.png -o out/camera-mitchell-1024.png --scale 2 --filter mitchell
+run assets/horse.png -o out/horse-lanczos3-200.png --width 200 --filter lanczos3
+run assets/chelsea.png -o out/chelsea-kaiser-crop.png --crop 100,50,200,150 --scale 2 --filter kaiser
+run assets/retina.jpg -o out/retina-mitchell-512.jpg --width 512
+run assets/astronaut.png -o out/astronaut-mitchell-256.exr --width 256
+run assets/astronaut.png -o out/astronaut-mitchell-256-cpu.png --width 256 --backend cpu
+echo
+echo "wrote $(ls out | wc -l) files to out/:"
+ls -l out | tail -n +2 | awk '{printf "  %-40s %8d bytes\n", $9, $5}'

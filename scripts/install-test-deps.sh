@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs what `make test` needs and is missing: a Vulkan driver (lavapipe),
+# ImageMagick (the `convert` peer) and Pillow (the Python peer).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+bash "$here/ensure-vulkan.sh"
+
+pkgs=()
+if ! (command -v convert >/dev/null && convert -version 2>/dev/null | grep -q ImageMagick); then
+  pkgs+=(imagemagick)
+fi
+if ! command -v python3 >/dev/null; then
+  pkgs+=(python3 python3-pil)
+fi
+if [ ${#pkgs[@]} -gt 0 ]; then
+  echo "installing ${pkgs[*]}" >&2
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${pkgs[@]}" >/dev/null
+fi
+if ! python3 -c "import PIL" 2>/dev/null; then
+  echo "installing Pillow for $(command -v python3)" >&2
+  if ! python3 -m pip install --quiet pillow 2>/dev/null; then
+    python3 -m pip install --quiet --break-system-packages pillow
+  fi
+fi
+python3 -c "import PIL; print('Pillow', PIL.__version__)" >&2
+convert -version | head -1 >&2

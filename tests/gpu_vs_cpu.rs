@@ -1,0 +1,201 @@
+//! The GPU path against the f64 CPU reference.
+//!
+//! Tolerances. An f32 sum of n taps errs by at most about
+//! n·2⁻²⁴·Σ|wᵢxᵢ| (each product and partial sum rounds once), plus the f32
+//! rounding of each weight (relative 2⁻²⁴, so another 2⁻²⁴·Σ|wᵢxᵢ|), per
+//! pass. With values in [0, 1], under 32 taps and Σ|wᵢ| ≤ 1.5 for every
+//! filter here, two passes stay below 2·33·6e-8·1.5·1.5 ≈ 9e-6: hence 1e-5.
+//! u8 outputs may differ by at most 1 LSB (a value near a rounding tie).
+
+mod common;
+
+use common::{dump_failure, gpu, max_abs_diff, random_image, Rng};
+use nyquist::filter::{Filter, FilterParams};
+use nyquist::image::Image;
+use nyquist::image_io::{Channels, Depth, Layout, Light};
+use nyquist::plan::{Plan, ResizeSpec};
+use nyquist::resize::{resize_stored, Engine};
+use nyquist::EdgeMode;
+
+/// One member of every family, with their parameters exercised.
+fn families() -> Vec<(&'static str, Filter)> {
+    let p = FilterParams::default();
+    let named = |n: &str, p: &FilterParams| Filter::from_name(n, p).expect("valid filter");
+    vec![
+        ("mitchell", Filter::MITCHELL),
+        ("catmull-rom", Filter::CATMULL_ROM),
+        ("bspline", Filter::BSPLINE),
+        ("hermite", Filter::HERMITE),
+        ("robidoux", named("robidoux", &p)),
+        ("robidoux-sharp", named("robidoux-sharp", &p)),
+        ("keys-0.75", Filter::keys(-0.75)),
+        ("sinc3", Filter::Sinc { lobes: 3 }),
+        ("lanczos3", Filter::LANCZOS3),
+        ("lanczos2", named("lanczos2", &p)),
+        ("hann3", named("hann", &p)),
+        ("hamming3", named("hamming", &p)),
+        ("blackman3", named("blackman", &p)),
+        ("kaiser3", named("kaiser", &p)),
+        ("welch3", named("welch", &p)),
+        ("box", Filter::Box),
+        ("triangle", Filter::Triangle),
+        ("gaussian", Filter::Gaussian { sigma: 0.5 }),
+    ]
+}
+
+/// (name, source size, output size)
+const GEOMETRIES: &[(&str, (usize, usize), (usize, usize))] = &[
+    ("down2", (64, 48), (32, 24)),
+    ("down3.7", (74, 37), (20, 10)),
+    ("up2.5", (20, 16), (50, 40)),
+    ("aspect", (60, 40), (90, 15)),
+    ("1px-wide", (1, 40), (1, 17)),
+];
+
+fn premultiplied_f64(img: &Image<f64>) -> Image<f64> {
+    let mut p = img.clone();
+    p.premultiply();
+    // Keep the values exactly representable in f32 for both backends.
+    p.convert::<f32>().convert::<f64>()
+}
+
+#[test]
+fn gpu_matches_cpu_in_f32_for_every_family_and_geometry() {
+    let mut worst = 0.0f64;
+    for (fname, filter) in families() {
+        for &(gname, src, dst) in GEOMETRIES {
+            let spec = ResizeSpec::new(filter, src, dst);
+            let plan = Plan::new(&spec).unwrap();
+            assert!(plan.h.max_taps().max(plan.v.max_taps()) < 32, "{fname} {gname}: test assumes < 32 taps");
+            let input = premultiplied_f64(&random_image(src.0, src.1, 7));
+            let cpu = nyquist::cpu::resample(&plan, &input);
+            let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            let err = max_abs_diff(&cpu, &g);
+            if err > 1e-5 {
+                let dir = dump_failure(&format!("f32-{fname}-{gname}"), &cpu, &g);
+                panic!("{fname} {gname}: max abs error {err:e} > 1e-5 (images in {})", dir.display());
+            }
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("worst f32 error over all families and geometries: {worst:e}");
+}
+
+fn random_rgba8(w: usize, h: usize, seed: u64) -> image::DynamicImage {
+    let mut rng = Rng::new(seed);
+    let raw: Vec<u8> = (0..w * h * 4)
+        .map(|i| {
+            let v = (rng.next_u64() >> 56) as u8;
+            // Some fully transparent and some opaque pixels on purpose.
+            if i % 4 == 3 && v < 30 {
+                0
+            } else if i % 4 == 3 && v > 220 {
+                255
+            } else {
+                v
+            }
+        })
+        .collect();
+    image::DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(w as u32, h as u32, raw).unwrap())
+}
+
+#[test]
+fn gpu_matches_cpu_in_u8_within_one_lsb_for_every_family_and_geometry() {
+    let layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
+    for (fname, filter) in families() {
+        for &(gname, src, dst) in GEOMETRIES {
+            let plan = Plan::new(&ResizeSpec::new(filter, src, dst)).unwrap();
+            let img = random_rgba8(src.0, src.1, 11);
+            for light in [Light::Linear, Light::Srgb] {
+                let c = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap().into_rgba8();
+                let g = resize_stored(&img, &plan, light, layout, Engine::Gpu(gpu())).unwrap().into_rgba8();
+                for (p, q) in c.pixels().zip(g.pixels()) {
+                    let da = (i32::from(p[3]) - i32::from(q[3])).abs();
+                    assert!(da <= 1, "{fname} {gname} {light:?}: alpha {p:?} vs {q:?}");
+                    if p[3] > 0 && q[3] > 0 {
+                        for ch in 0..3 {
+                            let d = (i32::from(p[ch]) - i32::from(q[ch])).abs();
+                            assert!(d <= 1, "{fname} {gname} {light:?}: colour {p:?} vs {q:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn interpolating_filters_are_the_identity_at_scale_one_with_both_passes_forced() {
+    let input = random_image(37, 23, 3).convert::<f32>().convert::<f64>();
+    for filter in [
+        Filter::CATMULL_ROM,
+        Filter::HERMITE,
+        Filter::keys(-0.75),
+        Filter::LANCZOS3,
+        Filter::Sinc { lobes: 4 },
+        Filter::Triangle,
+        Filter::Box,
+    ] {
+        let mut spec = ResizeSpec::new(filter, (37, 23), (37, 23));
+        spec.force_both_passes = true;
+        let plan = Plan::new(&spec).unwrap();
+        assert!(plan.run_h && plan.run_v, "both passes must run");
+        let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+        let err = max_abs_diff(&input, &g);
+        assert!(err <= 1e-6, "{filter}: identity error {err:e}");
+        // Without forcing, the passes are skipped and the copy is exact.
+        let skipped = Plan::new(&ResizeSpec::new(filter, (37, 23), (37, 23))).unwrap();
+        assert!(!skipped.run_h && !skipped.run_v, "{filter}: identity passes should be skipped");
+    }
+}
+
+#[test]
+fn tiled_path_matches_cpu_for_every_edge_mode_shift_and_crop() {
+    let ctx = gpu().context().clone();
+    let mut small = nyquist::gpu::GpuResampler::new(&ctx);
+    // 2 KiB bindings and tiny submissions force many tiles on a small image.
+    small.limits.max_binding_bytes = 2048;
+    small.limits.max_work = 4096;
+    let input = premultiplied_f64(&random_image(53, 41, 5));
+    for edge in EdgeMode::ALL {
+        for (filter, dst, shift, crop) in [
+            (Filter::LANCZOS3, (23, 67), (0.0, 0.0), None),
+            (Filter::MITCHELL, (17, 19), (0.3, -2.7), None),
+            (Filter::Gaussian { sigma: 0.8 }, (40, 30), (0.0, 0.0), Some([-3.5, 5.25, 60.0, 20.0])),
+        ] {
+            let mut spec = ResizeSpec::new(filter, (53, 41), dst);
+            spec.edge = edge;
+            spec.shift = shift;
+            spec.crop = crop;
+            let plan = Plan::new(&spec).unwrap();
+            assert!(!small.fits_direct(&plan));
+            let cpu = nyquist::cpu::resample(&plan, &input);
+            let tiled = small.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            let direct = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            for (what, g) in [("tiled", &tiled), ("direct", &direct)] {
+                let err = max_abs_diff(&cpu, g);
+                if err > 1e-5 {
+                    let dir = dump_failure(&format!("{what}-{}-{filter}", edge.name()), &cpu, g);
+                    panic!("{what} {edge:?} {filter}: error {err:e} (images in {})", dir.display());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn images_larger_than_one_storage_binding_are_tiled_and_correct() {
+    // 4100 x 2100 RGBA f32 is 138 MB: more than lavapipe's 128 MiB binding.
+    let (w, h) = (4100, 2100);
+    let input = Image::from_fn(w, h, |x, y| {
+        let v = ((x * 7 + y * 13) % 256) as f64 / 255.0;
+        [v, 1.0 - v, ((x ^ y) % 256) as f64 / 255.0, 1.0]
+    });
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (w, h), (1000, 700))).unwrap();
+    assert!((w * h * 16) as u64 > gpu().limits.max_binding_bytes, "the test image must exceed one binding");
+    assert!(!gpu().fits_direct(&plan));
+    let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    let err = max_abs_diff(&cpu, &g);
+    assert!(err <= 1e-5, "large image error {err:e}");
+}
