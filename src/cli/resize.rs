@@ -119,7 +119,7 @@ pub struct GeometryArgs {
     #[arg(long, short = 's', value_name = "WxH", conflicts_with = "scale")]
     pub size: Option<String>,
     /// Scale factor: each side becomes max(1, round(side·S)).
-    #[arg(long, short = 'S', value_name = "S")]
+    #[arg(long, short = 'S', value_name = "S", allow_negative_numbers = true)]
     pub scale: Option<f64>,
     /// Sub-pixel shift DX,DY of the output grid, in input pixels.
     #[arg(long, value_name = "DX,DY", allow_hyphen_values = true)]
@@ -251,6 +251,15 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     // first, so a usage error never waits for a decode.
     let format = OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
     let filter = args.filter.filter()?;
+    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(CliError::Runtime(format!(
+                "{}: cannot write: directory {} does not exist",
+                args.output.display(),
+                dir.display()
+            )));
+        }
+    }
     let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
     let src = (img.width() as usize, img.height() as usize);
     let spec = args.geometry.spec(filter, src)?;

@@ -12,9 +12,8 @@ use nyquist::image::Image;
 pub fn gpu() -> &'static GpuResampler {
     static GPU: OnceLock<GpuResampler> = OnceLock::new();
     GPU.get_or_init(|| {
-        let ctx = GpuContext::new().unwrap_or_else(|e| {
-            panic!("GPU tests need an adapter (install mesa-vulkan-drivers for lavapipe): {e}")
-        });
+        let ctx = GpuContext::new()
+            .unwrap_or_else(|e| panic!("GPU tests need an adapter (install mesa-vulkan-drivers for lavapipe): {e}"));
         GpuResampler::new(&ctx)
     })
 }
@@ -62,11 +61,8 @@ pub fn failure_dir() -> PathBuf {
 pub fn dump_failure(name: &str, cpu: &Image<f64>, gpu: &Image<f64>) -> PathBuf {
     let dir = failure_dir();
     let save = |img: &Image<f64>, suffix: &str, scale: f64| {
-        let raw: Vec<u16> = img
-            .pixels
-            .iter()
-            .flat_map(|p| p.map(|v| (v * scale * 65535.0).clamp(0.0, 65535.0) as u16))
-            .collect();
+        let raw: Vec<u16> =
+            img.pixels.iter().flat_map(|p| p.map(|v| (v * scale * 65535.0).clamp(0.0, 65535.0) as u16)).collect();
         let buf: image::ImageBuffer<image::Rgba<u16>, _> =
             image::ImageBuffer::from_raw(img.width as u32, img.height as u32, raw).expect("sized");
         let _ = buf.save(dir.join(format!("{name}-{suffix}.png")));

@@ -1,0 +1,343 @@
+//! The command line as a user meets it: exit codes, one-line errors, no
+//! output on failure, layouts written back, and every --help.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use common::asset;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nyquist")).args(args).output().expect("run nyquist")
+}
+
+fn tmpdir() -> tempfile::TempDir {
+    tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Runs a command that must fail with `code`, print one line on stderr
+/// mentioning `needle`, never panic, and leave no output file.
+fn expect_failure(args: &[&str], out: &Path, code: i32, needle: &str) {
+    let o = run(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: exit code; stderr: {err}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(err.to_lowercase().contains(&needle.to_lowercase()), "{args:?}: stderr lacks '{needle}': {err}");
+    if code == 1 {
+        // Mesa's own XDG_RUNTIME_DIR complaint is not ours (make sets it).
+        let ours = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR")).count();
+        assert_eq!(ours, 1, "{args:?}: runtime errors are one line: {err}");
+    }
+    assert!(!out.exists(), "{args:?} left an output file");
+    let dir = out.parent().unwrap();
+    if !dir.exists() {
+        return;
+    }
+    let stray: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("nyquist-tmp"))
+        .collect();
+    assert!(stray.is_empty(), "{args:?} left temporary files: {stray:?}");
+}
+
+#[test]
+fn bad_input_gets_a_clear_error_the_right_exit_code_and_no_output() {
+    let d = tmpdir();
+    let out = d.path().join("out.png");
+    let good = asset("astronaut.png");
+    let g = s(&good);
+    let o = s(&out);
+    // Runtime errors (exit 1).
+    let missing = d.path().join("missing.png");
+    expect_failure(&["resize", s(&missing), "-o", o, "--width", "10"], &out, 1, "missing.png");
+    let corrupt = d.path().join("corrupt.png");
+    std::fs::write(&corrupt, b"\x89PNG\r\n\x1a\nthis is not a png at all").unwrap();
+    expect_failure(&["resize", s(&corrupt), "-o", o, "--width", "10"], &out, 1, "corrupt.png");
+    let bytes = std::fs::read(&good).unwrap();
+    let truncated = d.path().join("truncated.png");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    expect_failure(&["resize", s(&truncated), "-o", o, "--width", "10"], &out, 1, "truncated.png");
+    let empty = d.path().join("empty.png");
+    std::fs::write(&empty, b"").unwrap();
+    expect_failure(&["resize", s(&empty), "-o", o, "--width", "10"], &out, 1, "empty.png");
+    let no_dir = d.path().join("no-such-dir").join("out.png");
+    expect_failure(&["resize", g, "-o", s(&no_dir), "--width", "10"], &no_dir, 1, "cannot write");
+    // Usage errors (exit 2).
+    expect_failure(&["resize", g, "-o", o, "--size", "0x10"], &out, 2, "at least 1x1");
+    expect_failure(&["resize", g, "-o", o, "--width", "0"], &out, 2, "at least 1x1");
+    expect_failure(&["resize", g, "-o", o, "--size", "2000000x10"], &out, 2, "too large");
+    expect_failure(&["resize", g, "-o", o, "--size", "100000x100000"], &out, 2, "too large");
+    expect_failure(&["resize", g, "-o", o, "--scale", "-1"], &out, 2, "--scale");
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--filter", "nope"], &out, 2, "unknown filter");
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--filter", "sinc", "--lobes", "0"], &out, 2, "--lobes");
+    expect_failure(
+        &["resize", g, "-o", o, "--width", "10", "--filter", "lanczos", "--lobes", "-2"],
+        &out,
+        2,
+        "--lobes",
+    );
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--filter", "cubic", "--b", "nan"], &out, 2, "finite");
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--filter", "cubic", "--c", "inf"], &out, 2, "finite");
+    expect_failure(
+        &["resize", g, "-o", o, "--width", "10", "--filter", "lanczos3", "--b", "0.5"],
+        &out,
+        2,
+        "does not apply",
+    );
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--edge", "bounce"], &out, 2, "bounce");
+    expect_failure(&["resize", g, "-o", o], &out, 2, "output size");
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--crop", "0,0,-5,5"], &out, 2, "--crop");
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--shift", "nan,0"], &out, 2, "--shift");
+    let bmp = d.path().join("out.bmp");
+    expect_failure(&["resize", g, "-o", s(&bmp), "--width", "10"], &bmp, 2, "cannot write this format");
+    expect_failure(&["resize", g, "-o", o, "--width", "10", "--size", "5x5"], &out, 2, "cannot be used");
+    expect_failure(&["frobnicate"], &out, 2, "unrecognized");
+}
+
+#[test]
+fn strips_are_valid_input() {
+    let d = tmpdir();
+    let strip = d.path().join("strip.png");
+    let buf = image::RgbImage::from_fn(100_000, 1, |x, _| image::Rgb([(x % 256) as u8, 0, 255]));
+    buf.save(&strip).unwrap();
+    let out = d.path().join("strip-out.png");
+    let o = run(&["resize", s(&strip), "-o", s(&out), "--size", "10x1", "-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image::image_dimensions(&out).unwrap(), (10, 1));
+    let tall = d.path().join("tall.png");
+    image::GrayImage::from_fn(1, 5000, |_, y| image::Luma([(y % 256) as u8])).save(&tall).unwrap();
+    let out2 = d.path().join("tall-out.png");
+    let o = run(&["resize", s(&tall), "-o", s(&out2), "--height", "77", "-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image::image_dimensions(&out2).unwrap(), (1, 77));
+}
+
+#[test]
+fn one_side_keeps_the_aspect_ratio_and_scale_rounds() {
+    let d = tmpdir();
+    let out = d.path().join("a.png");
+    let g = asset("coffee.png"); // 600 x 400
+    for (args, want) in [
+        (vec!["--width", "300"], (300, 200)),
+        (vec!["--height", "101"], (152, 101)),
+        (vec!["--scale", "0.3333"], (200, 133)),
+        (vec!["--scale", "0.0001"], (1, 1)),
+        (vec!["--size", "64x48"], (64, 48)),
+        (vec!["--crop", "10.5,20,100,50"], (100, 50)),
+        (vec!["--crop", "10,20,100,50", "--scale", "2"], (200, 100)),
+    ] {
+        let mut a = vec!["resize", s(&g), "-o", s(&out), "-q"];
+        a.extend(args.iter());
+        let o = run(&a);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(image::image_dimensions(&out).unwrap(), want, "{args:?}");
+    }
+}
+
+fn layout_of(p: &Path) -> image::ColorType {
+    image::open(p).unwrap().color()
+}
+
+#[test]
+fn layouts_are_written_back_in_the_inputs_own_form() {
+    let d = tmpdir();
+    let p = |n: &str| d.path().join(n);
+    // grey 8, grey+alpha 8, grey 16, RGB 16, RGBA 16, palette.
+    image::GrayImage::from_fn(40, 30, |x, y| image::Luma([(x * 6 + y) as u8])).save(p("l8.png")).unwrap();
+    image::GrayAlphaImage::from_fn(40, 30, |x, y| image::LumaA([(x * 6) as u8, (y * 8) as u8]))
+        .save(p("la8.png"))
+        .unwrap();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_fn(40, 30, |x, y| image::Luma([(x * 1500 + y) as u16]))
+        .save(p("l16.png"))
+        .unwrap();
+    image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(40, 30, |x, y| {
+        image::Rgb([(x * 1500) as u16, (y * 2000) as u16, 7])
+    })
+    .save(p("rgb16.png"))
+    .unwrap();
+    image::ImageBuffer::<image::Rgba<u16>, _>::from_fn(40, 30, |x, _| image::Rgba([(x * 1500) as u16, 1, 2, 40000]))
+        .save(p("rgba16.png"))
+        .unwrap();
+    use image::ColorType::*;
+    for (input, output, want) in [
+        ("l8.png", "l8-out.png", L8),
+        ("la8.png", "la8-out.png", La8),
+        ("l16.png", "l16-out.png", L16),
+        ("rgb16.png", "rgb16-out.png", Rgb16),
+        ("rgba16.png", "rgba16-out.png", Rgba16),
+        ("l8.png", "l8-out.tiff", Rgb32F),
+        ("la8.png", "la8-out.exr", Rgba32F),
+        ("rgb16.png", "rgb16-out.jpg", Rgb8),
+        ("la8.png", "la8-out.jpg", L8),
+    ] {
+        let o = run(&["resize", s(&p(input)), "-o", s(&p(output)), "--scale", "0.5", "-q"]);
+        assert!(o.status.success(), "{input} -> {output}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(layout_of(&p(output)), want, "{input} -> {output}");
+    }
+    // Horse is RGBA with hard alpha; camera is grey; both keep their layout.
+    let o = run(&["resize", s(&asset("horse.png")), "-o", s(&p("horse.png")), "--width", "100", "-q"]);
+    assert!(o.status.success());
+    assert_eq!(layout_of(&p("horse.png")), Rgba8);
+    let o = run(&["resize", s(&asset("camera.png")), "-o", s(&p("camera.png")), "--width", "100", "-q"]);
+    assert!(o.status.success());
+    assert_eq!(layout_of(&p("camera.png")), L8);
+}
+
+#[test]
+fn float_outputs_hold_linear_values_and_round_trip() {
+    let d = tmpdir();
+    let src = d.path().join("grey.png");
+    // sRGB code 188 is linear 0.5029.
+    image::RgbImage::from_pixel(8, 8, image::Rgb([188, 188, 188])).save(&src).unwrap();
+    let exr = d.path().join("g.exr");
+    assert!(run(&["resize", s(&src), "-o", s(&exr), "--size", "4x4", "-q"]).status.success());
+    let v = image::open(&exr).unwrap().into_rgb32f();
+    let want = nyquist::color::srgb_to_linear(188.0 / 255.0) as f32;
+    assert!((v.get_pixel(1, 1)[0] - want).abs() < 1e-5, "{} vs {want}", v.get_pixel(1, 1)[0]);
+    let tif = d.path().join("g.tiff");
+    assert!(run(&["resize", s(&exr), "-o", s(&tif), "--size", "2x2", "-q"]).status.success());
+    let t = image::open(&tif).unwrap().into_rgb32f();
+    assert!((t.get_pixel(0, 0)[0] - want).abs() < 1e-5);
+    let back = d.path().join("back.png");
+    assert!(run(&["resize", s(&tif), "-o", s(&back), "--size", "2x2", "-q"]).status.success());
+    assert_eq!(
+        image::open(&back).unwrap().into_rgb16().get_pixel(0, 0)[0],
+        (188.0f64 / 255.0 * 65535.0).round() as u16
+    );
+}
+
+#[test]
+fn exif_orientation_is_applied() {
+    use image::ImageEncoder;
+    let d = tmpdir();
+    let src = d.path().join("rotated.jpg");
+    // A 40 x 20 image whose EXIF says "rotate 90° clockwise" (orientation 6).
+    let img = image::RgbImage::from_fn(40, 20, |x, _| image::Rgb([if x < 20 { 255 } else { 0 }, 0, 0]));
+    let exif: Vec<u8> = vec![
+        b'M', b'M', 0, 42, 0, 0, 0, 8, // TIFF header, IFD at 8
+        0, 1, // one entry
+        0x01, 0x12, 0, 3, 0, 0, 0, 1, 0, 6, 0, 0, // Orientation, SHORT, 1, value 6
+        0, 0, 0, 0, // no next IFD
+    ];
+    let mut bytes = Vec::new();
+    let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 95);
+    enc.set_exif_metadata(exif).unwrap();
+    enc.write_image(img.as_raw(), 40, 20, image::ExtendedColorType::Rgb8).unwrap();
+    std::fs::write(&src, bytes).unwrap();
+    let out = d.path().join("upright.png");
+    let o = run(&["resize", s(&src), "-o", s(&out), "--scale", "1", "-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let up = image::open(&out).unwrap().into_rgb8();
+    assert_eq!(up.dimensions(), (20, 40), "orientation 6 turns 40x20 into 20x40");
+    // The left half (red) ends up on top after a clockwise turn.
+    assert!(up.get_pixel(10, 5)[0] > 200 && up.get_pixel(10, 35)[0] < 50);
+}
+
+#[test]
+fn every_command_has_help_and_there_is_a_version() {
+    for args in
+        [vec!["--help"], vec!["resize", "--help"], vec!["info", "--help"], vec!["filters", "--help"], vec!["--version"]]
+    {
+        let o = run(&args);
+        assert!(o.status.success(), "{args:?}");
+        assert!(!o.stdout.is_empty(), "{args:?} printed nothing");
+    }
+    let help = String::from_utf8(run(&["resize", "--help"]).stdout).unwrap();
+    for flag in [
+        "--width",
+        "--height",
+        "--size",
+        "--scale",
+        "--filter",
+        "--b",
+        "--c",
+        "--a",
+        "--lobes",
+        "--window",
+        "--beta",
+        "--sigma",
+        "--shift",
+        "--crop",
+        "--edge",
+        "--light",
+        "--backend",
+    ] {
+        assert!(help.contains(flag), "resize --help lacks {flag}");
+    }
+    let v = String::from_utf8(run(&["--version"]).stdout).unwrap();
+    assert!(v.contains(env!("CARGO_PKG_VERSION")));
+}
+
+#[test]
+fn filters_lists_every_family_with_support() {
+    let o = run(&["filters"]);
+    assert!(o.status.success());
+    let t = String::from_utf8(o.stdout).unwrap();
+    for name in [
+        "mitchell",
+        "catmull-rom",
+        "bspline",
+        "hermite",
+        "robidoux",
+        "robidoux-sharp",
+        "keys",
+        "sinc",
+        "lanczos3",
+        "hann",
+        "hamming",
+        "blackman",
+        "kaiser",
+        "welch",
+        "box",
+        "triangle",
+        "gaussian",
+    ] {
+        assert!(t.contains(name), "filters lacks {name}");
+    }
+    assert!(t.contains("0.3782157551"), "robidoux B value");
+}
+
+#[test]
+fn info_names_the_adapter() {
+    let o = run(&["info"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "nyquist info failed (is lavapipe installed?): {}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("adapter:") && out.contains("max storage buffer binding"), "{out}");
+}
+
+#[test]
+fn gpu_and_cpu_backends_agree_on_a_photo() {
+    let d = tmpdir();
+    let (a, b) = (d.path().join("g.png"), d.path().join("c.png"));
+    let src = asset("horse.png");
+    for (out, backend) in [(&a, "gpu"), (&b, "cpu")] {
+        let o = run(&[
+            "resize",
+            s(&src),
+            "-o",
+            s(out),
+            "--width",
+            "157",
+            "--filter",
+            "lanczos3",
+            "--backend",
+            backend,
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (x, y) = (image::open(&a).unwrap().into_rgba8(), image::open(&b).unwrap().into_rgba8());
+    for (p, q) in x.pixels().zip(y.pixels()) {
+        for c in 0..4 {
+            if c == 3 || p[3] > 0 {
+                assert!((i32::from(p[c]) - i32::from(q[c])).abs() <= 1, "{p:?} vs {q:?}");
+            }
+        }
+    }
+}

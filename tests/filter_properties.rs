@@ -1,0 +1,214 @@
+//! Properties of the kernels and weight tables (DESIGN §2).
+
+use nyquist::filter::{cubic, robidoux_bc, robidoux_sharp_bc, sinc, Filter, FilterError, FilterParams, Window};
+use nyquist::weights::{AxisSpec, WeightTable};
+use nyquist::EdgeMode;
+
+fn named(n: &str) -> Filter {
+    Filter::from_name(n, &FilterParams::default()).unwrap()
+}
+
+#[test]
+fn presets_have_the_documented_b_and_c() {
+    let bc = |n: &str| match named(n) {
+        Filter::Cubic { b, c } => (b, c),
+        other => panic!("{n} is not a cubic: {other:?}"),
+    };
+    assert_eq!(bc("bspline"), (1.0, 0.0), "B-spline is (1, 0), not (0, 1)");
+    assert_eq!(bc("hermite"), (0.0, 0.0));
+    assert_eq!(bc("catmull-rom"), (0.0, 0.5));
+    assert_eq!(bc("mitchell"), (1.0 / 3.0, 1.0 / 3.0));
+    let s2 = 2f64.sqrt();
+    assert_eq!(bc("robidoux"), (12.0 / (19.0 + 9.0 * s2), 113.0 / (58.0 + 216.0 * s2)));
+    assert_eq!(bc("robidoux-sharp"), (6.0 / (13.0 + 7.0 * s2), 7.0 / (2.0 + 12.0 * s2)));
+    let (rb, rc) = robidoux_bc();
+    assert!((rb - 0.3782).abs() < 1e-4 && (rc - 0.3109).abs() < 1e-4);
+    let (sb, sc) = robidoux_sharp_bc();
+    assert!((sb - 0.2620).abs() < 1e-4 && (sc - 0.3690).abs() < 1e-4);
+    // Robidoux lies on B + 2C = 1.
+    assert!((rb + 2.0 * rc - 1.0).abs() < 1e-12);
+    let keys = Filter::from_name("keys", &FilterParams { a: Some(-0.75), ..Default::default() }).unwrap();
+    assert_eq!(keys, Filter::Cubic { b: 0.0, c: 0.75 });
+    assert_eq!(named("lanczos3"), Filter::WindowedSinc { window: Window::Lanczos, lobes: 3 });
+    assert_eq!(named("lanczos"), named("lanczos3"));
+}
+
+const BC_GRID: [f64; 7] = [-0.5, 0.0, 1.0 / 3.0, 0.5, 0.75, 1.0, 1.5];
+
+#[test]
+fn cubics_are_a_partition_of_unity() {
+    for b in BC_GRID {
+        for c in BC_GRID {
+            for i in 0..100 {
+                let x = f64::from(i) / 100.0;
+                let s: f64 = (-3..=3).map(|n| cubic(b, c, x - f64::from(n))).sum();
+                assert!((s - 1.0).abs() < 1e-12, "B={b} C={c} x={x}: sum {s}");
+            }
+        }
+    }
+}
+
+#[test]
+fn cubic_is_interpolating_iff_b_is_zero() {
+    for b in BC_GRID {
+        for c in BC_GRID {
+            let k0 = cubic(b, c, 0.0);
+            assert!((k0 - (6.0 - 2.0 * b) / 6.0).abs() < 1e-15);
+            let interpolating =
+                (k0 - 1.0).abs() < 1e-15 && cubic(b, c, 1.0).abs() < 1e-15 && cubic(b, c, -1.0).abs() < 1e-15;
+            assert_eq!(interpolating, b == 0.0, "B={b} C={c}");
+            assert_eq!(Filter::Cubic { b, c }.is_interpolating(), b == 0.0);
+        }
+    }
+}
+
+#[test]
+fn cubics_are_c0_and_c1_continuous_at_0_1_and_2() {
+    let h = 1e-7;
+    for b in BC_GRID {
+        for c in BC_GRID {
+            let k = |x: f64| cubic(b, c, x);
+            for knot in [1.0, 2.0] {
+                let (l, r) = (k(knot - 1e-12), k(knot + 1e-12));
+                assert!((l - r).abs() < 1e-9, "C0 at {knot}: {l} vs {r}");
+                let dl = (k(knot) - k(knot - h)) / h;
+                let dr = (k(knot + h) - k(knot)) / h;
+                assert!((dl - dr).abs() < 1e-5, "B={b} C={c}: C1 at {knot}: {dl} vs {dr}");
+            }
+            // Even function, so C1 at 0 means a zero slope.
+            let d0 = (k(h) - k(-h)) / (2.0 * h);
+            assert!(d0.abs() < 1e-6);
+        }
+    }
+}
+
+#[test]
+fn sinc_is_one_at_zero_and_zero_at_integers() {
+    assert_eq!(sinc(0.0), 1.0);
+    assert!((sinc(1e-8) - 1.0).abs() < 1e-15);
+    for n in 1..50 {
+        assert_eq!(sinc(f64::from(n)), 0.0, "sinc({n})");
+    }
+    assert!((sinc(0.5) - 2.0 / std::f64::consts::PI).abs() < 1e-15);
+    assert_eq!(named("sinc").eval(3.0), 0.0);
+    for w in ["lanczos", "hann", "hamming", "blackman", "kaiser", "welch"] {
+        let f = Filter::from_name("windowed", &FilterParams { window: Some(w.into()), ..Default::default() }).unwrap();
+        assert!((f.eval(0.0) - 1.0).abs() < 1e-12, "{w}: k(0) = {}", f.eval(0.0));
+        assert!(f.eval(2.0).abs() < 1e-15, "{w}: k(2) = {}", f.eval(2.0));
+    }
+}
+
+fn all_filters() -> Vec<Filter> {
+    let mut v: Vec<Filter> = [
+        "mitchell",
+        "catmull-rom",
+        "bspline",
+        "robidoux",
+        "sinc",
+        "lanczos3",
+        "hann",
+        "hamming",
+        "blackman",
+        "kaiser",
+        "welch",
+        "box",
+        "triangle",
+        "gaussian",
+    ]
+    .iter()
+    .map(|n| named(n))
+    .collect();
+    v.push(Filter::keys(-0.75));
+    v.push(Filter::WindowedSinc { window: Window::Kaiser { beta: 0.0 }, lobes: 5 });
+    v
+}
+
+#[test]
+fn every_weight_row_sums_to_one() {
+    for f in all_filters() {
+        for (n_in, n_out) in [(100, 50), (100, 27), (37, 100), (1, 9), (9, 1), (50, 50)] {
+            for edge in [EdgeMode::Renormalise, EdgeMode::Clamp, EdgeMode::Reflect, EdgeMode::Wrap] {
+                for shift in [0.0, 0.37, -5.5] {
+                    let axis = AxisSpec { shift, ..AxisSpec::resize(n_in, n_out) };
+                    let t = WeightTable::new(&f, &axis, edge).unwrap();
+                    for i in 0..n_out {
+                        let s: f64 = t.row_weights(i).iter().sum();
+                        assert!(
+                            (s - 1.0).abs() < 1e-12,
+                            "{f} {n_in}->{n_out} {edge:?} shift {shift}: row {i} sums to {s}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn downscaling_widens_the_kernel_by_the_scale() {
+    let t = WeightTable::new(&Filter::LANCZOS3, &AxisSpec::resize(400, 100), EdgeMode::Renormalise).unwrap();
+    // Scale 4: support 3·4 = 12 input pixels on each side, 24 taps.
+    assert_eq!(t.row_weights(50).len(), 24);
+    let up = WeightTable::new(&Filter::LANCZOS3, &AxisSpec::resize(100, 400), EdgeMode::Renormalise).unwrap();
+    assert_eq!(up.row_weights(200).len(), 6);
+}
+
+#[test]
+fn renormalise_and_zero_tables_stay_inside_the_input() {
+    for f in all_filters() {
+        for edge in [EdgeMode::Renormalise, EdgeMode::Zero] {
+            let t = WeightTable::new(&f, &AxisSpec { shift: 1.3, ..AxisSpec::resize(20, 33) }, edge).unwrap();
+            for r in &t.rows {
+                assert!(r.first >= 0 && r.first + i64::from(r.count) <= 20, "{f} {edge:?}: {r:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn near_zero_weight_sums_are_guarded_not_divided() {
+    // Cubics far outside the usual B, C range have rows whose weight sum is
+    // near zero or negative at some shifts; each such row must be guarded.
+    let mut tripped = 0;
+    for &b in &[-2.0, 0.0, 5.0, 10.0] {
+        for &c in &[-2.0, 5.0, 10.0] {
+            for shift in [0.0, 0.25, 0.5] {
+                let axis = AxisSpec { shift, ..AxisSpec::resize(5, 7) };
+                let t = WeightTable::new(&Filter::Cubic { b, c }, &axis, EdgeMode::Renormalise).unwrap();
+                for i in 0..7 {
+                    let w = t.row_weights(i);
+                    assert!(w.iter().all(|v| v.is_finite()), "B={b} C={c}: non-finite weight");
+                    let s: f64 = w.iter().sum();
+                    assert!((s - 1.0).abs() < 1e-9);
+                }
+                tripped += t.guarded_rows.len();
+                for &g in &t.guarded_rows {
+                    assert_eq!(t.row_weights(g), &[1.0], "guarded rows fall back to one tap");
+                }
+            }
+        }
+    }
+    assert!(tripped > 0, "the extreme cubics should trip the guard somewhere");
+}
+
+#[test]
+fn bad_filter_parameters_are_typed_errors() {
+    let p = |f: fn(&mut FilterParams)| {
+        let mut p = FilterParams::default();
+        f(&mut p);
+        p
+    };
+    assert!(matches!(Filter::from_name("nope", &FilterParams::default()), Err(FilterError::UnknownFilter(_))));
+    assert!(matches!(Filter::from_name("sinc", &p(|p| p.lobes = Some(0))), Err(FilterError::OutOfRange { .. })));
+    assert!(matches!(Filter::from_name("lanczos", &p(|p| p.lobes = Some(-3))), Err(FilterError::OutOfRange { .. })));
+    assert!(matches!(Filter::from_name("cubic", &p(|p| p.b = Some(f64::NAN))), Err(FilterError::NotFinite { .. })));
+    assert!(matches!(
+        Filter::from_name("cubic", &p(|p| p.c = Some(f64::INFINITY))),
+        Err(FilterError::NotFinite { .. })
+    ));
+    assert!(matches!(
+        Filter::from_name("windowed", &p(|p| p.window = Some("square".into()))),
+        Err(FilterError::UnknownWindow(_))
+    ));
+    assert!(matches!(Filter::from_name("gaussian", &p(|p| p.sigma = Some(0.0))), Err(FilterError::OutOfRange { .. })));
+}

@@ -1,0 +1,154 @@
+//! Agreement with real peers on interior pixels: Pillow (PyPI) and
+//! ImageMagick (Debian). The agreement comes from sharing conventions
+//! (pixel centres at i + ½, the kernel widened by the scale, rows
+//! renormalised, sRGB values filtered with `--light srgb`), not from tuning.
+//! `make test` installs both peers; a missing peer fails the test.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::asset;
+
+fn nyquist(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_nyquist")).args(args).output().expect("run nyquist");
+    assert!(out.status.success(), "nyquist {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn pillow(src: &Path, dst: &Path, w: u32, h: u32, filter: &str) {
+    let script = format!(
+        "from PIL import Image; Image.open(r'{}').convert('RGB').resize(({w}, {h}), Image.Resampling.{filter}).save(r'{}')",
+        src.display(),
+        dst.display()
+    );
+    let out = Command::new("python3").args(["-c", &script]).output().expect("python3 must be installed (make deps)");
+    assert!(out.status.success(), "Pillow failed (make deps installs it): {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn magick(src: &Path, dst: &Path, w: u32, h: u32, filter_args: &[&str]) {
+    let mut args: Vec<String> = vec![src.display().to_string()];
+    args.extend(filter_args.iter().map(|s| s.to_string()));
+    args.extend(["-resize".into(), format!("{w}x{h}!"), format!("PNG24:{}", dst.display())]);
+    let out =
+        Command::new("convert").args(&args).output().expect("ImageMagick's convert must be installed (make deps)");
+    assert!(out.status.success(), "convert failed: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// Mean |diff| in LSB and the share of samples more than 1 LSB apart, over
+/// pixels at least `margin` output pixels from every edge.
+fn compare(a: &Path, b: &Path, margin: (u32, u32)) -> (f64, f64) {
+    let a = image::open(a).unwrap().into_rgb8();
+    let b = image::open(b).unwrap().into_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (w, h) = a.dimensions();
+    let (mut sum, mut far, mut n) = (0u64, 0u64, 0u64);
+    for y in margin.1..h - margin.1 {
+        for x in margin.0..w - margin.0 {
+            for c in 0..3 {
+                let d = (i32::from(a.get_pixel(x, y)[c]) - i32::from(b.get_pixel(x, y)[c])).unsigned_abs();
+                sum += u64::from(d);
+                far += u64::from(d > 1);
+                n += 1;
+            }
+        }
+    }
+    (sum as f64 / n as f64, far as f64 / n as f64)
+}
+
+/// Output pixels a kernel of radius `r` reaches from an edge, plus one.
+fn margin(src: (u32, u32), dst: (u32, u32), r: f64) -> (u32, u32) {
+    let m = |n_in: u32, n_out: u32| (r * (f64::from(n_out) / f64::from(n_in)).max(1.0)).ceil() as u32 + 1;
+    (m(src.0, dst.0), m(src.1, dst.1))
+}
+
+struct Case {
+    src: &'static str,
+    dst: (u32, u32),
+}
+
+const CASES: &[Case] = &[
+    Case { src: "astronaut.png", dst: (211, 157) },
+    Case { src: "coffee.png", dst: (900, 640) },
+    Case { src: "chelsea.png", dst: (300, 300) },
+];
+
+fn tmp() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("peers");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn src_size(p: &Path) -> (u32, u32) {
+    image::image_dimensions(p).unwrap()
+}
+
+#[test]
+fn catmull_rom_and_lanczos3_match_pillow_on_interior_pixels() {
+    for case in CASES {
+        let src = asset(case.src);
+        let (w, h) = case.dst;
+        for (ours, theirs, radius) in [("catmull-rom", "BICUBIC", 2.0), ("lanczos3", "LANCZOS", 3.0)] {
+            let a = tmp().join(format!("{}-{ours}-nyquist.png", case.src));
+            let b = tmp().join(format!("{}-{ours}-pillow.png", case.src));
+            let size = format!("{w}x{h}");
+            nyquist(&[
+                "resize",
+                src.to_str().unwrap(),
+                "-o",
+                a.to_str().unwrap(),
+                "--size",
+                &size,
+                "--light",
+                "srgb",
+                "--filter",
+                ours,
+                "-q",
+            ]);
+            pillow(&src, &b, w, h, theirs);
+            let (mean, share) = compare(&a, &b, margin(src_size(&src), (w, h), radius));
+            eprintln!("{} {ours} vs Pillow {theirs}: mean {mean:.3} LSB, {:.3} % > 1 LSB", case.src, share * 100.0);
+            assert!(mean <= 0.25, "{} {ours}: mean |diff| {mean:.3} LSB > 0.25", case.src);
+            assert!(share < 0.01, "{} {ours}: {:.2} % of samples > 1 LSB apart", case.src, share * 100.0);
+        }
+    }
+}
+
+#[test]
+fn mitchell_and_cubic_bc_match_imagemagick_on_interior_pixels() {
+    for case in CASES {
+        let src = asset(case.src);
+        let (w, h) = case.dst;
+        let runs: [(&str, Vec<&str>, Vec<&str>); 2] = [
+            ("mitchell", vec!["--filter", "mitchell"], vec!["-filter", "Mitchell"]),
+            (
+                "cubic-0.2-0.6",
+                vec!["--filter", "cubic", "--b", "0.2", "--c", "0.6"],
+                vec!["-filter", "Cubic", "-define", "filter:b=0.2", "-define", "filter:c=0.6"],
+            ),
+        ];
+        for (name, ours, theirs) in runs {
+            let a = tmp().join(format!("{}-{name}-nyquist.png", case.src));
+            let b = tmp().join(format!("{}-{name}-magick.png", case.src));
+            let size = format!("{w}x{h}");
+            let mut args = vec![
+                "resize",
+                src.to_str().unwrap(),
+                "-o",
+                a.to_str().unwrap(),
+                "--size",
+                &size,
+                "--light",
+                "srgb",
+                "-q",
+            ];
+            args.extend(ours);
+            nyquist(&args);
+            magick(&src, &b, w, h, &theirs);
+            let (mean, share) = compare(&a, &b, margin(src_size(&src), (w, h), 2.0));
+            eprintln!("{} {name} vs ImageMagick: mean {mean:.3} LSB, {:.3} % > 1 LSB", case.src, share * 100.0);
+            assert!(mean <= 0.6, "{} {name}: mean |diff| {mean:.3} LSB > 0.6", case.src);
+            assert!(share < 0.01, "{} {name}: {:.2} % of samples > 1 LSB apart", case.src, share * 100.0);
+        }
+    }
+}
