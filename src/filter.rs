@@ -248,7 +248,15 @@ impl Filter {
     }
 
     /// Builds a filter from its CLI name and optional parameters, checking
-    /// every value. Parameters a filter does not use are ignored.
+    /// every value. Parameters a filter does not use are ignored here (the
+    /// CLI rejects them).
+    ///
+    /// ```
+    /// use nyquist::filter::{Filter, FilterParams};
+    /// let k = Filter::from_name("keys", &FilterParams { a: Some(-0.75), ..Default::default() }).unwrap();
+    /// assert_eq!(k, Filter::Cubic { b: 0.0, c: 0.75 });
+    /// assert!(Filter::from_name("lanczos", &FilterParams { lobes: Some(0), ..Default::default() }).is_err());
+    /// ```
     pub fn from_name(name: &str, p: &FilterParams) -> Result<Filter, FilterError> {
         let lname = name.to_ascii_lowercase();
         let lobes = |default: i64| -> Result<u32, FilterError> {

@@ -14,6 +14,20 @@
 //!   transfer, and files;
 //! * [`resize`]: a whole job on a stored image;
 //! * [`cli`]: the `nyquist` command.
+//!
+//! ```
+//! use nyquist::{cpu, image::Image, Filter, Plan, ResizeSpec};
+//!
+//! // A 16x16 horizontal ramp, halved with Catmull-Rom by the f64 reference.
+//! let src = Image::<f64>::from_fn(16, 16, |x, _| [x as f64 / 15.0, 0.0, 0.0, 1.0]);
+//! let plan = Plan::new(&ResizeSpec::new(Filter::CATMULL_ROM, (16, 16), (8, 8))).unwrap();
+//! let out = cpu::resample(&plan, &src);
+//! // Output pixel 3 is centred on input coordinate 7.0, between pixels 6
+//! // and 7; its symmetric taps reproduce the ramp there exactly.
+//! assert!((out.get(3, 3)[0] - 6.5 / 15.0).abs() < 1e-12);
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod cli;
 pub mod color;

@@ -158,10 +158,11 @@ impl Plan {
         (self.h.guarded_rows.len(), self.v.guarded_rows.len())
     }
 
-    /// One line saying what was left out, for reports and `-v` output.
+    /// One line saying what was left out, for messages and reports.
     pub fn skipped_summary(&self) -> String {
         match (self.run_h, self.run_v) {
-            (true, true) => format!("both passes run, {:?}", self.order),
+            (true, true) if self.order == PassOrder::HorizontalFirst => "both passes, horizontal first".into(),
+            (true, true) => "both passes, vertical first".into(),
             (false, true) => "horizontal pass skipped (identity)".into(),
             (true, false) => "vertical pass skipped (identity)".into(),
             (false, false) => "both passes skipped (identity)".into(),

@@ -341,3 +341,48 @@ fn gpu_and_cpu_backends_agree_on_a_photo() {
         }
     }
 }
+
+/// CRC-32 (IEEE) for hand-made PNG chunks.
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in data {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
+}
+
+fn png_with_header(w: u32, h: u32) -> Vec<u8> {
+    let mut v = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut chunk = |kind: &[u8], data: &[u8]| {
+        v.extend((data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        v.extend_from_slice(&body);
+        v.extend(crc32(&body).to_be_bytes());
+    };
+    let mut ihdr = Vec::new();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 6, 0, 0, 0]); // 8-bit RGBA
+    chunk(b"IHDR", &ihdr);
+    chunk(b"IDAT", &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01]);
+    chunk(b"IEND", &[]);
+    v
+}
+
+#[test]
+fn decompression_bombs_are_refused_before_decoding() {
+    let d = tmpdir();
+    let out = d.path().join("out.png");
+    // A header that claims 100000 x 100000 RGBA (40 GB decoded) in 57 bytes.
+    let bomb = d.path().join("bomb.png");
+    std::fs::write(&bomb, png_with_header(100_000, 100_000)).unwrap();
+    expect_failure(&["resize", s(&bomb), "-o", s(&out), "--width", "10"], &out, 1, "limit");
+    // Past the per-side limit.
+    let wide = d.path().join("wide.png");
+    std::fs::write(&wide, png_with_header(3_000_000, 1)).unwrap();
+    expect_failure(&["resize", s(&wide), "-o", s(&out), "--width", "10"], &out, 1, "wide.png");
+}

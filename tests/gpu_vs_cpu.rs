@@ -43,8 +43,11 @@ fn families() -> Vec<(&'static str, Filter)> {
     ]
 }
 
+/// A width and height.
+type Size = (usize, usize);
+
 /// (name, source size, output size)
-const GEOMETRIES: &[(&str, (usize, usize), (usize, usize))] = &[
+const GEOMETRIES: &[(&str, Size, Size)] = &[
     ("down2", (64, 48), (32, 24)),
     ("down3.7", (74, 37), (20, 10)),
     ("up2.5", (20, 16), (50, 40)),
@@ -198,4 +201,47 @@ fn images_larger_than_one_storage_binding_are_tiled_and_correct() {
     let cpu = nyquist::cpu::resample(&plan, &input);
     let err = max_abs_diff(&cpu, &g);
     assert!(err <= 1e-5, "large image error {err:e}");
+}
+
+#[test]
+fn device_resident_job_records_into_the_callers_encoder() {
+    use wgpu::util::DeviceExt;
+    let ctx = gpu().context();
+    let input = premultiplied_f64(&random_image(45, 30, 9));
+    let mut spec = ResizeSpec::new(Filter::MITCHELL, (45, 30), (20, 64));
+    spec.edge = EdgeMode::Reflect;
+    let plan = Plan::new(&spec).unwrap();
+    let src_px = input.convert::<f32>().pixels;
+    let src = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("test src"),
+        contents: bytemuck::cast_slice(&src_px),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let bytes = (20 * 64 * 16) as u64;
+    let dst = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test dst"),
+        size: bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test staging"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let job = gpu().prepare(&plan, &src, &dst).unwrap();
+    assert_eq!(job.pass_count(), 2);
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    job.encode(&mut encoder);
+    encoder.copy_buffer_to_buffer(&dst, 0, &staging, 0, bytes);
+    ctx.queue.submit([encoder.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let view = staging.get_mapped_range(..).unwrap();
+    let px: Vec<[f32; 4]> = bytemuck::cast_slice(&view).to_vec();
+    let g = Image { width: 20, height: 64, pixels: px }.convert::<f64>();
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    let err = max_abs_diff(&cpu, &g);
+    assert!(err <= 1e-5, "device-resident error {err:e}");
 }

@@ -41,7 +41,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Resize, shift or crop one image with a chosen filter.
-    Resize(resize::ResizeArgs),
+    Resize(Box<resize::ResizeArgs>),
     /// Print the GPU adapter, backend, limits and features nyquist will use.
     Info,
     /// List every filter with its parameters and support.

@@ -278,6 +278,8 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
         eprintln!("warning: {} has no alpha channel; alpha is dropped", args.output.display());
     }
     let light = Light::from(args.light);
+    let decoded = start.elapsed();
+    let init_start = Instant::now();
     let gpu;
     let (engine, backend_name) = match args.backend {
         BackendArg::Gpu => {
@@ -287,13 +289,17 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
         }
         BackendArg::Cpu => (Engine::Cpu, "cpu f64 reference".to_string()),
     };
+    let init = init_start.elapsed();
     let work_start = Instant::now();
     let out = resize_stored(&img, &plan, light, out_layout, engine).map_err(|e| CliError::Runtime(e.to_string()))?;
     let work = work_start.elapsed();
+    let write_start = Instant::now();
     image_io::save(&out, &args.output, format, args.quality).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let write = write_start.elapsed();
     if !args.quiet {
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         eprintln!(
-            "{} {}x{} -> {} {}x{}  {filter}, {} light, {backend_name}, {}: resample {:.1} ms, total {:.1} ms",
+            "{} {}x{} -> {} {}x{}: {filter}, {} light, {backend_name}; {}",
             args.input.display(),
             src.0,
             src.1,
@@ -305,8 +311,14 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
                 Light::Srgb => "srgb",
             },
             plan.skipped_summary(),
-            work.as_secs_f64() * 1e3,
-            start.elapsed().as_secs_f64() * 1e3,
+        );
+        eprintln!(
+            "  {:.1} ms total: decode {:.1}, device {:.1}, resample {:.1} (incl. pipeline build and transfers), encode {:.1}",
+            ms(start.elapsed()),
+            ms(decoded),
+            ms(init),
+            ms(work),
+            ms(write)
         );
     }
     Ok(())

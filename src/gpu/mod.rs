@@ -8,7 +8,7 @@ pub mod context;
 pub mod resample;
 
 pub use context::GpuContext;
-pub use resample::{GpuResampler, TileLimits};
+pub use resample::{DeviceJob, GpuResampler, TileLimits};
 
 /// Errors on the GPU boundary.
 #[derive(Debug, thiserror::Error)]

@@ -50,7 +50,7 @@ impl TileLimits {
     pub fn for_device(device: &wgpu::Device) -> TileLimits {
         let l = device.limits();
         TileLimits {
-            max_binding_bytes: u64::from(l.max_storage_buffer_binding_size).min(l.max_buffer_size),
+            max_binding_bytes: l.max_storage_buffer_binding_size.min(l.max_buffer_size),
             max_groups: l.max_compute_workgroups_per_dimension,
             max_work: Self::DEFAULT_MAX_WORK,
         }
@@ -84,6 +84,52 @@ struct Params {
     tap_base: i32,
     table_offset: u32,
     pad: u32,
+}
+
+/// Workgroups for a pass writing `p.dst_width × p.dst_rows` pixels.
+fn groups(p: &Params) -> (u32, u32) {
+    (p.dst_width.div_ceil(WORKGROUP_X), p.dst_rows)
+}
+
+/// One pass, ready to record.
+#[derive(Debug)]
+struct RecordedPass {
+    pipeline: wgpu::ComputePipeline,
+    bind: wgpu::BindGroup,
+    groups: (u32, u32),
+    label: &'static str,
+}
+
+impl RecordedPass {
+    fn record(&self, encoder: &mut wgpu::CommandEncoder) {
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(self.label), timestamp_writes: None });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind, &[]);
+        pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
+    }
+}
+
+/// A plan bound to device-resident buffers (see [`GpuResampler::prepare`]).
+#[derive(Debug)]
+pub struct DeviceJob {
+    passes: Vec<RecordedPass>,
+    _buffers: Vec<wgpu::Buffer>,
+}
+
+impl DeviceJob {
+    /// Records the job's passes into a caller's encoder. It neither submits
+    /// nor waits: the caller decides when the work runs.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
+        for p in &self.passes {
+            p.record(encoder);
+        }
+    }
+
+    /// Number of compute passes it records: 1 or 2.
+    pub fn pass_count(&self) -> usize {
+        self.passes.len()
+    }
 }
 
 /// A weight table on the device.
@@ -304,41 +350,60 @@ impl GpuResampler {
     }
 
     fn run_direct(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
-        let (sw, sh) = plan.spec.src;
         let (dw, dh) = plan.spec.dst;
-        let edge = plan.spec.edge.shader_code();
         let input = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("resample src"),
             contents: bytemuck::cast_slice(&src.pixels),
             usage: wgpu::BufferUsages::STORAGE,
         });
         let out = self.storage_buffer("resample dst", (dw * dh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
+        let job = self.prepare(plan, &input, &out)?;
         let mut encoder =
             self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample") });
-        let mut keep = Vec::new();
-        // The passes that run, in order: (axis, table, input size, output size).
-        let mut passes = Vec::new();
-        let (mut w, mut h) = (sw, sh);
+        job.encode(&mut encoder);
+        let pixels = self.read_back(encoder, &out, dw * dh)?;
+        Ok(Image { width: dw, height: dh, pixels })
+    }
+
+    /// Prepares a plan on device-resident buffers, for callers that hold
+    /// their images on the GPU (engines, the viewer). `src` holds
+    /// `src.0 × src.1` and `dst` `dst.0 × dst.1` RGBA f32 pixels, row-major,
+    /// premultiplied, with `STORAGE` usage. The job owns its tables and
+    /// intermediate; [`DeviceJob::encode`] records it into any encoder, as
+    /// often as wanted. Fails if the plan does not [fit](Self::fits_direct).
+    pub fn prepare(&self, plan: &Plan, src: &wgpu::Buffer, dst: &wgpu::Buffer) -> Result<DeviceJob, GpuError> {
+        if !self.fits_direct(plan) {
+            return Err(GpuError::TooLarge(format!(
+                "{}x{} -> {}x{} does not fit one binding or one submission on this device; use run() to tile",
+                plan.spec.src.0, plan.spec.src.1, plan.spec.dst.0, plan.spec.dst.1
+            )));
+        }
+        let (sw, sh) = plan.spec.src;
+        let (dw, dh) = plan.spec.dst;
+        let edge = plan.spec.edge.shader_code();
         let axes = match plan.order {
             PassOrder::HorizontalFirst => [Axis::H, Axis::V],
             PassOrder::VerticalFirst => [Axis::V, Axis::H],
         };
-        for axis in axes {
-            let (run, table) = match axis {
-                Axis::H => (plan.run_h, &plan.h),
-                Axis::V => (plan.run_v, &plan.v),
-            };
-            if run {
-                let (nw, nh) = if axis == Axis::H { (dw, h) } else { (w, dh) };
-                passes.push((axis, table, (w, h), (nw, nh)));
-                (w, h) = (nw, nh);
-            }
+        // The passes that run, in order; an identity job still runs the
+        // horizontal pass so that `dst` is always written.
+        let mut todo: Vec<(Axis, &WeightTable)> = axes
+            .into_iter()
+            .filter(|a| if *a == Axis::H { plan.run_h } else { plan.run_v })
+            .map(|a| (a, if a == Axis::H { &plan.h } else { &plan.v }))
+            .collect();
+        if todo.is_empty() {
+            todo.push((Axis::H, &plan.h));
         }
-        let mut current = input;
-        for (k, &(axis, table, (w, h), (nw, nh))) in passes.iter().enumerate() {
+        let mut passes = Vec::new();
+        let mut buffers = Vec::new();
+        let (mut w, mut h) = (sw, sh);
+        let mut current = src.clone();
+        for (k, &(axis, table)) in todo.iter().enumerate() {
+            let (nw, nh) = if axis == Axis::H { (dw, h) } else { (w, dh) };
             let gt = self.upload_table(table)?;
-            let target = if k + 1 == passes.len() {
-                out.clone()
+            let target = if k + 1 == todo.len() {
+                dst.clone()
             } else {
                 self.storage_buffer("resample mid", (nw * nh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::empty())
             };
@@ -354,12 +419,17 @@ impl GpuResampler {
             };
             let ub = self.uniform(&p);
             let bind = self.bind_group(&ub, &gt, &current, &target);
-            self.record(&mut encoder, axis, edge, &p, &bind);
-            keep.push((gt, ub, bind));
+            passes.push(RecordedPass {
+                pipeline: self.pipeline(axis, edge),
+                bind,
+                groups: groups(&p),
+                label: axis.entry(),
+            });
+            buffers.extend([gt.taps, gt.weights, ub, target.clone()]);
             current = target;
+            (w, h) = (nw, nh);
         }
-        let pixels = self.read_back(encoder, &out, dw * dh)?;
-        Ok(Image { width: dw, height: dh, pixels })
+        Ok(DeviceJob { passes, _buffers: buffers })
     }
 
     /// Submits `encoder` with a copy of `buf` into a staging buffer, waits,
