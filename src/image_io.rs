@@ -298,10 +298,10 @@ pub fn from_working<T: Sample>(img: &Image<T>, layout: Layout, linear: bool) -> 
         Channels::Rgb => 3,
         Channels::Rgba => 4,
     };
-    // The stored value of channel `c` of pixel `p`, in [0, 1] units.
+    let is_alpha = |c: usize| (ch == 2 && c == 1) || (ch == 4 && c == 3);
+    // The working value behind channel `c` of the stored pixel.
     let sample = |p: &[T; 4], c: usize| -> f64 {
-        let is_alpha = (ch == 2 && c == 1) || (ch == 4 && c == 3);
-        if is_alpha {
+        if is_alpha(c) {
             p[3].to_f64()
         } else if ch <= 2 {
             grey(p)
@@ -309,40 +309,35 @@ pub fn from_working<T: Sample>(img: &Image<T>, layout: Layout, linear: bool) -> 
             p[c].to_f64()
         }
     };
-    let is_alpha = |c: usize| (ch == 2 && c == 1) || (ch == 4 && c == 3);
+    // Integer samples, sRGB-encoded (alpha stays linear) and quantised.
+    let quantised = |max: f64| -> Vec<u32> {
+        img.pixels
+            .iter()
+            .flat_map(|p| (0..ch).map(move |c| (p, c)))
+            .map(|(p, c)| {
+                let v = sample(p, c);
+                quantise(if is_alpha(c) { v } else { encode(v) }, max)
+            })
+            .collect()
+    };
+    let sized = "buffer length matches its dimensions";
     match layout.depth {
         Depth::U8 => {
-            let raw: Vec<u8> = img
-                .pixels
-                .iter()
-                .flat_map(|p| (0..ch).map(move |c| (p, c)))
-                .map(|(p, c)| {
-                    let v = sample(p, c);
-                    quantise(if is_alpha(c) { v } else { encode(v) }, 255.0) as u8
-                })
-                .collect();
+            let raw: Vec<u8> = quantised(255.0).into_iter().map(|v| v as u8).collect();
             match layout.channels {
-                Channels::L => DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
-                Channels::La => DynamicImage::ImageLumaA8(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
-                Channels::Rgb => DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
-                Channels::Rgba => DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
+                Channels::L => DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
+                Channels::La => DynamicImage::ImageLumaA8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
+                Channels::Rgb => DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
+                Channels::Rgba => DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
             }
         }
         Depth::U16 => {
-            let raw: Vec<u16> = img
-                .pixels
-                .iter()
-                .flat_map(|p| (0..ch).map(move |c| (p, c)))
-                .map(|(p, c)| {
-                    let v = sample(p, c);
-                    quantise(if is_alpha(c) { v } else { encode(v) }, 65535.0) as u16
-                })
-                .collect();
+            let raw: Vec<u16> = quantised(65535.0).into_iter().map(|v| v as u16).collect();
             match layout.channels {
-                Channels::L => DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
-                Channels::La => DynamicImage::ImageLumaA16(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
-                Channels::Rgb => DynamicImage::ImageRgb16(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
-                Channels::Rgba => DynamicImage::ImageRgba16(image::ImageBuffer::from_raw(w, h, raw).expect("sized")),
+                Channels::L => DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
+                Channels::La => DynamicImage::ImageLumaA16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
+                Channels::Rgb => DynamicImage::ImageRgb16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
+                Channels::Rgba => DynamicImage::ImageRgba16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
             }
         }
         Depth::F32 => {
@@ -355,9 +350,9 @@ pub fn from_working<T: Sample>(img: &Image<T>, layout: Layout, linear: bool) -> 
                 .map(|(p, c)| if c == 3 { p[3].to_f64() as f32 } else { to_linear(p[c].to_f64()) as f32 })
                 .collect();
             if alpha {
-                DynamicImage::ImageRgba32F(image::ImageBuffer::from_raw(w, h, raw).expect("sized"))
+                DynamicImage::ImageRgba32F(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
             } else {
-                DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, raw).expect("sized"))
+                DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
             }
         }
     }

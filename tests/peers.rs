@@ -83,33 +83,32 @@ fn src_size(p: &Path) -> (u32, u32) {
     image::image_dimensions(p).unwrap()
 }
 
+/// Runs nyquist with `ours` (plus `--light srgb`) and a peer on one case,
+/// then checks the interior agreement against the bounds.
+fn agree(case: &Case, name: &str, ours: &[&str], radius: f64, max_mean: f64, peer: impl Fn(&Path, &Path)) {
+    let src = asset(case.src);
+    let (w, h) = case.dst;
+    let a = tmp().join(format!("{}-{name}-nyquist.png", case.src));
+    let b = tmp().join(format!("{}-{name}-peer.png", case.src));
+    let size = format!("{w}x{h}");
+    let mut args =
+        vec!["resize", src.to_str().unwrap(), "-o", a.to_str().unwrap(), "--size", &size, "--light", "srgb", "-q"];
+    args.extend(ours);
+    nyquist(&args);
+    peer(&src, &b);
+    let (mean, share) = compare(&a, &b, margin(src_size(&src), (w, h), radius));
+    eprintln!("{} {name}: mean {mean:.3} LSB, {:.3} % > 1 LSB", case.src, share * 100.0);
+    assert!(mean <= max_mean, "{} {name}: mean |diff| {mean:.3} LSB > {max_mean}", case.src);
+    assert!(share < 0.01, "{} {name}: {:.2} % of samples > 1 LSB apart", case.src, share * 100.0);
+}
+
 #[test]
 fn catmull_rom_and_lanczos3_match_pillow_on_interior_pixels() {
     for case in CASES {
-        let src = asset(case.src);
         let (w, h) = case.dst;
         for (ours, theirs, radius) in [("catmull-rom", "BICUBIC", 2.0), ("lanczos3", "LANCZOS", 3.0)] {
-            let a = tmp().join(format!("{}-{ours}-nyquist.png", case.src));
-            let b = tmp().join(format!("{}-{ours}-pillow.png", case.src));
-            let size = format!("{w}x{h}");
-            nyquist(&[
-                "resize",
-                src.to_str().unwrap(),
-                "-o",
-                a.to_str().unwrap(),
-                "--size",
-                &size,
-                "--light",
-                "srgb",
-                "--filter",
-                ours,
-                "-q",
-            ]);
-            pillow(&src, &b, w, h, theirs);
-            let (mean, share) = compare(&a, &b, margin(src_size(&src), (w, h), radius));
-            eprintln!("{} {ours} vs Pillow {theirs}: mean {mean:.3} LSB, {:.3} % > 1 LSB", case.src, share * 100.0);
-            assert!(mean <= 0.25, "{} {ours}: mean |diff| {mean:.3} LSB > 0.25", case.src);
-            assert!(share < 0.01, "{} {ours}: {:.2} % of samples > 1 LSB apart", case.src, share * 100.0);
+            let name = format!("{ours}-vs-pillow-{theirs}");
+            agree(case, &name, &["--filter", ours], radius, 0.25, |src, dst| pillow(src, dst, w, h, theirs));
         }
     }
 }
@@ -117,38 +116,13 @@ fn catmull_rom_and_lanczos3_match_pillow_on_interior_pixels() {
 #[test]
 fn mitchell_and_cubic_bc_match_imagemagick_on_interior_pixels() {
     for case in CASES {
-        let src = asset(case.src);
         let (w, h) = case.dst;
-        let runs: [(&str, Vec<&str>, Vec<&str>); 2] = [
-            ("mitchell", vec!["--filter", "mitchell"], vec!["-filter", "Mitchell"]),
-            (
-                "cubic-0.2-0.6",
-                vec!["--filter", "cubic", "--b", "0.2", "--c", "0.6"],
-                vec!["-filter", "Cubic", "-define", "filter:b=0.2", "-define", "filter:c=0.6"],
-            ),
-        ];
-        for (name, ours, theirs) in runs {
-            let a = tmp().join(format!("{}-{name}-nyquist.png", case.src));
-            let b = tmp().join(format!("{}-{name}-magick.png", case.src));
-            let size = format!("{w}x{h}");
-            let mut args = vec![
-                "resize",
-                src.to_str().unwrap(),
-                "-o",
-                a.to_str().unwrap(),
-                "--size",
-                &size,
-                "--light",
-                "srgb",
-                "-q",
-            ];
-            args.extend(ours);
-            nyquist(&args);
-            magick(&src, &b, w, h, &theirs);
-            let (mean, share) = compare(&a, &b, margin(src_size(&src), (w, h), 2.0));
-            eprintln!("{} {name} vs ImageMagick: mean {mean:.3} LSB, {:.3} % > 1 LSB", case.src, share * 100.0);
-            assert!(mean <= 0.6, "{} {name}: mean |diff| {mean:.3} LSB > 0.6", case.src);
-            assert!(share < 0.01, "{} {name}: {:.2} % of samples > 1 LSB apart", case.src, share * 100.0);
-        }
+        agree(case, "mitchell-vs-magick", &["--filter", "mitchell"], 2.0, 0.6, |src, dst| {
+            magick(src, dst, w, h, &["-filter", "Mitchell"])
+        });
+        let ours = ["--filter", "cubic", "--b", "0.2", "--c", "0.6"];
+        agree(case, "cubic-0.2-0.6-vs-magick", &ours, 2.0, 0.6, |src, dst| {
+            magick(src, dst, w, h, &["-filter", "Cubic", "-define", "filter:b=0.2", "-define", "filter:c=0.6"])
+        });
     }
 }

@@ -498,15 +498,7 @@ impl GpuResampler {
         let mut along = n_out.min(max_lines * WORKGROUP_X as usize);
         let mut across = across_len.min(max_lines);
         loop {
-            // The widest gathered span over all tiles of this length.
-            let span = (0..n_out)
-                .step_by(along)
-                .map(|a0| {
-                    let (lo, hi) = table.span(a0..(a0 + along).min(n_out));
-                    (hi - lo).max(1) as u64
-                })
-                .max()
-                .unwrap_or(1);
+            let span = max_span(table, along) as u64;
             let taps = table.max_taps().max(1) as u64;
             let a = along as u64;
             let c = across as u64;
@@ -545,14 +537,7 @@ impl GpuResampler {
         };
         let mut out = Image::new(out_w, out_h);
         // Buffers sized for the largest tile, reused by every tile.
-        let max_span = (0..n_out)
-            .step_by(along)
-            .map(|a0| {
-                let (lo, hi) = table.span(a0..(a0 + along).min(n_out));
-                (hi - lo).max(1) as usize
-            })
-            .max()
-            .unwrap_or(1);
+        let max_span = max_span(table, along);
         let in_buf =
             self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
         let out_buf =
@@ -586,36 +571,24 @@ impl GpuResampler {
                         }
                     }
                 }
-                let (p, tile_w, tile_h) = match axis {
-                    Axis::H => (
-                        Params {
-                            src_width: span as u32,
-                            src_rows: (c1 - c0) as u32,
-                            dst_width: (a1 - a0) as u32,
-                            dst_rows: (c1 - c0) as u32,
-                            axis_len: span as u32,
-                            tap_base: lo as i32,
-                            table_offset: a0 as u32,
-                            pad: 0,
-                        },
-                        a1 - a0,
-                        c1 - c0,
-                    ),
-                    Axis::V => (
-                        Params {
-                            src_width: (c1 - c0) as u32,
-                            src_rows: span as u32,
-                            dst_width: (c1 - c0) as u32,
-                            dst_rows: (a1 - a0) as u32,
-                            axis_len: span as u32,
-                            tap_base: lo as i32,
-                            table_offset: a0 as u32,
-                            pad: 0,
-                        },
-                        c1 - c0,
-                        a1 - a0,
-                    ),
+                // The gathered tile is `span` lines along the axis by
+                // `c1 − c0` across; the output tile `a1 − a0` by `c1 − c0`.
+                let (across_n, along_n) = ((c1 - c0) as u32, (a1 - a0) as u32);
+                let (src_width, src_rows, dst_width, dst_rows) = match axis {
+                    Axis::H => (span as u32, across_n, along_n, across_n),
+                    Axis::V => (across_n, span as u32, across_n, along_n),
                 };
+                let p = Params {
+                    src_width,
+                    src_rows,
+                    dst_width,
+                    dst_rows,
+                    axis_len: span as u32,
+                    tap_base: lo as i32,
+                    table_offset: a0 as u32,
+                    pad: 0,
+                };
+                let (tile_w, tile_h) = (dst_width as usize, dst_rows as usize);
                 self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&gathered));
                 self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
                 let mut encoder = self
@@ -636,6 +609,20 @@ impl GpuResampler {
         }
         Ok(out)
     }
+}
+
+/// The widest input span that any run of `along` consecutive table rows
+/// reads (at least 1, so that no buffer is empty).
+fn max_span(table: &WeightTable, along: usize) -> usize {
+    let n_out = table.n_out();
+    (0..n_out)
+        .step_by(along)
+        .map(|a0| {
+            let (lo, hi) = table.span(a0..(a0 + along).min(n_out));
+            (hi - lo).max(1) as usize
+        })
+        .max()
+        .unwrap_or(1)
 }
 
 /// Maps an index for reading on the host. For the non-mapping modes the
