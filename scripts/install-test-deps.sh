@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what `make test` needs and is missing: a Vulkan driver (lavapipe),
-# ImageMagick (the `convert` peer) and Pillow (the Python peer).
+# ImageMagick (the `convert` peer) and Pillow from PyPI (the Python peer).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 SUDO=""
@@ -11,8 +11,9 @@ pkgs=()
 if ! (command -v convert >/dev/null && convert -version 2>/dev/null | grep -q ImageMagick); then
   pkgs+=(imagemagick)
 fi
-if ! command -v python3 >/dev/null; then
-  pkgs+=(python3 python3-pil)
+command -v python3 >/dev/null || pkgs+=(python3)
+if ! python3 -m pip --version >/dev/null 2>&1; then
+  pkgs+=(python3-pip)
 fi
 if [ ${#pkgs[@]} -gt 0 ]; then
   echo "installing ${pkgs[*]}" >&2
@@ -20,10 +21,10 @@ if [ ${#pkgs[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${pkgs[@]}" >/dev/null
 fi
 if ! python3 -c "import PIL" 2>/dev/null; then
-  echo "installing Pillow for $(command -v python3)" >&2
-  if ! python3 -m pip install --quiet pillow 2>/dev/null; then
-    python3 -m pip install --quiet --break-system-packages pillow
-  fi
+  echo "installing Pillow from PyPI for $(command -v python3)" >&2
+  # Debian's own Python refuses pip installs without this flag (PEP 668).
+  python3 -m pip install --quiet pillow 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages pillow
 fi
 python3 -c "import PIL; print('Pillow', PIL.__version__)" >&2
 convert -version | head -1 >&2

@@ -29,7 +29,8 @@
 // Tap row (vec4<u32>): x = first input index (an i32, bit-cast; may be
 //   negative or >= axis_len when EDGE != 0), y = tap count, z = offset of the
 //   first weight in `weights`, w = 0. Taps are contiguous: tap t reads index
-//   first + t with weight weights[z + t]. Each row's weights sum to 1.
+//   first + t with weight weights[z + t]. Each row's weights sum to 1, except
+//   with zero edges, where taps outside the image are dropped (they read 0).
 //
 // Overrides:
 //   EDGE: u32 = 0   0 = indices are in range (renormalise, zero, or the host

@@ -222,6 +222,18 @@ pub const FILTERS: &[FilterInfo] = &[
     FilterInfo { name: "gaussian", params: "--sigma σ (default 0.5)", about: "exp(-x²/2σ²), cut at 4σ" },
 ];
 
+/// Other names `--filter` accepts, as (alias, canonical name).
+pub const ALIASES: &[(&str, &str)] = &[
+    ("b-spline", "bspline"),
+    ("catmullrom, catrom", "catmull-rom"),
+    ("robidouxsharp", "robidoux-sharp"),
+    ("windowed-sinc", "windowed"),
+    ("nearest", "box"),
+    ("linear, bilinear, tent", "triangle"),
+    ("hanning (also as --window)", "hann"),
+    ("sinc (as --window)", "lanczos"),
+];
+
 fn finite(name: &'static str, v: f64) -> Result<f64, FilterError> {
     if v.is_finite() {
         Ok(v)
@@ -280,7 +292,7 @@ impl Filter {
             Ok(Filter::WindowedSinc { window: w, lobes: lobes(default_lobes)? })
         };
         let f = match lname.as_str() {
-            "cubic" | "bicubic" => {
+            "cubic" => {
                 let b = finite("--b", p.b.unwrap_or(1.0 / 3.0))?;
                 let c = finite("--c", p.c.unwrap_or(1.0 / 3.0))?;
                 Filter::Cubic { b, c }
@@ -394,15 +406,28 @@ impl Filter {
     /// A short canonical name, for messages and file names.
     pub fn label(&self) -> String {
         match *self {
-            Filter::Cubic { b, c } => format!("cubic(B={b:.4},C={c:.4})"),
+            Filter::Cubic { b, c } => format!("cubic(B={},C={})", short(b), short(c)),
             Filter::Sinc { lobes } => format!("sinc{lobes}"),
             Filter::WindowedSinc { window: Window::Lanczos, lobes } => format!("lanczos{lobes}"),
-            Filter::WindowedSinc { window: Window::Kaiser { beta }, lobes } => format!("kaiser{lobes}(β={beta})"),
+            Filter::WindowedSinc { window: Window::Kaiser { beta }, lobes } => {
+                format!("kaiser{lobes}(β={})", short(beta))
+            }
             Filter::WindowedSinc { window, lobes } => format!("{}{lobes}", window.name()),
             Filter::Box => "box".into(),
             Filter::Triangle => "triangle".into(),
-            Filter::Gaussian { sigma } => format!("gaussian(σ={sigma})"),
+            Filter::Gaussian { sigma } => format!("gaussian(σ={})", short(sigma)),
         }
+    }
+}
+
+/// A parameter value in a few characters: 4 decimals, or an exponent when
+/// it is huge or tiny.
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.3e}")
     }
 }
 

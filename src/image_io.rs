@@ -121,7 +121,9 @@ impl Layout {
             ImageRgba16(_) => (Channels::Rgba, Depth::U16),
             ImageRgb32F(_) => (Channels::Rgb, Depth::F32),
             ImageRgba32F(_) => (Channels::Rgba, Depth::F32),
-            _ => (Channels::Rgba, if img.color().has_alpha() { Depth::F32 } else { Depth::U16 }),
+            // What `normalise` turns any other layout into.
+            _ if img.color().has_alpha() => (Channels::Rgba, Depth::F32),
+            _ => (Channels::Rgb, Depth::U16),
         };
         Layout { channels, depth }
     }
@@ -188,10 +190,17 @@ impl OutFormat {
 /// Reads an image, applying EXIF orientation, under the decoder limits.
 pub fn load(path: &Path) -> Result<DynamicImage, ImageIoError> {
     let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
-    let reader = ImageReader::open(path)
-        .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?
+    let bytes = std::fs::read(path).map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    let reader = ImageReader::new(std::io::Cursor::new(&bytes[..]))
         .with_guessed_format()
         .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    if reader.format() == Some(image::ImageFormat::Jpeg) && !jpeg_is_complete(&bytes) {
+        // The JPEG decoder pads a truncated scan with grey instead of failing.
+        return Err(ImageIoError::Decode {
+            path: path.to_path_buf(),
+            reason: "truncated JPEG (no end-of-image marker after the last scan)".into(),
+        });
+    }
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_INPUT_DIMENSION);
     limits.max_image_height = Some(MAX_INPUT_DIMENSION);
@@ -212,6 +221,19 @@ pub fn load(path: &Path) -> Result<DynamicImage, ImageIoError> {
     let mut img = DynamicImage::from_decoder(decoder).map_err(decode_err)?;
     img.apply_orientation(orientation);
     Ok(normalise(img))
+}
+
+/// Whether a JPEG stream ends its last scan: an end-of-image marker
+/// (FF D9) must follow the last start-of-scan marker (FF DA). Inside
+/// entropy-coded data FF is always stuffed or a restart marker, so FF D9
+/// cannot appear by accident; an embedded thumbnail's EOI comes before the
+/// main image's scans.
+pub fn jpeg_is_complete(bytes: &[u8]) -> bool {
+    let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    match last_sos {
+        Some(p) => bytes[p..].windows(2).any(|w| w == [0xFF, 0xD9]),
+        None => false,
+    }
 }
 
 /// Converts layouts nyquist does not keep (32F grey, and any future

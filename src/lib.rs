@@ -39,6 +39,7 @@ pub mod image_io;
 pub mod plan;
 pub mod resize;
 pub mod weights;
+pub mod zoneplate;
 
 pub use filter::{Filter, Window};
 pub use plan::{Plan, ResizeSpec};

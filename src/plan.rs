@@ -153,9 +153,34 @@ impl Plan {
             + self.v.total_taps() * v_lines * usize::from(self.run_v)
     }
 
-    /// Rows whose weight sum was near zero, per axis (horizontal, vertical).
-    pub fn guarded_rows(&self) -> (usize, usize) {
-        (self.h.guarded_rows.len(), self.v.guarded_rows.len())
+    /// Output columns plus rows whose weight sum was near zero or negative.
+    pub fn guarded_rows(&self) -> usize {
+        self.h.guarded_rows.len() + self.v.guarded_rows.len()
+    }
+
+    /// Output columns plus rows whose support lay wholly outside the input.
+    pub fn outside_rows(&self) -> usize {
+        self.h.outside_rows.len() + self.v.outside_rows.len()
+    }
+
+    /// Warnings a user should see about this plan, one line each.
+    pub fn warnings(&self) -> Vec<String> {
+        let lines = self.dst_width() + self.dst_height();
+        let mut w = Vec::new();
+        if self.guarded_rows() > 0 {
+            w.push(format!(
+                "{} of {lines} output columns and rows had a weight sum near zero or negative with {}; they copy the nearest input pixel instead of dividing by it",
+                self.guarded_rows(),
+                self.spec.filter
+            ));
+        }
+        if self.outside_rows() > 0 {
+            w.push(format!(
+                "{} of {lines} output columns and rows lie wholly outside the input (crop or shift past the edge); they repeat the nearest edge pixel",
+                self.outside_rows()
+            ));
+        }
+        w
     }
 
     /// One line saying what was left out, for messages and reports.

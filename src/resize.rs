@@ -17,8 +17,9 @@ pub enum Engine<'a> {
     Cpu,
 }
 
-/// Premultiplies (unless opaque: the multiply by 1 is skipped), runs `f`,
-/// and un-premultiplies.
+/// Premultiplies (skipped for an opaque image: the multiply by 1 changes
+/// nothing), runs `f`, and un-premultiplies wherever the result is not
+/// opaque (zero edges make an opaque input partly transparent).
 pub fn with_premultiplied<T: Sample, E>(
     mut img: Image<T>,
     f: impl FnOnce(&Image<T>) -> Result<Image<T>, E>,
@@ -28,7 +29,7 @@ pub fn with_premultiplied<T: Sample, E>(
         img.premultiply();
     }
     let mut out = f(&img)?;
-    if !opaque {
+    if !out.is_opaque() {
         out.unpremultiply();
     }
     Ok(out)

@@ -15,9 +15,10 @@
 //! * taps are contiguous; zero weights are trimmed from both ends of a row,
 //!   and interior zeros are kept (so a row never needs an index list);
 //! * `offset` of row `i + 1` is `offset + count` of row `i` (rows are packed);
-//! * every row's weights sum to 1 (in f64), except `count == 0` rows, which
-//!   produce 0 (possible only with [`EdgeMode::Zero`] when the whole support
-//!   lies outside the input);
+//! * every row's weights sum to 1 (in f64), except with [`EdgeMode::Zero`],
+//!   where the taps outside the input are dropped after normalising (they
+//!   read 0), so a row sums to the share of the kernel inside the input and
+//!   may be empty (`count == 0`, producing 0);
 //! * for [`EdgeMode::Renormalise`] and [`EdgeMode::Zero`] every index is inside
 //!   `[0, n_in)`; for the other modes an index may lie outside and the reader
 //!   maps it with [`EdgeMode::map`] (the shader does the same, specialised by
@@ -159,6 +160,10 @@ pub const GUARD_RATIO: f64 = 1e-6;
 /// without bound; well above any legal job (support 128 × ratio 10⁴ × 2).
 pub const MAX_TAPS_PER_ROW: usize = 1 << 24;
 
+/// Upper bound on the weights of one table (2²⁶, 512 MiB in f64), so that
+/// a job never allocates without bound.
+pub const MAX_TABLE_WEIGHTS: usize = 1 << 26;
+
 /// Errors in building a table.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum WeightsError {
@@ -179,6 +184,12 @@ pub enum WeightsError {
         len: f64,
         /// Shift.
         shift: f64,
+    },
+    /// The whole table would be too large.
+    #[error("the weight table would hold {weights} weights (limit {MAX_TABLE_WEIGHTS}): too many output pixels for this kernel width")]
+    TableTooLarge {
+        /// Weights the table would hold.
+        weights: usize,
     },
     /// The kernel is too wide for this ratio.
     #[error(
@@ -201,9 +212,13 @@ pub struct WeightTable {
     pub rows: Vec<TapRow>,
     /// All weights, packed row after row, each row summing to 1.
     pub weights: Vec<f64>,
-    /// Output pixels whose weight sum was near zero (|Σw| ≤ GUARD_RATIO·Σ|w|)
-    /// and which fell back to the nearest input pixel.
+    /// Output pixels whose weight sum was near zero or negative
+    /// (Σw ≤ GUARD_RATIO·Σ|w|) and which fell back to the nearest input pixel.
     pub guarded_rows: Vec<usize>,
+    /// Output pixels (renormalise only) whose support held no input pixel at
+    /// all, because the crop or shift lies past the image; they repeat the
+    /// nearest edge pixel.
+    pub outside_rows: Vec<usize>,
 }
 
 impl WeightTable {
@@ -223,14 +238,21 @@ impl WeightTable {
         if max_taps > MAX_TAPS_PER_ROW {
             return Err(WeightsError::TooManyTaps { taps: max_taps });
         }
+        // Renormalise clips taps to the input; other modes keep every tap.
+        let per_row = if edge == EdgeMode::Renormalise { max_taps.min(axis.n_in) } else { max_taps };
+        if per_row.saturating_mul(axis.n_out) > MAX_TABLE_WEIGHTS.saturating_mul(2) {
+            return Err(WeightsError::TableTooLarge { weights: per_row.saturating_mul(axis.n_out) });
+        }
         let mut rows = Vec::with_capacity(axis.n_out);
         let mut weights = Vec::with_capacity(axis.n_out * max_taps.min(64));
         let mut guarded_rows = Vec::new();
+        let mut outside_rows = Vec::new();
         let mut raw: Vec<f64> = Vec::with_capacity(max_taps);
         for i in 0..axis.n_out {
             let c = axis.centre(i);
-            // |j + ½ − c| < reach  ⇔  c − ½ − reach < j < c − ½ + reach
-            let mut lo = (c - 0.5 - reach).floor() as i64 + 1;
+            // −reach ≤ j + ½ − c < reach: the lower end is included, because
+            // the box is 1 on [−½, ½); every other kernel is 0 at ±R anyway.
+            let mut lo = (c - 0.5 - reach).ceil() as i64;
             let mut hi = (c - 0.5 + reach).ceil() as i64 - 1;
             if edge == EdgeMode::Renormalise {
                 lo = lo.max(0);
@@ -255,11 +277,29 @@ impl WeightTable {
                 raw.drain(..skip);
                 first = lo + skip as i64;
             }
-            if !(sum.abs() > GUARD_RATIO * l1 && sum > 0.0) {
-                // Near-zero or negative sum: fall back to the nearest pixel.
-                guarded_rows.push(i);
+            if l1 == 0.0 && edge == EdgeMode::Renormalise {
+                // No input pixel inside the support at all (a crop or shift
+                // past the image): repeat the nearest edge pixel.
+                outside_rows.push(i);
                 let nearest = (c.floor() as i64).clamp(0, n - 1);
                 rows.push(TapRow { first: nearest, count: 1, offset: weights.len() as u32 });
+                weights.push(1.0);
+                continue;
+            }
+            if !(sum.abs() > GUARD_RATIO * l1 && sum > 0.0) {
+                // Near-zero or negative sum: fall back to the nearest pixel,
+                // read through the edge mode like every other tap.
+                guarded_rows.push(i);
+                let nearest = c.floor() as i64;
+                let offset = weights.len() as u32;
+                match edge {
+                    EdgeMode::Renormalise => rows.push(TapRow { first: nearest.clamp(0, n - 1), count: 1, offset }),
+                    EdgeMode::Zero if !(0..n).contains(&nearest) => {
+                        rows.push(TapRow { first: nearest.clamp(0, n - 1), count: 0, offset });
+                        continue;
+                    }
+                    _ => rows.push(TapRow { first: nearest, count: 1, offset }),
+                }
                 weights.push(1.0);
                 continue;
             }
@@ -275,7 +315,10 @@ impl WeightTable {
             });
             weights.extend_from_slice(&raw[start..end]);
         }
-        Ok(WeightTable { n_in: axis.n_in, edge, rows, weights, guarded_rows })
+        if weights.len() > MAX_TABLE_WEIGHTS {
+            return Err(WeightsError::TableTooLarge { weights: weights.len() });
+        }
+        Ok(WeightTable { n_in: axis.n_in, edge, rows, weights, guarded_rows, outside_rows })
     }
 
     /// Output length.

@@ -63,6 +63,10 @@ fn bad_input_gets_a_clear_error_the_right_exit_code_and_no_output() {
     let truncated = d.path().join("truncated.png");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     expect_failure(&["resize", s(&truncated), "-o", o, "--width", "10"], &out, 1, "truncated.png");
+    let jpeg = std::fs::read(asset("retina.jpg")).unwrap();
+    let truncated_jpeg = d.path().join("truncated.jpg");
+    std::fs::write(&truncated_jpeg, &jpeg[..20_000]).unwrap();
+    expect_failure(&["resize", s(&truncated_jpeg), "-o", o, "--width", "10"], &out, 1, "truncated");
     let empty = d.path().join("empty.png");
     std::fs::write(&empty, b"").unwrap();
     expect_failure(&["resize", s(&empty), "-o", o, "--width", "10"], &out, 1, "empty.png");
@@ -98,6 +102,14 @@ fn bad_input_gets_a_clear_error_the_right_exit_code_and_no_output() {
     expect_failure(&["resize", g, "-o", s(&bmp), "--width", "10"], &bmp, 2, "cannot write this format");
     expect_failure(&["resize", g, "-o", o, "--width", "10", "--size", "5x5"], &out, 2, "cannot be used");
     expect_failure(&["frobnicate"], &out, 2, "unrecognized");
+    // Usage errors are found before the input is even opened.
+    expect_failure(&["resize", s(&missing), "-o", o, "--size", "0x5"], &out, 2, "at least 1x1");
+    expect_failure(&["resize", s(&missing), "-o", o, "--shift", "abc"], &out, 2, "--shift");
+    expect_failure(&["resize", s(&missing), "-o", o, "--size", "3000000x2"], &out, 2, "too large");
+    // clap's errors are one line too.
+    let o2 = run(&["resize", g, "-o", o, "--width", "10", "--edge", "bounce"]);
+    let err = String::from_utf8_lossy(&o2.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
 
 #[test]
@@ -148,7 +160,7 @@ fn layout_of(p: &Path) -> image::ColorType {
 fn layouts_are_written_back_in_the_inputs_own_form() {
     let d = tmpdir();
     let p = |n: &str| d.path().join(n);
-    // grey 8, grey+alpha 8, grey 16, RGB 16, RGBA 16, palette.
+    // grey 8, grey+alpha 8, grey 16, RGB 16, RGBA 16, and a palette image.
     image::GrayImage::from_fn(40, 30, |x, y| image::Luma([(x * 6 + y) as u8])).save(p("l8.png")).unwrap();
     image::GrayAlphaImage::from_fn(40, 30, |x, y| image::LumaA([(x * 6) as u8, (y * 8) as u8]))
         .save(p("la8.png"))
@@ -164,8 +176,19 @@ fn layouts_are_written_back_in_the_inputs_own_form() {
     image::ImageBuffer::<image::Rgba<u16>, _>::from_fn(40, 30, |x, _| image::Rgba([(x * 1500) as u16, 1, 2, 40000]))
         .save(p("rgba16.png"))
         .unwrap();
+    {
+        let file = std::fs::File::create(p("pal.png")).unwrap();
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), 16, 8);
+        enc.set_color(png::ColorType::Indexed);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_palette(vec![255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255]);
+        let mut w = enc.write_header().unwrap();
+        let idx: Vec<u8> = (0..16 * 8).map(|i| (i % 4) as u8).collect();
+        w.write_image_data(&idx).unwrap();
+    }
     use image::ColorType::*;
     for (input, output, want) in [
+        ("pal.png", "pal-out.png", Rgb8),
         ("l8.png", "l8-out.png", L8),
         ("la8.png", "la8-out.png", La8),
         ("l16.png", "l16-out.png", L16),

@@ -212,3 +212,42 @@ fn bad_filter_parameters_are_typed_errors() {
     ));
     assert!(matches!(Filter::from_name("gaussian", &p(|p| p.sigma = Some(0.0))), Err(FilterError::OutOfRange { .. })));
 }
+
+#[test]
+fn box_downscale_counts_every_input_pixel_once() {
+    // Box support edges fall exactly on input pixel centres at ratios such
+    // as 3 -> 2 and 6 -> 4: each such pixel must belong to one output.
+    for (n_in, n_out) in [(3, 2), (6, 4), (300, 200), (451, 300), (9, 6)] {
+        let t = WeightTable::new(&Filter::Box, &AxisSpec::resize(n_in, n_out), EdgeMode::Renormalise).unwrap();
+        let mut seen = vec![0; n_in];
+        for r in &t.rows {
+            for j in r.first..r.first + i64::from(r.count) {
+                seen[j as usize] += 1;
+            }
+        }
+        assert!(seen.iter().all(|&c| c == 1), "{n_in}->{n_out}: coverage {seen:?}");
+        assert!(t.guarded_rows.is_empty() && t.outside_rows.is_empty());
+    }
+    // Upscaling with ties leaves no output row empty.
+    for (n_in, n_out) in [(2, 3), (300, 450)] {
+        let t = WeightTable::new(&Filter::Box, &AxisSpec::resize(n_in, n_out), EdgeMode::Renormalise).unwrap();
+        assert!(t.rows.iter().all(|r| r.count == 1), "{n_in}->{n_out}");
+        assert!(t.guarded_rows.is_empty());
+    }
+}
+
+#[test]
+fn table_size_is_bounded_before_allocating() {
+    let axis = AxisSpec { crop_len: 1e9, ..AxisSpec::resize(300, 1000) };
+    let e = WeightTable::new(&Filter::MITCHELL, &axis, EdgeMode::Wrap).unwrap_err();
+    assert!(matches!(e, nyquist::weights::WeightsError::TableTooLarge { .. }), "{e}");
+}
+
+#[test]
+fn a_crop_past_the_image_is_reported_as_outside_not_as_a_bad_filter() {
+    let axis = AxisSpec { crop_start: 500.0, crop_len: 10.0, ..AxisSpec::resize(20, 10) };
+    let t = WeightTable::new(&Filter::MITCHELL, &axis, EdgeMode::Renormalise).unwrap();
+    assert_eq!(t.outside_rows.len(), 10);
+    assert!(t.guarded_rows.is_empty());
+    assert!(t.rows.iter().all(|r| r.first == 19 && r.count == 1));
+}

@@ -156,15 +156,18 @@ fn interpolating_filters_are_the_identity_at_scale_one_with_both_passes_forced()
 fn tiled_path_matches_cpu_for_every_edge_mode_shift_and_crop() {
     let ctx = gpu().context().clone();
     let mut small = nyquist::gpu::GpuResampler::new(&ctx);
-    // 2 KiB bindings and tiny submissions force many tiles on a small image.
+    // 2 KiB bindings, tiny submissions and at most 3 workgroups per
+    // dimension force many tiles on a small image.
     small.limits.max_binding_bytes = 2048;
     small.limits.max_work = 4096;
+    small.limits.max_groups = 3;
     let input = premultiplied_f64(&random_image(53, 41, 5));
     for edge in EdgeMode::ALL {
         for (filter, dst, shift, crop) in [
             (Filter::LANCZOS3, (23, 67), (0.0, 0.0), None),
             (Filter::MITCHELL, (17, 19), (0.3, -2.7), None),
             (Filter::Gaussian { sigma: 0.8 }, (40, 30), (0.0, 0.0), Some([-3.5, 5.25, 60.0, 20.0])),
+            (Filter::CATMULL_ROM, (70, 5), (0.5, 0.0), None),
         ] {
             let mut spec = ResizeSpec::new(filter, (53, 41), dst);
             spec.edge = edge;
@@ -244,4 +247,51 @@ fn device_resident_job_records_into_the_callers_encoder() {
     let cpu = nyquist::cpu::resample(&plan, &input);
     let err = max_abs_diff(&cpu, &g);
     assert!(err <= 1e-5, "device-resident error {err:e}");
+}
+
+#[test]
+fn one_pixel_wide_images_use_every_edge_mode_on_both_axes() {
+    let input = premultiplied_f64(&random_image(1, 41, 13));
+    for edge in EdgeMode::ALL {
+        for dst in [(3, 20), (1, 90), (2, 41)] {
+            let mut spec = ResizeSpec::new(Filter::LANCZOS3, (1, 41), dst);
+            spec.edge = edge;
+            spec.force_both_passes = true;
+            let plan = Plan::new(&spec).unwrap();
+            let cpu = nyquist::cpu::resample(&plan, &input);
+            let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            let err = max_abs_diff(&cpu, &g);
+            assert!(err <= 1e-5, "{edge:?} 1x41 -> {dst:?}: error {err:e}");
+        }
+    }
+}
+
+#[test]
+fn outputs_taller_than_one_dispatch_are_split() {
+    // 70000 rows exceed the 65535 workgroups a dispatch may have in y.
+    let input = premultiplied_f64(&random_image(1, 400, 17));
+    let mut spec = ResizeSpec::new(Filter::MITCHELL, (1, 400), (1, 70_000));
+    spec.force_both_passes = true;
+    let plan = Plan::new(&spec).unwrap();
+    let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    assert!(max_abs_diff(&cpu, &g) <= 1e-5);
+}
+
+#[test]
+fn opaque_input_made_transparent_by_zero_edges_is_unpremultiplied() {
+    use nyquist::resize::{resample_cpu, resample_gpu};
+    let img = Image::from_fn(30, 30, |_, _| [0.6, 0.3, 0.1, 1.0]);
+    let mut spec = ResizeSpec::new(Filter::MITCHELL, (30, 30), (40, 40));
+    spec.edge = EdgeMode::Zero;
+    spec.crop = Some([-10.0, -10.0, 40.0, 40.0]);
+    let plan = Plan::new(&spec).unwrap();
+    let c = resample_cpu(&plan, img.clone());
+    let g = resample_gpu(gpu(), &plan, img.convert::<f32>()).unwrap().convert::<f64>();
+    for out in [&c, &g] {
+        // Pixel 9 is centred at -0.5: a quarter of its 2-D support is inside.
+        let p = out.get(9, 9);
+        assert!(p[3] > 0.05 && p[3] < 0.5, "the corner is mostly outside: alpha {}", p[3]);
+        assert!((p[0] - 0.6).abs() < 1e-4 && (p[1] - 0.3).abs() < 1e-4, "colour keeps its value: {p:?}");
+    }
 }

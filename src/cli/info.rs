@@ -1,7 +1,7 @@
 //! `nyquist info` and `nyquist filters`.
 
 use super::CliError;
-use crate::filter::{Filter, FilterParams, FILTERS};
+use crate::filter::{Filter, FilterParams, ALIASES, FILTERS};
 use crate::gpu::{GpuContext, TileLimits};
 
 pub(super) fn info() -> Result<(), CliError> {
@@ -28,7 +28,7 @@ pub(super) fn info() -> Result<(), CliError> {
     println!("features:");
     let f = ctx.device.features();
     println!("  required:  none (storage buffers and compute only)");
-    println!("  enabled:   {f:?} (timestamp queries are used for timing where present)");
+    println!("  enabled:   {f:?} (TIMESTAMP_QUERY is requested where offered, for timing)");
     println!("tiling:");
     println!(
         "  images whose buffers exceed {} MiB, or jobs over {} tap evaluations, run in tiles",
@@ -55,5 +55,10 @@ pub(super) fn filters() {
     }
     println!("  keys(a)          B = 0  C = -a   (OpenCV: a = -0.75)");
     println!();
-    println!("Support is in output pixels at scale ≥ 1; downscaling by s widens it to s·support input pixels.");
+    println!("Also accepted:");
+    for (alias, name) in ALIASES {
+        println!("  {alias:<28} = {name}");
+    }
+    println!();
+    println!("Support R is in input pixels when upscaling; downscaling by s widens it to R·s input pixels.");
 }

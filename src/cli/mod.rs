@@ -53,9 +53,16 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            // --help and --version print to stdout and exit 0; errors exit 2.
+            // --help and --version print to stdout and exit 0; errors exit 2
+            // with one line (clap's tips and usage block are dropped).
             let code = e.exit_code();
-            let _ = e.print();
+            if code == 0 {
+                let _ = e.print();
+            } else {
+                let text = e.render().to_string();
+                let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid arguments");
+                eprintln!("{} (see --help)", first.trim());
+            }
             return code;
         }
     };
@@ -70,7 +77,10 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e}");
+            // One line, whatever the cause (wgpu messages span several).
+            let msg = e.to_string();
+            let one: Vec<&str> = msg.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+            eprintln!("error: {}", one.join("; "));
             e.exit_code()
         }
     }

@@ -9,7 +9,7 @@ use super::{parse_pair, CliError};
 use crate::filter::{Filter, FilterParams};
 use crate::gpu::{GpuContext, GpuResampler};
 use crate::image_io::{self, Layout, Light, OutFormat};
-use crate::plan::{Plan, ResizeSpec};
+use crate::plan::{Plan, ResizeSpec, MAX_DIMENSION, MAX_OUTPUT_PIXELS};
 use crate::resize::{resize_stored, Engine};
 use crate::weights::EdgeMode;
 
@@ -130,7 +130,7 @@ pub struct GeometryArgs {
     pub crop: Option<String>,
     /// What pixels outside the input read.
     #[arg(long, value_name = "MODE", default_value = "renormalise",
-          value_parser = ["renormalise", "renormalize", "clamp", "reflect", "wrap", "zero"])]
+          value_parser = ["renormalise", "renormalize", "clamp", "reflect", "mirror", "wrap", "periodic", "zero"])]
     pub edge: String,
     /// Run both passes even when one is an exact copy (for testing).
     #[arg(long)]
@@ -143,7 +143,9 @@ pub const MAX_COORDINATE: f64 = 1e9;
 
 impl GeometryArgs {
     /// Builds the job for an input of `src` size.
-    pub fn spec(&self, filter: Filter, src: (usize, usize)) -> Result<ResizeSpec, CliError> {
+    /// Checks every geometry option without the input: called before any
+    /// decoding, so that usage errors never wait for a read.
+    pub fn parse(&self) -> Result<Geometry, CliError> {
         let usage = CliError::Usage;
         let coord_ok = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
         let shift = match &self.shift {
@@ -174,21 +176,20 @@ impl GeometryArgs {
             }
             None => None,
         };
-        let (cw, ch) = crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
-        let round = |v: f64| (v.round() as usize).max(1);
-        let dst = if let Some(s) = &self.size {
-            parse_pair::<usize>(s, "--size WxH", &['x', 'X']).map_err(usage)?
+        let size = if let Some(s) = &self.size {
+            let (w, h) = parse_pair::<usize>(s, "--size WxH", &['x', 'X']).map_err(usage)?;
+            SizeRequest::Both(w, h)
         } else if let Some(s) = self.scale {
             if !(s.is_finite() && s > 0.0) {
                 return Err(CliError::Usage(format!("--scale must be a positive finite number, got {s}")));
             }
-            (round(cw * s), round(ch * s))
+            SizeRequest::Scale(s)
         } else {
             match (self.width, self.height) {
-                (Some(w), Some(h)) => (w, h),
-                (Some(w), None) => (w, round(w as f64 * ch / cw)),
-                (None, Some(h)) => (round(h as f64 * cw / ch), h),
-                (None, None) if crop.is_some() || self.shift.is_some() => (round(cw), round(ch)),
+                (Some(w), Some(h)) => SizeRequest::Both(w, h),
+                (Some(w), None) => SizeRequest::Width(w),
+                (None, Some(h)) => SizeRequest::Height(h),
+                (None, None) if crop.is_some() || self.shift.is_some() => SizeRequest::Scale(1.0),
                 (None, None) => {
                     return Err(CliError::Usage(
                         "give the output size: --width, --height, --size WxH or --scale S".into(),
@@ -196,12 +197,75 @@ impl GeometryArgs {
                 }
             }
         };
-        if dst.0 == 0 || dst.1 == 0 {
-            return Err(CliError::Usage(format!("output size must be at least 1x1, got {}x{}", dst.0, dst.1)));
+        let zero = match size {
+            SizeRequest::Both(w, h) => w == 0 || h == 0,
+            SizeRequest::Width(w) => w == 0,
+            SizeRequest::Height(h) => h == 0,
+            SizeRequest::Scale(_) => false,
+        };
+        if zero {
+            return Err(CliError::Usage(format!("output size must be at least 1x1 (got {size:?})")));
+        }
+        if let SizeRequest::Both(w, h) = size {
+            if w > MAX_DIMENSION || h > MAX_DIMENSION || w.saturating_mul(h) > MAX_OUTPUT_PIXELS {
+                return Err(CliError::Usage(crate::plan::PlanError::TooLarge(w, h).to_string()));
+            }
         }
         let edge =
             EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
-        Ok(ResizeSpec { filter, src, dst, crop, shift, edge, force_both_passes: self.no_skip })
+        Ok(Geometry { size, shift, crop, edge, force_both_passes: self.no_skip })
+    }
+}
+
+/// How the output size was asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SizeRequest {
+    /// Both sides.
+    Both(usize, usize),
+    /// The width; the height keeps the aspect ratio.
+    Width(usize),
+    /// The height; the width keeps the aspect ratio.
+    Height(usize),
+    /// A scale factor for both sides.
+    Scale(f64),
+}
+
+/// Checked geometry options, waiting only for the input's size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    /// Output size.
+    pub size: SizeRequest,
+    /// Sub-pixel shift.
+    pub shift: (f64, f64),
+    /// Source window.
+    pub crop: Option<[f64; 4]>,
+    /// Edge mode.
+    pub edge: EdgeMode,
+    /// Run both passes even when one is a copy.
+    pub force_both_passes: bool,
+}
+
+impl Geometry {
+    /// The job for an input of `src` size. Sizes round as DESIGN §2 says:
+    /// `max(1, round(n·S))`, and one given side keeps the aspect ratio.
+    pub fn spec(&self, filter: Filter, src: (usize, usize)) -> ResizeSpec {
+        let (cw, ch) = self.crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
+        let round = |v: f64| (v.round().min(usize::MAX as f64) as usize).max(1);
+        let dst = match self.size {
+            SizeRequest::Both(w, h) => (w, h),
+            SizeRequest::Width(w) => (w, round(w as f64 * ch / cw)),
+            SizeRequest::Height(h) => (round(h as f64 * cw / ch), h),
+            SizeRequest::Scale(s) => (round(cw * s), round(ch * s)),
+        };
+        ResizeSpec {
+            filter,
+            src,
+            dst,
+            crop: self.crop,
+            shift: self.shift,
+            edge: self.edge,
+            force_both_passes: self.force_both_passes,
+        }
     }
 }
 
@@ -251,6 +315,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     // first, so a usage error never waits for a decode.
     let format = OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
     let filter = args.filter.filter()?;
+    let geometry = args.geometry.parse()?;
     if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
             return Err(CliError::Runtime(format!(
@@ -262,15 +327,10 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     }
     let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
     let src = (img.width() as usize, img.height() as usize);
-    let spec = args.geometry.spec(filter, src)?;
+    let spec = geometry.spec(filter, src);
     let plan = Plan::new(&spec).map_err(|e| CliError::Usage(e.to_string()))?;
-    let (gh, gv) = plan.guarded_rows();
-    if gh + gv > 0 {
-        eprintln!(
-            "warning: {} of {} output rows/columns had a weight sum near zero with {filter} and fell back to the nearest pixel",
-            gh + gv,
-            plan.dst_width() + plan.dst_height()
-        );
+    for w in plan.warnings() {
+        eprintln!("warning: {w}");
     }
     let in_layout = Layout::of(&img);
     let out_layout = format.layout_for(in_layout);

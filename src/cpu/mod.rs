@@ -2,6 +2,7 @@
 //! `shaders/`, with the same loop order, so reading one explains the other.
 
 pub mod resample;
+pub mod zoneplate;
 
 pub use resample::{resample, resample_h, resample_v};
 

@@ -98,8 +98,51 @@ impl GpuContext {
         r.map(|_| ()).map_err(|e| GpuError::DeviceLost(e.to_string()))
     }
 
+    /// Submits `encoder` followed by a copy of the first `n` elements of
+    /// `buf` into a staging buffer, waits for the device, and returns them.
+    pub fn read_buffer<T: bytemuck::Pod>(
+        &self,
+        mut encoder: wgpu::CommandEncoder,
+        buf: &wgpu::Buffer,
+        n: usize,
+    ) -> Result<Vec<T>, GpuError> {
+        let bytes = (n * std::mem::size_of::<T>()) as u64;
+        let size = buffer_size(bytes);
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("nyquist readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        encoder.copy_buffer_to_buffer(buf, 0, &staging, 0, size.min(buf.size()));
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(GpuError::Wgpu { stage: "reading back", message: e.to_string() }),
+            Err(_) => return Err(GpuError::DeviceLost("the map callback never ran".into())),
+        }
+        let view = staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
+        let out: Vec<T> = bytemuck::cast_slice(&view[..bytes as usize]).to_vec();
+        drop(view);
+        staging.unmap();
+        Ok(out)
+    }
+
     /// One line naming the adapter, for messages.
     pub fn describe(&self) -> String {
         format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
     }
+}
+
+/// Device buffers must not be empty and must be a multiple of 16 bytes
+/// (one RGBA f32 pixel, and wgpu's copy alignment).
+pub(crate) fn buffer_size(bytes: u64) -> u64 {
+    bytes.max(16).next_multiple_of(16)
 }

@@ -6,16 +6,18 @@
 
 pub mod context;
 pub mod resample;
+pub mod zoneplate;
 
 pub use context::GpuContext;
 pub use resample::{DeviceJob, GpuResampler, TileLimits};
+pub use zoneplate::GpuZonePlate;
 
 /// Errors on the GPU boundary.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
     /// No adapter at all.
     #[error(
-        "no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu: apt-get install mesa-vulkan-drivers, which provides lavapipe), or use --backend cpu"
+        "no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu: apt-get install mesa-vulkan-drivers, which provides lavapipe), or use the CPU reference (--backend cpu)"
     )]
     NoAdapter(String),
     /// `WGPU_ADAPTER_NAME` names no adapter.

@@ -43,16 +43,21 @@ pub struct TileLimits {
 }
 
 impl TileLimits {
-    /// Default work budget per submission, in tap evaluations.
-    pub const DEFAULT_MAX_WORK: u64 = 1 << 25;
+    /// Work budget per submission on a CPU adapter (lavapipe), in tap
+    /// evaluations: about 0.1 s there.
+    pub const CPU_MAX_WORK: u64 = 1 << 25;
+    /// Work budget per submission on a real GPU: still well under a second
+    /// on a slow one.
+    pub const GPU_MAX_WORK: u64 = 1 << 30;
 
     /// The limits of a device.
     pub fn for_device(device: &wgpu::Device) -> TileLimits {
         let l = device.limits();
+        let cpu = device.adapter_info().device_type == wgpu::DeviceType::Cpu;
         TileLimits {
             max_binding_bytes: l.max_storage_buffer_binding_size.min(l.max_buffer_size),
             max_groups: l.max_compute_workgroups_per_dimension,
-            max_work: Self::DEFAULT_MAX_WORK,
+            max_work: if cpu { Self::CPU_MAX_WORK } else { Self::GPU_MAX_WORK },
         }
     }
 }
@@ -169,10 +174,7 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-/// Device buffers must not be empty; every buffer is at least one pixel.
-fn buffer_size(bytes: u64) -> u64 {
-    bytes.max(PIXEL_BYTES).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT)
-}
+use super::context::buffer_size;
 
 impl GpuResampler {
     /// Compiles the shader on `ctx`'s device.
@@ -326,9 +328,12 @@ impl GpuResampler {
             (w as u64).div_ceil(u64::from(WORKGROUP_X)) <= u64::from(self.limits.max_groups)
                 && h as u64 <= u64::from(self.limits.max_groups)
         };
+        let table_ok = |t: &WeightTable| table_bytes(t.rows.len(), t.weights.len()) <= self.limits.max_binding_bytes;
         [(sw, sh), (mw, mh), (dw, dh)].iter().all(|&(w, h)| (w * h) as u64 <= max_px && groups_ok(w, h))
             && plan.taps_evaluated() as u64 <= self.limits.max_work
             && i32::try_from(sw.max(sh)).is_ok()
+            && table_ok(&plan.h)
+            && table_ok(&plan.v)
     }
 
     /// Runs a plan on a host image and reads the result back.
@@ -432,44 +437,15 @@ impl GpuResampler {
         Ok(DeviceJob { passes, _buffers: buffers })
     }
 
-    /// Submits `encoder` with a copy of `buf` into a staging buffer, waits,
-    /// and returns the first `n` pixels.
+    /// Submits `encoder` with a copy of `buf`, waits, and returns the
+    /// first `n` pixels.
     fn read_back(
         &self,
-        mut encoder: wgpu::CommandEncoder,
+        encoder: wgpu::CommandEncoder,
         buf: &wgpu::Buffer,
         n: usize,
     ) -> Result<Vec<[f32; 4]>, GpuError> {
-        let bytes = n as u64 * PIXEL_BYTES;
-        let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("resample readback"),
-            size: buffer_size(bytes),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        encoder.copy_buffer_to_buffer(buf, 0, &staging, 0, buffer_size(bytes));
-        self.ctx.queue.submit([encoder.finish()]);
-        self.map_read(&staging, bytes)
-    }
-
-    fn map_read(&self, staging: &wgpu::Buffer, bytes: u64) -> Result<Vec<[f32; 4]>, GpuError> {
-        let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.ctx.wait()?;
-        match rx.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(GpuError::Wgpu { stage: "reading back", message: e.to_string() }),
-            Err(_) => return Err(GpuError::DeviceLost("the map callback never ran".into())),
-        }
-        let view = staging
-            .get_mapped_range(..)
-            .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
-        let out: Vec<[f32; 4]> = bytemuck::cast_slice(&view[..bytes as usize]).to_vec();
-        drop(view);
-        staging.unmap();
-        Ok(out)
+        self.ctx.read_buffer(encoder, buf, n)
     }
 
     fn run_tiled(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
@@ -491,18 +467,27 @@ impl GpuResampler {
     /// Chooses a tile size (along, across) for one pass, where "along" is the
     /// filtered axis: every gathered input tile, output tile and submission
     /// must fit the limits. Returns `None` if even one output pixel cannot.
-    fn tile_shape(&self, table: &WeightTable, across_len: usize) -> Option<(usize, usize)> {
+    fn tile_shape(&self, axis: Axis, table: &WeightTable, across_len: usize) -> Option<(usize, usize)> {
         let max_px = self.limits.max_binding_bytes / PIXEL_BYTES;
-        let max_lines = (self.limits.max_groups as usize).min(1 << 16);
+        // Dispatch x counts groups of WORKGROUP_X pixels, y counts lines.
+        let max_y = self.limits.max_groups as usize;
+        let max_x = max_y * WORKGROUP_X as usize;
+        let (max_along, max_across) = match axis {
+            Axis::H => (max_x, max_y),
+            Axis::V => (max_y, max_x),
+        };
         let n_out = table.n_out();
-        let mut along = n_out.min(max_lines * WORKGROUP_X as usize);
-        let mut across = across_len.min(max_lines);
+        let mut along = n_out.min(max_along);
+        let mut across = across_len.min(max_across);
         loop {
             let span = max_span(table, along) as u64;
             let taps = table.max_taps().max(1) as u64;
             let a = along as u64;
             let c = across as u64;
-            let fits = span * c <= max_px && a * c <= max_px && a * c * taps <= self.limits.max_work;
+            let fits = span * c <= max_px
+                && a * c <= max_px
+                && a * c * taps <= self.limits.max_work
+                && table_bytes(along, along * taps as usize) <= self.limits.max_binding_bytes;
             if fits {
                 return Some((along, across));
             }
@@ -523,14 +508,27 @@ impl GpuResampler {
             Axis::V => (src.height, src.width),
         };
         let n_out = table.n_out();
-        let (along, across) = self.tile_shape(table, across_len).ok_or_else(|| {
+        let (along, across) = self.tile_shape(axis, table, across_len).ok_or_else(|| {
             GpuError::TooLarge(format!(
                 "one output pixel needs {} taps of {} bytes each, more than one storage binding",
                 table.max_taps(),
                 PIXEL_BYTES
             ))
         })?;
-        let gt = self.upload_table(table)?;
+        // The table too goes up one tile's rows at a time, into buffers
+        // sized for the largest tile.
+        let max_tile_weights = (0..n_out)
+            .step_by(along)
+            .map(|a0| {
+                let rows = &table.rows[a0..(a0 + along).min(n_out)];
+                rows.iter().map(|r| r.count as usize).sum::<usize>()
+            })
+            .max()
+            .unwrap_or(1);
+        let gt = GpuTable {
+            taps: self.storage_buffer("tile taps", (along * 16) as u64, wgpu::BufferUsages::COPY_DST),
+            weights: self.storage_buffer("tile weights", (max_tile_weights * 4) as u64, wgpu::BufferUsages::COPY_DST),
+        };
         let (out_w, out_h) = match axis {
             Axis::H => (n_out, src.height),
             Axis::V => (src.width, n_out),
@@ -585,10 +583,15 @@ impl GpuResampler {
                     dst_rows,
                     axis_len: span as u32,
                     tap_base: lo as i32,
-                    table_offset: a0 as u32,
+                    table_offset: 0,
                     pad: 0,
                 };
                 let (tile_w, tile_h) = (dst_width as usize, dst_rows as usize);
+                let (taps, weights) = gpu_table(table, a0..a1);
+                self.ctx.queue.write_buffer(&gt.taps, 0, bytemuck::cast_slice(&taps));
+                if !weights.is_empty() {
+                    self.ctx.queue.write_buffer(&gt.weights, 0, bytemuck::cast_slice(&weights));
+                }
                 self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&gathered));
                 self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
                 let mut encoder = self
@@ -609,6 +612,22 @@ impl GpuResampler {
         }
         Ok(out)
     }
+}
+
+/// Device bytes of a table slice: the larger of its two buffers.
+fn table_bytes(rows: usize, weights: usize) -> u64 {
+    ((rows * 16).max(weights * 4)) as u64
+}
+
+/// Rows `rows` of a table in the shader's layout, offsets rebased to the
+/// slice's first weight.
+fn gpu_table(table: &WeightTable, rows: std::ops::Range<usize>) -> (Vec<[u32; 4]>, Vec<f32>) {
+    let slice = &table.rows[rows];
+    let base = slice.first().map_or(0, |r| r.offset);
+    let end = slice.last().map_or(base, |r| r.offset + r.count);
+    let taps = slice.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset - base, 0]).collect();
+    let weights = table.weights[base as usize..end as usize].iter().map(|&w| w as f32).collect();
+    (taps, weights)
 }
 
 /// The widest input span that any run of `along` consecutive table rows

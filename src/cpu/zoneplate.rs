@@ -1,0 +1,121 @@
+//! CPU twin of `shaders/zoneplate.wgsl`, in f64, on the same samples.
+//!
+//! Loop order as in the shader: for each pixel, each cell its filter
+//! reaches (row by row), each sample of that cell; the cell's weighted sum
+//! is added to the pixel's once the cell is done.
+
+use crate::filter::Filter;
+use crate::zoneplate::adaptive::SppMap;
+use crate::zoneplate::exact::kernel_integral;
+use crate::zoneplate::pattern::Pattern;
+use crate::zoneplate::{Plane, ZonePlate, SUB, SUB_BITS};
+
+/// A `Σ K` at or below this fraction of `Σ |K|` is "near zero" (DESIGN §3).
+pub const GUARD_RATIO: f32 = 1e-3;
+
+/// How many samples each cell gets.
+#[derive(Debug, Clone, Copy)]
+pub enum Spp<'a> {
+    /// The same count everywhere.
+    Uniform(u32),
+    /// Per-cell counts.
+    Map(&'a SppMap),
+}
+
+impl Spp<'_> {
+    /// The count of cell `(cx, cy)`.
+    pub fn get(&self, cx: i64, cy: i64) -> u32 {
+        match self {
+            Spp::Uniform(n) => *n,
+            Spp::Map(m) => m.get(cx, cy),
+        }
+    }
+}
+
+/// A render's settings.
+#[derive(Debug, Clone, Copy)]
+pub struct RenderSpec<'a> {
+    /// The plate.
+    pub plate: ZonePlate,
+    /// Pixel filter K.
+    pub filter: Filter,
+    /// Sample placement.
+    pub pattern: Pattern,
+    /// Seed of the jitter and scrambling.
+    pub seed: u32,
+    /// Samples per cell.
+    pub spp: Spp<'a>,
+}
+
+/// What a render did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    /// Samples whose weight was evaluated (all cells each pixel reaches).
+    pub samples: u64,
+    /// Pixels whose Σ K was near zero and used the unbiased fallback.
+    pub guarded: u64,
+}
+
+/// The cells a pixel's filter of radius `r` reaches, as offsets `lo..=hi`
+/// from the pixel: cells `[c, c + 1)` meeting `(i + ½ − r, i + ½ + r)`.
+pub fn cell_reach(r: f64) -> (i64, i64) {
+    ((0.5 - r).floor() as i64, (0.5 + r).ceil() as i64 - 1)
+}
+
+/// Renders the plate by supersampling, in f64.
+pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
+    let zp = &spec.plate;
+    let (lo, hi) = cell_reach(spec.filter.support());
+    let norm2 = kernel_integral(&spec.filter).powi(2);
+    let half = SUB / 2;
+    let mut data = vec![0.0; zp.width * zp.height];
+    let mut stats = RenderStats::default();
+    let rows: Vec<(Vec<f64>, RenderStats)> = {
+        let mut out = vec![(Vec::new(), RenderStats::default()); zp.height];
+        super::par_rows(&mut out, 1, |j, slot| {
+            let mut row = Vec::with_capacity(zp.width);
+            let mut st = RenderStats::default();
+            for i in 0..zp.width {
+                let (i, j) = (i as i64, j as i64);
+                let (mut sum_w, mut sum_wz, mut sum_abs) = (0.0, 0.0, 0.0);
+                for cy in j + lo..=j + hi {
+                    for cx in i + lo..=i + hi {
+                        let n = spec.spp.get(cx, cy);
+                        let (mut cell_w, mut cell_wz) = (0.0, 0.0);
+                        for s in 0..n {
+                            let (mx, my) = spec.pattern.sample(spec.seed, cx as i32, cy as i32, s, n);
+                            let dx = ((cx - i) * SUB + i64::from(mx) - half) as f64 / SUB as f64;
+                            let dy = ((cy - j) * SUB + i64::from(my) - half) as f64 / SUB as f64;
+                            let w = spec.filter.eval(dx) * spec.filter.eval(dy);
+                            st.samples += 1;
+                            if w != 0.0 {
+                                let z = zp.z_fixed((cx << SUB_BITS) + i64::from(mx), (cy << SUB_BITS) + i64::from(my));
+                                cell_w += w;
+                                cell_wz += w * z;
+                                sum_abs += w.abs();
+                            }
+                        }
+                        sum_w += cell_w;
+                        sum_wz += cell_wz;
+                    }
+                }
+                let p = if sum_w > f64::from(GUARD_RATIO) * sum_abs && sum_w > 0.0 {
+                    sum_wz / sum_w
+                } else {
+                    st.guarded += 1;
+                    let rho = f64::from(spec.spp.get(i, j));
+                    sum_wz / (rho * norm2)
+                };
+                row.push(p);
+            }
+            slot[0] = (row, st);
+        });
+        out
+    };
+    for (j, (row, st)) in rows.into_iter().enumerate() {
+        data[j * zp.width..(j + 1) * zp.width].copy_from_slice(&row);
+        stats.samples += st.samples;
+        stats.guarded += st.guarded;
+    }
+    (Plane { width: zp.width, height: zp.height, data }, stats)
+}

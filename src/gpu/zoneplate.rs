@@ -1,0 +1,284 @@
+//! Host side of `shaders/zoneplate.wgsl`: pipelines per (filter family,
+//! window, pattern), and row tiles so that no dispatch runs long and no
+//! output binding exceeds the device limit.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use wgpu::util::DeviceExt;
+
+use super::context::buffer_size;
+use super::{GpuContext, GpuError};
+use crate::cpu::zoneplate::{cell_reach, RenderSpec, RenderStats, Spp};
+use crate::filter::{Filter, Window};
+use crate::zoneplate::exact::kernel_integral;
+use crate::zoneplate::Plane;
+
+/// The shader source.
+pub const ZONEPLATE_WGSL: &str = include_str!("../../shaders/zoneplate.wgsl");
+
+/// Most sample evaluations in one dispatch (about 0.1–0.3 s on lavapipe).
+pub const MAX_SAMPLES_PER_DISPATCH: u64 = 1 << 24;
+
+/// The shader's `Params` uniform (layout in the shader header).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    width: u32,
+    height: u32,
+    row0: u32,
+    rows: u32,
+    centre_x: i32,
+    centre_y: i32,
+    t: [u32; 3],
+    seed: u32,
+    spp: u32,
+    margin: u32,
+    map_stride: u32,
+    map_rows: u32,
+    reach_lo: i32,
+    reach_hi: i32,
+    b: f32,
+    c: f32,
+    sigma: f32,
+    lobes: f32,
+    beta: f32,
+    support: f32,
+    norm2: f32,
+    pad: f32,
+}
+
+/// The `FILTER` and `WINDOW` overrides and the f32 parameters
+/// `[b, c, sigma, lobes, beta, support]` of a kernel.
+pub fn kernel_shader_params(filter: &Filter) -> (u32, u32, [f32; 6]) {
+    let support = filter.support() as f32;
+    match *filter {
+        Filter::Box => (0, 0, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
+        Filter::Triangle => (1, 0, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
+        Filter::Cubic { b, c } => (2, 0, [b as f32, c as f32, 0.0, 0.0, 0.0, support]),
+        Filter::Gaussian { sigma } => (3, 0, [0.0, 0.0, sigma as f32, 0.0, 0.0, support]),
+        Filter::Sinc { lobes } => (4, 0, [0.0, 0.0, 0.0, lobes as f32, 0.0, support]),
+        Filter::WindowedSinc { window, lobes } => {
+            let (w, beta) = match window {
+                Window::Lanczos => (0, 0.0),
+                Window::Hann => (1, 0.0),
+                Window::Hamming => (2, 0.0),
+                Window::Blackman => (3, 0.0),
+                Window::Kaiser { beta } => (4, beta as f32),
+                Window::Welch => (5, 0.0),
+            };
+            (5, w, [0.0, 0.0, 0.0, lobes as f32, beta, support])
+        }
+    }
+}
+
+/// Zone-plate pipelines on one device.
+pub struct GpuZonePlate {
+    ctx: GpuContext,
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<(u32, u32, u32), wgpu::ComputePipeline>>,
+}
+
+impl std::fmt::Debug for GpuZonePlate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuZonePlate").field("adapter", &self.ctx.describe()).finish()
+    }
+}
+
+fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+impl GpuZonePlate {
+    /// Compiles the shader on `ctx`'s device.
+    pub fn new(ctx: &GpuContext) -> GpuZonePlate {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("zoneplate.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(ZONEPLATE_WGSL.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("zoneplate"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
+                entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
+                entry(3, wgpu::BufferBindingType::Storage { read_only: false }),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("zoneplate"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        GpuZonePlate { ctx: ctx.clone(), module, layout, pipeline_layout, pipelines: Mutex::new(HashMap::new()) }
+    }
+
+    fn pipeline(&self, key: (u32, u32, u32)) -> wgpu::ComputePipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        cache
+            .entry(key)
+            .or_insert_with(|| {
+                let constants =
+                    [("FILTER", f64::from(key.0)), ("WINDOW", f64::from(key.1)), ("PATTERN", f64::from(key.2))];
+                self.ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("zoneplate"),
+                    layout: Some(&self.pipeline_layout),
+                    module: &self.module,
+                    entry_point: Some("render"),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                })
+            })
+            .clone()
+    }
+
+    /// Renders the plate; values are returned in f64 for comparison.
+    pub fn render(&self, spec: &RenderSpec<'_>) -> Result<(Plane, RenderStats), GpuError> {
+        let zp = &spec.plate;
+        let (w, h) = (zp.width, zp.height);
+        let (lo, hi) = cell_reach(spec.filter.support());
+        let cells = ((hi - lo + 1) * (hi - lo + 1)) as u64;
+        let (fkind, wkind, kp) = kernel_shader_params(&spec.filter);
+        let pipeline = self.pipeline((fkind, wkind, spec.pattern.shader_code()));
+        let (spp, map, map_geom): (u32, Vec<u32>, (u32, u32, u32)) = match spec.spp {
+            Spp::Uniform(n) => (n, vec![0u32; 4], (0, 1, 1)),
+            Spp::Map(m) => (0, m.spp.clone(), (m.margin as u32, m.stride as u32, m.rows as u32)),
+        };
+        // Per-row work (samples evaluated), to size the row tiles.
+        let row_cost: Vec<u64> = (0..h)
+            .map(|j| match spec.spp {
+                Spp::Uniform(n) => w as u64 * cells * u64::from(n),
+                Spp::Map(m) => (0..w).map(|i| u64::from(m.get(i as i64, j as i64))).sum::<u64>() * cells,
+            })
+            .collect();
+        let samples: u64 = match spec.spp {
+            Spp::Uniform(_) => row_cost.iter().sum(),
+            Spp::Map(m) => {
+                let mut t = 0u64;
+                for j in 0..h as i64 {
+                    for i in 0..w as i64 {
+                        for cy in j + lo..=j + hi {
+                            for cx in i + lo..=i + hi {
+                                t += u64::from(m.get(cx, cy));
+                            }
+                        }
+                    }
+                }
+                t
+            }
+        };
+        let limits = self.ctx.device.limits();
+        let max_rows_binding = (limits.max_storage_buffer_binding_size / (4 * w as u64)).max(1) as usize;
+        let max_rows = max_rows_binding.min(8 * limits.max_compute_workgroups_per_dimension as usize);
+        let device = &self.ctx.device;
+        let map_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("spp map"),
+            contents: bytemuck::cast_slice(&map),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let stats_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("zoneplate stats"),
+            contents: bytemuck::cast_slice(&[0u32; 4]),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        // Row tiles: greedy, each within the work and binding budgets.
+        let mut tiles = Vec::new();
+        let mut r0 = 0;
+        while r0 < h {
+            let mut r1 = r0 + 1;
+            let mut cost = row_cost[r0];
+            while r1 < h && r1 - r0 < max_rows && cost + row_cost[r1] <= MAX_SAMPLES_PER_DISPATCH {
+                cost += row_cost[r1];
+                r1 += 1;
+            }
+            tiles.push((r0, r1));
+            r0 = r1;
+        }
+        let max_tile = tiles.iter().map(|(a, b)| b - a).max().unwrap_or(1);
+        let out_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("zoneplate out"),
+            size: buffer_size((max_tile * w * 4) as u64),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let mut p = Params {
+            width: w as u32,
+            height: h as u32,
+            row0: 0,
+            rows: 0,
+            centre_x: zp.centre_fixed.0 as i32,
+            centre_y: zp.centre_fixed.1 as i32,
+            t: zp.phase_rate_limbs(),
+            seed: spec.seed,
+            spp,
+            margin: map_geom.0,
+            map_stride: map_geom.1,
+            map_rows: map_geom.2,
+            reach_lo: lo as i32,
+            reach_hi: hi as i32,
+            b: kp[0],
+            c: kp[1],
+            sigma: kp[2],
+            lobes: kp[3],
+            beta: kp[4],
+            support: kp[5],
+            norm2: kernel_integral(&spec.filter).powi(2) as f32,
+            pad: 0.0,
+        };
+        let ub = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("zoneplate params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("zoneplate"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: map_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: out_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: stats_buf.as_entire_binding() },
+            ],
+        });
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut data = vec![0.0f64; w * h];
+        for &(r0, r1) in &tiles {
+            p.row0 = r0 as u32;
+            p.rows = (r1 - r0) as u32;
+            self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
+            let mut encoder =
+                device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("zoneplate") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("zoneplate"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups((w as u32).div_ceil(8), p.rows.div_ceil(8), 1);
+            }
+            let px: Vec<f32> = self.ctx.read_buffer(encoder, &out_buf, (r1 - r0) * w)?;
+            for (d, v) in data[r0 * w..r1 * w].iter_mut().zip(px) {
+                *d = f64::from(v);
+            }
+        }
+        let encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("zoneplate stats") });
+        let st: Vec<u32> = self.ctx.read_buffer(encoder, &stats_buf, 4)?;
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Wgpu { stage: "zone plate", message: e.to_string() });
+        }
+        Ok((Plane { width: w, height: h, data }, RenderStats { samples, guarded: u64::from(st[0]) }))
+    }
+}
