@@ -289,9 +289,10 @@ fn opaque_input_made_transparent_by_zero_edges_is_unpremultiplied() {
     let c = resample_cpu(&plan, img.clone());
     let g = resample_gpu(gpu(), &plan, img.convert::<f32>()).unwrap().convert::<f64>();
     for out in [&c, &g] {
-        // Pixel 9 is centred at -0.5: a quarter of its 2-D support is inside.
-        let p = out.get(9, 9);
-        assert!(p[3] > 0.05 && p[3] < 0.5, "the corner is mostly outside: alpha {}", p[3]);
+        // Pixel 10 is centred on the first input pixel: Mitchell puts
+        // 1/18 of its weight on each side, so alpha is (17/18)² there.
+        let p = out.get(10, 10);
+        assert!((p[3] - (17.0f64 / 18.0).powi(2)).abs() < 1e-5, "alpha {}", p[3]);
         assert!((p[0] - 0.6).abs() < 1e-4 && (p[1] - 0.3).abs() < 1e-4, "colour keeps its value: {p:?}");
     }
 }
