@@ -6,6 +6,7 @@
 
 mod info;
 mod resize;
+mod zoneplate;
 
 use clap::{Parser, Subcommand};
 
@@ -42,6 +43,8 @@ pub struct Cli {
 enum Command {
     /// Resize, shift or crop one image with a chosen filter.
     Resize(Box<resize::ResizeArgs>),
+    /// Render the zone plate sin(k r²), supersampled or exact, and measure its error.
+    Zoneplate(Box<zoneplate::ZonePlateArgs>),
     /// Print the GPU adapter, backend, limits and features nyquist will use.
     Info,
     /// List every filter with its parameters and support.
@@ -68,6 +71,7 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Command::Resize(args) => resize::run(&args),
+        Command::Zoneplate(args) => zoneplate::run(&args),
         Command::Info => info::info(),
         Command::Filters => {
             info::filters();

@@ -34,8 +34,8 @@ pub enum LightArg {
 /// Options shared by every command that resamples.
 #[derive(Debug, Args, Clone)]
 pub struct FilterArgs {
-    /// Filter name; `nyquist filters` lists them. Default mitchell, or
-    /// cubic when --b/--c are given, or keys when --a is given.
+    /// Filter name; `nyquist filters` lists them. Default mitchell (box for
+    /// zoneplate), or cubic when --b/--c are given, keys when --a is given.
     #[arg(long, short = 'f', value_name = "NAME")]
     pub filter: Option<String>,
     /// Cubic B (with --filter cubic).
@@ -62,14 +62,20 @@ pub struct FilterArgs {
 }
 
 impl FilterArgs {
-    /// The filter these options describe.
+    /// The filter these options describe (mitchell when none is named).
     pub fn filter(&self) -> Result<Filter, CliError> {
+        self.filter_or("mitchell")
+    }
+
+    /// The filter these options describe, with `default` when none is named
+    /// and no parameter implies one.
+    pub fn filter_or(&self, default: &str) -> Result<Filter, CliError> {
         let name = match &self.filter {
             Some(n) => n.clone(),
             None if self.b.is_some() || self.c.is_some() => "cubic".into(),
             None if self.a.is_some() => "keys".into(),
             None if self.window.is_some() => "windowed".into(),
-            None => "mitchell".into(),
+            None => default.into(),
         };
         let params = FilterParams {
             b: self.b,
