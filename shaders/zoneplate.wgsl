@@ -27,6 +27,10 @@
 //   reach_lo, reach_hi: i32             cells reached: offsets lo..=hi per axis
 //   b, c, sigma, lobes, beta, support: f32   kernel parameters
 //   norm2: f32                          (integral of K)^2, for the fallback
+//
+// Estimate: p = sum(K z / n) / sum(K / n) over every sample s in reach, n the
+// sample count of s's cell; if sum(K / n) <= 1e-3 sum(|K| / n) it falls back
+// to the unbiased sum(K z / n) / norm2 and counts the pixel in stats[0].
 //   pad: f32
 //
 // Overrides:
@@ -318,6 +322,7 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
             let n = cell_spp(cx, cy);
             var cell_w = 0.0;
             var cell_wz = 0.0;
+            var cell_abs = 0.0;
             for (var s = 0u; s < n; s = s + 1u) {
                 let m = sample_pos(cx, cy, s, n);
                 let dx = f32((cx - i) * SUB + i32(m.x) - SUB / 2) * (1.0 / 4096.0);
@@ -328,11 +333,14 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let z = 0.5 + 0.5 * sin_poly(2.0 * PI * r);
                     cell_w = cell_w + w;
                     cell_wz = cell_wz + w * z;
-                    sum_abs = sum_abs + abs(w);
+                    cell_abs = cell_abs + abs(w);
                 }
             }
-            sum_w = sum_w + cell_w;
-            sum_wz = sum_wz + cell_wz;
+            // Each sample stands for 1/n of its cell.
+            let inv_n = 1.0 / f32(max(n, 1u));
+            sum_w = sum_w + cell_w * inv_n;
+            sum_wz = sum_wz + cell_wz * inv_n;
+            sum_abs = sum_abs + cell_abs * inv_n;
         }
     }
     var p: f32;
@@ -340,7 +348,7 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
         p = sum_wz / sum_w;
     } else {
         atomicAdd(&stats[0], 1u);
-        p = sum_wz / (f32(cell_spp(i, j)) * params.norm2);
+        p = sum_wz / params.norm2;
     }
     out[gid.y * params.width + gid.x] = p;
 }

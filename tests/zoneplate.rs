@@ -18,7 +18,20 @@ fn gpu_zp() -> &'static GpuZonePlate {
 
 fn filters() -> Vec<Filter> {
     let n = |s: &str| Filter::from_name(s, &FilterParams::default()).unwrap();
-    vec![Filter::Box, Filter::Gaussian { sigma: 0.5 }, Filter::MITCHELL, Filter::LANCZOS3, Filter::Triangle, n("kaiser"), n("hann"), n("blackman"), n("welch"), n("hamming"), Filter::Sinc { lobes: 2 }, Filter::CATMULL_ROM]
+    vec![
+        Filter::Box,
+        Filter::Gaussian { sigma: 0.5 },
+        Filter::MITCHELL,
+        Filter::LANCZOS3,
+        Filter::Triangle,
+        n("kaiser"),
+        n("hann"),
+        n("blackman"),
+        n("welch"),
+        n("hamming"),
+        Filter::Sinc { lobes: 2 },
+        Filter::CATMULL_ROM,
+    ]
 }
 
 #[test]
@@ -44,4 +57,237 @@ fn gpu_matches_cpu_twin_far_off_centre() {
     let (g, _) = gpu_zp().render(&spec).unwrap();
     let err = c.max_abs_diff(&g);
     assert!(err <= 1e-4, "max abs error {err:e}");
+}
+
+/// Split RMSE (all, inside, outside the Nyquist radius).
+fn split(zp: &ZonePlate, a: &Plane, b: &Plane) -> (f64, f64, f64) {
+    let (cx, cy) = zp.centre();
+    let rn = zp.nyquist_radius();
+    let inside = |x: usize, y: usize| (x as f64 + 0.5 - cx).hypot(y as f64 + 0.5 - cy) <= rn;
+    (a.rmse(b), a.rmse_where(b, inside), a.rmse_where(b, |x, y| !inside(x, y)))
+}
+
+#[test]
+fn general_quadrature_on_the_box_matches_the_fresnel_closed_form() {
+    // Both are f64; they differ by the rounding of sin(k·u²), whose
+    // argument errs by about k·u²·2⁻⁵³, by the closed form's difference of
+    // two Fresnel values scaled by √(π/2k) (cancellation when k is tiny),
+    // and by GL16's error on panels of at most 1 rad (far below 1e-15).
+    // Bound: 1e-12 + 8·k·(|d|+1)²·2⁻⁵³ + 4·√(π/2k)·2⁻⁵².
+    let mut worst = 0.0f64;
+    for k in [1e-9, 1e-3, std::f64::consts::PI / 512.0, 0.1, 1.0, 10.0] {
+        for d in [0.0, 0.3, -5.5, 100.25, 2000.5, -20000.75] {
+            let (qs, qc) = integrals_1d(&Filter::Box, k, d, Method::Quadrature);
+            let (fs, fc) = integrals_1d(&Filter::Box, k, d, Method::Best);
+            let bound = 1e-12
+                + 8.0 * k * (d.abs() + 1.0).powi(2) * f64::EPSILON / 2.0
+                + 4.0 * (std::f64::consts::PI / (2.0 * k)).sqrt() * f64::EPSILON;
+            let err = (qs - fs).abs().max((qc - fc).abs());
+            assert!(err <= bound, "k={k} d={d}: quadrature ({qs}, {qc}) vs Fresnel ({fs}, {fc}): {err:e} > {bound:e}");
+            worst = worst.max(err / bound);
+        }
+    }
+    eprintln!("worst quadrature/Fresnel difference: {worst:.3} of the bound");
+}
+
+/// The plate integrated by brute force: the midpoint rule with n×n points
+/// per pixel over the kernel's support, self-normalised.
+fn brute_force(zp: &ZonePlate, filter: &Filter, n: usize) -> Plane {
+    let r = filter.support();
+    let h = 1.0 / n as f64;
+    let steps = (2.0 * r * n as f64).round() as usize;
+    let mut data = Vec::new();
+    for j in 0..zp.height {
+        for i in 0..zp.width {
+            let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
+            let k: Vec<f64> = (0..steps).map(|s| filter.eval(-r + (s as f64 + 0.5) * h)).collect();
+            let (mut sw, mut swz) = (0.0, 0.0);
+            for (b, kb) in k.iter().enumerate() {
+                let y = py - r + (b as f64 + 0.5) * h;
+                for (a, ka) in k.iter().enumerate() {
+                    let w = ka * kb;
+                    if w != 0.0 {
+                        sw += w;
+                        swz += w * zp.z(px - r + (a as f64 + 0.5) * h, y);
+                    }
+                }
+            }
+            data.push(swz / sw);
+        }
+    }
+    Plane { width: zp.width, height: zp.height, data }
+}
+
+#[test]
+fn exact_reference_matches_brute_force_supersampling_for_every_kernel() {
+    // Every kernel here is smooth between knots that fall on the brute
+    // force's cell boundaries, so the midpoint rule's error expands in even
+    // powers of h and Richardson's (4·B(h/2) − B(h))/3 leaves O(h⁴): with
+    // h = 1/64 that is ~1e-8 for this plate's derivatives. Bound: 2e-6.
+    let zp = ZonePlate::with(6, 6, std::f64::consts::PI / 12.0, None).unwrap();
+    for filter in filters() {
+        let exact = exact_plane(&zp, &filter, Method::Best);
+        let (b1, b2) = (brute_force(&zp, &filter, 32), brute_force(&zp, &filter, 64));
+        let rich =
+            Plane { data: b1.data.iter().zip(&b2.data).map(|(a, b)| (4.0 * b - a) / 3.0).collect(), ..b1.clone() };
+        let err = exact.max_abs_diff(&rich);
+        eprintln!(
+            "{filter}: exact vs brute force {err:.2e} (plain midpoint at h=1/64: {:.2e})",
+            exact.max_abs_diff(&b2)
+        );
+        assert!(err <= 2e-6, "{filter}: exact vs brute force {err:e}");
+    }
+}
+
+#[test]
+fn kernels_integrate_as_documented() {
+    let n = |s: &str| kernel_integral(&Filter::from_name(s, &FilterParams::default()).unwrap());
+    assert!((n("lanczos3") - 0.9971).abs() < 1e-4, "lanczos3 {}", n("lanczos3"));
+    assert!((n("sinc") - 1.066).abs() < 1e-3, "sinc3 {}", n("sinc"));
+    assert!((n("box") - 1.0).abs() < 1e-14 && (n("mitchell") - 1.0).abs() < 1e-14);
+}
+
+#[test]
+fn rmse_falls_as_spp_rises_for_every_pattern_inside_and_outside_nyquist() {
+    let zp = ZonePlate::new(128, 128).unwrap();
+    let exact = exact_plane(&zp, &Filter::Box, Method::Best);
+    for pattern in [Pattern::Grid, Pattern::Jitter, Pattern::Sobol] {
+        let mut prev: Option<(f64, f64, f64)> = None;
+        for spp in [1, 4, 16, 64] {
+            let spec = RenderSpec { plate: zp, filter: Filter::Box, pattern, seed: 3, spp: Spp::Uniform(spp) };
+            let (g, _) = gpu_zp().render(&spec).unwrap();
+            let e = split(&zp, &g, &exact);
+            eprintln!("{pattern:?} spp {spp:>2}: RMSE {:.3e} inside {:.3e} outside {:.3e}", e.0, e.1, e.2);
+            if let Some(p) = prev {
+                assert!(e.0 < p.0 && e.1 < p.1 && e.2 < p.2, "{pattern:?} spp {spp}: {e:?} after {p:?}");
+            }
+            prev = Some(e);
+        }
+    }
+}
+
+#[test]
+fn adaptive_sampling_meets_its_target_with_fewer_samples_than_uniform() {
+    use nyquist::zoneplate::adaptive::spp_map;
+    for (zp, filter, target) in [
+        (ZonePlate::new(256, 256).unwrap(), Filter::Box, 0.01),
+        (ZonePlate::with(256, 256, 0.004, None).unwrap(), Filter::Box, 0.01),
+        (ZonePlate::new(128, 128).unwrap(), Filter::Gaussian { sigma: 0.5 }, 0.005),
+    ] {
+        let exact = exact_plane(&zp, &filter, Method::Best);
+        let map = spp_map(&zp, &filter, target);
+        let spec = RenderSpec { plate: zp, filter, pattern: Pattern::Jitter, seed: 0, spp: Spp::Map(&map) };
+        let (a, _) = gpu_zp().render(&spec).unwrap();
+        let err = a.rmse(&exact);
+        let used = map.total_in_image(zp.width, zp.height);
+        assert!(err <= target, "{filter} k={}: adaptive RMSE {err:e} misses {target}", zp.k);
+        // The smallest uniform square rate with an error at most as small.
+        let uniform = (1..=64u32)
+            .map(|n| n * n)
+            .find(|&n| {
+                let (u, _) = gpu_zp().render(&RenderSpec { spp: Spp::Uniform(n), ..spec }).unwrap();
+                u.rmse(&exact) <= err
+            })
+            .expect("some uniform rate reaches it");
+        let uniform_samples = u64::from(uniform) * (zp.width * zp.height) as u64;
+        eprintln!("{filter} k={:.4}: adaptive {used} samples, RMSE {err:.3e}; uniform needs {uniform} spp = {uniform_samples}", zp.k);
+        assert!(used < uniform_samples, "adaptive {used} vs uniform {uniform_samples}");
+    }
+}
+
+#[test]
+fn the_phase_stays_exact_at_the_edges_of_the_range() {
+    // A corner window of a 16384² plate, k = 1e-9 (nearly constant), and a
+    // plate far past Nyquist everywhere (centre 1400 px away, k = 0.01:
+    // at least 4 cycles per pixel).
+    for (name, zp, bound) in [
+        (
+            "16384² corner",
+            ZonePlate::with(96, 96, std::f64::consts::PI / 16384.0, Some((-8064.0, -8064.0))).unwrap(),
+            1e-4,
+        ),
+        ("k=1e-9", ZonePlate::with(64, 64, 1e-9, None).unwrap(), 1e-5),
+        ("past Nyquist", ZonePlate::with(64, 64, 0.01, Some((-1000.0, -1000.0))).unwrap(), 1e-4),
+    ] {
+        let spec =
+            RenderSpec { plate: zp, filter: Filter::Box, pattern: Pattern::Jitter, seed: 9, spp: Spp::Uniform(16) };
+        let (c, _) = render(&spec);
+        let (g, _) = gpu_zp().render(&spec).unwrap();
+        let exact = exact_plane(&zp, &Filter::Box, Method::Best);
+        let err = c.max_abs_diff(&g);
+        assert!(err <= bound, "{name}: GPU vs twin {err:e}");
+        let (ec, eg) = (c.rmse(&exact), g.rmse(&exact));
+        eprintln!("{name}: GPU vs twin {err:.2e}; RMSE vs exact: twin {ec:.3e}, GPU {eg:.3e}");
+        assert!((ec - eg).abs() <= 1e-5, "{name}: the GPU's error differs from the twin's");
+    }
+}
+
+#[test]
+fn patterns_are_deterministic_for_a_seed() {
+    let zp = ZonePlate::new(32, 32).unwrap();
+    for pattern in [Pattern::Jitter, Pattern::Sobol] {
+        let at = |seed| {
+            gpu_zp()
+                .render(&RenderSpec { plate: zp, filter: Filter::Box, pattern, seed, spp: Spp::Uniform(4) })
+                .unwrap()
+                .0
+        };
+        assert_eq!(at(1), at(1), "{pattern:?}");
+        assert_ne!(at(1), at(2), "{pattern:?}");
+    }
+}
+
+fn nyquist(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_nyquist")).args(args).output().unwrap()
+}
+
+#[test]
+fn zoneplate_bad_input_gets_a_clear_usage_error() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let out = d.path().join("zp.png");
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--size", "0x10"], "size"),
+        (vec!["--k", "0"], "--k"),
+        (vec!["--k", "-1"], "--k"),
+        (vec!["--k", "nan"], "--k"),
+        (vec!["--k", "inf"], "--k"),
+        (vec!["--spp", "0"], "--spp"),
+        (vec!["--pattern", "halton"], "unknown pattern"),
+        (vec!["--pattern", "grid", "--spp", "5"], "square"),
+        (vec!["--adaptive", "--pattern", "sobol"], "jitter"),
+        (vec!["--center", "1e9,0"], "--center"),
+        (vec!["--filter", "nope"], "unknown filter"),
+    ] {
+        let mut a = vec!["zoneplate", "-o", o];
+        a.extend(args.iter());
+        let r = nyquist(&a);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: '{needle}' not in {err}");
+        assert!(!err.contains("panicked"));
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+}
+
+#[test]
+fn zoneplate_writes_stored_values() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (png, exr, p16) = (d.path().join("e.png"), d.path().join("e.exr"), d.path().join("e16.png"));
+    for (p, extra) in [(&png, vec![]), (&exr, vec![]), (&p16, vec!["--bits", "16"])] {
+        let mut a = vec!["zoneplate", "-o", p.to_str().unwrap(), "--size", "40x30", "--exact", "-q"];
+        a.extend(extra.iter());
+        assert!(nyquist(&a).status.success());
+    }
+    let zp = ZonePlate::new(40, 30).unwrap();
+    let exact = exact_plane(&zp, &Filter::Box, Method::Best);
+    let g8 = image::open(&png).unwrap().into_luma8();
+    let g16 = image::open(&p16).unwrap().into_luma16();
+    let f = image::open(&exr).unwrap().into_rgb32f();
+    for (i, v) in exact.data.iter().enumerate() {
+        let (x, y) = ((i % 40) as u32, (i / 40) as u32);
+        assert_eq!(g8.get_pixel(x, y)[0], (v * 255.0).round() as u8);
+        assert_eq!(g16.get_pixel(x, y)[0], (v * 65535.0).round() as u16);
+        assert!((f64::from(f.get_pixel(x, y)[0]) - v).abs() < 1e-7);
+    }
 }

@@ -17,7 +17,9 @@ use crate::zoneplate::{Plane, ZonePlate};
 
 /// `nyquist zoneplate -o OUT ...`
 #[derive(Debug, Args)]
-#[command(after_help = "Values are written as stored values with no transfer function: a PNG code is round(z·255).\n\nExamples:\n  nyquist zoneplate -o zp.png\n  nyquist zoneplate -o zp.png --size 1024x1024 --spp 64 --pattern sobol --filter lanczos3\n  nyquist zoneplate -o exact.exr --exact --filter gaussian --sigma 0.6\n  nyquist zoneplate -o adaptive.png --adaptive --target-error 0.005")]
+#[command(
+    after_help = "Values are written as stored values with no transfer function: a PNG code is round(z·255).\n\nExamples:\n  nyquist zoneplate -o zp.png\n  nyquist zoneplate -o zp.png --size 1024x1024 --spp 64 --pattern sobol --filter lanczos3\n  nyquist zoneplate -o exact.exr --exact --filter gaussian --sigma 0.6\n  nyquist zoneplate -o adaptive.png --adaptive --target-error 0.005"
+)]
 pub struct ZonePlateArgs {
     /// Output image: .png (8 or 16 bits, see --bits), .tif/.tiff or .exr (f32).
     #[arg(long, short = 'o', value_name = "OUT")]
@@ -78,7 +80,7 @@ pub const DEFAULT_TARGET_ERROR: f64 = 0.01;
 
 /// Renders on the chosen backend.
 enum Renderer {
-    Gpu(GpuZonePlate),
+    Gpu(Box<GpuZonePlate>),
     Cpu,
 }
 
@@ -127,7 +129,11 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
     }
     if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
-            return Err(CliError::Runtime(format!("{}: directory {} does not exist", args.output.display(), dir.display())));
+            return Err(CliError::Runtime(format!(
+                "{}: directory {} does not exist",
+                args.output.display(),
+                dir.display()
+            )));
         }
     }
     let say = |s: String| {
@@ -153,7 +159,7 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
             BackendArg::Gpu => {
                 let ctx = GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
                 say(format!("backend: gpu ({})", ctx.info.name));
-                Renderer::Gpu(GpuZonePlate::new(&ctx))
+                Renderer::Gpu(Box::new(GpuZonePlate::new(&ctx)))
             }
             BackendArg::Cpu => {
                 say("backend: cpu (f64 twin)".into());

@@ -1,8 +1,11 @@
 //! CPU twin of `shaders/zoneplate.wgsl`, in f64, on the same samples.
 //!
 //! Loop order as in the shader: for each pixel, each cell its filter
-//! reaches (row by row), each sample of that cell; the cell's weighted sum
-//! is added to the pixel's once the cell is done.
+//! reaches (row by row), each sample of that cell; the cell's weighted sum,
+//! divided by the cell's sample count n (each sample stands for 1/n of the
+//! cell), is added to the pixel's once the cell is done. The estimate is
+//! `p̂ = Σ K·z/n / Σ K/n`; where `Σ K/n` is near zero it falls back to the
+//! unbiased `Σ K·z/n / (∫K)²` (DESIGN §3, with ρ folded into the 1/n).
 
 use crate::filter::Filter;
 use crate::zoneplate::adaptive::SppMap;
@@ -81,7 +84,7 @@ pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
                 for cy in j + lo..=j + hi {
                     for cx in i + lo..=i + hi {
                         let n = spec.spp.get(cx, cy);
-                        let (mut cell_w, mut cell_wz) = (0.0, 0.0);
+                        let (mut cell_w, mut cell_wz, mut cell_abs) = (0.0, 0.0, 0.0);
                         for s in 0..n {
                             let (mx, my) = spec.pattern.sample(spec.seed, cx as i32, cy as i32, s, n);
                             let dx = ((cx - i) * SUB + i64::from(mx) - half) as f64 / SUB as f64;
@@ -92,19 +95,24 @@ pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
                                 let z = zp.z_fixed((cx << SUB_BITS) + i64::from(mx), (cy << SUB_BITS) + i64::from(my));
                                 cell_w += w;
                                 cell_wz += w * z;
-                                sum_abs += w.abs();
+                                cell_abs += w.abs();
                             }
                         }
-                        sum_w += cell_w;
-                        sum_wz += cell_wz;
+                        // Each sample stands for 1/n of its cell: with
+                        // per-cell counts (adaptive), denser cells must not
+                        // weigh more.
+                        let inv_n = 1.0 / f64::from(n.max(1));
+                        sum_w += cell_w * inv_n;
+                        sum_wz += cell_wz * inv_n;
+                        sum_abs += cell_abs * inv_n;
                     }
                 }
                 let p = if sum_w > f64::from(GUARD_RATIO) * sum_abs && sum_w > 0.0 {
                     sum_wz / sum_w
                 } else {
+                    // Σ K·z/n already integrates K·z: divide by ∫∫K.
                     st.guarded += 1;
-                    let rho = f64::from(spec.spp.get(i, j));
-                    sum_wz / (rho * norm2)
+                    sum_wz / norm2
                 };
                 row.push(p);
             }

@@ -13,7 +13,7 @@
 //! centres need one sample, corners past Nyquist need thousands.
 
 use super::ZonePlate;
-use crate::filter::{sinc, Filter};
+use crate::filter::Filter;
 
 /// Sample counts a cell may get: every square up to 64², so that every
 /// pattern stratifies.
@@ -69,25 +69,61 @@ impl SppMap {
     }
 }
 
-/// `∫K² / (∫K)²` in 2-D, i.e. `1/n_eff`, by quadrature.
-fn inverse_effective_cells(filter: &Filter) -> f64 {
-    let r = filter.support();
-    let n = 4096;
-    let h = 2.0 * r / f64::from(n);
-    let (mut s1, mut s2) = (0.0, 0.0);
-    for i in 0..n {
-        let k = filter.eval(-r + (f64::from(i) + 0.5) * h);
-        s1 += k * h;
-        s2 += k * k * h;
+/// Expected squared error of the jittered estimate with `n×n` samples per
+/// cell for a plane wave of frequency `f` along x (see the module docs).
+pub fn predicted_mse(filter: &Filter, f: f64, n: u32) -> f64 {
+    use std::f64::consts::PI;
+    let (lo, hi) = crate::cpu::zoneplate::cell_reach(filter.support());
+    let h = 1.0 / f64::from(n);
+    // Strata boundaries relative to the pixel centre: cells start at c − ½.
+    let x0 = lo as f64 - 0.5;
+    let m = ((hi - lo + 1) as u32 * n) as usize;
+    let (gx, gw) = crate::zoneplate::exact::gauss_legendre(8);
+    // Points per stratum grow with the cycles it holds.
+    let sub = (f * h * 4.0).ceil().max(1.0) as usize;
+    let mean_over = |a: f64, g: &dyn Fn(f64) -> f64| -> f64 {
+        let w = h / sub as f64;
+        let mut acc = 0.0;
+        for p in 0..sub {
+            let mid = a + (p as f64 + 0.5) * w;
+            for (t, wt) in gx.iter().zip(&gw) {
+                acc += wt * 0.5 * w * g(mid + 0.5 * w * t);
+            }
+        }
+        acc / h
+    };
+    let k = |x: f64| filter.eval(x);
+    let (mut b1s, mut b2, mut int_k) = (0.0, 0.0, 0.0);
+    for a in 0..m {
+        let s = x0 + a as f64 * h;
+        let m1 = mean_over(s, &k);
+        b1s += m1 * m1;
+        b2 += mean_over(s, &|x| k(x) * k(x));
+        int_k += m1 * h;
     }
-    (s2 / (s1 * s1)).powi(2)
-}
-
-/// Predicted per-pixel MSE with `n` samples per cell at local frequency `f`.
-pub fn predicted_mse(f: f64, n: u32, inv_cells: f64) -> f64 {
-    let h = 1.0 / f64::from(n).sqrt();
-    let s = sinc(f * h);
-    0.125 * (1.0 - s * s) / f64::from(n) * inv_cells
+    // The variance is a degree-2 trigonometric polynomial in φ: four
+    // equally spaced phases average it exactly.
+    let mut total = 0.0;
+    for q in 0..4 {
+        let phi = PI * 0.5 * f64::from(q);
+        let z = |x: f64| 0.5 + 0.5 * (2.0 * PI * f * x + phi).sin();
+        let mut p_num = 0.0;
+        for a in 0..m {
+            let s = x0 + a as f64 * h;
+            p_num += mean_over(s, &|x| k(x) * z(x)) * h;
+        }
+        let p = p_num / int_k;
+        let (mut a1s, mut a2) = (0.0, 0.0);
+        for a in 0..m {
+            let s = x0 + a as f64 * h;
+            let m1 = mean_over(s, &|x| k(x) * (z(x) - p));
+            a1s += m1 * m1;
+            a2 += mean_over(s, &|x| (k(x) * (z(x) - p)).powi(2));
+        }
+        total += (a2 * b2 - a1s * b1s) / 4.0;
+    }
+    let nn = f64::from(n * n);
+    (total / (nn * nn * int_k.powi(4))).max(0.0)
 }
 
 /// Builds the map for an RMSE `target`. The allocation minimises the
@@ -99,7 +135,6 @@ pub fn spp_map(zp: &ZonePlate, filter: &Filter, target: f64) -> SppMap {
     let margin = filter.support().ceil() as usize + 1;
     let stride = zp.width + 2 * margin;
     let rows = zp.height + 2 * margin;
-    let inv_cells = inverse_effective_cells(filter);
     let budget = (SAFETY * target).powi(2);
     let freq: Vec<f64> = (0..rows * stride)
         .map(|idx| {
@@ -107,10 +142,11 @@ pub fn spp_map(zp: &ZonePlate, filter: &Filter, target: f64) -> SppMap {
             zp.local_frequency(x as f64 - margin as f64 + 0.5, y as f64 - margin as f64 + 0.5)
         })
         .collect();
-    // Cells are grouped into frequency bins (each takes its bin's top
-    // frequency, a slight overestimate) so that the search is cheap.
+    // Cells are grouped into frequency bins; each bin takes its top
+    // frequency (a slight overestimate), and the model is tabulated at a
+    // few frequencies per bin range and interpolated.
     const BINS: usize = 4096;
-    let f_max = freq.iter().copied().fold(0.0, f64::max).max(1e-12);
+    let f_max = freq.iter().copied().fold(0.0, f64::max).max(1e-9);
     let bin_of = |f: f64| ((f / f_max * BINS as f64) as usize).min(BINS - 1);
     let bin_f = |b: usize| (b + 1) as f64 / BINS as f64 * f_max;
     let mut counts = vec![0usize; BINS];
@@ -119,12 +155,25 @@ pub fn spp_map(zp: &ZonePlate, filter: &Filter, target: f64) -> SppMap {
             counts[bin_of(freq[y * stride + x])] += 1;
         }
     }
+    // The model at TAB frequencies spaced evenly in f^(1/2), for each level.
+    const TAB: usize = 40;
+    let tab_f: Vec<f64> = (0..=TAB).map(|t| f_max * (t as f64 / TAB as f64).powi(2)).collect();
+    let model: Vec<Vec<f64>> = tab_f
+        .iter()
+        .map(|&f| LEVELS.iter().map(|&n| predicted_mse(filter, f, crate::zoneplate::pattern::isqrt(n))).collect())
+        .collect();
+    // Linear interpolation in f between table rows, per level.
+    let mse_at = |f: f64, level: usize| -> f64 {
+        let t = (f / f_max).sqrt() * TAB as f64;
+        let i = (t.floor() as usize).min(TAB - 1);
+        let u = t - i as f64;
+        model[i][level] * (1.0 - u) + model[i + 1][level] * u
+    };
     let image_cells = (zp.width * zp.height) as f64;
     let choose = |b: usize, lambda: f64| -> (u32, f64) {
         let f = bin_f(b);
-        LEVELS
-            .iter()
-            .map(|&n| (n, predicted_mse(f, n, inv_cells)))
+        (0..LEVELS.len())
+            .map(|l| (LEVELS[l], mse_at(f, l)))
             .min_by(|a, b| (a.1 + lambda * f64::from(a.0)).total_cmp(&(b.1 + lambda * f64::from(b.0))))
             .expect("LEVELS is not empty")
     };
@@ -139,7 +188,7 @@ pub fn spp_map(zp: &ZonePlate, filter: &Filter, target: f64) -> SppMap {
             hi = lo;
         }
         for _ in 0..200 {
-            if hi <= lo {
+            if hi / lo < 1.0 + 1e-9 {
                 break;
             }
             let mid = (lo * hi).sqrt();
@@ -147,9 +196,6 @@ pub fn spp_map(zp: &ZonePlate, filter: &Filter, target: f64) -> SppMap {
                 lo = mid;
             } else {
                 hi = mid;
-            }
-            if hi / lo < 1.0 + 1e-9 {
-                break;
             }
         }
     } else {
