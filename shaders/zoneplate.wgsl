@@ -29,8 +29,9 @@
 //   norm2: f32                          (integral of K)^2, for the fallback
 //
 // Estimate: p = sum(K z / n) / sum(K / n) over every sample s in reach, n the
-// sample count of s's cell; if sum(K / n) <= 1e-3 sum(|K| / n) it falls back
-// to the unbiased sum(K z / n) / norm2 and counts the pixel in stats[0].
+// sample count of s's cell; sum(K / n) estimates norm2, and where it is at
+// most half of it (negative lobes, few samples) the ratio is unstable: the
+// pixel takes the unbiased sum(K z / n) / norm2 and counts in stats[0].
 //   pad: f32
 //
 // Overrides:
@@ -78,7 +79,7 @@ override PATTERN: u32 = 1u;
 
 const SUB_BITS: u32 = 12u;
 const SUB: i32 = 4096;
-const GUARD_RATIO: f32 = 1e-3;
+const GUARD_FRACTION: f32 = 0.5;
 const PI: f32 = 3.14159265358979;
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -316,13 +317,11 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
     let j = i32(gid.y + params.row0);
     var sum_w = 0.0;
     var sum_wz = 0.0;
-    var sum_abs = 0.0;
     for (var cy = j + params.reach_lo; cy <= j + params.reach_hi; cy = cy + 1) {
         for (var cx = i + params.reach_lo; cx <= i + params.reach_hi; cx = cx + 1) {
             let n = cell_spp(cx, cy);
             var cell_w = 0.0;
             var cell_wz = 0.0;
-            var cell_abs = 0.0;
             for (var s = 0u; s < n; s = s + 1u) {
                 let m = sample_pos(cx, cy, s, n);
                 let dx = f32((cx - i) * SUB + i32(m.x) - SUB / 2) * (1.0 / 4096.0);
@@ -333,18 +332,16 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let z = 0.5 + 0.5 * sin_poly(2.0 * PI * r);
                     cell_w = cell_w + w;
                     cell_wz = cell_wz + w * z;
-                    cell_abs = cell_abs + abs(w);
                 }
             }
             // Each sample stands for 1/n of its cell.
             let inv_n = 1.0 / f32(max(n, 1u));
             sum_w = sum_w + cell_w * inv_n;
             sum_wz = sum_wz + cell_wz * inv_n;
-            sum_abs = sum_abs + cell_abs * inv_n;
         }
     }
     var p: f32;
-    if (sum_w > GUARD_RATIO * sum_abs && sum_w > 0.0) {
+    if (sum_w > GUARD_FRACTION * params.norm2) {
         p = sum_wz / sum_w;
     } else {
         atomicAdd(&stats[0], 1u);

@@ -158,8 +158,15 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         let renderer = match args.backend {
             BackendArg::Gpu => {
                 let ctx = GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
-                say(format!("backend: gpu ({})", ctx.info.name));
-                Renderer::Gpu(Box::new(GpuZonePlate::new(&ctx)))
+                let t = Instant::now();
+                let g = GpuZonePlate::new(&ctx);
+                g.prepare(&filter, pattern);
+                say(format!(
+                    "backend: gpu ({}), pipeline built in {:.1} ms",
+                    ctx.info.name,
+                    t.elapsed().as_secs_f64() * 1e3
+                ));
+                Renderer::Gpu(Box::new(g))
             }
             BackendArg::Cpu => {
                 say("backend: cpu (f64 twin)".into());

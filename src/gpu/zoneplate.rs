@@ -143,6 +143,13 @@ impl GpuZonePlate {
             .clone()
     }
 
+    /// Builds (or finds cached) the pipeline a render with this filter and
+    /// pattern needs, so that timing a render can leave compilation out.
+    pub fn prepare(&self, filter: &Filter, pattern: crate::zoneplate::pattern::Pattern) {
+        let (fkind, wkind, _) = kernel_shader_params(filter);
+        self.pipeline((fkind, wkind, pattern.shader_code()));
+    }
+
     /// Renders the plate; values are returned in f64 for comparison.
     pub fn render(&self, spec: &RenderSpec<'_>) -> Result<(Plane, RenderStats), GpuError> {
         let zp = &spec.plate;
