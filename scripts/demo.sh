@@ -18,6 +18,8 @@ run assets/chelsea.png -o out/chelsea-kaiser-crop.png --crop 100,50,200,150 --sc
 run assets/retina.jpg -o out/retina-mitchell-512.jpg --width 512
 run assets/astronaut.png -o out/astronaut-mitchell-256.exr --width 256
 run assets/astronaut.png -o out/astronaut-mitchell-256-cpu.png --width 256 --backend cpu
+"$bin" zoneplate -o out/zoneplate-box-16spp.png
+"$bin" zoneplate -o out/zoneplate-exact-box.png --exact
 echo
 echo "wrote $(ls out | wc -l) files to out/:"
 ls -l out | tail -n +2 | awk '{printf "  %-40s %8d bytes\n", $9, $5}'
