@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what `make test` needs and is missing: a Vulkan driver (lavapipe),
-# ImageMagick (the `convert` peer) and Pillow from PyPI (the Python peer).
+# ImageMagick (the `convert` peer), Pillow from PyPI (the Python peer), and
+# spirv-val and glslangValidator (which check the exported shaders).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 SUDO=""
@@ -12,6 +13,8 @@ if ! (command -v convert >/dev/null && convert -version 2>/dev/null | grep -q Im
   pkgs+=(imagemagick)
 fi
 command -v python3 >/dev/null || pkgs+=(python3)
+command -v spirv-val >/dev/null || pkgs+=(spirv-tools)
+command -v glslangValidator >/dev/null || pkgs+=(glslang-tools)
 if ! python3 -m pip --version >/dev/null 2>&1; then
   pkgs+=(python3-pip)
 fi

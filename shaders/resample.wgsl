@@ -2,40 +2,43 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 // Part of nyquist. CPU twin: src/cpu/resample.rs (same loop order).
 //
-// Entry points (workgroup size 64x1x1, one invocation per output pixel;
-// dispatch (ceil(dst_width / 64), dst_rows, 1)):
-//   resample_h  output (x, y) = sum_t w[t] * src[y][map(first + t) - tap_base]
-//               using table row (x + table_offset)
-//   resample_v  output (x, y) = sum_t w[t] * src[map(first + t) - tap_base][x]
-//               using table row (y + table_offset)
+// Entry points (one invocation per output pixel; dispatch
+// (ceil(dst_width / WG), dst_rows, 1)):
+//   entry resample_h @workgroup_size(WG, 1, 1)
+//     output (x, y) = sum_t w[t] * src[y][map(first + t) - tap_base], table row x + table_offset
+//   entry resample_v @workgroup_size(WG, 1, 1)
+//     output (x, y) = sum_t w[t] * src[map(first + t) - tap_base][x], table row y + table_offset
 //
-// Bindings (all group 0):
-//   0  uniform                Params (32 bytes, layout below)
-//   1  storage, read          taps:    array<vec4<u32>>  one per table row
-//   2  storage, read          weights: array<f32>
-//   3  storage, read          src:     array<vec4<f32>>  src_rows x src_width, row-major
-//   4  storage, read_write    dst:     array<vec4<f32>>  dst_rows x dst_width, row-major
+// Bindings (all group 0; src and dst hold linear RGBA f32, premultiplied):
+//   @group(0) @binding(0) var<uniform> params: Params
+//   @group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>
+//   @group(0) @binding(2) var<storage, read> weights: array<f32>
+//   @group(0) @binding(3) var<storage, read> src: array<vec4<f32>>
+//   @group(0) @binding(4) var<storage, read_write> dst: array<vec4<f32>>
+//   src is src_rows x src_width and dst is dst_rows x dst_width, row-major.
 //
-// Params (std140-compatible, 8 x 4 bytes):
-//   offset 0  src_width    u32  pixels per src row (the row stride)
-//   offset 4  src_rows     u32  rows in src
-//   offset 8  dst_width    u32  pixels per dst row (the row stride)
-//   offset 12 dst_rows     u32  rows in dst
-//   offset 16 axis_len     u32  length n of the filtered axis, for edge mapping
-//   offset 20 tap_base     i32  subtracted from each mapped tap index
-//   offset 24 table_offset u32  added to the output index to pick a table row
-//   offset 28 (padding)
+// Overrides:
+//   override EDGE: u32 = 0u   range 0..=3: 0 = indices are in range (renormalise,
+//     zero, or a tile the host gathered), 1 = clamp, 2 = reflect (half-sample
+//     symmetric), 3 = wrap
+//   override WG: u32 = 64u    range 1..=256: workgroup width
 //
-// Tap row (vec4<u32>): x = first input index (an i32, bit-cast; may be
-//   negative or >= axis_len when EDGE != 0), y = tap count, z = offset of the
+// struct Params (uniform, 32 bytes):
+//   offset 0 src_width: u32      pixels per src row (the row stride)
+//   offset 4 src_rows: u32       rows in src
+//   offset 8 dst_width: u32      pixels per dst row (the row stride)
+//   offset 12 dst_rows: u32      rows in dst
+//   offset 16 axis_len: u32      length n of the filtered axis, for edge mapping
+//   offset 20 tap_base: i32      subtracted from each mapped tap index
+//   offset 24 table_offset: u32  added to the output index to pick a table row
+//   offset 28 pad: u32
+//
+// Tap row (vec4<u32>, 16 bytes): x = first input index (an i32, bit-cast; may
+//   be negative or >= axis_len when EDGE != 0), y = tap count, z = offset of the
 //   first weight in `weights`, w = 0. Taps are contiguous: tap t reads index
 //   first + t with weight weights[z + t]. Each row's weights sum to 1, except
 //   with zero edges, where taps outside the image are dropped (they read 0).
-//
-// Overrides:
-//   EDGE: u32 = 0   0 = indices are in range (renormalise, zero, or the host
-//                   gathered the tile), 1 = clamp, 2 = reflect (half-sample
-//                   symmetric), 3 = wrap. Range 0..3.
+//   Weights are f32, computed in f64 and rounded.
 //
 // Accuracy: an f32 sum of n taps errs by at most about n * 2^-24 * sum|w_i x_i|
 // (plus the f32 rounding of each weight, relative 2^-24).
@@ -52,6 +55,7 @@ struct Params {
 }
 
 override EDGE: u32 = 0u;
+override WG: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>;
@@ -78,7 +82,7 @@ fn map_edge(j: i32) -> i32 {
     return j;
 }
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(WG, 1, 1)
 fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x = gid.x;
     let y = gid.y;
@@ -96,7 +100,7 @@ fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     dst[y * params.dst_width + x] = acc;
 }
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(WG, 1, 1)
 fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x = gid.x;
     let y = gid.y;

@@ -4,41 +4,57 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 // Part of nyquist. CPU twin: src/cpu/zoneplate.rs (same samples, same loop order).
 //
-// Entry point: render, workgroup size 8x8x1, one invocation per pixel of the
-//   rows [row0, row0 + rows); dispatch (ceil(width / 8), ceil(rows / 8), 1).
+// Entry points (one invocation per pixel of the rows [row0, row0 + rows);
+// dispatch (ceil(width / 8), ceil(rows / 8), 1)):
+//   entry render @workgroup_size(8, 8, 1)
 //
 // Bindings (all group 0):
-//   0  uniform                Params (96 bytes, layout below)
-//   1  storage, read          spp_map: array<u32>  per-cell sample counts
-//                             (map_rows x map_stride, cell (cx, cy) at
-//                             (cy + margin) * map_stride + cx + margin, clamped);
-//                             read only when params.spp == 0
-//   2  storage, read_write    out:   array<f32>  rows x width, row-major
-//   3  storage, read_write    stats: array<atomic<u32>>  [0] = pixels whose
-//                             sum of K was near zero (fallback estimator used)
+//   @group(0) @binding(0) var<uniform> params: Params
+//   @group(0) @binding(1) var<storage, read> spp_map: array<u32>
+//     per-cell sample counts, map_rows x map_stride; cell (cx, cy) is at
+//     (cy + margin) * map_stride + cx + margin, clamped; read when params.spp == 0
+//   @group(0) @binding(2) var<storage, read_write> out: array<f32>
+//     rows x width, row-major: the pixels of rows row0 .. row0 + rows
+//   @group(0) @binding(3) var<storage, read_write> stats: array<atomic<u32>>
+//     [0] = pixels that used the fallback estimator
 //
-// Params (std140-compatible, 24 x 4 bytes, in this order):
-//   width, height, row0, rows: u32      image size and this dispatch's rows
-//   centre_x, centre_y: i32             centre in fixed point (x 4096)
-//   t0, t1, t2: u32                     T = round(k / 2pi * 2^72) mod 2^96, limbs
-//   seed: u32                           pattern seed
-//   spp: u32                            samples per cell, or 0 to read spp_map
-//   margin, map_stride, map_rows: u32   spp_map geometry
-//   reach_lo, reach_hi: i32             cells reached: offsets lo..=hi per axis
-//   b, c, sigma, lobes, beta, support: f32   kernel parameters
-//   norm2: f32                          (integral of K)^2, for the fallback
+// Overrides:
+//   override FILTER: u32 = 0u   range 0..=5: 0 box, 1 triangle, 2 cubic (b, c),
+//     3 gaussian (sigma), 4 sinc (lobes), 5 windowed sinc (lobes, WINDOW)
+//   override WINDOW: u32 = 0u   range 0..=5: 0 lanczos, 1 hann, 2 hamming,
+//     3 blackman, 4 kaiser (beta), 5 welch
+//   override PATTERN: u32 = 1u  range 0..=2: 0 grid, 1 jitter, 2 sobol (Owen-scrambled)
+//
+// struct Params (uniform, 96 bytes):
+//   offset 0 width: u32        image width
+//   offset 4 height: u32       image height
+//   offset 8 row0: u32         first row of this dispatch
+//   offset 12 rows: u32        rows in this dispatch
+//   offset 16 centre_x: i32    centre in fixed point (x 4096)
+//   offset 20 centre_y: i32
+//   offset 24 t0: u32          T = round(k / 2pi * 2^72) mod 2^96, little-endian limbs
+//   offset 28 t1: u32
+//   offset 32 t2: u32
+//   offset 36 seed: u32        pattern seed
+//   offset 40 spp: u32         samples per cell, or 0 to read spp_map
+//   offset 44 margin: u32      spp_map geometry
+//   offset 48 map_stride: u32
+//   offset 52 map_rows: u32
+//   offset 56 reach_lo: i32    cells reached: offsets reach_lo..=reach_hi per axis
+//   offset 60 reach_hi: i32
+//   offset 64 b: f32           kernel parameters
+//   offset 68 c: f32
+//   offset 72 sigma: f32
+//   offset 76 lobes: f32
+//   offset 80 beta: f32
+//   offset 84 support: f32
+//   offset 88 norm2: f32       (integral of K)^2, for the fallback
+//   offset 92 pad: f32
 //
 // Estimate: p = sum(K z / n) / sum(K / n) over every sample s in reach, n the
 // sample count of s's cell; sum(K / n) estimates norm2, and where it is at
 // most half of it (negative lobes, few samples) the ratio is unstable: the
 // pixel takes the unbiased sum(K z / n) / norm2 and counts in stats[0].
-//   pad: f32
-//
-// Overrides:
-//   FILTER: u32 = 0   0 box, 1 triangle, 2 cubic (b, c), 3 gaussian (sigma),
-//                     4 sinc (lobes), 5 windowed sinc (lobes, WINDOW)
-//   WINDOW: u32 = 0   0 lanczos, 1 hann, 2 hamming, 3 blackman, 4 kaiser (beta), 5 welch
-//   PATTERN: u32 = 1  0 grid, 1 jitter, 2 sobol (Owen-scrambled)
 //
 // Exact phase: a sample is a cell corner plus a 12-bit fraction, Q = X * 4096 -
 // centre is an integer, and the phase in turns is the top 32 bits of

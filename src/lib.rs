@@ -38,6 +38,7 @@ pub mod image;
 pub mod image_io;
 pub mod plan;
 pub mod resize;
+pub mod shaders;
 pub mod weights;
 pub mod zoneplate;
 

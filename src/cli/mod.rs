@@ -6,6 +6,7 @@
 
 mod info;
 mod resize;
+mod shaders;
 mod zoneplate;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +46,8 @@ enum Command {
     Resize(Box<resize::ResizeArgs>),
     /// Render the zone plate sin(k r²), supersampled or exact, and measure its error.
     Zoneplate(Box<zoneplate::ZonePlateArgs>),
+    /// List, compile-time or export the WGSL shaders (for engines).
+    Shaders(shaders::ShadersArgs),
     /// Print the GPU adapter, backend, limits and features nyquist will use.
     Info,
     /// List every filter with its parameters and support.
@@ -72,6 +75,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Resize(args) => resize::run(&args),
         Command::Zoneplate(args) => zoneplate::run(&args),
+        Command::Shaders(args) => shaders::run(&args),
         Command::Info => info::info(),
         Command::Filters => {
             info::filters();

@@ -6,10 +6,12 @@
 
 pub mod context;
 pub mod resample;
+pub mod texture;
 pub mod zoneplate;
 
 pub use context::GpuContext;
 pub use resample::{DeviceJob, GpuResampler, TileLimits};
+pub use texture::{TextureParams, TextureResampler};
 pub use zoneplate::GpuZonePlate;
 
 /// Errors on the GPU boundary.

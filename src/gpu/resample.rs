@@ -665,3 +665,12 @@ impl Params {
         bytemuck::Zeroable::zeroed()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn params_match_the_shader_table() {
+        let info = crate::shaders::find("resample").expect("in the table");
+        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
+    }
+}

@@ -289,3 +289,12 @@ impl GpuZonePlate {
         Ok((Plane { width: w, height: h, data }, RenderStats { samples, guarded: u64::from(st[0]) }))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn params_match_the_shader_table() {
+        let info = crate::shaders::find("zoneplate").expect("in the table");
+        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
+    }
+}

@@ -1,0 +1,398 @@
+//! The host API for engines: textures in, textures out, on the engine's
+//! own device (`shaders/resample_texture.wgsl`).
+//!
+//! [`TextureResampler::encode`] records the work into the caller's encoder.
+//! It never submits, never waits and never creates a device; the tables it
+//! uploads are built with `create_buffer_init` (no queue involved) and
+//! cached per geometry, so a job repeated every frame costs only its
+//! dispatches.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use wgpu::util::DeviceExt;
+
+use super::context::buffer_size;
+use super::resample::TileLimits;
+use super::GpuError;
+use crate::filter::Filter;
+use crate::plan::{Plan, ResizeSpec};
+use crate::weights::{EdgeMode, WeightTable};
+
+/// The shader source.
+pub const RESAMPLE_TEXTURE_WGSL: &str = include_str!("../../shaders/resample_texture.wgsl");
+
+/// What to do, beyond the two textures' sizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureParams {
+    /// The kernel.
+    pub filter: Filter,
+    /// What pixels outside the source read.
+    pub edge: EdgeMode,
+    /// Multiply colour by alpha before filtering and divide after (for
+    /// straight-alpha textures; leave false for premultiplied or opaque).
+    pub premultiply: bool,
+    /// Source window `(x, y, w, h)` in source pixels; `None` is all of it.
+    pub crop: Option<[f64; 4]>,
+    /// Sub-pixel shift of every output centre, in source pixels.
+    pub shift: (f64, f64),
+}
+
+impl TextureParams {
+    /// A plain resize with `filter` and default edges.
+    pub fn new(filter: Filter) -> TextureParams {
+        TextureParams { filter, edge: EdgeMode::default(), premultiply: false, crop: None, shift: (0.0, 0.0) }
+    }
+}
+
+/// The shader's `Params` uniform (layout in the shader header).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    src_width: u32,
+    src_height: u32,
+    dst_width: u32,
+    dst_height: u32,
+    row0: u32,
+    rows: u32,
+    v0: i32,
+    mid_rows: u32,
+}
+
+/// Weight tables of one geometry, on the device.
+struct Tables {
+    plan: Plan,
+    taps_h: wgpu::Buffer,
+    weights_h: wgpu::Buffer,
+    taps_v: wgpu::Buffer,
+    weights_v: wgpu::Buffer,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+struct TableKey(String);
+
+/// Texture-to-texture resampling on a caller's device.
+pub struct TextureResampler {
+    device: wgpu::Device,
+    module: wgpu::ShaderModule,
+    h_layout: wgpu::BindGroupLayout,
+    v_layouts: HashMap<wgpu::TextureFormat, wgpu::BindGroupLayout>,
+    pipelines: Mutex<HashMap<(&'static str, u32, bool), wgpu::ComputePipeline>>,
+    tables: Mutex<HashMap<TableKey, Arc<Tables>>>,
+    /// Band shaping limits (the intermediate band must fit one binding).
+    pub limits: TileLimits,
+}
+
+impl std::fmt::Debug for TextureResampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TextureResampler").field("limits", &self.limits).finish()
+    }
+}
+
+/// Destination formats and the entry point that writes each.
+pub const DST_FORMATS: [(wgpu::TextureFormat, &str); 3] = [
+    (wgpu::TextureFormat::Rgba8Unorm, "vertical_rgba8unorm"),
+    (wgpu::TextureFormat::Rgba16Float, "vertical_rgba16float"),
+    (wgpu::TextureFormat::Rgba32Float, "vertical_rgba32float"),
+];
+
+fn buf(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
+        },
+        count: None,
+    }
+}
+
+impl TextureResampler {
+    /// Compiles the shader on the caller's device.
+    pub fn new(device: &wgpu::Device) -> TextureResampler {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("resample_texture.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(RESAMPLE_TEXTURE_WGSL.into()),
+        });
+        let h_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("resample_texture horizontal"),
+            entries: &[
+                uniform(0),
+                buf(1, true),
+                buf(2, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                buf(6, false),
+            ],
+        });
+        let v_layouts = DST_FORMATS
+            .iter()
+            .enumerate()
+            .map(|(i, &(format, _))| {
+                let l = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("resample_texture vertical"),
+                    entries: &[
+                        uniform(0),
+                        buf(3, true),
+                        buf(4, true),
+                        buf(6, false),
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 7 + i as u32,
+                            visibility: wgpu::ShaderStages::COMPUTE,
+                            ty: wgpu::BindingType::StorageTexture {
+                                access: wgpu::StorageTextureAccess::WriteOnly,
+                                format,
+                                view_dimension: wgpu::TextureViewDimension::D2,
+                            },
+                            count: None,
+                        },
+                    ],
+                });
+                (format, l)
+            })
+            .collect();
+        let l = device.limits();
+        TextureResampler {
+            device: device.clone(),
+            module,
+            h_layout,
+            v_layouts,
+            pipelines: Mutex::new(HashMap::new()),
+            tables: Mutex::new(HashMap::new()),
+            limits: TileLimits {
+                max_binding_bytes: l.max_storage_buffer_binding_size.min(l.max_buffer_size),
+                max_groups: l.max_compute_workgroups_per_dimension,
+                max_work: u64::MAX,
+            },
+        }
+    }
+
+    fn pipeline(
+        &self,
+        entry: &'static str,
+        layout: &wgpu::BindGroupLayout,
+        edge: u32,
+        premul: bool,
+    ) -> wgpu::ComputePipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        cache
+            .entry((entry, edge, premul))
+            .or_insert_with(|| {
+                let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some(entry),
+                    bind_group_layouts: &[Some(layout)],
+                    immediate_size: 0,
+                });
+                self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pl),
+                    module: &self.module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[("EDGE", f64::from(edge)), ("PREMULTIPLY", f64::from(u8::from(premul)))],
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                })
+            })
+            .clone()
+    }
+
+    fn tables(&self, spec: &ResizeSpec) -> Result<Arc<Tables>, GpuError> {
+        let key = TableKey(format!("{spec:?}"));
+        let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(t) = cache.get(&key) {
+            return Ok(t.clone());
+        }
+        let plan = Plan::new(spec).map_err(|e| GpuError::TooLarge(e.to_string()))?;
+        let up = |label: &str, t: &WeightTable| -> (wgpu::Buffer, wgpu::Buffer) {
+            let taps: Vec<[u32; 4]> = t.rows.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset, 0]).collect();
+            let mut w: Vec<f32> = t.weights.iter().map(|&v| v as f32).collect();
+            w.resize(w.len().max(4), 0.0);
+            let mk = |contents: &[u8]| {
+                self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+            };
+            (mk(bytemuck::cast_slice(&taps)), mk(bytemuck::cast_slice(&w)))
+        };
+        for t in [&plan.h, &plan.v] {
+            let bytes = (t.rows.len() * 16).max(t.weights.len() * 4) as u64;
+            if bytes > self.limits.max_binding_bytes {
+                return Err(GpuError::TooLarge(format!("a weight table needs {bytes} bytes, more than one binding")));
+            }
+        }
+        let (taps_h, weights_h) = up("taps_h", &plan.h);
+        let (taps_v, weights_v) = up("taps_v", &plan.v);
+        let t = Arc::new(Tables { plan, taps_h, weights_h, taps_v, weights_v });
+        cache.insert(key, t.clone());
+        Ok(t)
+    }
+
+    /// Records `src` resampled into all of `dst`. `dst` must be
+    /// `Rgba8Unorm`, `Rgba16Float` or `Rgba32Float` with `STORAGE_BINDING`
+    /// usage; `src` any float-sampled 2-D texture with `TEXTURE_BINDING`
+    /// (an `-srgb` source is read as linear light). Work is split into row
+    /// bands so that the intermediate fits one storage binding.
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        src: &wgpu::TextureView,
+        dst: &wgpu::TextureView,
+        params: &TextureParams,
+    ) -> Result<(), GpuError> {
+        let (st, dt) = (src.texture(), dst.texture());
+        let (ss, ds) = (st.size(), dt.size());
+        let Some(&(_, entry)) = DST_FORMATS.iter().find(|(f, _)| *f == dt.format()) else {
+            return Err(GpuError::TooLarge(format!(
+                "destination format {:?} is not writable here (use Rgba8Unorm, Rgba16Float or Rgba32Float)",
+                dt.format()
+            )));
+        };
+        let spec = ResizeSpec {
+            filter: params.filter,
+            src: (ss.width as usize, ss.height as usize),
+            dst: (ds.width as usize, ds.height as usize),
+            crop: params.crop,
+            shift: params.shift,
+            edge: params.edge,
+            force_both_passes: true,
+        };
+        let tables = self.tables(&spec)?;
+        let (dw, dh) = spec.dst;
+        let edge = spec.edge.shader_code();
+        let v_layout = &self.v_layouts[&dt.format()];
+        let h_pipe = self.pipeline("horizontal", &self.h_layout, edge, params.premultiply);
+        let v_pipe = self.pipeline(entry, v_layout, edge, params.premultiply);
+        // Row bands: each band's intermediate must fit one binding and one
+        // dispatch's rows.
+        let max_rows_mid =
+            ((self.limits.max_binding_bytes / (16 * dw as u64)) as usize).min(self.limits.max_groups as usize);
+        let mut bands = Vec::new();
+        let mut r0 = 0;
+        while r0 < dh {
+            let mut r1 = (r0 + 1).min(dh);
+            let fits = |r1: usize| {
+                let (lo, hi) = tables.plan.v.span(r0..r1);
+                ((hi - lo).max(1) as usize) <= max_rows_mid && r1 - r0 <= self.limits.max_groups as usize
+            };
+            if !fits(r1) {
+                return Err(GpuError::TooLarge("one output row needs more source rows than one binding holds".into()));
+            }
+            // Grow the band by doubling, then settle on the largest that fits.
+            let mut step = 1;
+            while r1 < dh && fits((r1 + step).min(dh)) {
+                r1 = (r1 + step).min(dh);
+                step *= 2;
+            }
+            while step > 1 {
+                step /= 2;
+                if r1 < dh && fits((r1 + step).min(dh)) {
+                    r1 = (r1 + step).min(dh);
+                }
+            }
+            bands.push((r0, r1));
+            r0 = r1;
+        }
+        let max_mid = bands
+            .iter()
+            .map(|&(a, b)| {
+                let (lo, hi) = tables.plan.v.span(a..b);
+                (hi - lo).max(1) as usize
+            })
+            .max()
+            .unwrap_or(1);
+        let mid = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("resample_texture mid"),
+            size: buffer_size((max_mid * dw * 16) as u64),
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let dst_binding = 7 + DST_FORMATS.iter().position(|(f, _)| *f == dt.format()).unwrap_or(0) as u32;
+        for &(r0, r1) in &bands {
+            let (lo, hi) = tables.plan.v.span(r0..r1);
+            let mid_rows = (hi - lo).max(1) as u32;
+            let p = Params {
+                src_width: ss.width,
+                src_height: ss.height,
+                dst_width: dw as u32,
+                dst_height: dh as u32,
+                row0: r0 as u32,
+                rows: (r1 - r0) as u32,
+                v0: lo as i32,
+                mid_rows,
+            };
+            let ub = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("resample_texture params"),
+                contents: bytemuck::bytes_of(&p),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let hb = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("resample_texture horizontal"),
+                layout: &self.h_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: tables.taps_h.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: tables.weights_h.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(src) },
+                    wgpu::BindGroupEntry { binding: 6, resource: mid.as_entire_binding() },
+                ],
+            });
+            let vb = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("resample_texture vertical"),
+                layout: v_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 3, resource: tables.taps_v.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 4, resource: tables.weights_v.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 6, resource: mid.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: dst_binding, resource: wgpu::BindingResource::TextureView(dst) },
+                ],
+            });
+            for (pipe, bind, rows) in [(&h_pipe, &hb, mid_rows), (&v_pipe, &vb, (r1 - r0) as u32)] {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("resample_texture"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(pipe);
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups((dw as u32).div_ceil(64), rows, 1);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn params_match_the_shader_table() {
+        let info = crate::shaders::find("resample_texture").expect("in the table");
+        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
+    }
+}

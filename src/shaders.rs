@@ -1,0 +1,381 @@
+//! The shader table: every WGSL file nyquist ships, with its entry points,
+//! bindings and overrides, and the naga plumbing to validate, specialise
+//! and export them. Tests check this table, each file's header comment and
+//! the parsed module against one another, so none of the three can rot.
+
+use naga::back::PipelineConstants;
+use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
+
+/// An entry point and its workgroup size (as written: an override name or a
+/// number per axis).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EntryPoint {
+    /// Function name.
+    pub name: &'static str,
+    /// `@workgroup_size(x, y, z)` as written.
+    pub workgroup_size: [&'static str; 3],
+}
+
+/// A resource binding, as declared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Binding {
+    /// Bind group.
+    pub group: u32,
+    /// Binding index.
+    pub binding: u32,
+    /// The declaration after `@binding(n)`, e.g. `var<storage, read> taps: array<vec4<u32>>`.
+    pub decl: &'static str,
+}
+
+/// A pipeline-overridable constant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Override {
+    /// Name.
+    pub name: &'static str,
+    /// WGSL type: `u32` or `bool`.
+    pub ty: &'static str,
+    /// Default value.
+    pub default: f64,
+    /// Smallest accepted value.
+    pub min: f64,
+    /// Largest accepted value.
+    pub max: f64,
+}
+
+/// One shader file.
+#[derive(Debug, Clone, Copy)]
+pub struct ShaderInfo {
+    /// Short name, used by `nyquist shaders`.
+    pub name: &'static str,
+    /// Path relative to the crate root.
+    pub file: &'static str,
+    /// The WGSL source.
+    pub source: &'static str,
+    /// What it does.
+    pub about: &'static str,
+    /// Entry points.
+    pub entry_points: &'static [EntryPoint],
+    /// Bindings.
+    pub bindings: &'static [Binding],
+    /// Overrides.
+    pub overrides: &'static [Override],
+    /// Size in bytes of its `Params` uniform.
+    pub params_size: u32,
+}
+
+const fn ep(name: &'static str, x: &'static str, y: &'static str, z: &'static str) -> EntryPoint {
+    EntryPoint { name, workgroup_size: [x, y, z] }
+}
+
+const fn b(binding: u32, decl: &'static str) -> Binding {
+    Binding { group: 0, binding, decl }
+}
+
+const fn ov(name: &'static str, ty: &'static str, default: f64, min: f64, max: f64) -> Override {
+    Override { name, ty, default, min, max }
+}
+
+/// Every shipped shader.
+pub const SHADERS: &[ShaderInfo] = &[
+    ShaderInfo {
+        name: "resample",
+        file: "shaders/resample.wgsl",
+        source: include_str!("../shaders/resample.wgsl"),
+        about: "one separable resampling pass over RGBA f32 storage buffers",
+        entry_points: &[ep("resample_h", "WG", "1", "1"), ep("resample_v", "WG", "1", "1")],
+        bindings: &[
+            b(0, "var<uniform> params: Params"),
+            b(1, "var<storage, read> taps: array<vec4<u32>>"),
+            b(2, "var<storage, read> weights: array<f32>"),
+            b(3, "var<storage, read> src: array<vec4<f32>>"),
+            b(4, "var<storage, read_write> dst: array<vec4<f32>>"),
+        ],
+        overrides: &[ov("EDGE", "u32", 0.0, 0.0, 3.0), ov("WG", "u32", 64.0, 1.0, 256.0)],
+        params_size: 32,
+    },
+    ShaderInfo {
+        name: "resample_texture",
+        file: "shaders/resample_texture.wgsl",
+        source: include_str!("../shaders/resample_texture.wgsl"),
+        about: "separable resampling from a texture into a storage texture, in row bands",
+        entry_points: &[
+            ep("horizontal", "64", "1", "1"),
+            ep("vertical_rgba8unorm", "64", "1", "1"),
+            ep("vertical_rgba16float", "64", "1", "1"),
+            ep("vertical_rgba32float", "64", "1", "1"),
+        ],
+        bindings: &[
+            b(0, "var<uniform> params: Params"),
+            b(1, "var<storage, read> taps_h: array<vec4<u32>>"),
+            b(2, "var<storage, read> weights_h: array<f32>"),
+            b(3, "var<storage, read> taps_v: array<vec4<u32>>"),
+            b(4, "var<storage, read> weights_v: array<f32>"),
+            b(5, "var src: texture_2d<f32>"),
+            b(6, "var<storage, read_write> mid: array<vec4<f32>>"),
+            b(7, "var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>"),
+            b(8, "var dst_rgba16float: texture_storage_2d<rgba16float, write>"),
+            b(9, "var dst_rgba32float: texture_storage_2d<rgba32float, write>"),
+        ],
+        overrides: &[ov("EDGE", "u32", 0.0, 0.0, 3.0), ov("PREMULTIPLY", "bool", 0.0, 0.0, 1.0)],
+        params_size: 32,
+    },
+    ShaderInfo {
+        name: "zoneplate",
+        file: "shaders/zoneplate.wgsl",
+        source: include_str!("../shaders/zoneplate.wgsl"),
+        about: "supersampled zone plate with exact phase and a separable pixel filter",
+        entry_points: &[ep("render", "8", "8", "1")],
+        bindings: &[
+            b(0, "var<uniform> params: Params"),
+            b(1, "var<storage, read> spp_map: array<u32>"),
+            b(2, "var<storage, read_write> out: array<f32>"),
+            b(3, "var<storage, read_write> stats: array<atomic<u32>>"),
+        ],
+        overrides: &[
+            ov("FILTER", "u32", 0.0, 0.0, 5.0),
+            ov("WINDOW", "u32", 0.0, 0.0, 5.0),
+            ov("PATTERN", "u32", 1.0, 0.0, 2.0),
+        ],
+        params_size: 96,
+    },
+];
+
+/// Looks a shader up by name.
+pub fn find(name: &str) -> Option<&'static ShaderInfo> {
+    SHADERS.iter().find(|s| s.name == name)
+}
+
+/// Errors from the shader tools.
+#[derive(Debug, thiserror::Error)]
+pub enum ShaderError {
+    /// No such shader.
+    #[error("unknown shader '{0}' (run `nyquist shaders list`)")]
+    Unknown(String),
+    /// The WGSL does not parse.
+    #[error("{file}: {message}")]
+    Parse {
+        /// The file.
+        file: &'static str,
+        /// naga's message, with the location.
+        message: String,
+    },
+    /// The module fails validation.
+    #[error("{file}: validation failed: {message}")]
+    Validate {
+        /// The file.
+        file: &'static str,
+        /// naga's message.
+        message: String,
+    },
+    /// An override the shader does not have.
+    #[error("{file} has no override '{name}' (it has: {known})")]
+    UnknownOverride {
+        /// The file.
+        file: &'static str,
+        /// The name given.
+        name: String,
+        /// The names it has.
+        known: String,
+    },
+    /// An override value outside its documented range.
+    #[error("{name} = {value} is outside {min}..={max}{integer}")]
+    OutOfRange {
+        /// The override.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest accepted.
+        min: f64,
+        /// Largest accepted.
+        max: f64,
+        /// ", and must be an integer" where that applies.
+        integer: &'static str,
+    },
+    /// Override processing failed.
+    #[error("{file}: cannot apply overrides: {message}")]
+    Overrides {
+        /// The file.
+        file: &'static str,
+        /// naga's message.
+        message: String,
+    },
+    /// A backend writer failed.
+    #[error("{file}: {target} writer failed: {message}")]
+    Backend {
+        /// The file.
+        file: &'static str,
+        /// The target.
+        target: &'static str,
+        /// naga's message.
+        message: String,
+    },
+}
+
+/// The capabilities of WebGPU's baseline: none beyond the core.
+pub fn baseline_capabilities() -> Capabilities {
+    Capabilities::empty()
+}
+
+impl ShaderInfo {
+    /// Parses the WGSL.
+    pub fn parse(&self) -> Result<naga::Module, ShaderError> {
+        naga::front::wgsl::parse_str(self.source)
+            .map_err(|e| ShaderError::Parse { file: self.file, message: e.emit_to_string(self.source) })
+    }
+
+    /// Parses and validates under `caps`.
+    pub fn validate(&self, caps: Capabilities) -> Result<(naga::Module, ModuleInfo), ShaderError> {
+        let module = self.parse()?;
+        let info = Validator::new(ValidationFlags::all(), caps)
+            .validate(&module)
+            .map_err(|e| ShaderError::Validate { file: self.file, message: e.emit_to_string(self.source) })?;
+        Ok((module, info))
+    }
+
+    /// Checks `NAME=VALUE` settings against the table: known names, values
+    /// in range, integers for u32.
+    pub fn check_overrides(&self, set: &[(String, f64)]) -> Result<PipelineConstants, ShaderError> {
+        let mut constants = PipelineConstants::default();
+        for (name, value) in set {
+            let o = self.overrides.iter().find(|o| o.name == name).ok_or_else(|| ShaderError::UnknownOverride {
+                file: self.file,
+                name: name.clone(),
+                known: self.overrides.iter().map(|o| o.name).collect::<Vec<_>>().join(", "),
+            })?;
+            let integer = value.fract() == 0.0;
+            if !(o.min..=o.max).contains(value) || !integer {
+                return Err(ShaderError::OutOfRange {
+                    name: o.name,
+                    value: *value,
+                    min: o.min,
+                    max: o.max,
+                    integer: if o.ty == "u32" || o.ty == "bool" { ", and must be an integer" } else { "" },
+                });
+            }
+            constants.insert(name.clone(), *value);
+        }
+        Ok(constants)
+    }
+
+    /// Validates, then bakes the overrides in (naga's override processing),
+    /// returning a module with no overrides left.
+    pub fn specialise(
+        &self,
+        set: &[(String, f64)],
+        caps: Capabilities,
+    ) -> Result<(naga::Module, ModuleInfo), ShaderError> {
+        let constants = self.check_overrides(set)?;
+        let (module, info) = self.validate(caps)?;
+        let (m, i) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
+            .map_err(|e| ShaderError::Overrides { file: self.file, message: e.to_string() })?;
+        Ok((m.into_owned(), i.into_owned()))
+    }
+}
+
+/// Export targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// WGSL with overrides baked in.
+    Wgsl,
+    /// SPIR-V 1.0 binary (Vulkan).
+    Spv,
+    /// GLSL 4.30 core, one file per entry point (OpenGL).
+    Glsl,
+    /// Metal Shading Language 2.0.
+    Msl,
+    /// HLSL shader model 5.1 (Direct3D 12).
+    Hlsl,
+}
+
+impl Target {
+    /// Parses a CLI name.
+    pub fn parse(s: &str) -> Option<Target> {
+        Some(match s {
+            "wgsl" => Target::Wgsl,
+            "spv" | "spirv" => Target::Spv,
+            "glsl" => Target::Glsl,
+            "msl" | "metal" => Target::Msl,
+            "hlsl" => Target::Hlsl,
+            _ => return None,
+        })
+    }
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Target::Wgsl => "wgsl",
+            Target::Spv => "spv",
+            Target::Glsl => "glsl",
+            Target::Msl => "msl",
+            Target::Hlsl => "hlsl",
+        }
+    }
+}
+
+/// Writes a specialised module for `target`: a list of (file name, bytes).
+pub fn export(
+    shader: &ShaderInfo,
+    target: Target,
+    set: &[(String, f64)],
+) -> Result<Vec<(String, Vec<u8>)>, ShaderError> {
+    let (module, info) = shader.specialise(set, Capabilities::all())?;
+    let fail = |message: String| ShaderError::Backend { file: shader.file, target: target.name(), message };
+    Ok(match target {
+        Target::Wgsl => {
+            let s = naga::back::wgsl::write_string(&module, &info, naga::back::wgsl::WriterFlags::EXPLICIT_TYPES)
+                .map_err(|e| fail(e.to_string()))?;
+            vec![(format!("{}.wgsl", shader.name), s.into_bytes())]
+        }
+        Target::Spv => {
+            let opts = naga::back::spv::Options {
+                lang_version: (1, 0),
+                flags: naga::back::spv::WriterFlags::empty(),
+                ..Default::default()
+            };
+            let words = naga::back::spv::write_vec(&module, &info, &opts, None).map_err(|e| fail(e.to_string()))?;
+            vec![(format!("{}.spv", shader.name), bytemuck::cast_slice(&words).to_vec())]
+        }
+        Target::Glsl => {
+            let mut files = Vec::new();
+            for ep in shader.entry_points {
+                let opts = naga::back::glsl::Options {
+                    version: naga::back::glsl::Version::Desktop(430),
+                    ..Default::default()
+                };
+                let popts = naga::back::glsl::PipelineOptions {
+                    shader_stage: naga::ShaderStage::Compute,
+                    entry_point: ep.name.to_string(),
+                    multiview: None,
+                };
+                let mut out = String::new();
+                let mut w = naga::back::glsl::Writer::new(
+                    &mut out,
+                    &module,
+                    &info,
+                    &opts,
+                    &popts,
+                    naga::proc::BoundsCheckPolicies::default(),
+                )
+                .map_err(|e| fail(e.to_string()))?;
+                w.write().map_err(|e| fail(e.to_string()))?;
+                files.push((format!("{}.{}.comp", shader.name, ep.name), out.into_bytes()));
+            }
+            files
+        }
+        Target::Msl => {
+            let opts = naga::back::msl::Options { lang_version: (2, 0), ..Default::default() };
+            let (s, _) =
+                naga::back::msl::write_string(&module, &info, &opts, &naga::back::msl::PipelineOptions::default())
+                    .map_err(|e| fail(e.to_string()))?;
+            vec![(format!("{}.metal", shader.name), s.into_bytes())]
+        }
+        Target::Hlsl => {
+            let opts = naga::back::hlsl::Options::default();
+            let popts = naga::back::hlsl::PipelineOptions::default();
+            let mut out = String::new();
+            let mut w = naga::back::hlsl::Writer::new(&mut out, &opts, &popts);
+            w.write(&module, &info, None).map_err(|e| fail(e.to_string()))?;
+            vec![(format!("{}.hlsl", shader.name), out.into_bytes())]
+        }
+    })
+}
