@@ -1,0 +1,214 @@
+//! The engine-facing texture API and the embedding example.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use common::{gpu, max_abs_diff, random_image};
+use nyquist::gpu::{TextureParams, TextureResampler};
+use nyquist::image::Image;
+use nyquist::plan::{Plan, ResizeSpec};
+use nyquist::{EdgeMode, Filter};
+
+fn texture(ctx: &nyquist::gpu::GpuContext, img: &Image<f64>) -> wgpu::Texture {
+    use wgpu::util::DeviceExt;
+    let data: Vec<f32> = img.pixels.iter().flat_map(|p| p.map(|v| v as f32)).collect();
+    ctx.device.create_texture_with_data(
+        &ctx.queue,
+        &wgpu::TextureDescriptor {
+            label: Some("src"),
+            size: wgpu::Extent3d { width: img.width as u32, height: img.height as u32, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        bytemuck::cast_slice(&data),
+    )
+}
+
+fn read(ctx: &nyquist::gpu::GpuContext, tex: &wgpu::Texture, encoder: wgpu::CommandEncoder) -> Image<f64> {
+    let (w, h) = (tex.width(), tex.height());
+    let bpp = tex.format().block_copy_size(None).unwrap();
+    let row = (w * bpp).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: u64::from(row * h),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = encoder;
+    enc.copy_texture_to_buffer(
+        tex.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buf,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+        },
+        tex.size(),
+    );
+    ctx.queue.submit([enc.finish()]);
+    buf.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let view = buf.get_mapped_range(..).unwrap();
+    let mut px = Vec::new();
+    for y in 0..h {
+        let line = &view[(y * row) as usize..(y * row + w * bpp) as usize];
+        match tex.format() {
+            wgpu::TextureFormat::Rgba32Float => {
+                let f: &[f32] = bytemuck::cast_slice(line);
+                px.extend(f.chunks(4).map(|c| [c[0], c[1], c[2], c[3]].map(f64::from)));
+            }
+            wgpu::TextureFormat::Rgba16Float => {
+                let f: &[u16] = bytemuck::cast_slice(line);
+                px.extend(f.chunks(4).map(|c| [c[0], c[1], c[2], c[3]].map(|h| f64::from(half_to_f32(h)))));
+            }
+            _ => px.extend(line.chunks(4).map(|c| [c[0], c[1], c[2], c[3]].map(|v| f64::from(v) / 255.0))),
+        }
+    }
+    Image { width: w as usize, height: h as usize, pixels: px }
+}
+
+/// IEEE half to f32, for reading Rgba16Float back.
+fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let man = f32::from(h & 0x3ff);
+    sign * match exp {
+        0 => man * 2f32.powi(-24),
+        31 => f32::INFINITY,
+        e => (1.0 + man / 1024.0) * 2f32.powi(e - 15),
+    }
+}
+
+#[test]
+fn texture_api_matches_the_cpu_reference_for_every_edge_mode_and_format() {
+    let ctx = gpu().context();
+    let mut input = random_image(45, 38, 21);
+    input.premultiply();
+    let input = input.convert::<f32>().convert::<f64>();
+    let src = texture(ctx, &input);
+    let mut banded = TextureResampler::new(&ctx.device);
+    // An intermediate of at most 9 rows of 30 pixels forces bands of a few
+    // output rows each.
+    banded.limits.max_binding_bytes = 30 * 16 * 9;
+    let whole = TextureResampler::new(&ctx.device);
+    for edge in EdgeMode::ALL {
+        for (format, tol) in [
+            (wgpu::TextureFormat::Rgba32Float, 1e-5),
+            (wgpu::TextureFormat::Rgba16Float, 1e-3), // half: 11-bit mantissa
+            (wgpu::TextureFormat::Rgba8Unorm, 0.5 / 255.0 + 1e-5), // one rounding
+        ] {
+            let dst = ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("dst"),
+                size: wgpu::Extent3d { width: 30, height: 61, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let mut params = TextureParams::new(Filter::LANCZOS3);
+            params.edge = edge;
+            params.shift = (0.25, -1.5);
+            let mut spec = ResizeSpec::new(Filter::LANCZOS3, (45, 38), (30, 61));
+            spec.edge = edge;
+            spec.shift = params.shift;
+            let cpu = nyquist::cpu::resample(&Plan::new(&spec).unwrap(), &input);
+            // Clamp as an 8-bit texture does.
+            let cpu8 =
+                Image { pixels: cpu.pixels.iter().map(|p| p.map(|v| v.clamp(0.0, 1.0))).collect(), ..cpu.clone() };
+            let want = if format == wgpu::TextureFormat::Rgba8Unorm { &cpu8 } else { &cpu };
+            for (what, r) in [("banded", &banded), ("whole", &whole)] {
+                let mut enc = ctx.device.create_command_encoder(&Default::default());
+                r.encode(
+                    &mut enc,
+                    &src.create_view(&Default::default()),
+                    &dst.create_view(&Default::default()),
+                    &params,
+                )
+                .unwrap();
+                let got = read(ctx, &dst, enc);
+                let err = max_abs_diff(want, &got);
+                assert!(err <= tol, "{what} {edge:?} {format:?}: error {err:e} > {tol:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn texture_api_premultiplies_straight_alpha_when_asked() {
+    let ctx = gpu().context();
+    let input = random_image(20, 20, 5);
+    let src = texture(ctx, &input);
+    let dst = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("dst"),
+        size: wgpu::Extent3d { width: 9, height: 13, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let mut params = TextureParams::new(Filter::MITCHELL);
+    params.premultiply = true;
+    let r = TextureResampler::new(&ctx.device);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    r.encode(&mut enc, &src.create_view(&Default::default()), &dst.create_view(&Default::default()), &params).unwrap();
+    let got = read(ctx, &dst, enc);
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (20, 20), (9, 13))).unwrap();
+    let cpu = nyquist::resize::resample_cpu(&plan, input);
+    // Un-premultiplying divides the f32 error by alpha: allow for it.
+    for (p, q) in cpu.pixels.iter().zip(&got.pixels) {
+        let tol = 1e-5 / p[3].max(1e-3);
+        assert!((0..4).all(|c| (p[c] - q[c]).abs() <= tol), "{p:?} vs {q:?}");
+    }
+}
+
+fn example_binary() -> PathBuf {
+    // target/<profile>/deps/embedding-… → target/<profile>/examples/embed
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().join("examples").join("embed")
+}
+
+#[test]
+fn the_embedding_example_agrees_with_the_cli() {
+    let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (ex, cli) = (dir.path().join("embed.png"), dir.path().join("cli.png"));
+    let bin = example_binary();
+    assert!(bin.exists(), "{} missing: cargo test builds examples", bin.display());
+    let o = Command::new(&bin).arg(&ex).args(["200", "150"]).output().unwrap();
+    assert!(
+        o.status.success(),
+        "example failed: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let asset = common::asset("astronaut.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_nyquist"))
+        .args([
+            "resize",
+            asset.to_str().unwrap(),
+            "-o",
+            cli.to_str().unwrap(),
+            "--size",
+            "200x150",
+            "--filter",
+            "mitchell",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (a, b) = (image::open(&ex).unwrap().into_rgb8(), image::open(&cli).unwrap().into_rgb8());
+    assert_eq!(a.dimensions(), b.dimensions());
+    // Both are f32 GPU results from the same tables (to f32 rounding) in
+    // linear light, encoded to 8-bit sRGB: at most 1 LSB apart.
+    let worst = a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| (i32::from(*x) - i32::from(*y)).abs()).max().unwrap();
+    assert!(worst <= 1, "example and CLI differ by {worst} LSB");
+}
