@@ -8,6 +8,12 @@
 // dispatch (ceil(width / 8), ceil(rows / 8), 1)):
 //   entry render @workgroup_size(8, 8, 1)
 //
+// Chunks: one dispatch covers the cell rows cy_lo..=cy_hi (offsets from the
+// pixel, within reach_lo..=reach_hi) and the sample indices s0 .. s1 of each
+// cell, adding to the running sums in `accum`; flags bit 0 starts the sums,
+// bit 1 finishes the pixel. Splitting keeps every invocation under lavapipe's
+// limit of 65535 loop iterations per invocation (and every dispatch short).
+//
 // Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
 //   @group(0) @binding(1) var<storage, read> spp_map: array<u32>
@@ -17,6 +23,8 @@
 //     rows x width, row-major: the pixels of rows row0 .. row0 + rows
 //   @group(0) @binding(3) var<storage, read_write> stats: array<atomic<u32>>
 //     [0] = pixels that used the fallback estimator
+//   @group(0) @binding(4) var<storage, read_write> accum: array<vec4<f32>>
+//     rows x width running sums (sum K/n, sum K z/n, sum |K|/n, 0)
 //
 // Overrides:
 //   override FILTER: u32 = 0u   range 0..=5: 0 box, 1 triangle, 2 cubic (b, c),
@@ -25,14 +33,14 @@
 //     3 blackman, 4 kaiser (beta), 5 welch
 //   override PATTERN: u32 = 1u  range 0..=2: 0 grid, 1 jitter, 2 sobol (Owen-scrambled)
 //
-// struct Params (uniform, 96 bytes):
+// struct Params (uniform, 128 bytes):
 //   offset 0 width: u32        image width
 //   offset 4 height: u32       image height
 //   offset 8 row0: u32         first row of this dispatch
 //   offset 12 rows: u32        rows in this dispatch
-//   offset 16 centre_x: i32    centre in fixed point (x 4096)
+//   offset 16 centre_x: i32    centre in fixed point (x 8192)
 //   offset 20 centre_y: i32
-//   offset 24 t0: u32          T = round(k / 2pi * 2^72) mod 2^96, little-endian limbs
+//   offset 24 t0: u32          T = round(k / 2pi * 2^70) mod 2^96, little-endian limbs
 //   offset 28 t1: u32
 //   offset 32 t2: u32
 //   offset 36 seed: u32        pattern seed
@@ -49,14 +57,22 @@
 //   offset 80 beta: f32
 //   offset 84 support: f32
 //   offset 88 norm2: f32       (integral of K)^2, for the fallback
-//   offset 92 pad: f32
+//   offset 92 i0_beta: f32     exp(-beta) I0(beta), for the Kaiser window
+//   offset 96 cy_lo: i32       cell rows of this chunk (offsets from the pixel)
+//   offset 100 cy_hi: i32
+//   offset 104 s0: u32         sample indices of this chunk: s0 .. s1
+//   offset 108 s1: u32
+//   offset 112 flags: u32      bit 0: first chunk (start the sums), bit 1: last (write out)
+//   offset 116 pad0: u32
+//   offset 120 pad1: u32
+//   offset 124 pad2: u32
 //
 // Estimate: p = sum(K z / n) / sum(K / n) over every sample s in reach, n the
-// sample count of s's cell; sum(K / n) estimates norm2, and where it is at
-// most half of it (negative lobes, few samples) the ratio is unstable: the
-// pixel takes the unbiased sum(K z / n) / norm2 and counts in stats[0].
+// sample count of s's cell. Where negative lobes cancel, sum(K / n) <= 1/2
+// sum(|K| / n), the ratio is unstable: the pixel takes the unbiased
+// sum(K z / n) / norm2 and counts in stats[0]. Positive kernels never do.
 //
-// Exact phase: a sample is a cell corner plus a 12-bit fraction, Q = X * 4096 -
+// Exact phase: a sample is a cell corner plus a 13-bit fraction, Q = X * 8192 -
 // centre is an integer, and the phase in turns is the top 32 bits of
 // (T * (Qx^2 + Qy^2)) mod 2^96, in wrapping u32 arithmetic: exact at any
 // radius. sin uses a polynomial on the argument reduced in turns, so the
@@ -86,15 +102,23 @@ struct Params {
     beta: f32,
     support: f32,
     norm2: f32,
-    pad: f32,
+    i0_beta: f32,
+    cy_lo: i32,
+    cy_hi: i32,
+    s0: u32,
+    s1: u32,
+    flags: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 override FILTER: u32 = 0u;
 override WINDOW: u32 = 0u;
 override PATTERN: u32 = 1u;
 
-const SUB_BITS: u32 = 12u;
-const SUB: i32 = 4096;
+const SUB_BITS: u32 = 13u;
+const SUB: i32 = 8192;
 const GUARD_FRACTION: f32 = 0.5;
 const PI: f32 = 3.14159265358979;
 
@@ -102,6 +126,7 @@ const PI: f32 = 3.14159265358979;
 @group(0) @binding(1) var<storage, read> spp_map: array<u32>;
 @group(0) @binding(2) var<storage, read_write> out: array<f32>;
 @group(0) @binding(3) var<storage, read_write> stats: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> accum: array<vec4<f32>>;
 
 // ---- hashing and sample patterns (twin: src/zoneplate/pattern.rs) ----
 
@@ -145,7 +170,8 @@ fn isqrt(v: u32) -> u32 {
     return r;
 }
 
-// Fixed-point fractions (0..4095) of sample s of n in cell (cx, cy).
+// Fixed-point fractions (0..8191) of sample s of n in cell (cx, cy): grid
+// exact, random positions at the middle of one of 4096 steps (odd values).
 fn sample_pos(cx: i32, cy: i32, s: u32, n: u32) -> vec2<u32> {
     let full = 1u << SUB_BITS;
     if (PATTERN == 0u) {
@@ -158,14 +184,14 @@ fn sample_pos(cx: i32, cy: i32, s: u32, n: u32) -> vec2<u32> {
         let a = s % m;
         let b = s / m;
         let h = cell_hash(cx, cy);
-        let u = hash(h ^ (2u * s)) >> (32u - SUB_BITS);
-        let v = hash(h ^ (2u * s + 1u)) >> (32u - SUB_BITS);
-        return vec2<u32>((a * full + u) / m, (b * full + v) / m);
+        let u = hash(h ^ (2u * s)) >> 20u;
+        let v = hash(h ^ (2u * s + 1u)) >> 20u;
+        return vec2<u32>(2u * ((a * 4096u + u) / m) + 1u, 2u * ((b * 4096u + v) / m) + 1u);
     }
     let h = cell_hash(cx, cy);
     let x = owen_scramble(reverseBits(s), hash(h ^ 0xa511e9b3u));
     let y = owen_scramble(sobol_dim1(s), hash(h ^ 0x63d83595u));
-    return vec2<u32>(x >> (32u - SUB_BITS), y >> (32u - SUB_BITS));
+    return vec2<u32>(2u * (x >> 20u) + 1u, 2u * (y >> 20u) + 1u);
 }
 
 // ---- exact phase in wrapping integer arithmetic ----
@@ -280,7 +306,7 @@ fn window(t: f32) -> f32 {
     } else if (WINDOW == 4u) {
         let s = sqrt(max(1.0 - t * t, 0.0));
         let beta = params.beta;
-        return bessel_i0_scaled(beta * s) / bessel_i0_scaled(beta) * exp(beta * (s - 1.0));
+        return bessel_i0_scaled(beta * s) / params.i0_beta * exp(beta * (s - 1.0));
     }
     return 1.0 - t * t;
 }
@@ -331,37 +357,40 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let i = i32(gid.x);
     let j = i32(gid.y + params.row0);
-    var sum_w = 0.0;
-    var sum_wz = 0.0;
-    for (var cy = j + params.reach_lo; cy <= j + params.reach_hi; cy = cy + 1) {
+    let idx = gid.y * params.width + gid.x;
+    var acc = vec3<f32>(0.0);
+    if ((params.flags & 1u) == 0u) {
+        acc = accum[idx].xyz;
+    }
+    for (var cy = j + params.cy_lo; cy <= j + params.cy_hi; cy = cy + 1) {
         for (var cx = i + params.reach_lo; cx <= i + params.reach_hi; cx = cx + 1) {
             let n = cell_spp(cx, cy);
-            var cell_w = 0.0;
-            var cell_wz = 0.0;
-            for (var s = 0u; s < n; s = s + 1u) {
+            let s_end = min(n, params.s1);
+            var cell = vec3<f32>(0.0);
+            for (var s = params.s0; s < s_end; s = s + 1u) {
                 let m = sample_pos(cx, cy, s, n);
-                let dx = f32((cx - i) * SUB + i32(m.x) - SUB / 2) * (1.0 / 4096.0);
-                let dy = f32((cy - j) * SUB + i32(m.y) - SUB / 2) * (1.0 / 4096.0);
+                let dx = f32((cx - i) * SUB + i32(m.x) - SUB / 2) * (1.0 / 8192.0);
+                let dy = f32((cy - j) * SUB + i32(m.y) - SUB / 2) * (1.0 / 8192.0);
                 let w = kernel(dx) * kernel(dy);
                 if (w != 0.0) {
                     let r = phase_folded(cx * SUB + i32(m.x) - params.centre_x, cy * SUB + i32(m.y) - params.centre_y);
                     let z = 0.5 + 0.5 * sin_poly(2.0 * PI * r);
-                    cell_w = cell_w + w;
-                    cell_wz = cell_wz + w * z;
+                    cell = cell + vec3<f32>(w, w * z, abs(w));
                 }
             }
             // Each sample stands for 1/n of its cell.
-            let inv_n = 1.0 / f32(max(n, 1u));
-            sum_w = sum_w + cell_w * inv_n;
-            sum_wz = sum_wz + cell_wz * inv_n;
+            acc = acc + cell * (1.0 / f32(max(n, 1u)));
         }
     }
-    var p: f32;
-    if (sum_w > GUARD_FRACTION * params.norm2) {
-        p = sum_wz / sum_w;
-    } else {
-        atomicAdd(&stats[0], 1u);
-        p = sum_wz / params.norm2;
+    accum[idx] = vec4<f32>(acc, 0.0);
+    if ((params.flags & 2u) != 0u) {
+        var p: f32;
+        if (acc.x > GUARD_FRACTION * acc.z) {
+            p = acc.y / acc.x;
+        } else {
+            atomicAdd(&stats[0], 1u);
+            p = acc.y / params.norm2;
+        }
+        out[idx] = p;
     }
-    out[gid.y * params.width + gid.x] = p;
 }

@@ -130,13 +130,14 @@ pub const SHADERS: &[ShaderInfo] = &[
             b(1, "var<storage, read> spp_map: array<u32>"),
             b(2, "var<storage, read_write> out: array<f32>"),
             b(3, "var<storage, read_write> stats: array<atomic<u32>>"),
+            b(4, "var<storage, read_write> accum: array<vec4<f32>>"),
         ],
         overrides: &[
             ov("FILTER", "u32", 0.0, 0.0, 5.0),
             ov("WINDOW", "u32", 0.0, 0.0, 5.0),
             ov("PATTERN", "u32", 1.0, 0.0, 2.0),
         ],
-        params_size: 96,
+        params_size: 128,
     },
 ];
 

@@ -34,17 +34,61 @@ fn filters() -> Vec<Filter> {
     ]
 }
 
+/// Writes both renders and their difference under target/ and returns where.
+fn dump(name: &str, cpu: &Plane, gpu: &Plane) -> std::path::PathBuf {
+    let img = |p: &Plane| {
+        nyquist::image::Image::from_fn(p.width, p.height, |x, y| {
+            let v = p.data[y * p.width + x];
+            [v, v, v, 1.0]
+        })
+    };
+    common::dump_failure(name, &img(cpu), &img(gpu))
+}
+
+/// GPU against twin. Both use the same samples and the exact integer phase;
+/// the GPU differs by its f32 arithmetic: the turn fraction rounded to f32
+/// (≤ 2⁻²⁶ turns, 1e-7 rad), the sine polynomial (< 1e-9), the kernel
+/// weights (relative 2⁻²⁴) and the sums, which run per cell and then over
+/// cells, so about (spp + cells)·2⁻²⁴ relative: under 4e-6 for every case
+/// here. Bound: 1e-5 (the issue's), 1e-4 far off-centre.
+fn twin_check(name: &str, spec: &RenderSpec<'_>, bound: f64) {
+    let (c, cs) = render(spec);
+    let (g, gs) = gpu_zp().render(spec).unwrap();
+    let err = c.max_abs_diff(&g);
+    if err > bound {
+        let dir = dump(name, &c, &g);
+        panic!("{name}: GPU vs twin {err:e} > {bound:e} (images in {})", dir.display());
+    }
+    assert_eq!(cs.guarded, gs.guarded, "{name}: guarded pixels");
+    assert_eq!(cs.samples, gs.samples, "{name}: samples");
+}
+
+#[test]
+fn gpu_matches_cpu_twin_past_lavapipes_loop_limit() {
+    // llvmpipe stops an invocation's loops after 65535 iterations; each of
+    // these needs more (cells × spp × inner loops), so the gather must be
+    // split into chunks for the GPU to agree.
+    let n = |s: &str, p: FilterParams| Filter::from_name(s, &p).unwrap();
+    for (f, pattern, spp, w) in [
+        (n("kaiser", FilterParams::default()), Pattern::Jitter, 64u32, 12usize),
+        (Filter::LANCZOS3, Pattern::Jitter, 4096, 3),
+        (Filter::Box, Pattern::Sobol, 9832, 1),
+        (n("lanczos", FilterParams { lobes: Some(64), ..Default::default() }), Pattern::Jitter, 4, 3),
+        (Filter::MITCHELL, Pattern::Sobol, 2704, 3),
+    ] {
+        let spec =
+            RenderSpec { plate: ZonePlate::new(w, w).unwrap(), filter: f, pattern, seed: 1, spp: Spp::Uniform(spp) };
+        twin_check(&format!("loops-{f}-{pattern:?}-{spp}"), &spec, 1e-5);
+    }
+}
+
 #[test]
 fn gpu_matches_cpu_twin_on_the_centred_plate() {
     let zp = ZonePlate::new(48, 40).unwrap();
     for filter in filters() {
         for pattern in [Pattern::Grid, Pattern::Jitter, Pattern::Sobol] {
             let spec = RenderSpec { plate: zp, filter, pattern, seed: 5, spp: Spp::Uniform(4) };
-            let (c, cs) = render(&spec);
-            let (g, gs) = gpu_zp().render(&spec).unwrap();
-            let err = c.max_abs_diff(&g);
-            assert!(err <= 1e-5, "{filter} {pattern:?}: max abs error {err:e}");
-            assert_eq!(cs, gs, "{filter} {pattern:?}: stats");
+            twin_check(&format!("centred-{filter}-{pattern:?}"), &spec, 1e-5);
         }
     }
 }
@@ -52,11 +96,24 @@ fn gpu_matches_cpu_twin_on_the_centred_plate() {
 #[test]
 fn gpu_matches_cpu_twin_far_off_centre() {
     let zp = ZonePlate::with(256, 256, 0.001, Some((20000.0, 20000.0))).unwrap();
-    let spec = RenderSpec { plate: zp, filter: Filter::Box, pattern: Pattern::Jitter, seed: 1, spp: Spp::Uniform(16) };
-    let (c, _) = render(&spec);
+    for pattern in [Pattern::Grid, Pattern::Jitter, Pattern::Sobol] {
+        let spec = RenderSpec { plate: zp, filter: Filter::Box, pattern, seed: 1, spp: Spp::Uniform(16) };
+        twin_check(&format!("far-{pattern:?}"), &spec, 1e-4);
+    }
+}
+
+#[test]
+fn a_resolved_plate_far_from_its_centre_matches_the_exact_reference() {
+    // 28000 px out the phase is 24000 rad but the local frequency, 0.27
+    // cycles/px, is resolved: a 16-spp render must track the exact values
+    // (the jitter model predicts RMSE 1.1e-2). A phase error of 0.1 rad
+    // alone would add about 0.035.
+    let zp = ZonePlate::with(64, 64, 3e-5, Some((20000.0, 20000.0))).unwrap();
+    let exact = exact_plane(&zp, &Filter::Box, Method::Best);
+    let spec = RenderSpec { plate: zp, filter: Filter::Box, pattern: Pattern::Jitter, seed: 2, spp: Spp::Uniform(16) };
     let (g, _) = gpu_zp().render(&spec).unwrap();
-    let err = c.max_abs_diff(&g);
-    assert!(err <= 1e-4, "max abs error {err:e}");
+    let e = g.rmse(&exact);
+    assert!(e <= 0.02, "RMSE vs exact {e:e}");
 }
 
 /// Split RMSE (all, inside, outside the Nyquist radius).
@@ -206,7 +263,8 @@ fn the_phase_stays_exact_at_the_edges_of_the_range() {
             ZonePlate::with(96, 96, std::f64::consts::PI / 16384.0, Some((-8064.0, -8064.0))).unwrap(),
             1e-4,
         ),
-        ("k=1e-9", ZonePlate::with(64, 64, 1e-9, None).unwrap(), 1e-5),
+        // 20000 px out, k = 1e-9 still turns the phase by 0.8 rad.
+        ("k=1e-9", ZonePlate::with(64, 64, 1e-9, Some((-20000.0, -20000.0))).unwrap(), 1e-5),
         ("past Nyquist", ZonePlate::with(64, 64, 0.01, Some((-1000.0, -1000.0))).unwrap(), 1e-4),
     ] {
         let spec =
@@ -257,6 +315,8 @@ fn zoneplate_bad_input_gets_a_clear_usage_error() {
         (vec!["--pattern", "grid", "--spp", "5"], "square"),
         (vec!["--adaptive", "--pattern", "sobol"], "jitter"),
         (vec!["--center", "1e9,0"], "--center"),
+        (vec!["--k", "1e-320"], "--k"),
+        (vec!["--k", "1e7"], "--k"),
         (vec!["--filter", "nope"], "unknown filter"),
     ] {
         let mut a = vec!["zoneplate", "-o", o];

@@ -44,10 +44,12 @@ pub struct ZonePlateArgs {
     /// Seed of the jitter and of the Sobol scrambling.
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub seed: u32,
-    /// Give each pixel only the samples its local frequency needs.
+    /// Give each cell only the samples its local frequency needs (jitter
+    /// pattern only; --spp is then ignored), and measure the saving against
+    /// uniform sampling at the same error.
     #[arg(long)]
     pub adaptive: bool,
-    /// With --adaptive: the RMSE to reach against the exact reference.
+    /// With --adaptive: the RMSE to reach against the exact reference [default: 0.01].
     #[arg(long, value_name = "E", requires = "adaptive")]
     pub target_error: Option<f64>,
     /// Write the exact reference instead of a supersampled render.
@@ -161,8 +163,13 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
                 let t = Instant::now();
                 let g = GpuZonePlate::new(&ctx);
                 g.prepare(&filter, pattern);
+                // llvmpipe compiles at the first dispatch: run a 1x1 plate
+                // so that the timed render measures rendering alone.
+                let tiny = ZonePlate::with(1, 1, zp.k, None).map_err(|e| CliError::Runtime(e.to_string()))?;
+                g.render(&RenderSpec { plate: tiny, filter, pattern, seed: 0, spp: Spp::Uniform(1) })
+                    .map_err(|e| CliError::Runtime(e.to_string()))?;
                 say(format!(
-                    "backend: gpu ({}), pipeline built in {:.1} ms",
+                    "backend: gpu ({}), pipeline built and warmed in {:.1} ms",
                     ctx.info.name,
                     t.elapsed().as_secs_f64() * 1e3
                 ));
@@ -202,8 +209,11 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         }
         if let Some(ex) = &exact {
             let (all, inside, outside) = rmse_split(&zp, &plane, ex);
+            let show = |v: f64| if v.is_nan() { "n/a (no pixels)".to_string() } else { format!("{v:.3e}") };
             say(format!(
-                "RMSE vs exact: {all:.3e} (inside the Nyquist radius {inside:.3e}, outside {outside:.3e}), max abs {:.3e}",
+                "RMSE vs exact: {all:.3e} (inside the Nyquist radius {}, outside {}), max abs {:.3e}",
+                show(inside),
+                show(outside),
                 plane.max_abs_diff(ex)
             ));
             if args.adaptive {
@@ -239,9 +249,10 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
                 match matched {
                     Some(n) => {
                         let uniform = u64::from(n) * (w * h) as u64;
+                        let ratio = uniform as f64 / taken as f64;
                         say(format!(
-                            "adaptive used {taken} samples; uniform sampling needs {n} spp ({uniform} samples) for the same RMSE: {:.1}x fewer",
-                            uniform as f64 / taken as f64
+                            "adaptive used {taken} samples; uniform sampling needs {n} spp ({uniform} samples) for the same RMSE: {}",
+                            if ratio >= 1.0 { format!("{ratio:.2}x fewer with adaptive") } else { format!("{:.2}x more with adaptive", 1.0 / ratio) }
                         ));
                     }
                     None => say(format!(

@@ -4,9 +4,10 @@
 //! reaches (row by row), each sample of that cell; the cell's weighted sum,
 //! divided by the cell's sample count n (each sample stands for 1/n of the
 //! cell), is added to the pixel's once the cell is done. The estimate is
-//! `p̂ = Σ K·z/n / Σ K/n`; where `Σ K/n` (an estimate of `(∫K)²`) falls
-//! below half of `(∫K)²` it falls back to the unbiased `Σ K·z/n / (∫K)²`
-//! (DESIGN §3, with ρ folded into the 1/n).
+//! `p̂ = Σ K·z/n / Σ K/n`; where negative lobes cancel so that `Σ K/n`
+//! is at most half of `Σ |K|/n`, it falls back to the unbiased
+//! `Σ K·z/n / (∫K)²` (DESIGN §3, with ρ folded into the 1/n). The GPU splits
+//! the same loops into chunks across dispatches; the sums are the same.
 
 use crate::filter::Filter;
 use crate::zoneplate::adaptive::SppMap;
@@ -14,9 +15,9 @@ use crate::zoneplate::exact::kernel_integral;
 use crate::zoneplate::pattern::Pattern;
 use crate::zoneplate::{Plane, ZonePlate, SUB, SUB_BITS};
 
-/// `Σ K/n` estimates `(∫K)²`; when it falls below this fraction of it
-/// (negative lobes and few samples), the ratio `Σ K·z / Σ K` is unstable
-/// and the unbiased estimate is used instead (DESIGN §3).
+/// When negative lobes cancel so that `Σ K/n ≤ GUARD_FRACTION·Σ |K|/n`,
+/// the ratio `Σ K·z / Σ K` is unstable and the unbiased estimate is used
+/// instead (DESIGN §3). Positive kernels never trip it.
 pub const GUARD_FRACTION: f32 = 0.5;
 
 /// How many samples each cell gets.
@@ -83,11 +84,11 @@ pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
             let mut st = RenderStats::default();
             for i in 0..zp.width {
                 let (i, j) = (i as i64, j as i64);
-                let (mut sum_w, mut sum_wz) = (0.0, 0.0);
+                let (mut sum_w, mut sum_wz, mut sum_abs) = (0.0, 0.0, 0.0);
                 for cy in j + lo..=j + hi {
                     for cx in i + lo..=i + hi {
                         let n = spec.spp.get(cx, cy);
-                        let (mut cell_w, mut cell_wz) = (0.0, 0.0);
+                        let (mut cell_w, mut cell_wz, mut cell_abs) = (0.0, 0.0, 0.0);
                         for s in 0..n {
                             let (mx, my) = spec.pattern.sample(spec.seed, cx as i32, cy as i32, s, n);
                             let dx = ((cx - i) * SUB + i64::from(mx) - half) as f64 / SUB as f64;
@@ -98,6 +99,7 @@ pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
                                 let z = zp.z_fixed((cx << SUB_BITS) + i64::from(mx), (cy << SUB_BITS) + i64::from(my));
                                 cell_w += w;
                                 cell_wz += w * z;
+                                cell_abs += w.abs();
                             }
                         }
                         // Each sample stands for 1/n of its cell: with
@@ -106,9 +108,10 @@ pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
                         let inv_n = 1.0 / f64::from(n.max(1));
                         sum_w += cell_w * inv_n;
                         sum_wz += cell_wz * inv_n;
+                        sum_abs += cell_abs * inv_n;
                     }
                 }
-                let p = if sum_w > f64::from(GUARD_FRACTION) * norm2 {
+                let p = if sum_w > f64::from(GUARD_FRACTION) * sum_abs {
                     sum_wz / sum_w
                 } else {
                     // Σ K·z/n already integrates K·z: divide by ∫∫K.

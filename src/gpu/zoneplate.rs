@@ -17,8 +17,27 @@ use crate::zoneplate::Plane;
 /// The shader source.
 pub const ZONEPLATE_WGSL: &str = include_str!("../../shaders/zoneplate.wgsl");
 
-/// Most sample evaluations in one dispatch (about 0.1–0.3 s on lavapipe).
+/// Most sample evaluations in one submission (about 0.1–0.3 s on lavapipe).
 pub const MAX_SAMPLES_PER_DISPATCH: u64 = 1 << 24;
+
+/// Most loop iterations one invocation may run. llvmpipe (lavapipe) stops
+/// every loop of an invocation after 65535 iterations in all, silently, so
+/// the gather is split into chunks of cell rows and sample indices that
+/// stay well under that; other adapters get the same chunks.
+pub const LOOP_BUDGET: u64 = 32_768;
+
+/// Loop iterations one sample costs, beyond the sample loop itself: the
+/// Sobol generator loops over the index bits, and the Kaiser window over
+/// a Bessel series (twice per sample: x and y).
+fn inner_cost(filter: &Filter, pattern: crate::zoneplate::pattern::Pattern, max_spp: u32) -> u64 {
+    let sobol =
+        if pattern == crate::zoneplate::pattern::Pattern::Sobol { u64::from(32 - max_spp.leading_zeros()) } else { 0 };
+    let kaiser = match filter {
+        Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => 2 * (beta.min(15.0) as u64 + 20),
+        _ => 0,
+    };
+    1 + sobol + kaiser
+}
 
 /// The shader's `Params` uniform (layout in the shader header).
 #[repr(C)]
@@ -45,7 +64,13 @@ struct Params {
     beta: f32,
     support: f32,
     norm2: f32,
-    pad: f32,
+    i0_beta: f32,
+    cy_lo: i32,
+    cy_hi: i32,
+    s0: u32,
+    s1: u32,
+    flags: u32,
+    pad: [u32; 3],
 }
 
 /// The `FILTER` and `WINDOW` overrides and the f32 parameters
@@ -111,6 +136,7 @@ impl GpuZonePlate {
                 entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
                 entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
                 entry(3, wgpu::BufferBindingType::Storage { read_only: false }),
+                entry(4, wgpu::BufferBindingType::Storage { read_only: false }),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -213,6 +239,33 @@ impl GpuZonePlate {
             r0 = r1;
         }
         let max_tile = tiles.iter().map(|(a, b)| b - a).max().unwrap_or(1);
+        let accum_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("zoneplate accum"),
+            size: buffer_size((max_tile * w * 16) as u64),
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        // Chunks of cell rows and sample indices under the loop budget.
+        let max_spp = match spec.spp {
+            Spp::Uniform(n) => n,
+            Spp::Map(m) => m.spp.iter().copied().max().unwrap_or(1),
+        };
+        let cells_x = (hi - lo + 1) as u64;
+        let inner = inner_cost(&spec.filter, spec.pattern, max_spp);
+        let chunk_spp = ((LOOP_BUDGET / cells_x).saturating_sub(1) / inner).clamp(1, u64::from(max_spp)) as u32;
+        let chunk_rows = (LOOP_BUDGET / (cells_x * (1 + u64::from(chunk_spp) * inner) + 1)).max(1) as i64;
+        let mut chunks = Vec::new();
+        let mut cy = lo;
+        while cy <= hi {
+            let cy_hi = (cy + chunk_rows - 1).min(hi);
+            let mut s0 = 0;
+            while s0 < max_spp {
+                let s1 = (s0 + chunk_spp).min(max_spp);
+                chunks.push((cy, cy_hi, s0, s1));
+                s0 = s1;
+            }
+            cy = cy_hi + 1;
+        }
         let out_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("zoneplate out"),
             size: buffer_size((max_tile * w * 4) as u64),
@@ -241,44 +294,84 @@ impl GpuZonePlate {
             beta: kp[4],
             support: kp[5],
             norm2: kernel_integral(&spec.filter).powi(2) as f32,
-            pad: 0.0,
+            i0_beta: match spec.filter {
+                Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => {
+                    crate::filter::bessel_i0_scaled(beta) as f32
+                }
+                _ => 1.0,
+            },
+            cy_lo: 0,
+            cy_hi: 0,
+            s0: 0,
+            s1: 0,
+            flags: 0,
+            pad: [0; 3],
         };
-        let ub = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("zoneplate params"),
-            size: std::mem::size_of::<Params>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("zoneplate"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: map_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: out_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: stats_buf.as_entire_binding() },
-            ],
-        });
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut data = vec![0.0f64; w * h];
+        // One uniform slot per chunk, so that a submission can hold many.
+        let slot = (std::mem::size_of::<Params>() as u64)
+            .next_multiple_of(u64::from(limits.min_uniform_buffer_offset_alignment));
         for &(r0, r1) in &tiles {
-            p.row0 = r0 as u32;
-            p.rows = (r1 - r0) as u32;
-            self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
-            let mut encoder =
-                device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("zoneplate") });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("zoneplate"),
-                    timestamp_writes: None,
+            let tile_cost = row_cost[r0..r1].iter().sum::<u64>().max(1);
+            // Chunks per submission so that a submission stays within budget.
+            let per_submit = ((MAX_SAMPLES_PER_DISPATCH as u128 * chunks.len() as u128 / u128::from(tile_cost))
+                as usize)
+                .clamp(1, chunks.len());
+            for (g, group) in chunks.chunks(per_submit).enumerate() {
+                let ub_all = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("zoneplate params"),
+                    size: slot * group.len() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
                 });
-                pass.set_pipeline(&pipeline);
-                pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups((w as u32).div_ceil(8), p.rows.div_ceil(8), 1);
-            }
-            let px: Vec<f32> = self.ctx.read_buffer(encoder, &out_buf, (r1 - r0) * w)?;
-            for (d, v) in data[r0 * w..r1 * w].iter_mut().zip(px) {
-                *d = f64::from(v);
+                let mut encoder =
+                    device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("zoneplate") });
+                for (c, &(cy_lo, cy_hi, s0, s1)) in group.iter().enumerate() {
+                    let index = g * per_submit + c;
+                    p.row0 = r0 as u32;
+                    p.rows = (r1 - r0) as u32;
+                    p.cy_lo = cy_lo as i32;
+                    p.cy_hi = cy_hi as i32;
+                    p.s0 = s0;
+                    p.s1 = s1;
+                    p.flags = u32::from(index == 0) | (u32::from(index + 1 == chunks.len()) << 1);
+                    self.ctx.queue.write_buffer(&ub_all, slot * c as u64, bytemuck::bytes_of(&p));
+                    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("zoneplate"),
+                        layout: &self.layout,
+                        entries: &[
+                            wgpu::BindGroupEntry {
+                                binding: 0,
+                                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                    buffer: &ub_all,
+                                    offset: slot * c as u64,
+                                    size: wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
+                                }),
+                            },
+                            wgpu::BindGroupEntry { binding: 1, resource: map_buf.as_entire_binding() },
+                            wgpu::BindGroupEntry { binding: 2, resource: out_buf.as_entire_binding() },
+                            wgpu::BindGroupEntry { binding: 3, resource: stats_buf.as_entire_binding() },
+                            wgpu::BindGroupEntry { binding: 4, resource: accum_buf.as_entire_binding() },
+                        ],
+                    });
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("zoneplate"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(&pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups((w as u32).div_ceil(8), p.rows.div_ceil(8), 1);
+                }
+                if (g + 1) * per_submit >= chunks.len() {
+                    let px: Vec<f32> = self.ctx.read_buffer(encoder, &out_buf, (r1 - r0) * w)?;
+                    for (d, v) in data[r0 * w..r1 * w].iter_mut().zip(px) {
+                        *d = f64::from(v);
+                    }
+                } else {
+                    self.ctx.queue.submit([encoder.finish()]);
+                    self.ctx.wait()?;
+                }
             }
         }
         let encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("zoneplate stats") });

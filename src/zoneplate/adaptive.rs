@@ -2,15 +2,20 @@
 //! jittered sampling (the model below is jitter's; it was checked against
 //! measured errors per frequency band to within a few per cent).
 //!
-//! Model: a cell whose signal has local frequency f (cycles per pixel),
-//! split into N strata of width h = 1/√N, sees within each stratum the
-//! variance of a sinusoid of amplitude ½ over an interval of f·h cycles,
-//! `v = ⅛·(1 − sinc²(f·h))`. A pixel averages the N samples of each of the
-//! cells its filter covers, so its mean squared error is about
-//! `v / (N · n_eff)`, with `n_eff = (∫K)² / ∫K²` cells' worth of samples
-//! (1 for the box). Each cell gets the smallest level of
-//! [`LEVELS`] whose predicted error is below `SAFETY · target`: smooth
-//! centres need one sample, corners past Nyquist need thousands.
+//! Model: near a pixel the plate is a plane wave `½ + ½·sin(2πf·x + φ)` of
+//! its local frequency f (cycles per pixel). With N = n² jittered samples
+//! per cell, one uniform sample per h×h stratum (h = 1/n), the estimate
+//! `Σ K·z/N / Σ K/N` errs by about `Σ_strata Var(g) / (N²·(∫K)⁴)` with
+//! `g = K(x)K(y)·(z − p)` (the ratio linearised); the stratum variances
+//! factor into 1-D interval moments of `K·(z − p)` and of `K`, so
+//! [`predicted_mse`] computes this exactly for the plane wave, averaged over
+//! φ, for any separable kernel. It assumes the wave runs along x and that
+//! every cell the filter reaches has the same N. For the box at low
+//! frequency it is `π²f²/(24·N²)`, at high frequency `1/(8N)`; measured
+//! errors per frequency band agree within a few per cent. [`spp_map`] then
+//! spends samples where they lower the predicted error most (a Lagrangian
+//! allocation over square counts up to 64²) until the predicted mean error
+//! is `SAFETY·target`.
 
 use super::ZonePlate;
 use crate::filter::Filter;

@@ -204,8 +204,14 @@ pub fn integrals_1d(filter: &Filter, k: f64, d: f64, method: Method) -> (f64, f6
 /// The exact image (values in [0, 1] before any quantisation).
 pub fn exact_plane(zp: &ZonePlate, filter: &Filter, method: Method) -> Plane {
     let (cx, cy) = zp.centre();
-    let sx: Vec<(f64, f64)> = (0..zp.width).map(|i| integrals_1d(filter, zp.k, i as f64 + 0.5 - cx, method)).collect();
-    let sy: Vec<(f64, f64)> = (0..zp.height).map(|j| integrals_1d(filter, zp.k, j as f64 + 0.5 - cy, method)).collect();
+    // The W + H integrals are independent: spread them over the cores.
+    let integrals = |n: usize, c: f64| -> Vec<(f64, f64)> {
+        let mut out = vec![(0.0, 0.0); n];
+        crate::cpu::par_rows(&mut out, 1, |i, slot| slot[0] = integrals_1d(filter, zp.k, i as f64 + 0.5 - c, method));
+        out
+    };
+    let sx = integrals(zp.width, cx);
+    let sy = integrals(zp.height, cy);
     let mut data = Vec::with_capacity(zp.width * zp.height);
     for &(syj, cyj) in &sy {
         for &(sxi, cxi) in &sx {

@@ -7,9 +7,9 @@
 //! k·r² reaches 10⁴–10⁶ radians on large or off-centre plates, where f32
 //! keeps no fractional phase. Positions are therefore fixed point with
 //! [`SUB_BITS`] fractional bits (sample positions and the centre are
-//! quantised to 1/4096 pixel), `Q = X·2^SUB_BITS − Cx` is an integer, and the
+//! quantised to 1/8192 pixel), `Q = X·2^SUB_BITS − Cx` is an integer, and the
 //! phase in turns is `frac(T·(Qx² + Qy²) / 2⁹⁶)` with the integer
-//! `T = round(k/(2π)·2⁷²) mod 2⁹⁶`: wrapping integer arithmetic gives the
+//! `T = round(k/(2π)·2⁷⁰) mod 2⁹⁶`: wrapping integer arithmetic gives the
 //! fractional turn exactly, at any radius. k keeps its full f64 value (T is
 //! derived from it with 118-bit precision, not from an f32).
 
@@ -20,12 +20,16 @@ pub mod pattern;
 use std::f64::consts::PI;
 
 /// Fractional bits of every sample position and of the centre.
-pub const SUB_BITS: u32 = 12;
+pub const SUB_BITS: u32 = 13;
 /// `2^SUB_BITS`.
 pub const SUB: i64 = 1 << SUB_BITS;
-/// Largest distance, in pixels, from the centre to any sample: keeps `Q`
-/// inside an i32 (2³¹/2¹² = 524288).
-pub const MAX_RADIUS: f64 = 500_000.0;
+/// Largest distance, in pixels, along either axis from the centre to any
+/// sample: keeps `Q` inside an i32 (2³¹/2¹³ = 262144).
+pub const MAX_RADIUS: f64 = 250_000.0;
+/// Margin, in pixels, allowed for the filter's reach outside the image.
+const REACH_MARGIN: f64 = 8192.0;
+/// Largest chirp rate accepted.
+pub const MAX_K: f64 = 1e6;
 /// Largest plate side.
 pub const MAX_SIZE: usize = 65_536;
 
@@ -38,8 +42,8 @@ pub enum ZonePlateError {
     /// A side of zero or past the limit.
     #[error("zone plate size must be 1 to {MAX_SIZE} per side, got {0}x{1}")]
     BadSize(usize, usize),
-    /// k not positive and finite.
-    #[error("--k must be positive and finite, got {0}")]
+    /// k not positive, finite and normal, or too large.
+    #[error("--k must be a positive normal number no larger than 1e6, got {0}")]
     BadK(f64),
     /// A centre that is not finite or too far away.
     #[error("--center {0},{1}: must be finite and within {MAX_RADIUS} pixels of the image")]
@@ -67,17 +71,20 @@ impl ZonePlate {
         Self::with(width, height, k, None)
     }
 
-    /// A plate with a given k and centre (default (W/2, H/2)).
+    /// A plate with a given k and centre (default (W/2, H/2)). k must be
+    /// a positive normal f64 no larger than 10⁶ (far past any useful
+    /// frequency; the phase keeps 2⁻³⁰ turns of accuracy there).
     pub fn with(width: usize, height: usize, k: f64, centre: Option<(f64, f64)>) -> Result<ZonePlate, ZonePlateError> {
         if width == 0 || height == 0 || width > MAX_SIZE || height > MAX_SIZE {
             return Err(ZonePlateError::BadSize(width, height));
         }
-        if !(k.is_finite() && k > 0.0) {
+        if !(k.is_normal() && k > 0.0 && k <= MAX_K) {
             return Err(ZonePlateError::BadK(k));
         }
         let (cx, cy) = centre.unwrap_or((width as f64 / 2.0, height as f64 / 2.0));
-        // Every sample lies within the image plus a filter margin (< 256 px).
-        let far = |c: f64, n: usize| !c.is_finite() || c.abs().max((c - n as f64).abs()) + 256.0 > MAX_RADIUS;
+        // Every sample lies within the image plus the filter's reach
+        // (at most 4σ = 4000 px, within REACH_MARGIN).
+        let far = |c: f64, n: usize| !c.is_finite() || c.abs().max((c - n as f64).abs()) + REACH_MARGIN > MAX_RADIUS;
         if far(cx, width) || far(cy, height) {
             return Err(ZonePlateError::BadCentre(cx, cy));
         }
@@ -85,7 +92,7 @@ impl ZonePlate {
         Ok(ZonePlate { width, height, k, centre_fixed: (fix(cx), fix(cy)) })
     }
 
-    /// The centre in pixel coordinates (after quantisation to 1/4096 px).
+    /// The centre in pixel coordinates (after quantisation to 1/8192 px).
     pub fn centre(&self) -> (f64, f64) {
         (self.centre_fixed.0 as f64 / SUB as f64, self.centre_fixed.1 as f64 / SUB as f64)
     }
@@ -109,7 +116,7 @@ impl ZonePlate {
         self.k * (x - cx).hypot(y - cy) / PI
     }
 
-    /// `T = round(k/(2π)·2⁷²) mod 2⁹⁶` as three little-endian u32 limbs.
+    /// `T = round(k/(2π)·2⁷⁰) mod 2⁹⁶` as three little-endian u32 limbs.
     pub fn phase_rate_limbs(&self) -> [u32; 3] {
         let t = phase_rate(self.k);
         [t as u32, (t >> 32) as u32, (t >> 64) as u32]
@@ -124,7 +131,7 @@ impl ZonePlate {
         p as f64 / 2f64.powi(96)
     }
 
-    /// `z` at a sample given as fixed-point pixel coordinates (`X·4096`),
+    /// `z` at a sample given as fixed-point pixel coordinates (`X·8192`),
     /// with the exact phase: the CPU twin of the shader's evaluation.
     pub fn z_fixed(&self, x_fixed: i64, y_fixed: i64) -> f64 {
         let turns = self.phase_turns(x_fixed - self.centre_fixed.0, y_fixed - self.centre_fixed.1);
@@ -132,13 +139,13 @@ impl ZonePlate {
     }
 }
 
-/// `round(k/(2π)·2⁷²) mod 2⁹⁶`, from the exact binary value of `k`.
+/// `round(k/(2π)·2⁷⁰) mod 2⁹⁶`, from the exact binary value of `k`.
 fn phase_rate(k: f64) -> u128 {
     let bits = k.to_bits();
     let exp = ((bits >> 52) & 0x7ff) as i64;
     let (m, e) =
         if exp == 0 { (bits & ((1 << 52) - 1), -1074) } else { ((bits & ((1 << 52) - 1)) | (1 << 52), exp - 1075) };
-    // V = m·C as 256 bits (hi, lo); T = V·2^(e − 48).
+    // V = m·C as 256 bits (hi, lo); T = k·2⁷⁰/(2π) = V·2^(e − 50).
     let c_lo = INV_TWO_PI_2_120 as u64 as u128;
     let c_hi = INV_TWO_PI_2_120 >> 64;
     let m = u128::from(m);
@@ -146,7 +153,7 @@ fn phase_rate(k: f64) -> u128 {
     let b = m * c_hi; // < 2^107
     let (lo, carry) = a.overflowing_add(b << 64);
     let hi = (b >> 64) + u128::from(carry);
-    let s = e - 48;
+    let s = e - 50;
     let mask = (1u128 << 96) - 1;
     if s >= 0 {
         if s >= 96 {
@@ -183,9 +190,9 @@ mod tests {
     #[test]
     fn phase_rate_matches_f64_for_ordinary_k() {
         for k in [1e-9, 0.001, PI / 512.0, 0.5, 3.0, 100.0] {
-            let t = phase_rate(k) as f64 / 2f64.powi(72);
-            let want = (k / (2.0 * PI)) % 2f64.powi(24);
-            assert!((t - want).abs() <= want * 1e-15 + 2f64.powi(-72), "k={k}: {t} vs {want}");
+            let t = phase_rate(k) as f64 / 2f64.powi(70);
+            let want = (k / (2.0 * PI)) % 2f64.powi(26);
+            assert!((t - want).abs() <= want * 1e-15 + 2f64.powi(-70), "k={k}: {t} vs {want}");
         }
     }
 
@@ -211,7 +218,8 @@ pub struct Plane {
 }
 
 impl Plane {
-    /// Root-mean-square difference over the pixels `keep(x, y)` selects.
+    /// Root-mean-square difference over the pixels `keep(x, y)` selects;
+    /// NaN when it selects none.
     pub fn rmse_where(&self, other: &Plane, keep: impl Fn(usize, usize) -> bool) -> f64 {
         let (mut sum, mut n) = (0.0, 0usize);
         for y in 0..self.height {
@@ -224,7 +232,7 @@ impl Plane {
             }
         }
         if n == 0 {
-            0.0
+            f64::NAN
         } else {
             (sum / n as f64).sqrt()
         }
@@ -235,8 +243,13 @@ impl Plane {
         self.rmse_where(other, |_, _| true)
     }
 
-    /// Largest absolute difference.
+    /// Largest absolute difference; infinite if either side has a NaN, so
+    /// that a comparison never passes by ignoring one.
     pub fn max_abs_diff(&self, other: &Plane) -> f64 {
-        self.data.iter().zip(&other.data).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+        self.data
+            .iter()
+            .zip(&other.data)
+            .map(|(a, b)| if a.is_nan() || b.is_nan() { f64::INFINITY } else { (a - b).abs() })
+            .fold(0.0, f64::max)
     }
 }

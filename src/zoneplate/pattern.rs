@@ -2,8 +2,10 @@
 //! `shaders/zoneplate.wgsl` (u32 arithmetic only, so both sides agree).
 //!
 //! A sample is the cell's integer corner plus a fixed-point fraction
-//! `m ∈ [0, 2^SUB_BITS)` on each axis. Every pattern is deterministic for a
-//! given seed and cell.
+//! `m ∈ [0, 2^SUB_BITS)` on each axis. Random positions (jitter, Sobol) are
+//! drawn on a 4096-step grid and placed at the middle of their step (m odd),
+//! so that quantising them adds no bias; grid positions are exact. Every
+//! pattern is deterministic for a given seed and cell.
 
 use super::SUB_BITS;
 
@@ -91,15 +93,15 @@ impl Pattern {
                 let n = isqrt(spp);
                 let (a, b) = (s % n, s / n);
                 let h = cell_hash(seed, cx, cy);
-                let u = hash(h ^ (2 * s)) >> (32 - SUB_BITS);
-                let v = hash(h ^ (2 * s + 1)) >> (32 - SUB_BITS);
-                ((a * full + u) / n, (b * full + v) / n)
+                let u = hash(h ^ (2 * s)) >> 20;
+                let v = hash(h ^ (2 * s + 1)) >> 20;
+                (2 * ((a * 4096 + u) / n) + 1, 2 * ((b * 4096 + v) / n) + 1)
             }
             Pattern::Sobol => {
                 let h = cell_hash(seed, cx, cy);
                 let x = owen_scramble(s.reverse_bits(), hash(h ^ 0xa511_e9b3));
                 let y = owen_scramble(sobol_dim1(s), hash(h ^ 0x63d8_3595));
-                (x >> (32 - SUB_BITS), y >> (32 - SUB_BITS))
+                (2 * (x >> 20) + 1, 2 * (y >> 20) + 1)
             }
         }
     }

@@ -43,10 +43,17 @@ pub fn random_image(w: usize, h: usize, seed: u64) -> Image<f64> {
     Image::from_fn(w, h, |_, _| [0; 4].map(|_| f64::from(rng.f64() as f32)))
 }
 
-/// Largest absolute difference over all channels.
+/// Largest absolute difference over all channels; infinite if either side
+/// holds a NaN (f64::max alone would skip it and let the test pass).
 pub fn max_abs_diff(a: &Image<f64>, b: &Image<f64>) -> f64 {
     assert_eq!((a.width, a.height), (b.width, b.height), "sizes differ");
-    a.pixels.iter().zip(&b.pixels).flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs())).fold(0.0, f64::max)
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .flat_map(|(p, q)| {
+            (0..4).map(move |c| if p[c].is_nan() || q[c].is_nan() { f64::INFINITY } else { (p[c] - q[c]).abs() })
+        })
+        .fold(0.0, f64::max)
 }
 
 /// A directory under target/ for images a failing test leaves behind.
