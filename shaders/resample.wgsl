@@ -9,19 +9,24 @@
 //   entry resample_v @workgroup_size(WG, 1, 1)
 //     output (x, y) = sum_t w[t] * src[map(first + t) - tap_base][x], table row y + table_offset
 //
-// Bindings (all group 0; src and dst hold linear RGBA f32, premultiplied):
+// Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
 //   @group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>
 //   @group(0) @binding(2) var<storage, read> weights: array<f32>
-//   @group(0) @binding(3) var<storage, read> src: array<vec4<f32>>
-//   @group(0) @binding(4) var<storage, read_write> dst: array<vec4<f32>>
-//   src is src_rows x src_width and dst is dst_rows x dst_width, row-major.
+//   @group(0) @binding(3) var<storage, read> src: array<f32>
+//   @group(0) @binding(4) var<storage, read_write> dst: array<f32>
+//   src is src_rows x src_width and dst is dst_rows x dst_width pixels,
+//   row-major, CHANNELS interleaved f32 per pixel (linear, premultiplied).
 //
 // Overrides:
 //   override EDGE: u32 = 0u   range 0..=3: 0 = indices are in range (renormalise,
 //     zero, or a tile the host gathered), 1 = clamp, 2 = reflect (half-sample
 //     symmetric), 3 = wrap
 //   override WG: u32 = 64u    range 1..=256: workgroup width
+//   override CHANNELS: u32 = 4u   range 1..=4: f32 channels per pixel (the
+//     host uses 1 for opaque grey, 2 grey + alpha, 3 opaque colour, 4 RGBA)
+//   override TAPS: u32 = 0u   range 0..=64: 0 = each row's own tap count; N = every
+//     row has exactly N taps, so the loop has a constant trip count
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 src_width: u32      pixels per src row (the row stride)
@@ -56,12 +61,40 @@ struct Params {
 
 override EDGE: u32 = 0u;
 override WG: u32 = 64u;
+override CHANNELS: u32 = 4u;
+override TAPS: u32 = 0u;
+
+// The loop bound of a row: its count, or the specialised constant.
+fn tap_count(row: vec4<u32>) -> u32 {
+    return select(row.y, TAPS, TAPS != 0u);
+}
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>;
 @group(0) @binding(2) var<storage, read> weights: array<f32>;
-@group(0) @binding(3) var<storage, read> src: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read_write> dst: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> src: array<f32>;
+@group(0) @binding(4) var<storage, read_write> dst: array<f32>;
+
+// Pixel i of src, its unused channels 0.
+fn load(i: u32) -> vec4<f32> {
+    let b = i * CHANNELS;
+    if (CHANNELS == 1u) {
+        return vec4<f32>(src[b], 0.0, 0.0, 0.0);
+    } else if (CHANNELS == 2u) {
+        return vec4<f32>(src[b], src[b + 1u], 0.0, 0.0);
+    } else if (CHANNELS == 3u) {
+        return vec4<f32>(src[b], src[b + 1u], src[b + 2u], 0.0);
+    }
+    return vec4<f32>(src[b], src[b + 1u], src[b + 2u], src[b + 3u]);
+}
+
+fn store(i: u32, v: vec4<f32>) {
+    let b = i * CHANNELS;
+    dst[b] = v.x;
+    if (CHANNELS >= 2u) { dst[b + 1u] = v.y; }
+    if (CHANNELS >= 3u) { dst[b + 2u] = v.z; }
+    if (CHANNELS >= 4u) { dst[b + 3u] = v.w; }
+}
 
 // Maps a tap index to the index it reads, as EdgeMode::map does on the CPU.
 fn map_edge(j: i32) -> i32 {
@@ -93,11 +126,11 @@ fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     let first = bitcast<i32>(row.x);
     let row_start = y * params.src_width;
     var acc = vec4<f32>(0.0);
-    for (var t = 0u; t < row.y; t = t + 1u) {
+    for (var t = 0u; t < tap_count(row); t = t + 1u) {
         let j = u32(map_edge(first + i32(t)) - params.tap_base);
-        acc = acc + weights[row.z + t] * src[row_start + j];
+        acc = acc + weights[row.z + t] * load(row_start + j);
     }
-    dst[y * params.dst_width + x] = acc;
+    store(y * params.dst_width + x, acc);
 }
 
 @compute @workgroup_size(WG, 1, 1)
@@ -110,9 +143,9 @@ fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
     let row = taps[y + params.table_offset];
     let first = bitcast<i32>(row.x);
     var acc = vec4<f32>(0.0);
-    for (var t = 0u; t < row.y; t = t + 1u) {
+    for (var t = 0u; t < tap_count(row); t = t + 1u) {
         let j = u32(map_edge(first + i32(t)) - params.tap_base);
-        acc = acc + weights[row.z + t] * src[j * params.src_width + x];
+        acc = acc + weights[row.z + t] * load(j * params.src_width + x);
     }
-    dst[y * params.dst_width + x] = acc;
+    store(y * params.dst_width + x, acc);
 }

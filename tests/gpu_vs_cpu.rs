@@ -233,7 +233,7 @@ fn device_resident_job_records_into_the_callers_encoder() {
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let job = gpu().prepare(&plan, &src, &dst).unwrap();
+    let job = gpu().prepare(&plan, 4, &src, &dst).unwrap();
     assert_eq!(job.pass_count(), 2);
     let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     job.encode(&mut encoder);
@@ -295,4 +295,57 @@ fn opaque_input_made_transparent_by_zero_edges_is_unpremultiplied() {
         assert!((p[3] - (17.0f64 / 18.0).powi(2)).abs() < 1e-5, "alpha {}", p[3]);
         assert!((p[0] - 0.6).abs() < 1e-4 && (p[1] - 0.3).abs() < 1e-4, "colour keeps its value: {p:?}");
     }
+}
+
+#[test]
+fn grey_and_opaque_images_run_with_fewer_channels_and_the_same_result() {
+    use nyquist::gpu::resample::channels_needed;
+    let ctx = gpu().context().clone();
+    let mut small = nyquist::gpu::GpuResampler::new(&ctx);
+    small.limits.max_binding_bytes = 2048;
+    small.limits.max_work = 4096;
+    let base = random_image(41, 29, 23);
+    let grey = |p: [f64; 4]| [p[0], p[0], p[0], p[3]];
+    for (name, img, want) in [
+        ("grey opaque", Image::from_fn(41, 29, |x, y| grey([base.get(x, y)[0], 0.0, 0.0, 1.0])), 1),
+        ("grey alpha", Image::from_fn(41, 29, |x, y| grey(base.get(x, y))), 2),
+        (
+            "colour opaque",
+            Image::from_fn(41, 29, |x, y| {
+                let p = base.get(x, y);
+                [p[0], p[1], p[2], 1.0]
+            }),
+            3,
+        ),
+        ("colour alpha", base.clone(), 4),
+    ] {
+        let input = premultiplied_f64(&img);
+        assert_eq!(channels_needed(&input.convert::<f32>(), EdgeMode::Renormalise), want, "{name}");
+        let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (41, 29), (23, 50))).unwrap();
+        let cpu = nyquist::cpu::resample(&plan, &input);
+        for (what, r) in [("direct", gpu()), ("tiled", &small)] {
+            let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            let err = max_abs_diff(&cpu, &g);
+            assert!(err <= 1e-5, "{name} {what}: error {err:e}");
+        }
+    }
+    // Zero edges make an opaque image transparent: alpha must be kept.
+    assert_eq!(channels_needed(&Image::from_fn(4, 4, |_, _| [0.5f32, 0.5, 0.5, 1.0]), EdgeMode::Zero), 2);
+}
+
+#[test]
+fn uniform_tap_counts_are_specialised_and_agree() {
+    use nyquist::gpu::resample::taps_override;
+    // Wrap edges keep every tap, so every row has the same count.
+    let input = premultiplied_f64(&random_image(40, 30, 31));
+    let mut spec = ResizeSpec::new(Filter::MITCHELL, (40, 30), (80, 15));
+    spec.edge = EdgeMode::Wrap;
+    let plan = Plan::new(&spec).unwrap();
+    assert!(taps_override(&plan.h) > 0 && taps_override(&plan.v) > 0, "expected fixed tap counts");
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    assert!(max_abs_diff(&cpu, &g) <= 1e-5);
+    // Renormalised edges trim rows: no specialisation.
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (80, 15))).unwrap();
+    assert_eq!(taps_override(&plan.h), 0);
 }

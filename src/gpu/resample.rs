@@ -150,7 +150,7 @@ pub struct GpuResampler {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(Axis, u32), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<(Axis, u32, u32, u32), wgpu::ComputePipeline>>,
     /// Tile shaping limits; lower them to force tiling in tests.
     pub limits: TileLimits,
 }
@@ -223,10 +223,10 @@ impl GpuResampler {
         &self.ctx
     }
 
-    fn pipeline(&self, axis: Axis, edge: u32) -> wgpu::ComputePipeline {
+    fn pipeline(&self, axis: Axis, edge: u32, channels: u32, taps: u32) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         cache
-            .entry((axis, edge))
+            .entry((axis, edge, channels, taps))
             .or_insert_with(|| {
                 self.ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(axis.entry()),
@@ -234,7 +234,11 @@ impl GpuResampler {
                     module: &self.module,
                     entry_point: Some(axis.entry()),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("EDGE", f64::from(edge))],
+                        constants: &[
+                            ("EDGE", f64::from(edge)),
+                            ("CHANNELS", f64::from(channels)),
+                            ("TAPS", f64::from(taps)),
+                        ],
                         zero_initialize_workgroup_memory: false,
                     },
                     cache: None,
@@ -306,8 +310,18 @@ impl GpuResampler {
     }
 
     /// Records one pass into `encoder`.
-    fn record(&self, encoder: &mut wgpu::CommandEncoder, axis: Axis, edge: u32, p: &Params, bind: &wgpu::BindGroup) {
-        let pipeline = self.pipeline(axis, edge);
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        axis: Axis,
+        edge: u32,
+        channels: u32,
+        taps: u32,
+        p: &Params,
+        bind: &wgpu::BindGroup,
+    ) {
+        let pipeline = self.pipeline(axis, edge, channels, taps);
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(axis.entry()), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
@@ -343,7 +357,9 @@ impl GpuResampler {
         }
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let result = if self.fits_direct(plan) { self.run_direct(plan, src) } else { self.run_tiled(plan, src) };
+        // Leave out the channels the image does not need (DESIGN §5).
+        let c = channels_needed(src, plan.spec.edge);
+        let result = if self.fits_direct(plan) { self.run_direct(plan, src, c) } else { self.run_tiled(plan, src, c) };
         if let Some(e) = pollster::block_on(oom.pop()) {
             drop(scope);
             return Err(GpuError::Wgpu { stage: "resampling (out of memory)", message: e.to_string() });
@@ -354,29 +370,40 @@ impl GpuResampler {
         result
     }
 
-    fn run_direct(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+    fn run_direct(&self, plan: &Plan, src: &Image<f32>, c: u32) -> Result<Image<f32>, GpuError> {
         let (dw, dh) = plan.spec.dst;
         let input = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("resample src"),
-            contents: bytemuck::cast_slice(&src.pixels),
+            contents: bytemuck::cast_slice(&pack(&src.pixels, c)),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let out = self.storage_buffer("resample dst", (dw * dh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
-        let job = self.prepare(plan, &input, &out)?;
+        let out =
+            self.storage_buffer("resample dst", (dw * dh) as u64 * 4 * u64::from(c), wgpu::BufferUsages::COPY_SRC);
+        let job = self.prepare(plan, c, &input, &out)?;
         let mut encoder =
             self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample") });
         job.encode(&mut encoder);
-        let pixels = self.read_back(encoder, &out, dw * dh)?;
+        let pixels = self.read_back(encoder, &out, dw * dh, c)?;
         Ok(Image { width: dw, height: dh, pixels })
     }
 
     /// Prepares a plan on device-resident buffers, for callers that hold
     /// their images on the GPU (engines, the viewer). `src` holds
-    /// `src.0 × src.1` and `dst` `dst.0 × dst.1` RGBA f32 pixels, row-major,
-    /// premultiplied, with `STORAGE` usage. The job owns its tables and
-    /// intermediate; [`DeviceJob::encode`] records it into any encoder, as
-    /// often as wanted. Fails if the plan does not [fit](Self::fits_direct).
-    pub fn prepare(&self, plan: &Plan, src: &wgpu::Buffer, dst: &wgpu::Buffer) -> Result<DeviceJob, GpuError> {
+    /// `src.0 × src.1` and `dst` `dst.0 × dst.1` pixels of `channels`
+    /// (1 to 4) interleaved f32 each, row-major, premultiplied, with
+    /// `STORAGE` usage. The job owns its tables and intermediate;
+    /// [`DeviceJob::encode`] records it into any encoder, as often as
+    /// wanted. Fails if the plan does not [fit](Self::fits_direct).
+    pub fn prepare(
+        &self,
+        plan: &Plan,
+        channels: u32,
+        src: &wgpu::Buffer,
+        dst: &wgpu::Buffer,
+    ) -> Result<DeviceJob, GpuError> {
+        if !(1..=4).contains(&channels) {
+            return Err(GpuError::TooLarge(format!("channels must be 1 to 4, got {channels}")));
+        }
         if !self.fits_direct(plan) {
             return Err(GpuError::TooLarge(format!(
                 "{}x{} -> {}x{} does not fit one binding or one submission on this device; use run() to tile",
@@ -410,7 +437,11 @@ impl GpuResampler {
             let target = if k + 1 == todo.len() {
                 dst.clone()
             } else {
-                self.storage_buffer("resample mid", (nw * nh) as u64 * PIXEL_BYTES, wgpu::BufferUsages::empty())
+                self.storage_buffer(
+                    "resample mid",
+                    (nw * nh) as u64 * 4 * u64::from(channels),
+                    wgpu::BufferUsages::empty(),
+                )
             };
             let p = Params {
                 src_width: w as u32,
@@ -425,7 +456,7 @@ impl GpuResampler {
             let ub = self.uniform(&p);
             let bind = self.bind_group(&ub, &gt, &current, &target);
             passes.push(RecordedPass {
-                pipeline: self.pipeline(axis, edge),
+                pipeline: self.pipeline(axis, edge, channels, taps_override(table)),
                 bind,
                 groups: groups(&p),
                 label: axis.entry(),
@@ -438,17 +469,19 @@ impl GpuResampler {
     }
 
     /// Submits `encoder` with a copy of `buf`, waits, and returns the
-    /// first `n` pixels.
+    /// first `n` pixels of `c` channels, expanded to RGBA.
     fn read_back(
         &self,
         encoder: wgpu::CommandEncoder,
         buf: &wgpu::Buffer,
         n: usize,
+        c: u32,
     ) -> Result<Vec<[f32; 4]>, GpuError> {
-        self.ctx.read_buffer(encoder, buf, n)
+        let raw: Vec<f32> = self.ctx.read_buffer(encoder, buf, n * c as usize)?;
+        Ok(unpack(&raw, c))
     }
 
-    fn run_tiled(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+    fn run_tiled(&self, plan: &Plan, src: &Image<f32>, c: u32) -> Result<Image<f32>, GpuError> {
         let mut img = src.clone();
         let axes = match plan.order {
             PassOrder::HorizontalFirst => [Axis::H, Axis::V],
@@ -456,8 +489,8 @@ impl GpuResampler {
         };
         for axis in axes {
             match axis {
-                Axis::H if plan.run_h => img = self.pass_tiled(Axis::H, &plan.h, &img)?,
-                Axis::V if plan.run_v => img = self.pass_tiled(Axis::V, &plan.v, &img)?,
+                Axis::H if plan.run_h => img = self.pass_tiled(Axis::H, &plan.h, &img, c)?,
+                Axis::V if plan.run_v => img = self.pass_tiled(Axis::V, &plan.v, &img, c)?,
                 _ => {}
             }
         }
@@ -502,7 +535,7 @@ impl GpuResampler {
     }
 
     /// One pass over a host image, in tiles.
-    fn pass_tiled(&self, axis: Axis, table: &WeightTable, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+    fn pass_tiled(&self, axis: Axis, table: &WeightTable, src: &Image<f32>, c: u32) -> Result<Image<f32>, GpuError> {
         let (n_in, across_len) = match axis {
             Axis::H => (src.width, src.height),
             Axis::V => (src.height, src.width),
@@ -592,14 +625,14 @@ impl GpuResampler {
                 if !weights.is_empty() {
                     self.ctx.queue.write_buffer(&gt.weights, 0, bytemuck::cast_slice(&weights));
                 }
-                self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&gathered));
+                self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&pack(&gathered, c)));
                 self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
                 let mut encoder = self
                     .ctx
                     .device
                     .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
-                self.record(&mut encoder, axis, 0, &p, &bind);
-                let px = self.read_back(encoder, &out_buf, tile_w * tile_h)?;
+                self.record(&mut encoder, axis, 0, c, taps_override(table), &p, &bind);
+                let px = self.read_back(encoder, &out_buf, tile_w * tile_h, c)?;
                 let (ox, oy) = match axis {
                     Axis::H => (a0, c0),
                     Axis::V => (c0, a0),
@@ -611,6 +644,52 @@ impl GpuResampler {
             }
         }
         Ok(out)
+    }
+}
+
+/// The `TAPS` specialisation for a table: its tap count when every row has
+/// the same one (at most 64), so that the loop has a constant trip count;
+/// otherwise 0 (each row's own count).
+pub fn taps_override(table: &WeightTable) -> u32 {
+    let first = table.rows.first().map_or(0, |r| r.count);
+    if first > 0 && first <= 64 && table.rows.iter().all(|r| r.count == first) {
+        first
+    } else {
+        0
+    }
+}
+
+/// Channels a job needs: grey images (R = G = B everywhere) keep one colour
+/// channel, and alpha is left out when it is 1 everywhere and stays so (no
+/// zero edges).
+pub fn channels_needed(img: &Image<f32>, edge: EdgeMode) -> u32 {
+    let grey = img.pixels.iter().all(|p| p[0] == p[1] && p[1] == p[2]);
+    let alpha = edge == EdgeMode::Zero || !img.is_opaque();
+    match (grey, alpha) {
+        (true, false) => 1,
+        (true, true) => 2,
+        (false, false) => 3,
+        (false, true) => 4,
+    }
+}
+
+/// RGBA pixels to `c` interleaved channels (grey keeps R; 2 is grey + alpha).
+pub fn pack(px: &[[f32; 4]], c: u32) -> Vec<f32> {
+    match c {
+        1 => px.iter().map(|p| p[0]).collect(),
+        2 => px.iter().flat_map(|p| [p[0], p[3]]).collect(),
+        3 => px.iter().flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        _ => px.iter().flat_map(|p| *p).collect(),
+    }
+}
+
+/// The inverse of [`pack`]; a missing alpha is 1.
+pub fn unpack(v: &[f32], c: u32) -> Vec<[f32; 4]> {
+    match c {
+        1 => v.iter().map(|&g| [g, g, g, 1.0]).collect(),
+        2 => v.chunks_exact(2).map(|p| [p[0], p[0], p[0], p[1]]).collect(),
+        3 => v.chunks_exact(3).map(|p| [p[0], p[1], p[2], 1.0]).collect(),
+        _ => v.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect(),
     }
 }
 
