@@ -212,7 +212,8 @@ impl GpuZonePlate {
             }
         };
         let limits = self.ctx.device.limits();
-        let max_rows_binding = (limits.max_storage_buffer_binding_size / (4 * w as u64)).max(1) as usize;
+        // The accumulator holds 16 bytes per pixel: the largest binding.
+        let max_rows_binding = (limits.max_storage_buffer_binding_size / (16 * w as u64)).max(1) as usize;
         let max_rows = max_rows_binding.min(8 * limits.max_compute_workgroups_per_dimension as usize);
         let device = &self.ctx.device;
         let map_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
