@@ -91,9 +91,16 @@ fn main() {
     let (device, queue) =
         pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).expect("device");
 
-    // Our own source texture: a photo, sRGB-encoded, read as linear light.
+    // Our own source texture: a photo, decoded from sRGB to linear light
+    // here (exactly, in f64) and uploaded as RGBA f32.
     let photo = image::open(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/astronaut.png")).expect("asset").into_rgba8();
     let (sw, sh) = photo.dimensions();
+    let decode = |c: u8| {
+        let v = f64::from(c) / 255.0;
+        (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
+    };
+    let linear: Vec<f32> =
+        photo.pixels().flat_map(|p| [decode(p[0]), decode(p[1]), decode(p[2]), f32::from(p[3]) / 255.0]).collect();
     let src = device.create_texture_with_data(
         &queue,
         &wgpu::TextureDescriptor {
@@ -102,12 +109,12 @@ fn main() {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            format: wgpu::TextureFormat::Rgba32Float,
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         },
         wgpu::util::TextureDataOrder::LayerMajor,
-        photo.as_raw(),
+        bytemuck::cast_slice(&linear),
     );
     let make_dst = || {
         device.create_texture(&wgpu::TextureDescriptor {
@@ -219,7 +226,18 @@ fn main() {
     // Both run the same shader on tables that differ only in f64 rounding.
     assert!(max_diff <= 1e-6, "the two paths disagree by {max_diff}");
 
-    // Write the first result as sRGB-encoded 8-bit, as `nyquist resize` does.
+    if let Some(dir) = std::path::Path::new(&out_path).parent() {
+        std::fs::create_dir_all(dir).ok();
+    }
+    if out_path.ends_with(".exr") {
+        // Linear RGB f32, as `nyquist resize` writes EXR.
+        let rgb: Vec<f32> = raw.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let img = image::Rgb32FImage::from_raw(dw, dh, rgb).expect("sized");
+        image::DynamicImage::ImageRgb32F(img).save(&out_path).expect("write EXR");
+        println!("wrote {out_path}");
+        return;
+    }
+    // Otherwise sRGB-encoded 8-bit, as `nyquist resize` writes PNG.
     let encode = |v: f32| {
         let v = f64::from(v);
         let e = if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
@@ -230,9 +248,6 @@ fn main() {
         .flat_map(|p| [encode(p[0]), encode(p[1]), encode(p[2]), (p[3] * 255.0).round().clamp(0.0, 255.0) as u8])
         .collect();
     let img = image::RgbaImage::from_raw(dw, dh, bytes).expect("sized");
-    if let Some(dir) = std::path::Path::new(&out_path).parent() {
-        std::fs::create_dir_all(dir).ok();
-    }
     image::DynamicImage::ImageRgba8(img).to_rgb8().save(&out_path).expect("write PNG");
     println!("wrote {out_path}");
 }

@@ -184,19 +184,18 @@ pub enum ShaderError {
         known: String,
     },
     /// An override value outside its documented range.
-    #[error("{name} = {value} is outside {min}..={max}{integer}")]
+    #[error("{name} = {value}: expected {expected}")]
     OutOfRange {
         /// The override.
         name: &'static str,
         /// The value given.
         value: f64,
-        /// Smallest accepted.
-        min: f64,
-        /// Largest accepted.
-        max: f64,
-        /// ", and must be an integer" where that applies.
-        integer: &'static str,
+        /// What is accepted, in words.
+        expected: String,
     },
+    /// The same override set twice.
+    #[error("{0} is set twice")]
+    Repeated(String),
     /// Override processing failed.
     #[error("{file}: cannot apply overrides: {message}")]
     Overrides {
@@ -220,6 +219,17 @@ pub enum ShaderError {
 /// The capabilities of WebGPU's baseline: none beyond the core.
 pub fn baseline_capabilities() -> Capabilities {
     Capabilities::empty()
+}
+
+impl Override {
+    /// The value as WGSL would write it (`true`/`false` for bools).
+    pub fn show(&self, v: f64) -> String {
+        if self.ty == "bool" {
+            (v != 0.0).to_string()
+        } else {
+            format!("{v}")
+        }
+    }
 }
 
 impl ShaderInfo {
@@ -248,17 +258,20 @@ impl ShaderInfo {
                 name: name.clone(),
                 known: self.overrides.iter().map(|o| o.name).collect::<Vec<_>>().join(", "),
             })?;
-            let integer = value.fract() == 0.0;
-            if !(o.min..=o.max).contains(value) || !integer {
+            if value.fract() != 0.0 || !(o.min..=o.max).contains(value) {
                 return Err(ShaderError::OutOfRange {
                     name: o.name,
                     value: *value,
-                    min: o.min,
-                    max: o.max,
-                    integer: if o.ty == "u32" || o.ty == "bool" { ", and must be an integer" } else { "" },
+                    expected: if o.ty == "bool" {
+                        "true or false (1 or 0)".to_string()
+                    } else {
+                        format!("an integer in {}..={}", o.min, o.max)
+                    },
                 });
             }
-            constants.insert(name.clone(), *value);
+            if constants.insert(name.clone(), *value).is_some() {
+                return Err(ShaderError::Repeated(name.clone()));
+            }
         }
         Ok(constants)
     }
@@ -272,11 +285,22 @@ impl ShaderInfo {
     ) -> Result<(naga::Module, ModuleInfo), ShaderError> {
         let constants = self.check_overrides(set)?;
         let (module, info) = self.validate(caps)?;
-        let (m, i) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
+        let (m, _) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
             .map_err(|e| ShaderError::Overrides { file: self.file, message: e.to_string() })?;
-        Ok((m.into_owned(), i.into_owned()))
+        // naga 30 keeps the baked overrides' declarations; nothing refers to
+        // them any more, so drop them and validate again.
+        let mut m = m.into_owned();
+        m.overrides = Default::default();
+        let info = Validator::new(ValidationFlags::all(), caps)
+            .validate(&m)
+            .map_err(|e| ShaderError::Validate { file: self.file, message: format!("after specialising: {e}") })?;
+        Ok((m, info))
     }
 }
+
+/// The Metal buffer index of the array-sizes buffer naga's MSL needs for
+/// runtime-sized arrays: one u32 per such binding, in declaration order.
+pub const MSL_SIZES_BUFFER: u8 = 30;
 
 /// Export targets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -296,7 +320,7 @@ pub enum Target {
 impl Target {
     /// Parses a CLI name.
     pub fn parse(s: &str) -> Option<Target> {
-        Some(match s {
+        Some(match s.to_ascii_lowercase().as_str() {
             "wgsl" => Target::Wgsl,
             "spv" | "spirv" => Target::Spv,
             "glsl" => Target::Glsl,
@@ -324,8 +348,30 @@ pub fn export(
     target: Target,
     set: &[(String, f64)],
 ) -> Result<Vec<(String, Vec<u8>)>, ShaderError> {
-    let (module, info) = shader.specialise(set, Capabilities::all())?;
+    let (module, info) = shader.specialise(set, baseline_capabilities())?;
     let fail = |message: String| ShaderError::Backend { file: shader.file, target: target.name(), message };
+    // Every resource keeps its WGSL binding number as its GL binding, Metal
+    // buffer or texture index and D3D register (see the README).
+    let resources: Vec<(naga::ResourceBinding, bool, bool)> = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, v)| {
+            let rb = v.binding.clone()?;
+            let is_texture = matches!(module.types[v.ty].inner, naga::TypeInner::Image { .. });
+            let mutable = match v.space {
+                naga::AddressSpace::Storage { access } => access.contains(naga::StorageAccess::STORE),
+                _ => is_texture,
+            };
+            Some((rb, is_texture, mutable))
+        })
+        .collect();
+    // WebGPU semantics for out-of-range indices (clamp), not undefined behaviour.
+    let policies = naga::proc::BoundsCheckPolicies {
+        index: naga::proc::BoundsCheckPolicy::Restrict,
+        buffer: naga::proc::BoundsCheckPolicy::Restrict,
+        image_load: naga::proc::BoundsCheckPolicy::Restrict,
+        binding_array: naga::proc::BoundsCheckPolicy::Restrict,
+    };
     Ok(match target {
         Target::Wgsl => {
             let s = naga::back::wgsl::write_string(&module, &info, naga::back::wgsl::WriterFlags::EXPLICIT_TYPES)
@@ -336,6 +382,7 @@ pub fn export(
             let opts = naga::back::spv::Options {
                 lang_version: (1, 0),
                 flags: naga::back::spv::WriterFlags::empty(),
+                bounds_check_policies: policies,
                 ..Default::default()
             };
             let words = naga::back::spv::write_vec(&module, &info, &opts, None).map_err(|e| fail(e.to_string()))?;
@@ -346,6 +393,7 @@ pub fn export(
             for ep in shader.entry_points {
                 let opts = naga::back::glsl::Options {
                     version: naga::back::glsl::Version::Desktop(430),
+                    binding_map: resources.iter().map(|(rb, _, _)| (rb.clone(), rb.binding as u8)).collect(),
                     ..Default::default()
                 };
                 let popts = naga::back::glsl::PipelineOptions {
@@ -354,29 +402,53 @@ pub fn export(
                     multiview: None,
                 };
                 let mut out = String::new();
-                let mut w = naga::back::glsl::Writer::new(
-                    &mut out,
-                    &module,
-                    &info,
-                    &opts,
-                    &popts,
-                    naga::proc::BoundsCheckPolicies::default(),
-                )
-                .map_err(|e| fail(e.to_string()))?;
+                let mut w = naga::back::glsl::Writer::new(&mut out, &module, &info, &opts, &popts, policies)
+                    .map_err(|e| fail(e.to_string()))?;
                 w.write().map_err(|e| fail(e.to_string()))?;
                 files.push((format!("{}.{}.comp", shader.name, ep.name), out.into_bytes()));
             }
             files
         }
         Target::Msl => {
-            let opts = naga::back::msl::Options { lang_version: (2, 0), ..Default::default() };
+            let map: naga::back::msl::BindingMap = resources
+                .iter()
+                .map(|(rb, is_texture, mutable)| {
+                    let slot = rb.binding as u8;
+                    let t = naga::back::msl::BindTarget {
+                        buffer: (!is_texture).then_some(slot),
+                        texture: is_texture.then_some(slot),
+                        mutable: *mutable,
+                        ..Default::default()
+                    };
+                    (rb.clone(), t)
+                })
+                .collect();
+            let per_entry_point_map = shader
+                .entry_points
+                .iter()
+                .map(|e| {
+                    let r = naga::back::msl::EntryPointResources {
+                        resources: map.clone(),
+                        immediates_buffer: None,
+                        sizes_buffer: Some(MSL_SIZES_BUFFER),
+                    };
+                    (e.name.to_string(), r)
+                })
+                .collect();
+            let opts = naga::back::msl::Options {
+                lang_version: (2, 0),
+                per_entry_point_map,
+                fake_missing_bindings: false,
+                bounds_check_policies: policies,
+                ..Default::default()
+            };
             let (s, _) =
                 naga::back::msl::write_string(&module, &info, &opts, &naga::back::msl::PipelineOptions::default())
                     .map_err(|e| fail(e.to_string()))?;
             vec![(format!("{}.metal", shader.name), s.into_bytes())]
         }
         Target::Hlsl => {
-            let opts = naga::back::hlsl::Options::default();
+            let opts = naga::back::hlsl::Options { restrict_indexing: true, ..Default::default() };
             let popts = naga::back::hlsl::PipelineOptions::default();
             let mut out = String::new();
             let mut w = naga::back::hlsl::Writer::new(&mut out, &opts, &popts);

@@ -177,11 +177,18 @@ fn example_binary() -> PathBuf {
 }
 
 #[test]
-fn the_embedding_example_agrees_with_the_cli() {
+fn the_embedding_example_output_equals_the_cli_output() {
     let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
-    let (ex, cli) = (dir.path().join("embed.png"), dir.path().join("cli.png"));
+    let (ex, cli) = (dir.path().join("embed.exr"), dir.path().join("cli.exr"));
     let bin = example_binary();
-    assert!(bin.exists(), "{} missing: cargo test builds examples", bin.display());
+    assert!(bin.exists(), "{} missing: a plain `cargo test` builds examples", bin.display());
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/embed.rs");
+    let (bin_t, src_t) = (bin.metadata().unwrap().modified().unwrap(), src.metadata().unwrap().modified().unwrap());
+    assert!(
+        bin_t >= src_t,
+        "{} is older than its source: run a plain `cargo test` (it builds examples)",
+        bin.display()
+    );
     let o = Command::new(&bin).arg(&ex).args(["200", "150"]).output().unwrap();
     assert!(
         o.status.success(),
@@ -205,10 +212,78 @@ fn the_embedding_example_agrees_with_the_cli() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    let (a, b) = (image::open(&ex).unwrap().into_rgb8(), image::open(&cli).unwrap().into_rgb8());
+    let (a, b) = (image::open(&ex).unwrap().into_rgb32f(), image::open(&cli).unwrap().into_rgb32f());
     assert_eq!(a.dimensions(), b.dimensions());
-    // Both are f32 GPU results from the same tables (to f32 rounding) in
-    // linear light, encoded to 8-bit sRGB: at most 1 LSB apart.
-    let worst = a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| (i32::from(*x) - i32::from(*y)).abs()).max().unwrap();
-    assert!(worst <= 1, "example and CLI differ by {worst} LSB");
+    // The same job in linear light, both in f32 on the GPU from f64 tables
+    // rounded to f32; they differ only in summation order (the CLI may run
+    // the vertical pass first): a few f32 ulps of the 8-tap sums, far below
+    // 1e-5.
+    let worst = a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    assert!(worst <= 1e-5, "example and CLI differ by {worst:e}");
+    assert!(a.as_raw().iter().any(|&v| v > 0.1), "the output is not blank");
+}
+
+#[test]
+fn texture_api_writes_a_chosen_mip_level() {
+    let ctx = gpu().context();
+    let input = random_image(40, 30, 7).convert::<f32>().convert::<f64>();
+    let src = texture(ctx, &input);
+    let dst = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("mips"),
+        size: wgpu::Extent3d { width: 64, height: 32, depth_or_array_layers: 1 },
+        mip_level_count: 2,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let level1 = dst.create_view(&wgpu::TextureViewDescriptor {
+        base_mip_level: 1,
+        mip_level_count: Some(1),
+        ..Default::default()
+    });
+    let mut params = TextureParams::new(Filter::CATMULL_ROM);
+    params.dst_mip_level = 1;
+    let r = TextureResampler::new(&ctx.device);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    r.encode(&mut enc, &src.create_view(&Default::default()), &level1, &params).unwrap();
+    // Read level 1 (32 x 16) back.
+    let row = (32 * 16u32).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: u64::from(row * 16),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &dst,
+            mip_level: 1,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buf,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+        },
+        wgpu::Extent3d { width: 32, height: 16, depth_or_array_layers: 1 },
+    );
+    ctx.queue.submit([enc.finish()]);
+    buf.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let view = buf.get_mapped_range(..).unwrap();
+    let mut px = Vec::new();
+    for y in 0..16 {
+        let f: &[f32] = bytemuck::cast_slice(&view[(y * row) as usize..(y * row + 32 * 16) as usize]);
+        px.extend(f.chunks(4).map(|c| [c[0], c[1], c[2], c[3]].map(f64::from)));
+    }
+    let got = Image { width: 32, height: 16, pixels: px };
+    let cpu =
+        nyquist::cpu::resample(&Plan::new(&ResizeSpec::new(Filter::CATMULL_ROM, (40, 30), (32, 16))).unwrap(), &input);
+    assert!(max_abs_diff(&cpu, &got) <= 1e-5);
+    // A level the texture lacks is refused, not written out of range.
+    params.dst_mip_level = 2;
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    assert!(r.encode(&mut enc, &src.create_view(&Default::default()), &level1, &params).is_err());
 }

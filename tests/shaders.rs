@@ -56,12 +56,35 @@ fn out_of_range_and_unknown_overrides_are_refused() {
     assert!(s.check_overrides(&[("WG".into(), 128.0)]).is_ok());
 }
 
+/// Override settings to export: the defaults, then each override at each
+/// end of its range.
+fn settings(s: &nyquist::shaders::ShaderInfo) -> Vec<Vec<(String, f64)>> {
+    let mut v = vec![vec![]];
+    for o in s.overrides {
+        for x in samples(o) {
+            v.push(vec![(o.name.to_string(), x)]);
+        }
+    }
+    v
+}
+
 #[test]
-fn every_backend_writer_succeeds_for_every_shader() {
+fn every_backend_writer_succeeds_for_every_shader_and_setting() {
     for s in SHADERS {
-        for t in [Target::Wgsl, Target::Spv, Target::Glsl, Target::Msl, Target::Hlsl] {
-            let files = export(s, t, &[]).unwrap_or_else(|e| panic!("{e}"));
-            assert!(!files.is_empty() && files.iter().all(|(_, b)| !b.is_empty()), "{} {t:?}", s.file);
+        for set in settings(s) {
+            for t in [Target::Wgsl, Target::Spv, Target::Glsl, Target::Msl, Target::Hlsl] {
+                let files = export(s, t, &set).unwrap_or_else(|e| panic!("{e}"));
+                assert!(!files.is_empty() && files.iter().all(|(_, b)| !b.is_empty()), "{} {t:?} {set:?}", s.file);
+                for (name, bytes) in &files {
+                    let text = String::from_utf8_lossy(bytes);
+                    match t {
+                        Target::Wgsl => assert!(!text.contains("override "), "{name}: overrides left"),
+                        Target::Msl => assert!(!text.contains("fake"), "{name}: unbound resources"),
+                        Target::Glsl => assert!(text.contains("binding = "), "{name}: no explicit bindings"),
+                        _ => {}
+                    }
+                }
+            }
         }
     }
 }
@@ -90,7 +113,8 @@ fn headers_match_the_module_and_the_table() {
         assert_eq!(hb, tb, "{}: header bindings vs table", s.file);
         for (g, b, decl) in &tb {
             let line = format!("@group({g}) @binding({b}) {decl};");
-            assert!(s.source.contains(&line), "{}: source lacks `{line}`", s.file);
+            let live = s.source.lines().any(|l| l.trim() == line);
+            assert!(live, "{}: no uncommented declaration `{line}`", s.file);
         }
         let mut mb: Vec<(u32, u32, String)> = module
             .global_variables
@@ -155,6 +179,7 @@ fn headers_match_the_module_and_the_table() {
             s.entry_points.iter().map(|e| (e.name.into(), e.workgroup_size.map(String::from))).collect();
         assert_eq!(he, te, "{}: header entry points vs table", s.file);
         let (special, _) = s.specialise(&[], baseline_capabilities()).unwrap();
+        assert_eq!(special.entry_points.len(), s.entry_points.len(), "{}: entry point count", s.file);
         for (e, me) in s.entry_points.iter().zip(&special.entry_points) {
             assert_eq!(me.name, e.name, "{}", s.file);
             let want = e.workgroup_size.map(|w| match s.overrides.iter().find(|o| o.name == w) {
@@ -164,12 +189,14 @@ fn headers_match_the_module_and_the_table() {
             assert_eq!(me.workgroup_size, want, "{}: {} workgroup size", s.file, e.name);
         }
         // The Params layout: header offsets == the module's struct.
-        let hl: Vec<(u32, String)> = h
+        let hl: Vec<(u32, String, String)> = h
             .iter()
             .filter_map(|l| l.strip_prefix("offset "))
             .map(|l| {
                 let (off, rest) = l.split_once(' ').unwrap();
-                (off.parse().unwrap(), rest.split(':').next().unwrap().trim().to_string())
+                let (name, rest) = rest.split_once(": ").unwrap();
+                let ty = rest.split_whitespace().next().unwrap();
+                (off.parse().unwrap(), name.trim().to_string(), ty.to_string())
             })
             .collect();
         let (members, span) = module
@@ -180,7 +207,17 @@ fn headers_match_the_module_and_the_table() {
                 _ => None,
             })
             .expect("a Params struct");
-        let ml: Vec<(u32, String)> = members.iter().map(|m| (m.offset, m.name.clone().unwrap())).collect();
+        let scalar = |ty: naga::Handle<naga::Type>| match module.types[ty].inner {
+            naga::TypeInner::Scalar(sc) => match (sc.kind, sc.width) {
+                (naga::ScalarKind::Uint, 4) => "u32",
+                (naga::ScalarKind::Sint, 4) => "i32",
+                (naga::ScalarKind::Float, 4) => "f32",
+                _ => "other",
+            },
+            _ => "other",
+        };
+        let ml: Vec<(u32, String, String)> =
+            members.iter().map(|m| (m.offset, m.name.clone().unwrap(), scalar(m.ty).to_string())).collect();
         assert_eq!(hl, ml, "{}: header layout vs module", s.file);
         assert_eq!(span, s.params_size, "{}: Params size", s.file);
         let stated =

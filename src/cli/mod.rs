@@ -46,7 +46,7 @@ enum Command {
     Resize(Box<resize::ResizeArgs>),
     /// Render the zone plate sin(k r²), supersampled or exact, and measure its error.
     Zoneplate(Box<zoneplate::ZonePlateArgs>),
-    /// List, compile-time or export the WGSL shaders (for engines).
+    /// List, time the compilation of, or export the WGSL shaders (for engines).
     Shaders(shaders::ShadersArgs),
     /// Print the GPU adapter, backend, limits and features nyquist will use.
     Info,

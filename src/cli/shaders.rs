@@ -47,36 +47,51 @@ pub(super) fn run(args: &ShadersArgs) -> Result<(), CliError> {
             let t = Target::parse(target).ok_or_else(|| {
                 CliError::Usage(format!("unknown --target {target} (expected wgsl, spv, glsl, msl or hlsl)"))
             })?;
-            let mut values = Vec::new();
-            for s in set {
-                let (n, v) =
-                    s.split_once('=').ok_or_else(|| CliError::Usage(format!("--set {s}: expected NAME=VALUE")))?;
-                let v = match v.trim() {
-                    "true" => 1.0,
-                    "false" => 0.0,
-                    x => x.parse::<f64>().map_err(|_| CliError::Usage(format!("--set {s}: VALUE must be a number")))?,
-                };
-                values.push((n.trim().to_string(), v));
-            }
             let chosen: Vec<_> = match shader {
                 Some(n) => vec![find(n)
                     .ok_or_else(|| CliError::Usage(format!("unknown shader '{n}' (see `nyquist shaders list`)")))?],
                 None => SHADERS.iter().collect(),
             };
-            // Every --set must name an override of some chosen shader; each
-            // shader takes the ones it has.
+            let mut values: Vec<(String, f64)> = Vec::new();
+            for s in set {
+                let (n, v) = s
+                    .split_once('=')
+                    .filter(|(n, v)| !n.trim().is_empty() && !v.trim().is_empty())
+                    .ok_or_else(|| CliError::Usage(format!("--set {s}: expected NAME=VALUE")))?;
+                let n = n.trim();
+                let is_bool = chosen.iter().flat_map(|c| c.overrides).any(|o| o.name == n && o.ty == "bool");
+                let v = match (v.trim(), is_bool) {
+                    ("true", true) => 1.0,
+                    ("false", true) => 0.0,
+                    (x, _) => x.parse::<f64>().map_err(|_| {
+                        CliError::Usage(format!(
+                            "--set {s}: VALUE must be {}",
+                            if is_bool { "true or false" } else { "an integer" }
+                        ))
+                    })?,
+                };
+                if values.iter().any(|(m, _)| m == n) {
+                    return Err(CliError::Usage(format!("--set {n} is given twice")));
+                }
+                values.push((n.to_string(), v));
+            }
+            // Every --set must name an override of some chosen shader, and
+            // every value is checked before anything is written.
             for (n, _) in &values {
                 if !chosen.iter().any(|s| s.overrides.iter().any(|o| o.name == n)) {
                     return Err(CliError::Usage(format!("--set {n}: no chosen shader has this override")));
                 }
             }
+            let mine = |s: &crate::shaders::ShaderInfo| -> Vec<(String, f64)> {
+                values.iter().filter(|(n, _)| s.overrides.iter().any(|o| o.name == n)).cloned().collect()
+            };
+            for s in &chosen {
+                s.check_overrides(&mine(s)).map_err(|e| CliError::Usage(e.to_string()))?;
+            }
             std::fs::create_dir_all(output)
                 .map_err(|e| CliError::Runtime(format!("{}: cannot create: {e}", output.display())))?;
             for s in chosen {
-                let mine: Vec<(String, f64)> =
-                    values.iter().filter(|(n, _)| s.overrides.iter().any(|o| o.name == n)).cloned().collect();
-                s.check_overrides(&mine).map_err(|e| CliError::Usage(e.to_string()))?;
-                let files = export(s, t, &mine).map_err(|e| CliError::Runtime(e.to_string()))?;
+                let files = export(s, t, &mine(s)).map_err(|e| CliError::Runtime(e.to_string()))?;
                 for (name, bytes) in files {
                     let p = output.join(name);
                     std::fs::write(&p, bytes)
@@ -99,7 +114,14 @@ fn list(compile: bool) -> Result<(), CliError> {
             println!("  binding  @group({}) @binding({}) {}", b.group, b.binding, b.decl);
         }
         for o in s.overrides {
-            println!("  override {}: {} = {} (range {}..={})", o.name, o.ty, o.default, o.min, o.max);
+            println!(
+                "  override {}: {} = {} (range {}..={})",
+                o.name,
+                o.ty,
+                o.show(o.default),
+                o.show(o.min),
+                o.show(o.max)
+            );
         }
         println!("  uniform  Params, {} bytes", s.params_size);
     }
@@ -109,9 +131,11 @@ fn list(compile: bool) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Builds every pipeline variant the host uses and reports the time each
-/// took (shader module creation plus pipeline creation, which is where a
-/// driver compiles).
+/// Builds the pipeline variants the host uses and reports how long each
+/// took: every value of every override except the workgroup width (the
+/// host keeps the default) and the tap count (any value compiles the same
+/// code shape). Times are module creation plus pipeline creation; llvmpipe
+/// compiles part of the work at the first dispatch, which is not included.
 fn compile_times() -> Result<(), CliError> {
     let ctx = crate::gpu::GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
     println!();
@@ -122,19 +146,48 @@ fn compile_times() -> Result<(), CliError> {
             label: Some(s.name),
             source: wgpu::ShaderSource::Wgsl(s.source.into()),
         });
-        println!("  {:<18} module                  {:>8.2} ms", s.name, t.elapsed().as_secs_f64() * 1e3);
+        let module_ms = t.elapsed().as_secs_f64() * 1e3;
+        // The cross product of the overrides' ranges (WG and TAPS at default).
+        let mut variants: Vec<Vec<(&str, f64)>> = vec![vec![]];
+        for o in s.overrides {
+            let values: Vec<f64> = if o.name == "WG" || o.name == "TAPS" {
+                vec![o.default]
+            } else {
+                (o.min as i64..=o.max as i64).map(|v| v as f64).collect()
+            };
+            variants = variants
+                .into_iter()
+                .flat_map(|v| values.iter().map(move |&x| [v.clone(), vec![(o.name, x)]].concat()))
+                .collect();
+        }
         for e in s.entry_points {
-            let t = Instant::now();
-            let _p = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(e.name),
-                layout: None,
-                module: &module,
-                entry_point: Some(e.name),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            ctx.wait().map_err(|e| CliError::Runtime(e.to_string()))?;
-            println!("  {:<18} {:<23} {:>8.2} ms", s.name, e.name, t.elapsed().as_secs_f64() * 1e3);
+            let mut times = Vec::new();
+            for constants in &variants {
+                let t = Instant::now();
+                let _p = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(e.name),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some(e.name),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                });
+                ctx.wait().map_err(|e| CliError::Runtime(e.to_string()))?;
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            times.sort_by(f64::total_cmp);
+            println!(
+                "  {:<18} {:<22} {:>3} variants: median {:>7.2} ms, max {:>7.2} ms (module {:.2} ms)",
+                s.name,
+                e.name,
+                times.len(),
+                times[times.len() / 2],
+                times[times.len() - 1],
+                module_ms
+            );
         }
     }
     Ok(())

@@ -49,6 +49,9 @@ pub enum GpuError {
         /// wgpu's message.
         message: String,
     },
+    /// A texture format, usage or parameter the API does not take.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
     /// The job does not fit the device even after tiling.
     #[error("job does not fit the device: {0}")]
     TooLarge(String),

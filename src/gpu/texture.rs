@@ -2,10 +2,18 @@
 //! own device (`shaders/resample_texture.wgsl`).
 //!
 //! [`TextureResampler::encode`] records the work into the caller's encoder.
-//! It never submits, never waits and never creates a device; the tables it
-//! uploads are built with `create_buffer_init` (no queue involved) and
-//! cached per geometry, so a job repeated every frame costs only its
-//! dispatches.
+//! It never submits, never waits and never creates a device. The weight
+//! tables it uploads are built with `create_buffer_init` (no queue
+//! involved) and cached per geometry (the last [`TABLE_CACHE`] geometries);
+//! each call still creates its intermediate band buffer, one small uniform
+//! per band and two bind groups per band. All of a call's work goes into the
+//! caller's one encoder: on a slow adapter, split very large jobs (crops)
+//! across submissions.
+//!
+//! Output is linear light (an `-srgb` source reads as linear). An
+//! `Rgba8Unorm` destination therefore stores linear values in 8 bits, which
+//! bands in dark tones: prefer `Rgba16Float` for display, or encode sRGB in
+//! a later pass.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -36,12 +44,29 @@ pub struct TextureParams {
     pub crop: Option<[f64; 4]>,
     /// Sub-pixel shift of every output centre, in source pixels.
     pub shift: (f64, f64),
+    /// The mip level the source view shows (its size is the texture's
+    /// shifted right by this); wgpu views do not report their own size.
+    pub src_mip_level: u32,
+    /// The mip level the destination view shows.
+    pub dst_mip_level: u32,
+    /// The destination view's format, when it differs from the texture's
+    /// (an `Rgba8UnormSrgb` texture viewed as `Rgba8Unorm`).
+    pub dst_view_format: Option<wgpu::TextureFormat>,
 }
 
 impl TextureParams {
     /// A plain resize with `filter` and default edges.
     pub fn new(filter: Filter) -> TextureParams {
-        TextureParams { filter, edge: EdgeMode::default(), premultiply: false, crop: None, shift: (0.0, 0.0) }
+        TextureParams {
+            filter,
+            edge: EdgeMode::default(),
+            premultiply: false,
+            crop: None,
+            shift: (0.0, 0.0),
+            src_mip_level: 0,
+            dst_mip_level: 0,
+            dst_view_format: None,
+        }
     }
 }
 
@@ -70,6 +95,9 @@ struct Tables {
 
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 struct TableKey(String);
+
+/// Geometries whose tables stay cached.
+pub const TABLE_CACHE: usize = 32;
 
 /// Texture-to-texture resampling on a caller's device.
 pub struct TextureResampler {
@@ -250,6 +278,9 @@ impl TextureResampler {
         let (taps_h, weights_h) = up("taps_h", &plan.h);
         let (taps_v, weights_v) = up("taps_v", &plan.v);
         let t = Arc::new(Tables { plan, taps_h, weights_h, taps_v, weights_v });
+        if cache.len() >= TABLE_CACHE {
+            cache.clear(); // a changing geometry every call: keep memory bounded
+        }
         cache.insert(key, t.clone());
         Ok(t)
     }
@@ -257,8 +288,10 @@ impl TextureResampler {
     /// Records `src` resampled into all of `dst`. `dst` must be
     /// `Rgba8Unorm`, `Rgba16Float` or `Rgba32Float` with `STORAGE_BINDING`
     /// usage; `src` any float-sampled 2-D texture with `TEXTURE_BINDING`
-    /// (an `-srgb` source is read as linear light). Work is split into row
-    /// bands so that the intermediate fits one storage binding.
+    /// (an `-srgb` source is read as linear light). Each view must show one
+    /// whole mip level: say which in `params` (level 0 by default). Work is
+    /// split into row bands so that the intermediate fits one storage
+    /// binding.
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -267,11 +300,20 @@ impl TextureResampler {
         params: &TextureParams,
     ) -> Result<(), GpuError> {
         let (st, dt) = (src.texture(), dst.texture());
-        let (ss, ds) = (st.size(), dt.size());
-        let Some(&(_, entry)) = DST_FORMATS.iter().find(|(f, _)| *f == dt.format()) else {
-            return Err(GpuError::TooLarge(format!(
-                "destination format {:?} is not writable here (use Rgba8Unorm, Rgba16Float or Rgba32Float)",
-                dt.format()
+        let level = |t: &wgpu::Texture, l: u32| -> Result<wgpu::Extent3d, GpuError> {
+            if l >= t.mip_level_count() {
+                return Err(GpuError::Unsupported(format!(
+                    "mip level {l} of a texture with {} levels",
+                    t.mip_level_count()
+                )));
+            }
+            Ok(t.size().mip_level_size(l, t.dimension()))
+        };
+        let (ss, ds) = (level(st, params.src_mip_level)?, level(dt, params.dst_mip_level)?);
+        let dst_format = params.dst_view_format.unwrap_or(dt.format());
+        let Some(&(_, entry)) = DST_FORMATS.iter().find(|(f, _)| *f == dst_format) else {
+            return Err(GpuError::Unsupported(format!(
+                "destination format {dst_format:?} is not writable here (use Rgba8Unorm, Rgba16Float or Rgba32Float)"
             )));
         };
         let spec = ResizeSpec {
@@ -286,7 +328,7 @@ impl TextureResampler {
         let tables = self.tables(&spec)?;
         let (dw, dh) = spec.dst;
         let edge = spec.edge.shader_code();
-        let v_layout = &self.v_layouts[&dt.format()];
+        let v_layout = &self.v_layouts[&dst_format];
         let h_pipe = self.pipeline("horizontal", &self.h_layout, edge, params.premultiply);
         let v_pipe = self.pipeline(entry, v_layout, edge, params.premultiply);
         // Row bands: each band's intermediate must fit one binding and one
@@ -333,7 +375,7 @@ impl TextureResampler {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
-        let dst_binding = 7 + DST_FORMATS.iter().position(|(f, _)| *f == dt.format()).unwrap_or(0) as u32;
+        let dst_binding = 7 + DST_FORMATS.iter().position(|(f, _)| *f == dst_format).unwrap_or(0) as u32;
         for &(r0, r1) in &bands {
             let (lo, hi) = tables.plan.v.span(r0..r1);
             let mid_rows = (hi - lo).max(1) as u32;
