@@ -356,7 +356,7 @@ pub fn export(
         .global_variables
         .iter()
         .filter_map(|(_, v)| {
-            let rb = v.binding.clone()?;
+            let rb = v.binding?;
             let is_texture = matches!(module.types[v.ty].inner, naga::TypeInner::Image { .. });
             let mutable = match v.space {
                 naga::AddressSpace::Storage { access } => access.contains(naga::StorageAccess::STORE),
@@ -393,7 +393,7 @@ pub fn export(
             for ep in shader.entry_points {
                 let opts = naga::back::glsl::Options {
                     version: naga::back::glsl::Version::Desktop(430),
-                    binding_map: resources.iter().map(|(rb, _, _)| (rb.clone(), rb.binding as u8)).collect(),
+                    binding_map: resources.iter().map(|(rb, _, _)| (*rb, rb.binding as u8)).collect(),
                     ..Default::default()
                 };
                 let popts = naga::back::glsl::PipelineOptions {
@@ -420,7 +420,7 @@ pub fn export(
                         mutable: *mutable,
                         ..Default::default()
                     };
-                    (rb.clone(), t)
+                    (*rb, t)
                 })
                 .collect();
             let per_entry_point_map = shader
