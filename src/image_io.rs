@@ -191,6 +191,9 @@ impl OutFormat {
 pub fn load(path: &Path) -> Result<DynamicImage, ImageIoError> {
     let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
     let bytes = std::fs::read(path).map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    if bytes.is_empty() {
+        return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "empty file".into() });
+    }
     let reader = ImageReader::new(std::io::Cursor::new(&bytes[..]))
         .with_guessed_format()
         .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;

@@ -29,6 +29,7 @@
 
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod cli;
 pub mod color;
 pub mod cpu;

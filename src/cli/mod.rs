@@ -4,6 +4,7 @@
 //! caught before any work), 1 for runtime errors (unreadable input, GPU
 //! failure, write failure).
 
+mod batch;
 mod info;
 mod resize;
 mod shaders;
@@ -44,6 +45,8 @@ pub struct Cli {
 enum Command {
     /// Resize, shift or crop one image with a chosen filter.
     Resize(Box<resize::ResizeArgs>),
+    /// Resize many files on the GPU: resumable, atomic, never loses a file.
+    Batch(Box<batch::BatchArgs>),
     /// Render the zone plate sin(k r²), supersampled or exact, and measure its error.
     Zoneplate(Box<zoneplate::ZonePlateArgs>),
     /// List, time the compilation of, or export the WGSL shaders (for engines).
@@ -75,6 +78,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Resize(args) => resize::run(&args),
         Command::Zoneplate(args) => zoneplate::run(&args),
+        Command::Batch(args) => batch::run(&args),
         Command::Shaders(args) => shaders::run(&args),
         Command::Info => info::info(),
         Command::Filters => {

@@ -1,0 +1,256 @@
+//! `nyquist batch`: mixed inputs, resume, overwrite, dry runs, refusals,
+//! and kills mid-run that lose nothing.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn nyquist(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nyquist")).args(args).output().expect("run nyquist")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Every file under `dir` with a hash of its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, u64> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().filter_map(|e| e.ok()) {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                std::fs::read(&p).unwrap().hash(&mut h);
+                out.insert(p.strip_prefix(dir).unwrap().to_path_buf(), h.finish());
+            }
+        }
+    }
+    out
+}
+
+/// A tree with good, corrupt, empty, unsupported, truncated and nested files.
+fn mixed_tree(root: &Path) {
+    let a = |n: &str| common::asset(n);
+    std::fs::create_dir_all(root.join("sub/deeper")).unwrap();
+    std::fs::copy(a("astronaut.png"), root.join("astronaut.png")).unwrap();
+    std::fs::copy(a("camera.png"), root.join("sub/camera.png")).unwrap();
+    std::fs::copy(a("horse.png"), root.join("sub/deeper/horse.png")).unwrap();
+    std::fs::copy(a("retina.jpg"), root.join("sub/retina.jpg")).unwrap();
+    std::fs::write(root.join("corrupt.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    std::fs::write(root.join("empty.png"), b"").unwrap();
+    std::fs::write(root.join("notes.txt"), b"not an image").unwrap();
+    let bytes = std::fs::read(a("chelsea.png")).unwrap();
+    std::fs::write(root.join("sub/truncated.png"), &bytes[..bytes.len() / 3]).unwrap();
+}
+
+fn log_lines(p: &Path) -> Vec<String> {
+    std::fs::read_to_string(p).unwrap().lines().map(String::from).collect()
+}
+
+#[test]
+fn a_mixed_tree_gives_the_right_outputs_errors_and_exit_code_and_leaves_inputs_alone() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out, log) = (d.path().join("in"), d.path().join("out"), d.path().join("log.jsonl"));
+    mixed_tree(&input);
+    let before = snapshot(&input);
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "64", "--log", s(&log)]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(snapshot(&input), before, "inputs must be byte-identical afterwards");
+    let outputs: Vec<PathBuf> =
+        snapshot(&out).into_keys().filter(|p| !p.starts_with(".nyquist-manifest.tsv")).collect();
+    let want: Vec<PathBuf> = ["astronaut.png", "sub/camera.png", "sub/deeper/horse.png", "sub/retina.jpg"]
+        .iter()
+        .map(PathBuf::from)
+        .collect();
+    let mut got = outputs.clone();
+    got.sort();
+    let mut want_sorted = want.clone();
+    want_sorted.sort();
+    assert_eq!(got, want_sorted);
+    for p in &want {
+        let img = image::open(out.join(p)).unwrap();
+        assert_eq!(img.width(), 64, "{}", p.display());
+    }
+    // Layouts kept: camera is grey, horse RGBA.
+    assert_eq!(image::open(out.join("sub/camera.png")).unwrap().color(), image::ColorType::L8);
+    assert_eq!(image::open(out.join("sub/deeper/horse.png")).unwrap().color(), image::ColorType::Rgba8);
+    let lines = log_lines(&log);
+    assert_eq!(lines.len(), 8, "one log line per file: {lines:#?}");
+    for (name, status, reason) in [
+        ("corrupt.png", "failed", "cannot decode"),
+        ("empty.png", "failed", "empty file"),
+        ("notes.txt", "failed", "cannot decode"),
+        ("truncated.png", "failed", "cannot decode"),
+        ("astronaut.png", "done", ""),
+    ] {
+        let l = lines
+            .iter()
+            .find(|l| l.contains(&format!("{name}\",\"output")))
+            .unwrap_or_else(|| panic!("{name} not logged"));
+        assert!(l.contains(&format!("\"status\":\"{status}\"")) && l.contains(reason), "{l}");
+    }
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("4 done, 0 skipped, 4 failed"), "{err}");
+}
+
+#[test]
+fn reruns_resume_overwrite_redoes_and_dry_run_writes_nothing() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out, log) = (d.path().join("in"), d.path().join("out"), d.path().join("log.jsonl"));
+    std::fs::create_dir_all(&input).unwrap();
+    for i in 0..4 {
+        std::fs::copy(common::asset("coffee.png"), input.join(format!("c{i}.png"))).unwrap();
+    }
+    let run = |extra: &[&str]| {
+        let mut a = vec!["batch", s(&input), "-o", s(&out), "--width", "50", "--log", s(&log)];
+        a.extend(extra);
+        nyquist(&a)
+    };
+    assert!(run(&[]).status.success());
+    let first = snapshot(&out);
+    let mtime = |p: &str| std::fs::metadata(out.join(p)).unwrap().modified().unwrap();
+    let t0 = mtime("c0.png");
+    std::thread::sleep(Duration::from_millis(20));
+    // Resume: everything is complete.
+    let o = run(&[]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 done, 4 skipped, 0 failed"));
+    assert_eq!(mtime("c0.png"), t0, "a complete output is not rewritten");
+    // Dry run: nothing is written, not even the manifest or the log.
+    let log_before = log_lines(&log).len();
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "51", "--dry-run"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(snapshot(&out), first);
+    assert_eq!(log_lines(&log).len(), log_before);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("would write"));
+    // Overwrite redoes them.
+    let o = run(&["--overwrite"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("4 done, 0 skipped"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(mtime("c0.png") > t0);
+    // Other options redo them too (and change the result).
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "40"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("4 done, 0 skipped"));
+    assert_eq!(image::open(out.join("c1.png")).unwrap().width(), 40);
+    // A changed input is redone as well.
+    std::thread::sleep(Duration::from_millis(20));
+    std::fs::copy(common::asset("chelsea.png"), input.join("c2.png")).unwrap();
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "40"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 done, 3 skipped"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn collisions_and_overwriting_inputs_are_refused_before_any_work() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::copy(common::asset("coffee.png"), input.join("a.png")).unwrap();
+    std::fs::copy(common::asset("retina.jpg"), input.join("a.jpg")).unwrap();
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "50", "--format", "png"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("would both write"));
+    assert!(!out.exists(), "nothing may be written");
+    let o = nyquist(&["batch", s(&input), "-o", s(&input), "--width", "50"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("overwritten by its own output"));
+    let o = nyquist(&["batch", s(&d.path().join("nope")), "-o", s(&out), "--width", "50"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = nyquist(&["batch", &format!("{}/*.webp", s(&input)), "-o", s(&out), "--width", "50"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("matches no file"));
+}
+
+#[test]
+fn globs_keep_paths_below_their_fixed_prefix() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    mixed_tree(&input);
+    let pattern = format!("{}/**/*.png", s(&input));
+    let o = nyquist(&["batch", &pattern, "-o", s(&out), "--width", "32", "--format", "exr"]);
+    assert_eq!(o.status.code(), Some(1)); // corrupt, empty and truncated PNGs fail
+    assert!(out.join("sub/deeper/horse.exr").is_file());
+    assert!(out.join("astronaut.exr").is_file());
+    assert!(!out.join("sub/retina.exr").exists(), "the glob takes only .png");
+}
+
+fn many_inputs(dir: &Path, n: usize) {
+    std::fs::create_dir_all(dir).unwrap();
+    for i in 0..n {
+        std::fs::copy(common::asset("astronaut.png"), dir.join(format!("img{i:03}.png"))).unwrap();
+    }
+}
+
+/// Starts a batch and waits until it has finished at least one output.
+fn start_and_wait(input: &Path, out: &Path) -> std::process::Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_nyquist"))
+        .args(["batch", s(input), "-o", s(out), "--width", "300", "--backend", "cpu", "--jobs", "1"])
+        .stderr(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(60) {
+        let n = std::fs::read_to_string(out.join(".nyquist-manifest.tsv")).map(|m| m.lines().count()).unwrap_or(0);
+        if n >= 2 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child
+}
+
+#[test]
+fn a_run_killed_mid_way_loses_nothing_and_a_rerun_completes_it() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out, clean) = (d.path().join("in"), d.path().join("out"), d.path().join("clean"));
+    many_inputs(&input, 40);
+    let mut child = start_and_wait(&input, &out);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    // Whatever is there under its final name is complete and decodes.
+    let after_kill = snapshot(&out);
+    assert!(after_kill.len() < 41, "the kill came too late to test anything");
+    for p in after_kill.keys() {
+        let name = p.to_string_lossy();
+        if name.ends_with(".png") && !name.contains(".nyquist-tmp-") {
+            image::open(out.join(p)).unwrap_or_else(|e| panic!("{name} is corrupt after a kill: {e}"));
+        }
+    }
+    // The rerun removes temporaries, does the rest, and matches a clean run.
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "300", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = nyquist(&["batch", s(&input), "-o", s(&clean), "--width", "300", "--backend", "cpu"]);
+    assert!(o.status.success());
+    let (a, b) = (snapshot(&out), snapshot(&clean));
+    let files = |m: &BTreeMap<PathBuf, u64>| -> BTreeMap<PathBuf, u64> {
+        m.iter().filter(|(p, _)| p.extension().is_some_and(|e| e == "png")).map(|(p, h)| (p.clone(), *h)).collect()
+    };
+    assert!(a.keys().all(|p| !p.to_string_lossy().contains(".nyquist-tmp-")), "temporaries were left: {a:?}");
+    assert_eq!(files(&a), files(&b), "every output must match a clean run");
+    assert_eq!(files(&a).len(), 40);
+}
+
+#[test]
+fn sigint_finishes_the_files_in_flight_and_starts_no_more() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    many_inputs(&input, 40);
+    let child = start_and_wait(&input, &out);
+    let ok = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(ok.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "interrupted runs exit 130");
+    let after = snapshot(&out);
+    assert!(after.keys().all(|p| !p.to_string_lossy().contains(".nyquist-tmp-")), "partial output left: {after:?}");
+    let done = after.keys().filter(|p| p.extension().is_some_and(|e| e == "png")).count();
+    assert!(done < 40, "it should have stopped early ({done} done)");
+    let manifest = std::fs::read_to_string(out.join(".nyquist-manifest.tsv")).unwrap();
+    assert_eq!(manifest.lines().count(), done, "every finished output is recorded, and only those");
+}
