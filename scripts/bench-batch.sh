@@ -18,7 +18,7 @@ mpix=$(python3 -c "print($n * 512 * 512 / 1e6)")
 row() { # name seconds
   python3 -c "import sys; n=$n; t=float(sys.argv[2]); print(f'| {sys.argv[1]} | {t:.2f} | {n/t:.1f} | {$mpix/t:.1f} |')" "$1" "$2"
 }
-time_of() { local t0 t1; t0=$(date +%s.%N); "$@" >/dev/null 2>&1 || true; t1=$(date +%s.%N); python3 -c "print($t1 - $t0)"; }
+time_of() { local t0 t1; t0=$(date +%s.%N); "$@" >/dev/null 2>&1 || { echo "error: $* failed" >&2; exit 1; }; t1=$(date +%s.%N); python3 -c "print($t1 - $t0)"; }
 echo "| method ($n files, 512x512 -> 256 wide, mitchell) | seconds | files/s | Mpix/s (input) |"
 echo "|---|---|---|---|"
 row "nyquist batch --backend gpu" "$(time_of "$bin" batch "$dir/in" -o "$dir/gpu" --width 256)"

@@ -41,16 +41,11 @@ pub enum BatchError {
         out: PathBuf,
     },
     /// An output would replace an input.
-    #[error("{0} would be overwritten by its own output; choose another -o")]
+    #[error("{0} is an input: writing it would overwrite that input; choose another -o")]
     OverwritesInput(PathBuf),
-    /// A directory could not be read.
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        /// The directory.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
+    /// Another batch is writing to the same OUTDIR.
+    #[error("{0}: another nyquist batch (pid {1}) is writing here; wait for it or remove the stale lock")]
+    Locked(PathBuf, u32),
 }
 
 /// Output format choice.
@@ -109,35 +104,83 @@ fn has_glob(s: &str) -> bool {
 }
 
 /// Walks a directory recursively, sorted, leaving out `skip` (OUTDIR when it
-/// lies inside the tree) and nyquist's own temporary and manifest files.
-fn walk(dir: &Path, skip: &Path, out: &mut Vec<PathBuf>) -> Result<(), BatchError> {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|source| BatchError::Read { path: dir.to_path_buf(), source })?
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.canonicalize().map(|c| c == skip).unwrap_or(false) {
-            continue;
+/// lies inside the tree), hidden entries (names starting with `.`: nyquist's
+/// own temporaries and manifest, `.DS_Store`, version control) and
+/// symbolic links to directories (which could loop). Unreadable directories
+/// and entries that are neither files nor directories go to `problems`.
+fn walk(dir: &Path, skip: &Path, out: &mut Vec<PathBuf>, problems: &mut Vec<(PathBuf, String)>) {
+    let rd = match std::fs::read_dir(dir) {
+        Ok(rd) => rd,
+        Err(e) => {
+            problems.push((dir.to_path_buf(), format!("cannot read directory: {e}")));
+            return;
         }
-        let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-        if name.contains(TEMP_MARK) || name == MANIFEST {
-            continue;
-        }
-        if p.is_dir() {
-            walk(&p, skip, out)?;
-        } else if p.is_file() {
-            out.push(p);
+    };
+    let mut entries: Vec<PathBuf> = Vec::new();
+    for e in rd {
+        match e {
+            Ok(e) => entries.push(e.path()),
+            Err(e) => problems.push((dir.to_path_buf(), format!("cannot read an entry: {e}"))),
         }
     }
-    Ok(())
+    entries.sort();
+    for p in entries {
+        let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        if name.starts_with('.') || p.canonicalize().map(|c| c == skip).unwrap_or(false) {
+            continue;
+        }
+        let Ok(meta) = std::fs::symlink_metadata(&p) else {
+            problems.push((p, "cannot stat".into()));
+            continue;
+        };
+        if meta.file_type().is_symlink() {
+            match std::fs::metadata(&p) {
+                Ok(m) if m.is_file() => out.push(p),
+                Ok(m) if m.is_dir() => {} // not followed: links can loop
+                _ => problems.push((p, "broken symbolic link".into())),
+            }
+        } else if meta.is_dir() {
+            walk(&p, skip, out, problems);
+        } else if meta.is_file() {
+            out.push(p);
+        } else {
+            problems.push((p, "not a regular file".into()));
+        }
+    }
+}
+
+/// Drops `.` components, so that `./in/a.png` and `in/a.png` compare equal.
+fn tidy(p: &Path) -> PathBuf {
+    p.components().filter(|c| !matches!(c, Component::CurDir)).collect()
+}
+
+/// The canonical form of a path that may not exist yet: its deepest
+/// existing ancestor resolved (symbolic links included), the rest appended.
+fn resolve(p: &Path) -> PathBuf {
+    let mut tail = Vec::new();
+    let mut cur = p.to_path_buf();
+    loop {
+        if let Ok(c) = cur.canonicalize() {
+            let mut out = c;
+            for t in tail.iter().rev() {
+                out.push(t);
+            }
+            return out;
+        }
+        match (cur.file_name().map(|n| n.to_os_string()), cur.parent()) {
+            (Some(n), Some(parent)) => {
+                tail.push(n);
+                cur = if parent.as_os_str().is_empty() { PathBuf::from(".") } else { parent.to_path_buf() };
+            }
+            _ => return p.to_path_buf(),
+        }
+    }
 }
 
 /// The leading components of a pattern that hold no glob character.
 fn fixed_prefix(pattern: &str) -> PathBuf {
     let mut prefix = PathBuf::new();
-    for c in Path::new(pattern).components() {
+    for c in tidy(Path::new(pattern)).components() {
         if has_glob(&c.as_os_str().to_string_lossy()) {
             break;
         }
@@ -146,13 +189,31 @@ fn fixed_prefix(pattern: &str) -> PathBuf {
     prefix
 }
 
+/// What [`collect`] found.
+#[derive(Debug, Default)]
+pub struct Collected {
+    /// The files to process.
+    pub jobs: Vec<Job>,
+    /// Entries that could not be read, with the reason; reported as failed.
+    pub problems: Vec<(PathBuf, String)>,
+}
+
 /// Maps every input to its output under `outdir`: a file keeps its name, a
 /// directory's contents keep their paths relative to it, a glob's matches
-/// keep their paths relative to its fixed prefix. Refuses collisions and
-/// outputs that would replace an input, before any work.
-pub fn collect(inputs: &[String], outdir: &Path, format: FormatChoice) -> Result<Vec<Job>, BatchError> {
-    let out_canon = outdir.canonicalize().unwrap_or_else(|_| outdir.to_path_buf());
+/// keep their paths relative to its fixed prefix. The same file reached
+/// twice (however spelled) is taken once; `exclude` (the log file) and
+/// anything inside OUTDIR are left out. Refuses collisions and outputs that
+/// would replace an input (symbolic links resolved), before any work.
+pub fn collect(
+    inputs: &[String],
+    outdir: &Path,
+    format: FormatChoice,
+    exclude: &[PathBuf],
+) -> Result<Collected, BatchError> {
+    let out_canon = resolve(outdir);
+    let excluded: std::collections::HashSet<PathBuf> = exclude.iter().map(|p| resolve(p)).collect();
     let mut found: Vec<(PathBuf, PathBuf)> = Vec::new(); // (input, rel)
+    let mut problems = Vec::new();
     for arg in inputs {
         let p = Path::new(arg);
         if p.is_file() {
@@ -160,7 +221,7 @@ pub fn collect(inputs: &[String], outdir: &Path, format: FormatChoice) -> Result
             found.push((p.to_path_buf(), name));
         } else if p.is_dir() {
             let mut files = Vec::new();
-            walk(p, &out_canon, &mut files)?;
+            walk(p, &out_canon, &mut files, &mut problems);
             for f in files {
                 let rel = f.strip_prefix(p).unwrap_or(&f).to_path_buf();
                 found.push((f, rel));
@@ -170,8 +231,16 @@ pub fn collect(inputs: &[String], outdir: &Path, format: FormatChoice) -> Result
             let paths =
                 glob::glob(arg).map_err(|e| BatchError::BadGlob { pattern: arg.clone(), reason: e.to_string() })?;
             let mut n = 0;
-            for entry in paths.filter_map(|e| e.ok()) {
-                if entry.is_file() && !entry.to_string_lossy().contains(TEMP_MARK) {
+            for entry in paths {
+                let entry = match entry {
+                    Ok(e) => tidy(&e),
+                    Err(e) => {
+                        problems.push((e.path().to_path_buf(), format!("cannot read: {}", e.error())));
+                        continue;
+                    }
+                };
+                let hidden = entry.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.'));
+                if entry.is_file() && !hidden && !resolve(&entry).starts_with(&out_canon) {
                     let rel = entry.strip_prefix(&prefix).unwrap_or(&entry).to_path_buf();
                     found.push((entry, rel));
                     n += 1;
@@ -185,27 +254,28 @@ pub fn collect(inputs: &[String], outdir: &Path, format: FormatChoice) -> Result
         }
     }
     let mut jobs = Vec::with_capacity(found.len());
-    let mut seen: HashMap<PathBuf, PathBuf> = HashMap::new();
-    let inputs_canon: Vec<PathBuf> = found.iter().filter_map(|(i, _)| i.canonicalize().ok()).collect();
-    for (input, rel) in found {
+    let mut seen: HashMap<PathBuf, (PathBuf, PathBuf)> = HashMap::new(); // rel -> (input, canonical)
+    let mut taken = std::collections::HashSet::new();
+    let canon: Vec<PathBuf> = found.iter().map(|(i, _)| resolve(i)).collect();
+    let inputs_canon: std::collections::HashSet<&PathBuf> = canon.iter().collect();
+    for ((input, rel), c) in found.into_iter().zip(&canon) {
+        if excluded.contains(c) || !taken.insert(c.clone()) {
+            continue; // the log itself, or the same file named twice
+        }
         // A relative path can only go down: `..` would escape OUTDIR.
         let rel: PathBuf = rel.components().filter(|c| matches!(c, Component::Normal(_))).collect();
         let rel = format.apply(&rel);
         let output = outdir.join(&rel);
-        if let Some(prev) = seen.get(&rel) {
-            if *prev != input {
-                return Err(BatchError::Collision { a: prev.clone(), b: input, out: output });
-            }
-            continue; // the same file named twice
+        if let Some((prev, _)) = seen.get(&rel) {
+            return Err(BatchError::Collision { a: prev.clone(), b: input, out: output });
         }
-        let out_abs = out_canon.join(&rel);
-        if inputs_canon.contains(&out_abs) {
-            return Err(BatchError::OverwritesInput(input));
+        if inputs_canon.contains(&resolve(&output)) {
+            return Err(BatchError::OverwritesInput(output));
         }
-        seen.insert(rel.clone(), input.clone());
+        seen.insert(rel.clone(), (input.clone(), c.clone()));
         jobs.push(Job { input, output, rel });
     }
-    Ok(jobs)
+    Ok(Collected { jobs, problems })
 }
 
 /// FNV-1a, for option and input fingerprints.
@@ -289,17 +359,34 @@ impl Manifest {
 
     /// Records a completed output (after its rename).
     pub fn record(&self, rel: &Path, key: &str) -> std::io::Result<()> {
+        self.append(rel, key)
+    }
+
+    /// Marks `rel` as not complete, before it is rewritten: if the rewrite
+    /// is interrupted after its rename, no stale line vouches for it.
+    pub fn invalidate(&self, rel: &Path) -> std::io::Result<()> {
+        self.append(rel, "-")
+    }
+
+    /// Appends one line in one write (O_APPEND keeps concurrent lines whole).
+    fn append(&self, rel: &Path, key: &str) -> std::io::Result<()> {
         if let Some(f) = &self.file {
+            let line = format!("{key}\t{}\n", escape(rel));
             let mut f = f.lock().unwrap_or_else(|p| p.into_inner());
-            writeln!(f, "{key}\t{}", escape(rel))?;
-            f.flush()?;
+            f.write_all(line.as_bytes())?;
+            f.sync_data()?;
         }
         Ok(())
     }
+
+    /// Whether a previous run recorded `rel` at all (complete or not).
+    pub fn knows(&self, rel: &Path) -> bool {
+        self.done.contains_key(rel)
+    }
 }
 
-/// Removes temporary files a killed run left under `outdir`; returns how
-/// many.
+/// Removes temporary files a killed run left under `outdir` (not following
+/// symbolic links); returns how many. Call it while holding the [`Lock`].
 pub fn remove_stale_temps(outdir: &Path) -> usize {
     let mut n = 0;
     let mut stack = vec![outdir.to_path_buf()];
@@ -307,9 +394,11 @@ pub fn remove_stale_temps(outdir: &Path) -> usize {
         let Ok(rd) = std::fs::read_dir(&d) else { continue };
         for e in rd.filter_map(|e| e.ok()) {
             let p = e.path();
-            if p.is_dir() {
+            let Ok(meta) = std::fs::symlink_metadata(&p) else { continue };
+            if meta.is_dir() {
                 stack.push(p);
-            } else if p.file_name().is_some_and(|n| n.to_string_lossy().contains(TEMP_MARK))
+            } else if meta.is_file()
+                && p.file_name().is_some_and(|n| n.to_string_lossy().contains(TEMP_MARK))
                 && std::fs::remove_file(&p).is_ok()
             {
                 n += 1;
@@ -317,6 +406,43 @@ pub fn remove_stale_temps(outdir: &Path) -> usize {
         }
     }
     n
+}
+
+/// The lock file that keeps two batches out of one OUTDIR.
+pub const LOCK: &str = ".nyquist-lock";
+
+/// Held while a batch writes to OUTDIR; removed on drop. A lock whose
+/// process no longer runs is stale and is taken over.
+#[derive(Debug)]
+pub struct Lock(PathBuf);
+
+impl Lock {
+    /// Takes the lock, or says which process holds it.
+    pub fn take(outdir: &Path) -> Result<Lock, BatchError> {
+        let path = outdir.join(LOCK);
+        for _ in 0..2 {
+            match OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(mut f) => {
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(Lock(path));
+                }
+                Err(_) => {
+                    let pid: u32 = std::fs::read_to_string(&path).ok().and_then(|s| s.trim().parse().ok()).unwrap_or(0);
+                    if pid != 0 && Path::new(&format!("/proc/{pid}")).exists() {
+                        return Err(BatchError::Locked(outdir.to_path_buf(), pid));
+                    }
+                    let _ = std::fs::remove_file(&path); // stale
+                }
+            }
+        }
+        Err(BatchError::Locked(outdir.to_path_buf(), 0))
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }
 
 /// A JSON string literal.

@@ -392,8 +392,12 @@ pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, jpeg_quality: u8
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().ok_or_else(|| werr("not a file name".into()))?;
-    let tmp = dir.join(format!(".{}.nyquist-tmp-{}", name.to_string_lossy(), std::process::id()));
+    path.file_name().ok_or_else(|| werr("not a file name".into()))?;
+    // A short name of its own (a long output name plus a suffix could pass
+    // the file system's limit), unique per process and call.
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".nyquist-tmp-{}-{n}", std::process::id()));
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
         let mut out = BufWriter::new(file);

@@ -47,6 +47,19 @@ fn mixed_tree(root: &Path) {
     std::fs::write(root.join("corrupt.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
     std::fs::write(root.join("empty.png"), b"").unwrap();
     std::fs::write(root.join("notes.txt"), b"not an image").unwrap();
+    // A valid 1x1 BMP: an image format this build does not read.
+    let mut bmp = b"BM".to_vec();
+    bmp.extend(58u32.to_le_bytes());
+    bmp.extend([0, 0, 0, 0]);
+    bmp.extend(54u32.to_le_bytes());
+    bmp.extend(40u32.to_le_bytes());
+    bmp.extend(1i32.to_le_bytes());
+    bmp.extend(1i32.to_le_bytes());
+    bmp.extend(1u16.to_le_bytes());
+    bmp.extend(24u16.to_le_bytes());
+    bmp.extend([0u8; 24]);
+    bmp.extend([0, 0, 255, 0]);
+    std::fs::write(root.join("sub/pixel.bmp"), bmp).unwrap();
     let bytes = std::fs::read(a("chelsea.png")).unwrap();
     std::fs::write(root.join("sub/truncated.png"), &bytes[..bytes.len() / 3]).unwrap();
 }
@@ -83,13 +96,14 @@ fn a_mixed_tree_gives_the_right_outputs_errors_and_exit_code_and_leaves_inputs_a
     assert_eq!(image::open(out.join("sub/camera.png")).unwrap().color(), image::ColorType::L8);
     assert_eq!(image::open(out.join("sub/deeper/horse.png")).unwrap().color(), image::ColorType::Rgba8);
     let lines = log_lines(&log);
-    assert_eq!(lines.len(), 8, "one log line per file: {lines:#?}");
+    assert_eq!(lines.len(), 9, "one log line per file: {lines:#?}");
     for (name, status, reason) in [
         ("corrupt.png", "failed", "cannot decode"),
         ("empty.png", "failed", "empty file"),
         ("notes.txt", "failed", "cannot decode"),
+        ("pixel.bmp", "failed", "cannot decode"),
         ("truncated.png", "failed", "cannot decode"),
-        ("astronaut.png", "done", ""),
+        ("astronaut.png", "done", "\"reason\":\"\""),
     ] {
         let l = lines
             .iter()
@@ -98,7 +112,7 @@ fn a_mixed_tree_gives_the_right_outputs_errors_and_exit_code_and_leaves_inputs_a
         assert!(l.contains(&format!("\"status\":\"{status}\"")) && l.contains(reason), "{l}");
     }
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("4 done, 0 skipped, 4 failed"), "{err}");
+    assert!(err.contains("4 done, 0 skipped, 5 failed"), "{err}");
 }
 
 #[test]
@@ -124,13 +138,19 @@ fn reruns_resume_overwrite_redoes_and_dry_run_writes_nothing() {
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("0 done, 4 skipped, 0 failed"));
     assert_eq!(mtime("c0.png"), t0, "a complete output is not rewritten");
-    // Dry run: nothing is written, not even the manifest or the log.
+    // Dry run: nothing is written, not even the manifest or the log, and a
+    // missing OUTDIR is not created.
     let log_before = log_lines(&log).len();
-    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "51", "--dry-run"]);
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "51", "--dry-run", "--log", s(&log)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(snapshot(&out), first);
     assert_eq!(log_lines(&log).len(), log_before);
     assert!(String::from_utf8_lossy(&o.stdout).contains("would write"));
+    let fresh = d.path().join("fresh");
+    let o =
+        nyquist(&["batch", s(&input), "-o", s(&fresh), "--width", "51", "--dry-run", "--log", s(&d.path().join("l2"))]);
+    assert!(o.status.success());
+    assert!(!fresh.exists() && !d.path().join("l2").exists(), "a dry run creates nothing");
     // Overwrite redoes them.
     let o = run(&["--overwrite"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("4 done, 0 skipped"), "{}", String::from_utf8_lossy(&o.stderr));
@@ -159,7 +179,7 @@ fn collisions_and_overwriting_inputs_are_refused_before_any_work() {
     assert!(!out.exists(), "nothing may be written");
     let o = nyquist(&["batch", s(&input), "-o", s(&input), "--width", "50"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("overwritten by its own output"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is an input"));
     let o = nyquist(&["batch", s(&d.path().join("nope")), "-o", s(&out), "--width", "50"]);
     assert_eq!(o.status.code(), Some(2));
     let o = nyquist(&["batch", &format!("{}/*.webp", s(&input)), "-o", s(&out), "--width", "50"]);
@@ -197,7 +217,10 @@ fn start_and_wait(input: &Path, out: &Path) -> std::process::Child {
         .unwrap();
     let t = Instant::now();
     while t.elapsed() < Duration::from_secs(60) {
-        let n = std::fs::read_to_string(out.join(".nyquist-manifest.tsv")).map(|m| m.lines().count()).unwrap_or(0);
+        // Completed outputs: lines that are not invalidations.
+        let n = std::fs::read_to_string(out.join(".nyquist-manifest.tsv"))
+            .map(|m| m.lines().filter(|l| !l.starts_with("-\t")).count())
+            .unwrap_or(0);
         if n >= 2 {
             break;
         }
@@ -223,9 +246,20 @@ fn a_run_killed_mid_way_loses_nothing_and_a_rerun_completes_it() {
             image::open(out.join(p)).unwrap_or_else(|e| panic!("{name} is corrupt after a kill: {e}"));
         }
     }
-    // The rerun removes temporaries, does the rest, and matches a clean run.
+    // The rerun removes temporaries, skips what was complete, does the rest,
+    // and matches a clean run.
+    let completed = std::fs::read_to_string(out.join(".nyquist-manifest.tsv"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("-\t"))
+        .count();
     let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "300", "--backend", "cpu"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        completed >= 2 && err.contains(&format!("{completed} skipped")),
+        "the rerun resumes: {completed} complete before; {err}"
+    );
     let o = nyquist(&["batch", s(&input), "-o", s(&clean), "--width", "300", "--backend", "cpu"]);
     assert!(o.status.success());
     let (a, b) = (snapshot(&out), snapshot(&clean));
@@ -252,5 +286,91 @@ fn sigint_finishes_the_files_in_flight_and_starts_no_more() {
     let done = after.keys().filter(|p| p.extension().is_some_and(|e| e == "png")).count();
     assert!(done < 40, "it should have stopped early ({done} done)");
     let manifest = std::fs::read_to_string(out.join(".nyquist-manifest.tsv")).unwrap();
-    assert_eq!(manifest.lines().count(), done, "every finished output is recorded, and only those");
+    let recorded = manifest.lines().filter(|l| !l.starts_with("-\t")).count();
+    assert_eq!(recorded, done, "every finished output is recorded, and only those");
+}
+
+#[test]
+fn files_a_batch_did_not_write_are_never_replaced_without_overwrite() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::copy(common::asset("coffee.png"), input.join("a.png")).unwrap();
+    std::fs::copy(common::asset("camera.png"), out.join("a.png")).unwrap();
+    let before = std::fs::read(out.join("a.png")).unwrap();
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "50"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not written by nyquist batch"));
+    assert_eq!(std::fs::read(out.join("a.png")).unwrap(), before, "a foreign file was replaced");
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "50", "--overwrite"]);
+    assert!(o.status.success());
+    assert_eq!(image::open(out.join("a.png")).unwrap().width(), 50);
+}
+
+#[test]
+fn symbolic_links_cannot_turn_an_output_into_an_input() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (tree, out) = (d.path().join("tree"), d.path().join("out"));
+    std::fs::create_dir_all(tree.join("sub")).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::copy(common::asset("coffee.png"), tree.join("sub/a.png")).unwrap();
+    std::os::unix::fs::symlink(tree.join("sub"), out.join("sub")).unwrap();
+    let before = snapshot(&tree);
+    let o = nyquist(&["batch", s(&tree), "-o", s(&out), "--width", "50", "--overwrite"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is an input"));
+    assert_eq!(snapshot(&tree), before);
+    // A link loop inside an input tree is not followed.
+    std::fs::remove_file(out.join("sub")).unwrap();
+    std::os::unix::fs::symlink(&tree, tree.join("sub/loop")).unwrap();
+    let o = nyquist(&["batch", s(&tree), "-o", s(&out), "--width", "50"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(snapshot(&out).keys().filter(|p| p.extension().is_some_and(|e| e == "png")).count(), 1);
+}
+
+#[test]
+fn one_file_reached_twice_or_spelled_twice_is_done_once() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    std::fs::create_dir_all(input.join("sub")).unwrap();
+    std::fs::copy(common::asset("coffee.png"), input.join("sub/a.png")).unwrap();
+    let glob = format!("{}/./**/*.png", s(&input));
+    let o = nyquist(&["batch", s(&input), &glob, "-o", s(&out), "--width", "50"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("sub/a.png").is_file());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 done"));
+}
+
+#[test]
+fn an_outdir_inside_a_glob_tree_is_left_out_on_reruns() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let p = d.path().join("p");
+    std::fs::create_dir_all(&p).unwrap();
+    std::fs::copy(common::asset("coffee.png"), p.join("a.png")).unwrap();
+    let (glob, out) = (format!("{}/**/*.png", s(&p)), p.join("thumbs"));
+    for _ in 0..2 {
+        let o = nyquist(&["batch", &glob, "-o", s(&out), "--width", "50"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert!(!out.join("thumbs").exists());
+}
+
+#[test]
+fn a_second_batch_into_the_same_outdir_is_refused_and_stale_locks_are_taken_over() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::copy(common::asset("coffee.png"), input.join("a.png")).unwrap();
+    // A live process holds it (this test).
+    std::fs::write(out.join(".nyquist-lock"), std::process::id().to_string()).unwrap();
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "50"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("another nyquist batch"));
+    // A dead one did: the lock is stale.
+    std::fs::write(out.join(".nyquist-lock"), "4000000").unwrap();
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "50"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join(".nyquist-lock").exists(), "the lock is released");
 }

@@ -1,13 +1,15 @@
 //! `nyquist batch`: many files, one device, nothing lost.
 //!
-//! Pipeline: `jobs` decoder threads → a bounded queue → the resampling
-//! stage (this thread; it owns the device) → a bounded queue → `jobs`
-//! encoder threads, which write atomically and record each finished output
-//! in the manifest. At most `4·jobs + 1` images are in memory at once
-//! (being decoded, queued for the GPU, on the GPU, queued for encoding,
-//! being encoded), each at most `MAX_INPUT_PIXELS` × 16 bytes as RGBA f32
-//! plus its output: the memory bound is that many images, whatever the
-//! number of files.
+//! Pipeline: `jobs` decoder threads → a bounded queue (`jobs` slots) → the
+//! resampling stage (this thread; it owns the device) → a bounded queue
+//! (`jobs` slots) → `jobs` encoder threads, which write atomically and record
+//! each finished output in the manifest. In memory at once, whatever the
+//! number of files: at most `2·jobs + 1` working images (being decoded or
+//! queued, and on the device) of 16 bytes per pixel on the GPU path (32 on
+//! the CPU path), each decoder briefly also holding its file's bytes and
+//! decoded image, plus at most `2·jobs + 2` outputs (queued, being encoded,
+//! and one waiting to be queued). Inputs are limited to `MAX_INPUT_PIXELS`
+//! and outputs to `MAX_OUTPUT_PIXELS`; lower `--jobs` to lower the bound.
 
 use std::collections::HashMap;
 use std::io::{IsTerminal, Write};
@@ -21,7 +23,7 @@ use clap::Args;
 
 use super::resize::{BackendArg, FilterArgs, GeometryArgs, LightArg};
 use super::CliError;
-use crate::batch::{collect, job_key, json_str, remove_stale_temps, FormatChoice, Job, Manifest};
+use crate::batch::{collect, job_key, json_str, remove_stale_temps, FormatChoice, Job, Lock, Manifest};
 use crate::gpu::{GpuContext, GpuResampler};
 use crate::image::Image;
 use crate::image_io::{self, from_working, to_working, working_is_linear, Layout, Light, OutFormat};
@@ -114,6 +116,8 @@ enum Status {
     Done,
     Skipped,
     Failed,
+    /// Not started: the run was interrupted first.
+    NotStarted,
 }
 
 /// Shared counters, the log and the progress display.
@@ -130,17 +134,18 @@ struct Report {
 
 impl Report {
     fn file(&self, job: &Job, status: Status, reason: &str, ms: f64, pixels: u64) {
-        let n = match status {
-            Status::Done => &self.done,
-            Status::Skipped => &self.skipped,
-            Status::Failed => &self.failed,
+        match status {
+            Status::Done => self.done.fetch_add(1, Ordering::Relaxed),
+            Status::Skipped => self.skipped.fetch_add(1, Ordering::Relaxed),
+            Status::Failed => self.failed.fetch_add(1, Ordering::Relaxed),
+            Status::NotStarted => 0,
         };
-        n.fetch_add(1, Ordering::Relaxed);
         self.pixels.fetch_add(pixels, Ordering::Relaxed);
         let word = match status {
             Status::Done => "done",
             Status::Skipped => "skipped",
             Status::Failed => "failed",
+            Status::NotStarted => "not started",
         };
         if let Some(log) = &self.log {
             let line = format!(
@@ -152,42 +157,47 @@ impl Report {
             let mut f = log.lock().unwrap_or_else(|p| p.into_inner());
             let _ = writeln!(f, "{line}");
         }
-        let finished = self.done.load(Ordering::Relaxed)
-            + self.skipped.load(Ordering::Relaxed)
-            + self.failed.load(Ordering::Relaxed);
+        if matches!(status, Status::Skipped | Status::NotStarted) {
+            return; // summarised, not shown one by one
+        }
+        let processed = self.done.load(Ordering::Relaxed) + self.failed.load(Ordering::Relaxed);
+        let finished = processed + self.skipped.load(Ordering::Relaxed);
         let secs = self.start.elapsed().as_secs_f64().max(1e-9);
         let mpix = self.pixels.load(Ordering::Relaxed) as f64 / 1e6;
+        // The reason usually names the file already.
+        let what = if reason.is_empty() {
+            format!("{} -> {}", job.input.display(), job.output.display())
+        } else if reason.starts_with(&*job.input.to_string_lossy()) {
+            reason.to_string()
+        } else {
+            format!("{}: {reason}", job.input.display())
+        };
         match &self.bar {
             Some(bar) => {
                 bar.set_position(finished as u64);
-                bar.set_message(format!("{:.1} files/s, {:.1} Mpix/s", finished as f64 / secs, mpix / secs));
+                bar.set_message(format!("{:.1} files/s, {:.1} Mpix/s", processed as f64 / secs, mpix / secs));
                 if status == Status::Failed {
-                    bar.println(format!("failed: {}: {reason}", job.input.display()));
+                    bar.println(format!("failed: {what}"));
                 }
             }
-            None => {
-                let what = if reason.is_empty() { String::new() } else { format!(": {reason}") };
-                eprintln!(
-                    "[{finished}/{}] {word} {} -> {}{what}",
-                    self.total,
-                    job.input.display(),
-                    job.output.display()
-                );
-            }
+            None => eprintln!("[{finished}/{}] {word} {what}", self.total),
         }
     }
 }
 
-fn options_fingerprint(args: &BatchArgs) -> String {
+/// What decides an output's content, in canonical form (parsed values, so
+/// that `--format PNG` and `png` agree). JPEG quality joins per job.
+fn options_fingerprint(
+    filter: &crate::filter::Filter,
+    geometry: &super::resize::Geometry,
+    args: &BatchArgs,
+    format: FormatChoice,
+) -> String {
     format!(
-        "nyquist {}|{:?}|{:?}|{:?}|{:?}|{}|{}",
+        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{format:?}",
         env!("CARGO_PKG_VERSION"),
-        args.geometry,
-        args.filter,
         args.light,
         args.backend,
-        args.format,
-        args.quality
     )
 }
 
@@ -200,15 +210,23 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     })?;
     let jobs_n =
         args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get() as u32)) as usize;
-    let jobs = collect(&args.inputs, &args.output, format).map_err(|e| CliError::Usage(e.to_string()))?;
-    let options = options_fingerprint(args);
+    let exclude: Vec<PathBuf> = args.log.iter().cloned().collect();
+    let collected =
+        collect(&args.inputs, &args.output, format, &exclude).map_err(|e| CliError::Usage(e.to_string()))?;
+    let options = options_fingerprint(&filter, &geometry, args, format);
     let mut manifest = Manifest::load(&args.output);
     let mut todo = Vec::new();
     let mut skip = Vec::new();
-    for job in jobs {
-        let key = job_key(&options, &job.input);
+    let mut foreign = Vec::new();
+    for job in collected.jobs {
+        let jpeg = OutFormat::from_path(&job.output).is_ok_and(|f| f == OutFormat::Jpeg);
+        let opts = if jpeg { format!("{options}|q{}", args.quality) } else { options.clone() };
+        let key = job_key(&opts, &job.input);
         if !args.overwrite && manifest.is_complete(&args.output, &job.rel, &key) {
             skip.push(job);
+        } else if !args.overwrite && job.output.exists() && !manifest.knows(&job.rel) {
+            // Not ours: never replace a file a batch did not write.
+            foreign.push(job);
         } else {
             todo.push((job, key));
         }
@@ -220,11 +238,22 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         for job in &skip {
             println!("would skip  {} (complete: {})", job.input.display(), job.output.display());
         }
-        eprintln!("dry run: {} to do, {} complete; nothing written", todo.len(), skip.len());
+        for job in &foreign {
+            println!(
+                "would refuse {} ({} exists and was not written by a batch)",
+                job.input.display(),
+                job.output.display()
+            );
+        }
+        for (p, why) in &collected.problems {
+            println!("would fail  {}: {why}", p.display());
+        }
+        eprintln!("dry run: {} to do, {} complete, {} refused; nothing written", todo.len(), skip.len(), foreign.len());
         return Ok(());
     }
     std::fs::create_dir_all(&args.output)
         .map_err(|e| CliError::Runtime(format!("{}: cannot create: {e}", args.output.display())))?;
+    let _lock = Lock::take(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
     let stale = remove_stale_temps(&args.output);
     if stale > 0 {
         eprintln!("removed {stale} temporary files left by an interrupted run");
@@ -242,13 +271,14 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         )),
         None => None,
     };
-    let total = todo.len() + skip.len();
+    let total = todo.len() + skip.len() + foreign.len() + collected.problems.len();
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(total as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} files, {msg}, ETA {eta}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
+        b.set_message("starting");
         b
     });
     let report = Arc::new(Report {
@@ -263,6 +293,18 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     });
     for job in &skip {
         report.file(job, Status::Skipped, "complete from an earlier run", 0.0, 0);
+    }
+    if !skip.is_empty() {
+        eprintln!("skipping {} outputs completed by an earlier run with the same options", skip.len());
+    }
+    for job in &foreign {
+        let why =
+            format!("{} exists and was not written by nyquist batch; --overwrite replaces it", job.output.display());
+        report.file(job, Status::Failed, &why, 0.0, 0);
+    }
+    for (p, why) in &collected.problems {
+        let job = Job { input: p.clone(), output: PathBuf::new(), rel: PathBuf::new() };
+        report.file(&job, Status::Failed, why, 0.0, 0);
     }
     // Ctrl-C or SIGTERM: stop starting files; a second one exits at once
     // (outputs are atomic, so nothing partial is left but temporaries,
@@ -297,8 +339,16 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
             let (rx, report, manifest) = (enc_rx.clone(), report.clone(), manifest.clone());
             s.spawn(move || encode_worker(&rx, &report, &manifest, quality));
         }
+        // Only the encoders hold the receiver: if they all stop, sends fail
+        // instead of blocking.
+        drop(enc_rx);
         resample_stage(dec_rx, enc_tx, &report, gpu.as_ref(), filter, &geometry, light);
     });
+    // Files never started (interrupted) are logged too.
+    let rest: Vec<(Job, String)> = queue.lock().unwrap_or_else(|p| p.into_inner()).by_ref().collect();
+    for (job, _) in &rest {
+        report.file(job, Status::NotStarted, "interrupted before it started", 0.0, 0);
+    }
     if let Some(b) = &report.bar {
         b.finish_and_clear();
     }
@@ -307,7 +357,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         report.skipped.load(Ordering::Relaxed),
         report.failed.load(Ordering::Relaxed),
     );
-    let not_started = total - done - skipped - failed;
+    let not_started = rest.len();
     let secs = report.start.elapsed().as_secs_f64();
     let mpix = report.pixels.load(Ordering::Relaxed) as f64 / 1e6;
     eprintln!(
@@ -342,18 +392,21 @@ fn decode_worker(
         let next = queue.lock().unwrap_or_else(|p| p.into_inner()).next();
         let Some((job, key)) = next else { return };
         let started = Instant::now();
-        let img = match image_io::load(&job.input) {
-            Ok(i) => i,
-            Err(e) => {
-                report.file(&job, Status::Failed, &e.to_string(), started.elapsed().as_secs_f64() * 1e3, 0);
-                continue;
+        // A panic (a decoder bug) costs this file, not the batch.
+        let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let img = image_io::load(&job.input).map_err(|e| e.to_string())?;
+            let layout = Layout::of(&img);
+            let work = if gpu { Working::F32(to_working(&img, light)) } else { Working::F64(to_working(&img, light)) };
+            Ok::<_, String>((layout, work))
+        }))
+        .unwrap_or_else(|_| Err(format!("{}: internal error while decoding", job.input.display())));
+        match decoded {
+            Ok((layout, work)) => {
+                if tx.send(Decoded { job, key, layout, work, started }).is_err() {
+                    return;
+                }
             }
-        };
-        let layout = Layout::of(&img);
-        let work = if gpu { Working::F32(to_working(&img, light)) } else { Working::F64(to_working(&img, light)) };
-        drop(img);
-        if tx.send(Decoded { job, key, layout, work, started }).is_err() {
-            return;
+            Err(e) => report.file(&job, Status::Failed, &e, started.elapsed().as_secs_f64() * 1e3, 0),
         }
     }
 }
@@ -396,18 +449,23 @@ fn resample_stage(
         };
         let out_layout = format.layout_for(d.layout);
         let linear = working_is_linear(d.layout.depth, light);
-        let image = match d.work {
+        let work = d.work;
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match work {
             Working::F32(img) => match gpu {
-                Some(g) => match resample_gpu(g, plan, img) {
-                    Ok(out) => from_working(&out, out_layout, linear),
-                    Err(e) => {
-                        fail(e.to_string());
-                        continue;
-                    }
-                },
-                None => from_working(&resample_cpu(plan, img.convert()), out_layout, linear),
+                Some(g) => resample_gpu(g, plan, img)
+                    .map(|out| from_working(&out, out_layout, linear))
+                    .map_err(|e| e.to_string()),
+                None => Ok(from_working(&resample_cpu(plan, img.convert()), out_layout, linear)),
             },
-            Working::F64(img) => from_working(&resample_cpu(plan, img), out_layout, linear),
+            Working::F64(img) => Ok(from_working(&resample_cpu(plan, img), out_layout, linear)),
+        }))
+        .unwrap_or_else(|_| Err("internal error while resampling".into()));
+        let image = match result {
+            Ok(i) => i,
+            Err(e) => {
+                fail(e);
+                continue;
+            }
         };
         let pixels = (size.0 * size.1) as u64;
         if tx.send(Resampled { job: d.job, key: d.key, image, started: d.started, pixels }).is_err() {
@@ -434,7 +492,21 @@ fn encode_worker(rx: &Mutex<Receiver<Resampled>>, report: &Report, manifest: &Ma
                 continue;
             }
         }
-        match image_io::save(&r.image, &r.job.output, format, quality) {
+        // No line may vouch for this output while it is being replaced.
+        if let Err(e) = manifest.invalidate(&r.job.rel) {
+            report.file(&r.job, Status::Failed, &format!("cannot update the manifest: {e}"), ms(), 0);
+            continue;
+        }
+        let saved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            image_io::save(&r.image, &r.job.output, format, quality)
+        }))
+        .unwrap_or_else(|_| {
+            Err(image_io::ImageIoError::Write {
+                path: r.job.output.clone(),
+                reason: "internal error while encoding".into(),
+            })
+        });
+        match saved {
             Ok(()) => {
                 if let Err(e) = manifest.record(&r.job.rel, &r.key) {
                     report.file(&r.job, Status::Failed, &format!("written, but the manifest failed: {e}"), ms(), 0);
