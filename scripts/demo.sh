@@ -18,8 +18,9 @@ run assets/chelsea.png -o out/chelsea-kaiser-crop.png --crop 100,50,200,150 --sc
 run assets/retina.jpg -o out/retina-mitchell-512.jpg --width 512
 run assets/astronaut.png -o out/astronaut-mitchell-256.exr --width 256
 run assets/astronaut.png -o out/astronaut-mitchell-256-cpu.png --width 256 --backend cpu
+"$bin" batch 'assets/*.png' 'assets/*.jpg' -o out/batch-thumbs --width 128 --format png --log out/batch-thumbs.jsonl
 "$bin" zoneplate -o out/zoneplate-box-16spp.png
 "$bin" zoneplate -o out/zoneplate-exact-box.png --exact
 echo
-echo "wrote $(ls out | wc -l) files to out/:"
-ls -l out | tail -n +2 | awk '{printf "  %-40s %8d bytes\n", $9, $5}'
+echo "wrote $(find out -type f -not -name '.*' | wc -l) files under out/:"
+find out -type f -not -name '.*' -printf '  %-48p %10s bytes\n' | sort
