@@ -21,7 +21,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::resize::{BackendArg, FilterArgs, GeometryArgs, LightArg};
+use super::resize::{BackendArg, EngineArgs, FilterArgs, GeometryArgs};
 use super::CliError;
 use crate::batch::{collect, job_key, json_str, remove_stale_temps, FormatChoice, Job, Lock, Manifest};
 use crate::gpu::{GpuContext, GpuResampler};
@@ -48,19 +48,11 @@ pub struct BatchArgs {
     pub geometry: GeometryArgs,
     #[command(flatten)]
     pub filter: FilterArgs,
-    /// linear: filter in linear light (correct); srgb: filter stored values.
-    #[arg(long, value_enum, default_value = "linear")]
-    pub light: LightArg,
-    /// gpu (f32, the default) or cpu (the f64 reference).
-    #[arg(long, value_enum, default_value = "gpu")]
-    pub backend: BackendArg,
+    #[command(flatten)]
+    pub engine: EngineArgs,
     /// Output format: same (keep each extension), png, jpeg, tiff or exr.
     #[arg(long, value_name = "FORMAT", default_value = "same")]
     pub format: String,
-    /// JPEG quality, 1 to 100.
-    #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
-          value_parser = clap::value_parser!(u8).range(1..=100))]
-    pub quality: u8,
     /// Decoder and encoder threads each (default: the number of cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256))]
     pub jobs: Option<u32>,
@@ -196,8 +188,8 @@ fn options_fingerprint(
     format!(
         "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{format:?}",
         env!("CARGO_PKG_VERSION"),
-        args.light,
-        args.backend,
+        args.engine.light,
+        args.engine.backend,
     )
 }
 
@@ -220,7 +212,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     let mut foreign = Vec::new();
     for job in collected.jobs {
         let jpeg = OutFormat::from_path(&job.output).is_ok_and(|f| f == OutFormat::Jpeg);
-        let opts = if jpeg { format!("{options}|q{}", args.quality) } else { options.clone() };
+        let opts = if jpeg { format!("{options}|q{}", args.engine.quality) } else { options.clone() };
         let key = job_key(&opts, &job.input);
         if !args.overwrite && manifest.is_complete(&args.output, &job.rel, &key) {
             skip.push(job);
@@ -314,8 +306,8 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
             std::process::exit(130);
         }
     });
-    let light = Light::from(args.light);
-    let gpu = match args.backend {
+    let light = Light::from(args.engine.light);
+    let gpu = match args.engine.backend {
         BackendArg::Gpu => {
             let ctx = GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
             Some(GpuResampler::new(&ctx))
@@ -327,7 +319,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     let (dec_tx, dec_rx) = sync_channel::<Decoded>(jobs_n);
     let (enc_tx, enc_rx) = sync_channel::<Resampled>(jobs_n);
     let enc_rx = Arc::new(Mutex::new(enc_rx));
-    let quality = args.quality;
+    let quality = args.engine.quality;
     std::thread::scope(|s| {
         for _ in 0..jobs_n {
             let (queue, tx, report) = (queue.clone(), dec_tx.clone(), report.clone());

@@ -107,3 +107,17 @@ pub(crate) fn parse_pair<T: std::str::FromStr>(s: &str, what: &str, sep: &[char]
     let p = |t: &str| t.trim().parse::<T>().map_err(|_| format!("expected {what}, got '{s}'"));
     Ok((p(parts[0])?, p(parts[1])?))
 }
+
+/// Fails early when an output's directory does not exist, before any work.
+pub(crate) fn check_output_dir(output: &std::path::Path) -> Result<(), CliError> {
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(CliError::Runtime(format!(
+                "{}: cannot write: directory {} does not exist",
+                output.display(),
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
+}

@@ -275,6 +275,22 @@ impl Geometry {
     }
 }
 
+/// Where and how the values are filtered and written: shared by `resize`
+/// and `batch`.
+#[derive(Debug, Args, Clone)]
+pub struct EngineArgs {
+    /// linear: filter in linear light (correct); srgb: filter stored values.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub light: LightArg,
+    /// gpu (f32, the default) or cpu (the f64 reference).
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub backend: BackendArg,
+    /// JPEG quality, 1 to 100.
+    #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
+          value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: u8,
+}
+
 /// `nyquist resize IN -o OUT ...`
 #[derive(Debug, Args)]
 #[command(
@@ -291,16 +307,8 @@ pub struct ResizeArgs {
     pub geometry: GeometryArgs,
     #[command(flatten)]
     pub filter: FilterArgs,
-    /// linear: filter in linear light (correct); srgb: filter stored values.
-    #[arg(long, value_enum, default_value = "linear")]
-    pub light: LightArg,
-    /// gpu (f32, the default) or cpu (the f64 reference).
-    #[arg(long, value_enum, default_value = "gpu")]
-    pub backend: BackendArg,
-    /// JPEG quality, 1 to 100.
-    #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
-          value_parser = clap::value_parser!(u8).range(1..=100))]
-    pub quality: u8,
+    #[command(flatten)]
+    pub engine: EngineArgs,
     /// Print nothing on success.
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -322,15 +330,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let format = OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
     let filter = args.filter.filter()?;
     let geometry = args.geometry.parse()?;
-    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            return Err(CliError::Runtime(format!(
-                "{}: cannot write: directory {} does not exist",
-                args.output.display(),
-                dir.display()
-            )));
-        }
-    }
+    super::check_output_dir(&args.output)?;
     let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
     let src = (img.width() as usize, img.height() as usize);
     let spec = geometry.spec(filter, src);
@@ -343,11 +343,11 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     if in_layout.channels.has_alpha() && !out_layout.channels.has_alpha() {
         eprintln!("warning: {} has no alpha channel; alpha is dropped", args.output.display());
     }
-    let light = Light::from(args.light);
+    let light = Light::from(args.engine.light);
     let decoded = start.elapsed();
     let init_start = Instant::now();
     let gpu;
-    let (engine, backend_name) = match args.backend {
+    let (engine, backend_name) = match args.engine.backend {
         BackendArg::Gpu => {
             let ctx = GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
             gpu = GpuResampler::new(&ctx);
@@ -360,7 +360,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let out = resize_stored(&img, &plan, light, out_layout, engine).map_err(|e| CliError::Runtime(e.to_string()))?;
     let work = work_start.elapsed();
     let write_start = Instant::now();
-    image_io::save(&out, &args.output, format, args.quality).map_err(|e| CliError::Runtime(e.to_string()))?;
+    image_io::save(&out, &args.output, format, args.engine.quality).map_err(|e| CliError::Runtime(e.to_string()))?;
     let write = write_start.elapsed();
     if !args.quiet {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;

@@ -129,15 +129,7 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
     if !(target.is_finite() && target > 0.0 && target < 0.5) {
         return Err(usage(format!("--target-error must be in (0, 0.5), got {target}")));
     }
-    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            return Err(CliError::Runtime(format!(
-                "{}: directory {} does not exist",
-                args.output.display(),
-                dir.display()
-            )));
-        }
-    }
+    super::check_output_dir(&args.output)?;
     let say = |s: String| {
         if !args.quiet {
             eprintln!("{s}");

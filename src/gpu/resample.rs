@@ -16,6 +16,7 @@ use std::sync::Mutex;
 
 use wgpu::util::DeviceExt;
 
+use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::{GpuContext, GpuError};
 use crate::image::Image;
 use crate::plan::{PassOrder, Plan};
@@ -161,21 +162,6 @@ impl std::fmt::Debug for GpuResampler {
     }
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-use super::context::buffer_size;
-
 impl GpuResampler {
     /// Compiles the shader on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> GpuResampler {
@@ -187,16 +173,11 @@ impl GpuResampler {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("resample"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
-                    },
-                    count: None,
-                },
+                buffer_entry(
+                    0,
+                    wgpu::BufferBindingType::Uniform,
+                    wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
+                ),
                 storage_entry(1, true),
                 storage_entry(2, true),
                 storage_entry(3, true),
@@ -228,21 +209,9 @@ impl GpuResampler {
         cache
             .entry((axis, edge, channels, taps))
             .or_insert_with(|| {
-                self.ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(axis.entry()),
-                    layout: Some(&self.pipeline_layout),
-                    module: &self.module,
-                    entry_point: Some(axis.entry()),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[
-                            ("EDGE", f64::from(edge)),
-                            ("CHANNELS", f64::from(channels)),
-                            ("TAPS", f64::from(taps)),
-                        ],
-                        zero_initialize_workgroup_memory: false,
-                    },
-                    cache: None,
-                })
+                let constants =
+                    [("EDGE", f64::from(edge)), ("CHANNELS", f64::from(channels)), ("TAPS", f64::from(taps))];
+                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
             })
             .clone()
     }

@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex};
 
 use wgpu::util::DeviceExt;
 
-use super::context::buffer_size;
+use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::resample::TileLimits;
 use super::GpuError;
 use crate::filter::Filter;
@@ -125,29 +125,11 @@ pub const DST_FORMATS: [(wgpu::TextureFormat, &str); 3] = [
 ];
 
 fn buf(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
+    storage_entry(binding, read_only)
 }
 
 fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
-        },
-        count: None,
-    }
+    buffer_entry(binding, wgpu::BufferBindingType::Uniform, wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64))
 }
 
 impl TextureResampler {
@@ -234,17 +216,8 @@ impl TextureResampler {
                     bind_group_layouts: &[Some(layout)],
                     immediate_size: 0,
                 });
-                self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pl),
-                    module: &self.module,
-                    entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("EDGE", f64::from(edge)), ("PREMULTIPLY", f64::from(u8::from(premul)))],
-                        zero_initialize_workgroup_memory: false,
-                    },
-                    cache: None,
-                })
+                let constants = [("EDGE", f64::from(edge)), ("PREMULTIPLY", f64::from(u8::from(premul)))];
+                compute_pipeline(&self.device, &pl, &self.module, entry, &constants)
             })
             .clone()
     }

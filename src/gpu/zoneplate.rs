@@ -7,7 +7,7 @@ use std::sync::Mutex;
 
 use wgpu::util::DeviceExt;
 
-use super::context::buffer_size;
+use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::{GpuContext, GpuError};
 use crate::cpu::zoneplate::{cell_reach, RenderSpec, RenderStats, Spp};
 use crate::filter::{Filter, Window};
@@ -112,15 +112,6 @@ impl std::fmt::Debug for GpuZonePlate {
     }
 }
 
-fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
-}
-
 impl GpuZonePlate {
     /// Compiles the shader on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> GpuZonePlate {
@@ -132,11 +123,11 @@ impl GpuZonePlate {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("zoneplate"),
             entries: &[
-                entry(0, wgpu::BufferBindingType::Uniform),
-                entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
-                entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
-                entry(3, wgpu::BufferBindingType::Storage { read_only: false }),
-                entry(4, wgpu::BufferBindingType::Storage { read_only: false }),
+                buffer_entry(0, wgpu::BufferBindingType::Uniform, None),
+                storage_entry(1, true),
+                storage_entry(2, false),
+                storage_entry(3, false),
+                storage_entry(4, false),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -154,17 +145,7 @@ impl GpuZonePlate {
             .or_insert_with(|| {
                 let constants =
                     [("FILTER", f64::from(key.0)), ("WINDOW", f64::from(key.1)), ("PATTERN", f64::from(key.2))];
-                self.ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("zoneplate"),
-                    layout: Some(&self.pipeline_layout),
-                    module: &self.module,
-                    entry_point: Some("render"),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &constants,
-                        zero_initialize_workgroup_memory: false,
-                    },
-                    cache: None,
-                })
+                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, "render", &constants)
             })
             .clone()
     }
