@@ -202,7 +202,7 @@ pub enum WeightsError {
 }
 
 /// The weights of one axis.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct WeightTable {
     /// Input length.
     pub n_in: usize,
@@ -219,6 +219,20 @@ pub struct WeightTable {
     /// all, because the crop or shift lies past the image; they repeat the
     /// nearest edge pixel.
     pub outside_rows: Vec<usize>,
+    /// Identity of this table (kept by clones), so that device copies can be
+    /// cached per table.
+    id: u64,
+}
+
+impl PartialEq for WeightTable {
+    fn eq(&self, o: &WeightTable) -> bool {
+        self.n_in == o.n_in
+            && self.edge == o.edge
+            && self.rows == o.rows
+            && self.weights == o.weights
+            && self.guarded_rows == o.guarded_rows
+            && self.outside_rows == o.outside_rows
+    }
 }
 
 impl WeightTable {
@@ -318,7 +332,15 @@ impl WeightTable {
         if weights.len() > MAX_TABLE_WEIGHTS {
             return Err(WeightsError::TableTooLarge { weights: weights.len() });
         }
-        Ok(WeightTable { n_in: axis.n_in, edge, rows, weights, guarded_rows, outside_rows })
+        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(WeightTable { n_in: axis.n_in, edge, rows, weights, guarded_rows, outside_rows, id })
+    }
+
+    /// This table's identity: equal for a table and its clones, distinct
+    /// for tables built separately.
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// Output length.

@@ -349,3 +349,18 @@ fn uniform_tap_counts_are_specialised_and_agree() {
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (80, 15))).unwrap();
     assert_eq!(taps_override(&plan.h), 0);
 }
+
+#[test]
+fn tables_of_a_plan_are_uploaded_once_and_reused() {
+    let r = nyquist::gpu::GpuResampler::new(gpu().context());
+    let input = random_image(33, 21, 41).convert::<f32>();
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (33, 21), (17, 40))).unwrap();
+    let first = r.run(&plan, &input).unwrap();
+    assert_eq!(r.cached_tables(), 2, "both axes uploaded");
+    let again = r.run(&plan.clone(), &input).unwrap();
+    assert_eq!(r.cached_tables(), 2, "a plan and its clones share the device tables");
+    assert_eq!(first, again);
+    let other = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (33, 21), (17, 40))).unwrap();
+    r.run(&other, &input).unwrap();
+    assert_eq!(r.cached_tables(), 4, "a separately built plan gets its own");
+}

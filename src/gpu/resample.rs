@@ -139,10 +139,14 @@ impl DeviceJob {
 }
 
 /// A weight table on the device.
+#[derive(Clone)]
 struct GpuTable {
     taps: wgpu::Buffer,
     weights: wgpu::Buffer,
 }
+
+/// Whole tables kept on the device, most recent last.
+const TABLE_CACHE: usize = 16;
 
 /// Resampling pipelines on one device. Pipelines are built once per
 /// (entry point, edge mode) and cached.
@@ -152,6 +156,9 @@ pub struct GpuResampler {
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: Mutex<HashMap<(Axis, u32, u32, u32), wgpu::ComputePipeline>>,
+    /// Device copies of recently used tables, by table identity: a batch of
+    /// same-sized images uploads its tables once.
+    tables: Mutex<Vec<(u64, GpuTable)>>,
     /// Tile shaping limits; lower them to force tiling in tests.
     pub limits: TileLimits,
 }
@@ -195,8 +202,14 @@ impl GpuResampler {
             layout,
             pipeline_layout,
             pipelines: Mutex::new(HashMap::new()),
+            tables: Mutex::new(Vec::new()),
             limits: TileLimits::for_device(device),
         }
+    }
+
+    /// How many whole tables are cached on the device.
+    pub fn cached_tables(&self) -> usize {
+        self.tables.lock().map_or(0, |c| c.len())
     }
 
     /// The context this resampler runs on.
@@ -216,7 +229,23 @@ impl GpuResampler {
             .clone()
     }
 
+    /// The device copy of a whole table, uploaded on first use.
     fn upload_table(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
+        let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(i) = cache.iter().position(|(id, _)| *id == table.id()) {
+            let hit = cache.remove(i);
+            cache.push(hit.clone());
+            return Ok(hit.1);
+        }
+        let t = self.upload_table_uncached(table)?;
+        if cache.len() >= TABLE_CACHE {
+            cache.remove(0);
+        }
+        cache.push((table.id(), t.clone()));
+        Ok(t)
+    }
+
+    fn upload_table_uncached(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
         let taps: Vec<[u32; 4]> = table.rows.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset, 0]).collect();
         let weights: Vec<f32> = table.weights.iter().map(|&w| w as f32).collect();
         let bytes = (taps.len() * 16).max(weights.len() * 4) as u64;
