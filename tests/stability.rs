@@ -120,7 +120,8 @@ fn extreme_cubics_never_divide_by_zero_and_match_the_reference() {
 
 #[test]
 fn extreme_scale_factors_agree_with_the_reference() {
-    let cases: Vec<(&str, (usize, usize), (usize, usize))> = vec![
+    type Size = (usize, usize);
+    let cases: Vec<(&str, Size, Size)> = vec![
         ("strip 100000x1 -> 10x1", (100_000, 1), (10, 1)),
         ("1000x both axes", (2000, 2000), (2, 2)),
         ("10000x horizontally", (20_000, 3), (2, 3)),
