@@ -27,6 +27,10 @@
 //     host uses 1 for opaque grey, 2 grey + alpha, 3 opaque colour, 4 RGBA)
 //   override TAPS: u32 = 0u   range 0..=64: 0 = each row's own tap count; N = every
 //     row has exactly N taps, so the loop has a constant trip count
+//   override NONFINITE: u32 = 0u   range 0..=2: what a NaN or infinity in src does
+//     (found from the bits, since WGSL may assume floats are finite):
+//     0 = propagate: the output channels whose taps include one are NaN;
+//     1 = zero: such values read as 0; 2 = the host checked: none exist, no checks
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 src_width: u32      pixels per src row (the row stride)
@@ -63,6 +67,32 @@ override EDGE: u32 = 0u;
 override WG: u32 = 64u;
 override CHANNELS: u32 = 4u;
 override TAPS: u32 = 0u;
+override NONFINITE: u32 = 0u;
+
+// Channels of v that are NaN or infinite, as a mask (exponent bits all set).
+fn nonfinite(v: vec4<f32>) -> vec4<bool> {
+    return (bitcast<vec4<u32>>(v) & vec4<u32>(0x7f800000u)) == vec4<u32>(0x7f800000u);
+}
+
+// One tap's contribution under the NONFINITE policy; `bad` collects the
+// channels that saw a non-finite value.
+fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
+    if (NONFINITE == 2u) {
+        return w * v;
+    }
+    let nf = nonfinite(v);
+    *bad = *bad | nf;
+    return w * select(v, vec4<f32>(0.0), nf);
+}
+
+// The output value: NaN in the channels that saw a non-finite value, when
+// propagating.
+fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
+    if (NONFINITE == 0u) {
+        return select(acc, vec4<f32>(bitcast<f32>(0x7fc00000u)), bad);
+    }
+    return acc;
+}
 
 // The loop bound of a row: its count, or the specialised constant.
 fn tap_count(row: vec4<u32>) -> u32 {
@@ -126,11 +156,12 @@ fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     let first = bitcast<i32>(row.x);
     let row_start = y * params.src_width;
     var acc = vec4<f32>(0.0);
+    var bad = vec4<bool>(false);
     for (var t = 0u; t < tap_count(row); t = t + 1u) {
         let j = u32(map_edge(first + i32(t)) - params.tap_base);
-        acc = acc + weights[row.z + t] * load(row_start + j);
+        acc = acc + tap(weights[row.z + t], load(row_start + j), &bad);
     }
-    store(y * params.dst_width + x, acc);
+    store(y * params.dst_width + x, finish(acc, bad));
 }
 
 @compute @workgroup_size(WG, 1, 1)
@@ -143,9 +174,10 @@ fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
     let row = taps[y + params.table_offset];
     let first = bitcast<i32>(row.x);
     var acc = vec4<f32>(0.0);
+    var bad = vec4<bool>(false);
     for (var t = 0u; t < tap_count(row); t = t + 1u) {
         let j = u32(map_edge(first + i32(t)) - params.tap_base);
-        acc = acc + weights[row.z + t] * load(j * params.src_width + x);
+        acc = acc + tap(weights[row.z + t], load(j * params.src_width + x), &bad);
     }
-    store(y * params.dst_width + x, acc);
+    store(y * params.dst_width + x, finish(acc, bad));
 }

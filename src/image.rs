@@ -76,6 +76,14 @@ impl<T: Sample> Image<T> {
         self.pixels.iter().all(|p| p[3].to_f64() == 1.0)
     }
 
+    /// The first pixel holding a NaN or an infinity, as (x, y).
+    pub fn first_nonfinite(&self) -> Option<(usize, usize)> {
+        self.pixels
+            .iter()
+            .position(|p| p.iter().any(|v| !v.to_f64().is_finite()))
+            .map(|i| (i % self.width, i / self.width))
+    }
+
     /// Multiplies colour by alpha, so that filtering weighs colour by coverage.
     pub fn premultiply(&mut self) {
         for p in &mut self.pixels {

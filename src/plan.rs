@@ -29,6 +29,33 @@ pub struct ResizeSpec {
     /// Run both passes even when a table is the identity (for tests that
     /// must exercise both).
     pub force_both_passes: bool,
+    /// What a NaN or infinity in float input does.
+    pub nonfinite: NonFinite,
+}
+
+/// The policy for NaN and infinite input values (f32 TIFF and EXR can hold
+/// them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum NonFinite {
+    /// Only the output channels whose support holds one become NaN; every
+    /// other output is unaffected (the default).
+    #[default]
+    Propagate,
+    /// They read as 0.
+    Zero,
+    /// The job fails with the first one's position.
+    Error,
+}
+
+impl NonFinite {
+    /// The shader's `NONFINITE` override for an input that `has` such values.
+    pub fn shader_code(self, has: bool) -> u32 {
+        match (self, has) {
+            (_, false) => 2,
+            (NonFinite::Zero, true) => 1,
+            _ => 0,
+        }
+    }
 }
 
 impl ResizeSpec {
@@ -42,6 +69,7 @@ impl ResizeSpec {
             shift: (0.0, 0.0),
             edge: EdgeMode::default(),
             force_both_passes: false,
+            nonfinite: NonFinite::default(),
         }
     }
 

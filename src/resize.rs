@@ -55,6 +55,11 @@ pub fn resize_stored(
     engine: Engine<'_>,
 ) -> Result<DynamicImage, GpuError> {
     let linear = working_is_linear(Layout::of(img).depth, light);
+    if plan.spec.nonfinite == crate::plan::NonFinite::Error && Layout::of(img).depth == crate::image_io::Depth::F32 {
+        if let Some((x, y)) = to_working::<f32>(img, light).first_nonfinite() {
+            return Err(GpuError::NonFinite(x, y));
+        }
+    }
     Ok(match engine {
         Engine::Gpu(gpu) => from_working(&resample_gpu(gpu, plan, to_working::<f32>(img, light))?, out_layout, linear),
         Engine::Cpu => from_working(&resample_cpu(plan, to_working::<f64>(img, light)), out_layout, linear),

@@ -95,6 +95,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("WG", "u32", 64.0, 1.0, 256.0),
             ov("CHANNELS", "u32", 4.0, 1.0, 4.0),
             ov("TAPS", "u32", 0.0, 0.0, 64.0),
+            ov("NONFINITE", "u32", 0.0, 0.0, 2.0),
         ],
         params_size: 32,
     },

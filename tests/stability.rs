@@ -244,3 +244,109 @@ fn integer_outputs_clamp_round_and_round_trip_exactly() {
         }
     }
 }
+
+/// An image with NaN, ±Inf, a denormal and ±1e30 at known places.
+fn with_specials() -> (Image<f64>, Vec<(usize, usize, usize)>) {
+    let mut img = random_image(40, 30, 77).convert::<f32>().convert::<f64>();
+    let bad = vec![(10, 10, 0), (30, 5, 1), (5, 25, 2), (33, 22, 3)];
+    let set = |img: &mut Image<f64>, x: usize, y: usize, c: usize, v: f64| img.pixels[y * 40 + x][c] = v;
+    set(&mut img, 10, 10, 0, f64::NAN);
+    set(&mut img, 30, 5, 1, f64::INFINITY);
+    set(&mut img, 5, 25, 2, f64::NEG_INFINITY);
+    set(&mut img, 33, 22, 3, f64::NAN); // in alpha
+    set(&mut img, 20, 20, 0, 1e-40); // denormal in f32 too
+    set(&mut img, 2, 2, 1, 1e30);
+    set(&mut img, 37, 27, 2, -1e30);
+    (img, bad)
+}
+
+#[test]
+fn non_finite_input_affects_only_the_outputs_whose_support_holds_it() {
+    use nyquist::plan::NonFinite;
+    let (img, bad) = with_specials();
+    for filter in [Filter::LANCZOS3, Filter::MITCHELL, Filter::Box] {
+        let mut spec = ResizeSpec::new(filter, (40, 30), (23, 47));
+        spec.force_both_passes = true;
+        let plan = Plan::new(&spec).unwrap();
+        // The expected NaN set: output (x, y, c) whose taps reach a bad (i, j, c).
+        let reach = |t: &nyquist::weights::WeightTable, o: usize, i: usize| {
+            let r = t.rows[o];
+            (r.first..r.first + i64::from(r.count)).any(|j| t.edge.map(j, t.n_in as i64) == i as i64)
+        };
+        let expected = |x: usize, y: usize, c: usize| {
+            bad.iter().any(|&(i, j, bc)| bc == c && reach(&plan.h, x, i) && reach(&plan.v, y, j))
+        };
+        let cpu = nyquist::cpu::resample(&plan, &img);
+        let g = gpu().run(&plan, &img.convert::<f32>()).unwrap().convert::<f64>();
+        let mut affected = 0;
+        for y in 0..47 {
+            for x in 0..23 {
+                for c in 0..4 {
+                    let (a, b) = (cpu.get(x, y)[c], g.get(x, y)[c]);
+                    let want = expected(x, y, c);
+                    assert_eq!(a.is_nan(), want, "{filter} cpu ({x},{y},{c}) = {a}");
+                    assert_eq!(b.is_nan(), want, "{filter} gpu ({x},{y},{c}) = {b}");
+                    if !want {
+                        // ±1e30 inputs: the error scales with the values summed.
+                        assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "{filter} ({x},{y},{c}): {a} vs {b}");
+                    }
+                    affected += usize::from(want);
+                }
+            }
+        }
+        assert!(affected > 0 && affected < 23 * 47, "{filter}: the bad values reach some, not all, outputs");
+        // zero: they read as 0, nothing is NaN, and both sides agree.
+        let mut zspec = spec.clone();
+        zspec.nonfinite = NonFinite::Zero;
+        let zplan = Plan::new(&zspec).unwrap();
+        let zc = nyquist::cpu::resample(&zplan, &img);
+        let zg = gpu().run(&zplan, &img.convert::<f32>()).unwrap().convert::<f64>();
+        assert!(zg.pixels.iter().flatten().all(|v| v.is_finite()), "{filter}: zero policy left a non-finite value");
+        for (p, q) in zc.pixels.iter().zip(&zg.pixels) {
+            for c in 0..4 {
+                assert!((p[c] - q[c]).abs() <= 1e-5 * p[c].abs().max(1.0));
+            }
+        }
+        // error: refused with the first position in row order.
+        let mut espec = spec.clone();
+        espec.nonfinite = NonFinite::Error;
+        let e = gpu().run(&Plan::new(&espec).unwrap(), &img.convert::<f32>()).unwrap_err();
+        assert!(matches!(e, nyquist::gpu::GpuError::NonFinite(30, 5)), "{e}");
+    }
+}
+
+#[test]
+fn nonfinite_policies_from_the_command_line() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (img, _) = with_specials();
+    let raw: Vec<f32> = img.pixels.iter().flat_map(|p| p.map(|v| v as f32)).collect();
+    let src = d.path().join("specials.exr");
+    image::DynamicImage::ImageRgba32F(image::Rgba32FImage::from_raw(40, 30, raw).unwrap()).save(&src).unwrap();
+    let run = |policy: &str, out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_nyquist"))
+            .args([
+                "resize",
+                src.to_str().unwrap(),
+                "-o",
+                d.path().join(out).to_str().unwrap(),
+                "--size",
+                "20x15",
+                "--nonfinite",
+                policy,
+                "-q",
+            ])
+            .output()
+            .unwrap()
+    };
+    let o = run("error", "e.exr");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("non-finite input value"));
+    assert!(!d.path().join("e.exr").exists());
+    assert!(run("zero", "z.exr").status.success());
+    let z = image::open(d.path().join("z.exr")).unwrap().into_rgba32f();
+    assert!(z.as_raw().iter().all(|v| v.is_finite()));
+    assert!(run("propagate", "p.exr").status.success());
+    let p = image::open(d.path().join("p.exr")).unwrap().into_rgba32f();
+    let nans = p.as_raw().iter().filter(|v| v.is_nan()).count();
+    assert!(nans > 0 && nans < p.as_raw().len() / 2, "{nans} NaN samples");
+}

@@ -186,10 +186,11 @@ fn options_fingerprint(
     format: FormatChoice,
 ) -> String {
     format!(
-        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{format:?}",
+        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{:?}|{format:?}",
         env!("CARGO_PKG_VERSION"),
         args.engine.light,
         args.engine.backend,
+        args.engine.nonfinite,
     )
 }
 
@@ -334,7 +335,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         // Only the encoders hold the receiver: if they all stop, sends fail
         // instead of blocking.
         drop(enc_rx);
-        resample_stage(dec_rx, enc_tx, &report, gpu.as_ref(), filter, &geometry, light);
+        resample_stage(dec_rx, enc_tx, &report, gpu.as_ref(), filter, &geometry, light, args.engine.nonfinite.into());
     });
     // Files never started (interrupted) are logged too.
     let rest: Vec<(Job, String)> = queue.lock().unwrap_or_else(|p| p.into_inner()).by_ref().collect();
@@ -403,6 +404,7 @@ fn decode_worker(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn resample_stage(
     rx: Receiver<Decoded>,
     tx: SyncSender<Resampled>,
@@ -411,6 +413,7 @@ fn resample_stage(
     filter: crate::filter::Filter,
     geometry: &super::resize::Geometry,
     light: Light,
+    nonfinite: crate::plan::NonFinite,
 ) {
     // Plans (weight tables) per input size; the pipelines are cached in
     // the resampler.
@@ -421,7 +424,9 @@ fn resample_stage(
             report.file(&d.job, Status::Failed, &reason, d.started.elapsed().as_secs_f64() * 1e3, 0);
         };
         if let std::collections::hash_map::Entry::Vacant(slot) = plans.entry(size) {
-            match Plan::new(&geometry.spec(filter, size)) {
+            let mut spec = geometry.spec(filter, size);
+            spec.nonfinite = nonfinite;
+            match Plan::new(&spec) {
                 Ok(p) => {
                     slot.insert(p);
                 }

@@ -271,6 +271,7 @@ impl Geometry {
             shift: self.shift,
             edge: self.edge,
             force_both_passes: self.force_both_passes,
+            nonfinite: crate::plan::NonFinite::default(),
         }
     }
 }
@@ -289,6 +290,31 @@ pub struct EngineArgs {
     #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
           value_parser = clap::value_parser!(u8).range(1..=100))]
     pub quality: u8,
+    /// NaN or infinity in float input: propagate (only outputs whose
+    /// support holds one become NaN), zero (read as 0), or error.
+    #[arg(long, value_enum, default_value = "propagate")]
+    pub nonfinite: NonFiniteArg,
+}
+
+/// The `--nonfinite` policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NonFiniteArg {
+    /// Only outputs whose support holds one become NaN.
+    Propagate,
+    /// Read them as 0.
+    Zero,
+    /// Fail with the first one's position.
+    Error,
+}
+
+impl From<NonFiniteArg> for crate::plan::NonFinite {
+    fn from(a: NonFiniteArg) -> crate::plan::NonFinite {
+        match a {
+            NonFiniteArg::Propagate => crate::plan::NonFinite::Propagate,
+            NonFiniteArg::Zero => crate::plan::NonFinite::Zero,
+            NonFiniteArg::Error => crate::plan::NonFinite::Error,
+        }
+    }
 }
 
 /// `nyquist resize IN -o OUT ...`
@@ -333,7 +359,8 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     super::check_output_dir(&args.output)?;
     let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
     let src = (img.width() as usize, img.height() as usize);
-    let spec = geometry.spec(filter, src);
+    let mut spec = geometry.spec(filter, src);
+    spec.nonfinite = args.engine.nonfinite.into();
     let plan = Plan::new(&spec).map_err(|e| CliError::Usage(e.to_string()))?;
     for w in plan.warnings() {
         eprintln!("warning: {w}");

@@ -49,6 +49,9 @@ pub enum GpuError {
         /// wgpu's message.
         message: String,
     },
+    /// Non-finite input under `--nonfinite error`.
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by --nonfinite error")]
+    NonFinite(usize, usize),
     /// A texture format, usage or parameter the API does not take.
     #[error("unsupported: {0}")]
     Unsupported(String),

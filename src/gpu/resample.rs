@@ -139,6 +139,15 @@ impl DeviceJob {
 }
 
 /// A weight table on the device.
+/// What a run specialises beyond the axis, edge and tap count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Variant {
+    /// `CHANNELS`.
+    channels: u32,
+    /// `NONFINITE`.
+    nonfinite: u32,
+}
+
 #[derive(Clone)]
 struct GpuTable {
     taps: wgpu::Buffer,
@@ -155,7 +164,7 @@ pub struct GpuResampler {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(Axis, u32, u32, u32), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<(Axis, u32, Variant, u32), wgpu::ComputePipeline>>,
     /// Device copies of recently used tables, by table identity: a batch of
     /// same-sized images uploads its tables once.
     tables: Mutex<Vec<(u64, GpuTable)>>,
@@ -217,13 +226,17 @@ impl GpuResampler {
         &self.ctx
     }
 
-    fn pipeline(&self, axis: Axis, edge: u32, channels: u32, taps: u32) -> wgpu::ComputePipeline {
+    fn pipeline(&self, axis: Axis, edge: u32, v: Variant, taps: u32) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         cache
-            .entry((axis, edge, channels, taps))
+            .entry((axis, edge, v, taps))
             .or_insert_with(|| {
-                let constants =
-                    [("EDGE", f64::from(edge)), ("CHANNELS", f64::from(channels)), ("TAPS", f64::from(taps))];
+                let constants = [
+                    ("EDGE", f64::from(edge)),
+                    ("CHANNELS", f64::from(v.channels)),
+                    ("TAPS", f64::from(taps)),
+                    ("NONFINITE", f64::from(v.nonfinite)),
+                ];
                 compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
             })
             .clone()
@@ -314,12 +327,12 @@ impl GpuResampler {
         encoder: &mut wgpu::CommandEncoder,
         axis: Axis,
         edge: u32,
-        channels: u32,
+        v: Variant,
         taps: u32,
         p: &Params,
         bind: &wgpu::BindGroup,
     ) {
-        let pipeline = self.pipeline(axis, edge, channels, taps);
+        let pipeline = self.pipeline(axis, edge, v, taps);
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(axis.entry()), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
@@ -355,9 +368,19 @@ impl GpuResampler {
         }
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        // Leave out the channels the image does not need (DESIGN §5).
-        let c = channels_needed(src, plan.spec.edge);
-        let result = if self.fits_direct(plan) { self.run_direct(plan, src, c) } else { self.run_tiled(plan, src, c) };
+        // Leave out the channels the image does not need, and the
+        // non-finite checks when it holds no NaN or infinity (DESIGN §5).
+        let bad = src.first_nonfinite();
+        if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
+            drop(oom);
+            drop(scope);
+            return Err(GpuError::NonFinite(x, y));
+        }
+        let v = Variant {
+            channels: channels_needed(src, plan.spec.edge),
+            nonfinite: plan.spec.nonfinite.shader_code(bad.is_some()),
+        };
+        let result = if self.fits_direct(plan) { self.run_direct(plan, src, v) } else { self.run_tiled(plan, src, v) };
         if let Some(e) = pollster::block_on(oom.pop()) {
             drop(scope);
             return Err(GpuError::Wgpu { stage: "resampling (out of memory)", message: e.to_string() });
@@ -368,7 +391,8 @@ impl GpuResampler {
         result
     }
 
-    fn run_direct(&self, plan: &Plan, src: &Image<f32>, c: u32) -> Result<Image<f32>, GpuError> {
+    fn run_direct(&self, plan: &Plan, src: &Image<f32>, v: Variant) -> Result<Image<f32>, GpuError> {
+        let c = v.channels;
         let (dw, dh) = plan.spec.dst;
         let input = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("resample src"),
@@ -377,7 +401,7 @@ impl GpuResampler {
         });
         let out =
             self.storage_buffer("resample dst", (dw * dh) as u64 * 4 * u64::from(c), wgpu::BufferUsages::COPY_SRC);
-        let job = self.prepare(plan, c, &input, &out)?;
+        let job = self.prepare_variant(plan, v, &input, &out)?;
         let mut encoder =
             self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample") });
         job.encode(&mut encoder);
@@ -400,8 +424,21 @@ impl GpuResampler {
         dst: &wgpu::Buffer,
     ) -> Result<DeviceJob, GpuError> {
         if !(1..=4).contains(&channels) {
-            return Err(GpuError::TooLarge(format!("channels must be 1 to 4, got {channels}")));
+            return Err(GpuError::Unsupported(format!("channels must be 1 to 4, got {channels}")));
         }
+        // Device data cannot be scanned: check every tap (Error acts as Propagate).
+        let v = Variant { channels, nonfinite: plan.spec.nonfinite.shader_code(true) };
+        self.prepare_variant(plan, v, src, dst)
+    }
+
+    fn prepare_variant(
+        &self,
+        plan: &Plan,
+        v: Variant,
+        src: &wgpu::Buffer,
+        dst: &wgpu::Buffer,
+    ) -> Result<DeviceJob, GpuError> {
+        let channels = v.channels;
         if !self.fits_direct(plan) {
             return Err(GpuError::TooLarge(format!(
                 "{}x{} -> {}x{} does not fit one binding or one submission on this device; use run() to tile",
@@ -454,7 +491,7 @@ impl GpuResampler {
             let ub = self.uniform(&p);
             let bind = self.bind_group(&ub, &gt, &current, &target);
             passes.push(RecordedPass {
-                pipeline: self.pipeline(axis, edge, channels, taps_override(table)),
+                pipeline: self.pipeline(axis, edge, v, taps_override(table)),
                 bind,
                 groups: groups(&p),
                 label: axis.entry(),
@@ -479,7 +516,7 @@ impl GpuResampler {
         Ok(unpack(&raw, c))
     }
 
-    fn run_tiled(&self, plan: &Plan, src: &Image<f32>, c: u32) -> Result<Image<f32>, GpuError> {
+    fn run_tiled(&self, plan: &Plan, src: &Image<f32>, v: Variant) -> Result<Image<f32>, GpuError> {
         let mut img = src.clone();
         let axes = match plan.order {
             PassOrder::HorizontalFirst => [Axis::H, Axis::V],
@@ -487,8 +524,8 @@ impl GpuResampler {
         };
         for axis in axes {
             match axis {
-                Axis::H if plan.run_h => img = self.pass_tiled(Axis::H, &plan.h, &img, c)?,
-                Axis::V if plan.run_v => img = self.pass_tiled(Axis::V, &plan.v, &img, c)?,
+                Axis::H if plan.run_h => img = self.pass_tiled(Axis::H, &plan.h, &img, v)?,
+                Axis::V if plan.run_v => img = self.pass_tiled(Axis::V, &plan.v, &img, v)?,
                 _ => {}
             }
         }
@@ -533,7 +570,14 @@ impl GpuResampler {
     }
 
     /// One pass over a host image, in tiles.
-    fn pass_tiled(&self, axis: Axis, table: &WeightTable, src: &Image<f32>, c: u32) -> Result<Image<f32>, GpuError> {
+    fn pass_tiled(
+        &self,
+        axis: Axis,
+        table: &WeightTable,
+        src: &Image<f32>,
+        v: Variant,
+    ) -> Result<Image<f32>, GpuError> {
+        let c = v.channels;
         let (n_in, across_len) = match axis {
             Axis::H => (src.width, src.height),
             Axis::V => (src.height, src.width),
@@ -629,7 +673,7 @@ impl GpuResampler {
                     .ctx
                     .device
                     .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
-                self.record(&mut encoder, axis, 0, c, taps_override(table), &p, &bind);
+                self.record(&mut encoder, axis, 0, v, taps_override(table), &p, &bind);
                 let px = self.read_back(encoder, &out_buf, tile_w * tile_h, c)?;
                 let (ox, oy) = match axis {
                     Axis::H => (a0, c0),

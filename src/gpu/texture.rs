@@ -297,6 +297,7 @@ impl TextureResampler {
             shift: params.shift,
             edge: params.edge,
             force_both_passes: true,
+            nonfinite: crate::plan::NonFinite::Propagate,
         };
         let tables = self.tables(&spec)?;
         let (dw, dh) = spec.dst;
