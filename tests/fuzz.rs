@@ -1,0 +1,162 @@
+//! Fuzzing on stable Rust (no cargo-fuzz): bounded, deterministic mutation
+//! of image files fed to the decoder, and random argument vectors fed to the
+//! CLI. The rule: a clear error or success, never a panic or a hang.
+//! `NYQUIST_FUZZ_ITERS` raises the iteration counts for longer runs.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use common::Rng;
+
+fn iters(default: usize) -> usize {
+    std::env::var("NYQUIST_FUZZ_ITERS").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+fn corpus() -> Vec<PathBuf> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&d)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e != "md"))
+        .collect();
+    v.sort();
+    v.push(common::asset("horse.png"));
+    v.push(common::asset("retina.jpg"));
+    v
+}
+
+/// Flips, inserts, deletes and truncates bytes.
+fn mutate(rng: &mut Rng, data: &[u8]) -> Vec<u8> {
+    let mut d = data.to_vec();
+    for _ in 0..1 + rng.next_u64() % 8 {
+        if d.is_empty() {
+            d.push(rng.next_u64() as u8);
+            continue;
+        }
+        let i = (rng.next_u64() as usize) % d.len();
+        match rng.next_u64() % 4 {
+            0 => d[i] ^= 1 << (rng.next_u64() % 8),
+            1 => d[i] = rng.next_u64() as u8,
+            2 => d.insert(i, rng.next_u64() as u8),
+            _ => d.truncate(i),
+        }
+    }
+    d
+}
+
+#[test]
+fn the_corrupt_corpus_gives_clear_errors() {
+    let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    for p in corpus() {
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if name.starts_with("seed") || p.starts_with(env!("CARGO_MANIFEST_DIR").to_string() + "/assets") {
+            assert!(nyquist::image_io::load(&p).is_ok(), "{name} is a valid seed");
+            continue;
+        }
+        let e = nyquist::image_io::load(&p).expect_err(&name);
+        let msg = e.to_string();
+        assert!(msg.contains(&name) && !msg.contains('\n'), "{name}: {msg}");
+        // And through the CLI: exit 1, one line, no output.
+        let out = dir.path().join("o.png");
+        let o = Command::new(env!("CARGO_BIN_EXE_nyquist"))
+            .args(["resize", p.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "4"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn mutated_images_never_panic_the_decoder_or_the_resampler() {
+    let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let seeds: Vec<Vec<u8>> = corpus().iter().map(|p| std::fs::read(p).unwrap()).filter(|d| !d.is_empty()).collect();
+    let mut rng = Rng::new(2026);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let (mut ok, mut err) = (0, 0);
+    for n in 0..iters(400) {
+        if Instant::now() > deadline {
+            break;
+        }
+        let seed = &seeds[(rng.next_u64() as usize) % seeds.len()];
+        let data = mutate(&mut rng, seed);
+        let p = dir.path().join(format!("m{n}.bin"));
+        std::fs::write(&p, &data).unwrap();
+        let r = std::panic::catch_unwind(|| {
+            let img = nyquist::image_io::load(&p)?;
+            // A decoded image must also survive a resample on the CPU.
+            let (w, h) = (img.width() as usize, img.height() as usize);
+            if w * h <= 1 << 20 {
+                let plan = nyquist::Plan::new(&nyquist::ResizeSpec::new(
+                    nyquist::Filter::MITCHELL,
+                    (w, h),
+                    (w.div_ceil(3), h.div_ceil(3)),
+                ))
+                .expect("sizes from a decoded image are valid");
+                let _ = nyquist::resize::resample_cpu(
+                    &plan,
+                    nyquist::image_io::to_working(&img, nyquist::image_io::Light::Linear),
+                );
+            }
+            Ok::<_, nyquist::image_io::ImageIoError>(())
+        });
+        match r {
+            Ok(Ok(())) => ok += 1,
+            Ok(Err(_)) => err += 1,
+            Err(_) => panic!("mutation {n} panicked (input kept at {})", p.display()),
+        }
+        let _ = std::fs::remove_file(&p);
+    }
+    eprintln!("{ok} mutated files decoded, {err} refused with an error, no panic");
+    assert!(err > 0, "the mutations should break some files");
+}
+
+#[test]
+fn random_command_lines_never_panic() {
+    let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let input = common::asset("horse.png");
+    let flags: &[(&str, &[&str])] = &[
+        ("--width", &["0", "1", "17", "-3", "abc", "99999999", "1e3"]),
+        ("--height", &["0", "5", "nan"]),
+        ("--size", &["10x10", "0x5", "x", "10x", "3000000x1", "7X9"]),
+        ("--scale", &["0.5", "0", "-1", "inf", "nan", "1e-9", "1e9"]),
+        ("--filter", &["mitchell", "lanczos", "nope", "", "kaiser", "cubic", "box", "gaussian"]),
+        ("--b", &["0.3", "nan", "1e308", "-1e308"]),
+        ("--c", &["0.3", "inf"]),
+        ("--lobes", &["0", "1", "64", "65", "-1"]),
+        ("--beta", &["0", "700", "701", "-1"]),
+        ("--sigma", &["0.5", "0", "1e9"]),
+        ("--shift", &["0,0", "1e6,0.25", "nan,1", "1", "a,b"]),
+        ("--crop", &["0,0,10,10", "-5,-5,3,3", "0,0,0,1", "1,2,3", "1e12,0,1,1"]),
+        ("--edge", &["clamp", "wrap", "mirror", "bad"]),
+        ("--light", &["srgb", "linear", "x"]),
+        ("--backend", &["cpu", "gpu", "tpu"]),
+        ("--quality", &["0", "50", "101"]),
+        ("--nonfinite", &["zero", "error", "maybe"]),
+        ("--window", &["hann", "square"]),
+    ];
+    let outs = ["o.png", "o.jpg", "o.exr", "o.tif", "o.bmp", "noext", "missing/dir/o.png"];
+    let mut rng = Rng::new(7);
+    for n in 0..iters(60) {
+        let out = dir.path().join(outs[(rng.next_u64() as usize) % outs.len()]);
+        let mut args: Vec<String> =
+            vec!["resize".into(), input.to_str().unwrap().into(), "-o".into(), out.to_str().unwrap().into()];
+        for _ in 0..rng.next_u64() % 4 {
+            let (flag, values) = flags[(rng.next_u64() as usize) % flags.len()];
+            args.push(flag.into());
+            args.push(values[(rng.next_u64() as usize) % values.len()].into());
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_nyquist")).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let code = o.status.code();
+        assert!(matches!(code, Some(0..=2)), "run {n} {args:?}: exit {code:?}: {err}");
+        assert!(!err.contains("panicked"), "run {n} {args:?}: {err}");
+        if code != Some(0) {
+            let lines = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.starts_with("warning:")).count();
+            assert_eq!(lines, 1, "run {n} {args:?}: errors are one line: {err}");
+        }
+    }
+}
