@@ -7,6 +7,10 @@
 // Entry points (one invocation per pixel of the rows [row0, row0 + rows);
 // dispatch (ceil(width / 8), ceil(rows / 8), 1)):
 //   entry render @workgroup_size(8, 8, 1)
+//   entry kernel_values @workgroup_size(64, 1, 1)
+//     out[i] = K(bitcast<f32>(spp_map[i])) for i < params.width: the pixel
+//     filter alone at chosen f32 arguments (used by the tests); dispatch
+//     (ceil(width / 64), 1, 1)
 //
 // Chunks: one dispatch covers the cell rows cy_lo..=cy_hi (offsets from the
 // pixel, within reach_lo..=reach_hi) and the sample indices s0 .. s1 of each
@@ -393,4 +397,12 @@ fn render(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         out[idx] = p;
     }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn kernel_values(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.width) {
+        return;
+    }
+    out[gid.x] = kernel(bitcast<f32>(spp_map[gid.x]));
 }

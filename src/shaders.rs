@@ -130,7 +130,7 @@ pub const SHADERS: &[ShaderInfo] = &[
         file: "shaders/zoneplate.wgsl",
         source: include_str!("../shaders/zoneplate.wgsl"),
         about: "supersampled zone plate with exact phase and a separable pixel filter",
-        entry_points: &[ep("render", "8", "8", "1")],
+        entry_points: &[ep("render", "8", "8", "1"), ep("kernel_values", "64", "1", "1")],
         bindings: &[
             b(0, "var<uniform> params: Params"),
             b(1, "var<storage, read> spp_map: array<u32>"),

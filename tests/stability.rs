@@ -350,3 +350,44 @@ fn nonfinite_policies_from_the_command_line() {
     let nans = p.as_raw().iter().filter(|v| v.is_nan()).count();
     assert!(nans > 0 && nans < p.as_raw().len() / 2, "{nans} NaN samples");
 }
+
+#[test]
+fn gpu_kernels_match_f64_at_the_same_f32_arguments() {
+    // The WGSL kernels run in f32 with our own sine (a polynomial on
+    // arguments reduced to [−π/2, π/2], never outside [−π, π]); they must
+    // match f64 evaluated at the very same f32 argument. Error sources: the
+    // f32 reduction and product π·r (relative 2⁻²³), the polynomial (1e-9),
+    // the window's own f32 terms. Bound: 2e-6 absolute.
+    let n = |name: &str, p: FilterParams| Filter::from_name(name, &p).unwrap();
+    let mut xs: Vec<f32> = vec![0.0, 1e-8, -1e-8, 1e-4, 0.5, -0.5, 1_000_000.5, -1_000_000.5];
+    for k in 1..=40 {
+        let k = k as f32;
+        xs.extend([k, -k, k.next_up(), k.next_down(), k + 1e-7 * k, k - 1e-7 * k, k / 3.0, k + 0.5]);
+    }
+    let filters = [
+        n("lanczos", FilterParams { lobes: Some(1), ..Default::default() }),
+        n("lanczos", FilterParams { lobes: Some(32), ..Default::default() }),
+        Filter::Sinc { lobes: 64 },
+        n("kaiser", FilterParams { beta: Some(0.0), ..Default::default() }),
+        n("kaiser", FilterParams { beta: Some(50.0), ..Default::default() }),
+        n("hann", FilterParams { lobes: Some(8), ..Default::default() }),
+        n("blackman", FilterParams::default()),
+        Filter::MITCHELL,
+        Filter::Cubic { b: 10.0, c: -2.0 },
+        Filter::Gaussian { sigma: 0.5 },
+        Filter::Box,
+        Filter::Triangle,
+    ];
+    let mut worst = 0.0f64;
+    for f in filters {
+        let g = zp_gpu().kernel_values(&f, &xs).unwrap();
+        for (&x, &v) in xs.iter().zip(&g) {
+            let want = f.eval(f64::from(x));
+            // Cubics with large B, C have values up to ~50: relative there.
+            let err = (f64::from(v) - want).abs() / want.abs().max(1.0);
+            assert!(err <= 2e-6, "{f} at {x:e}: GPU {v:e} vs f64 {want:e}");
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("worst GPU kernel error: {worst:e}");
+}

@@ -138,6 +138,67 @@ impl GpuZonePlate {
         GpuZonePlate { ctx: ctx.clone(), module, layout, pipeline_layout, pipelines: Mutex::new(HashMap::new()) }
     }
 
+    /// The pixel filter evaluated on the GPU at each of `xs` (the shader's
+    /// `kernel_values` entry point), for checking the WGSL kernels against
+    /// f64 at the same f32 arguments.
+    pub fn kernel_values(&self, filter: &Filter, xs: &[f32]) -> Result<Vec<f32>, GpuError> {
+        let (fkind, wkind, kp) = kernel_shader_params(filter);
+        let constants = [("FILTER", f64::from(fkind)), ("WINDOW", f64::from(wkind)), ("PATTERN", 1.0)];
+        let device = &self.ctx.device;
+        let pipeline = compute_pipeline(device, &self.pipeline_layout, &self.module, "kernel_values", &constants);
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        p.width = xs.len() as u32;
+        (p.b, p.c, p.sigma, p.lobes, p.beta, p.support) = (kp[0], kp[1], kp[2], kp[3], kp[4], kp[5]);
+        p.i0_beta = match filter {
+            Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => {
+                crate::filter::bessel_i0_scaled(*beta) as f32
+            }
+            _ => 1.0,
+        };
+        let init = |label, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let bits: Vec<u32> = xs.iter().map(|x| x.to_bits()).collect();
+        let ub = init("kernel params", bytemuck::bytes_of(&p), wgpu::BufferUsages::UNIFORM);
+        let args = init("kernel args", bytemuck::cast_slice(&bits), wgpu::BufferUsages::STORAGE);
+        let out = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("kernel values"),
+            size: buffer_size(xs.len() as u64 * 4),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let unused = || {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("unused"),
+                size: 16,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let (u3, u4) = (unused(), unused());
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("kernel values"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: args.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: out.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: u3.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: u4.as_entire_binding() },
+            ],
+        });
+        let mut encoder =
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("kernel values") });
+        {
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups((xs.len() as u32).div_ceil(64), 1, 1);
+        }
+        self.ctx.read_buffer(encoder, &out, xs.len())
+    }
+
     fn pipeline(&self, key: (u32, u32, u32)) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         cache
