@@ -306,6 +306,7 @@ fn zoneplate_bad_input_gets_a_clear_usage_error() {
     let o = out.to_str().unwrap();
     for (args, needle) in [
         (vec!["--size", "0x10"], "size"),
+        (vec!["--size", "65536x65536"], "size"),
         (vec!["--k", "0"], "--k"),
         (vec!["--k", "-1"], "--k"),
         (vec!["--k", "nan"], "--k"),

@@ -30,6 +30,8 @@ pub const MAX_RADIUS: f64 = 250_000.0;
 const REACH_MARGIN: f64 = 8192.0;
 /// Largest chirp rate accepted.
 pub const MAX_K: f64 = 1e6;
+/// Largest plate area: 16384², whose f64 values take 2 GiB.
+pub const MAX_PIXELS: usize = 1 << 28;
 /// Largest plate side.
 pub const MAX_SIZE: usize = 65_536;
 
@@ -40,7 +42,7 @@ const INV_TWO_PI_2_120: u128 = 0x28be60db9391054a7f09d5f47d4d37;
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum ZonePlateError {
     /// A side of zero or past the limit.
-    #[error("zone plate size must be 1 to {MAX_SIZE} per side, got {0}x{1}")]
+    #[error("zone plate size must be 1 to {MAX_SIZE} per side and at most {MAX_PIXELS} pixels, got {0}x{1}")]
     BadSize(usize, usize),
     /// k not positive, finite and normal, or too large.
     #[error("--k must be a positive normal number no larger than 1e6, got {0}")]
@@ -75,7 +77,7 @@ impl ZonePlate {
     /// a positive normal f64 no larger than 10⁶ (far past any useful
     /// frequency; the phase keeps 2⁻³⁰ turns of accuracy there).
     pub fn with(width: usize, height: usize, k: f64, centre: Option<(f64, f64)>) -> Result<ZonePlate, ZonePlateError> {
-        if width == 0 || height == 0 || width > MAX_SIZE || height > MAX_SIZE {
+        if width == 0 || height == 0 || width > MAX_SIZE || height > MAX_SIZE || width * height > MAX_PIXELS {
             return Err(ZonePlateError::BadSize(width, height));
         }
         if !(k.is_normal() && k > 0.0 && k <= MAX_K) {
