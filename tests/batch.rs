@@ -273,11 +273,20 @@ fn a_run_killed_mid_way_loses_nothing_and_a_rerun_completes_it() {
 
 #[test]
 fn sigint_finishes_the_files_in_flight_and_starts_no_more() {
+    interrupted_by("-INT");
+}
+
+#[test]
+fn sigterm_finishes_the_files_in_flight_and_starts_no_more() {
+    interrupted_by("-TERM");
+}
+
+fn interrupted_by(signal: &str) {
     let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
     let (input, out) = (d.path().join("in"), d.path().join("out"));
     many_inputs(&input, 40);
     let child = start_and_wait(&input, &out);
-    let ok = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let ok = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(ok.success());
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "interrupted runs exit 130");
