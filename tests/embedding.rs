@@ -32,7 +32,18 @@ fn texture(ctx: &nyquist::gpu::GpuContext, img: &Image<f64>) -> wgpu::Texture {
 }
 
 fn read(ctx: &nyquist::gpu::GpuContext, tex: &wgpu::Texture, encoder: wgpu::CommandEncoder) -> Image<f64> {
-    let (w, h) = (tex.width(), tex.height());
+    read_level(ctx, tex, encoder, 0)
+}
+
+/// Mip level `level` of `tex`, after submitting `encoder`.
+fn read_level(
+    ctx: &nyquist::gpu::GpuContext,
+    tex: &wgpu::Texture,
+    encoder: wgpu::CommandEncoder,
+    level: u32,
+) -> Image<f64> {
+    let size = tex.size().mip_level_size(level, tex.dimension());
+    let (w, h) = (size.width, size.height);
     let bpp = tex.format().block_copy_size(None).unwrap();
     let row = (w * bpp).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -43,12 +54,17 @@ fn read(ctx: &nyquist::gpu::GpuContext, tex: &wgpu::Texture, encoder: wgpu::Comm
     });
     let mut enc = encoder;
     enc.copy_texture_to_buffer(
-        tex.as_image_copy(),
+        wgpu::TexelCopyTextureInfo {
+            texture: tex,
+            mip_level: level,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
         wgpu::TexelCopyBufferInfo {
             buffer: &buf,
             layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
         },
-        tex.size(),
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
     );
     ctx.queue.submit([enc.finish()]);
     buf.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
@@ -248,37 +264,8 @@ fn texture_api_writes_a_chosen_mip_level() {
     let r = TextureResampler::new(&ctx.device);
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     r.encode(&mut enc, &src.create_view(&Default::default()), &level1, &params).unwrap();
-    // Read level 1 (32 x 16) back.
-    let row = (32 * 16u32).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: u64::from(row * 16),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    enc.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture: &dst,
-            mip_level: 1,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buf,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
-        },
-        wgpu::Extent3d { width: 32, height: 16, depth_or_array_layers: 1 },
-    );
-    ctx.queue.submit([enc.finish()]);
-    buf.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
-    ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    let view = buf.get_mapped_range(..).unwrap();
-    let mut px = Vec::new();
-    for y in 0..16 {
-        let f: &[f32] = bytemuck::cast_slice(&view[(y * row) as usize..(y * row + 32 * 16) as usize]);
-        px.extend(f.chunks(4).map(|c| [c[0], c[1], c[2], c[3]].map(f64::from)));
-    }
-    let got = Image { width: 32, height: 16, pixels: px };
+    let got = read_level(ctx, &dst, enc, 1);
+    assert_eq!((got.width, got.height), (32, 16));
     let cpu =
         nyquist::cpu::resample(&Plan::new(&ResizeSpec::new(Filter::CATMULL_ROM, (40, 30), (32, 16))).unwrap(), &input);
     assert!(max_abs_diff(&cpu, &got) <= 1e-5);
