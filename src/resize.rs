@@ -55,13 +55,15 @@ pub fn resize_stored(
     engine: Engine<'_>,
 ) -> Result<DynamicImage, GpuError> {
     let linear = working_is_linear(Layout::of(img).depth, light);
-    if plan.spec.nonfinite == crate::plan::NonFinite::Error && Layout::of(img).depth == crate::image_io::Depth::F32 {
-        if let Some((x, y)) = to_working::<f32>(img, light).first_nonfinite() {
-            return Err(GpuError::NonFinite(x, y));
-        }
-    }
     Ok(match engine {
         Engine::Gpu(gpu) => from_working(&resample_gpu(gpu, plan, to_working::<f32>(img, light))?, out_layout, linear),
-        Engine::Cpu => from_working(&resample_cpu(plan, to_working::<f64>(img, light)), out_layout, linear),
+        Engine::Cpu => {
+            // The GPU path refuses non-finite input itself (it scans anyway).
+            let work = to_working::<f64>(img, light);
+            if let (crate::plan::NonFinite::Error, Some((x, y))) = (plan.spec.nonfinite, work.first_nonfinite()) {
+                return Err(GpuError::NonFinite(x, y));
+            }
+            from_working(&resample_cpu(plan, work), out_layout, linear)
+        }
     })
 }

@@ -88,6 +88,26 @@ fn read_level(
     Image { width: w as usize, height: h as usize, pixels: px }
 }
 
+/// A destination texture the API can write and the test can read back.
+fn storage_texture(
+    ctx: &nyquist::gpu::GpuContext,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    mip_level_count: u32,
+) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("dst"),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 /// IEEE half to f32, for reading Rgba16Float back.
 fn half_to_f32(h: u16) -> f32 {
     let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
@@ -118,16 +138,7 @@ fn texture_api_matches_the_cpu_reference_for_every_edge_mode_and_format() {
             (wgpu::TextureFormat::Rgba16Float, 1e-3), // half: 11-bit mantissa
             (wgpu::TextureFormat::Rgba8Unorm, 0.5 / 255.0 + 1e-5), // one rounding
         ] {
-            let dst = ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("dst"),
-                size: wgpu::Extent3d { width: 30, height: 61, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
+            let dst = storage_texture(ctx, 30, 61, format, 1);
             let mut params = TextureParams::new(Filter::LANCZOS3);
             params.edge = edge;
             params.shift = (0.25, -1.5);
@@ -161,16 +172,7 @@ fn texture_api_premultiplies_straight_alpha_when_asked() {
     let ctx = gpu().context();
     let input = random_image(20, 20, 5);
     let src = texture(ctx, &input);
-    let dst = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("dst"),
-        size: wgpu::Extent3d { width: 9, height: 13, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba32Float,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let dst = storage_texture(ctx, 9, 13, wgpu::TextureFormat::Rgba32Float, 1);
     let mut params = TextureParams::new(Filter::MITCHELL);
     params.premultiply = true;
     let r = TextureResampler::new(&ctx.device);
@@ -244,16 +246,7 @@ fn texture_api_writes_a_chosen_mip_level() {
     let ctx = gpu().context();
     let input = random_image(40, 30, 7).convert::<f32>().convert::<f64>();
     let src = texture(ctx, &input);
-    let dst = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("mips"),
-        size: wgpu::Extent3d { width: 64, height: 32, depth_or_array_layers: 1 },
-        mip_level_count: 2,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba32Float,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let dst = storage_texture(ctx, 64, 32, wgpu::TextureFormat::Rgba32Float, 2);
     let level1 = dst.create_view(&wgpu::TextureViewDescriptor {
         base_mip_level: 1,
         mip_level_count: Some(1),

@@ -342,6 +342,23 @@ fn nonfinite_policies_from_the_command_line() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("non-finite input value"));
     assert!(!d.path().join("e.exr").exists());
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_nyquist"))
+        .args([
+            "resize",
+            src.to_str().unwrap(),
+            "-o",
+            d.path().join("c.exr").to_str().unwrap(),
+            "--size",
+            "20x15",
+            "--nonfinite",
+            "error",
+            "--backend",
+            "cpu",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "the CPU reference refuses too");
     assert!(run("zero", "z.exr").status.success());
     let z = image::open(d.path().join("z.exr")).unwrap().into_rgba32f();
     assert!(z.as_raw().iter().all(|v| v.is_finite()));
