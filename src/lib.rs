@@ -13,6 +13,7 @@
 //! * [`image`], [`color`], [`image_io`]: the working image, the sRGB
 //!   transfer, and files;
 //! * [`resize`]: a whole job on a stored image;
+//! * [`stream`]: jobs too large to hold, tile by tile in bounded memory;
 //! * [`cli`]: the `nyquist` command.
 //!
 //! ```
@@ -40,6 +41,7 @@ pub mod image_io;
 pub mod plan;
 pub mod resize;
 pub mod shaders;
+pub mod stream;
 pub mod weights;
 pub mod zoneplate;
 

@@ -146,6 +146,15 @@ impl Plan {
             .map_err(|source| PlanError::Weights { axis: "horizontal", source })?;
         let v = WeightTable::new(&spec.filter, &ay, spec.edge)
             .map_err(|source| PlanError::Weights { axis: "vertical", source })?;
+        Ok(Plan::from_tables(spec.clone(), h, v))
+    }
+
+    /// A plan from tables already built (for example [windows](WeightTable::window)
+    /// of a larger plan): skips identity passes unless forced, and takes the
+    /// order with fewer taps.
+    pub fn from_tables(spec: ResizeSpec, h: WeightTable, v: WeightTable) -> Plan {
+        let (sw, sh) = spec.src;
+        let (dw, dh) = spec.dst;
         let run_h = spec.force_both_passes || !h.is_identity();
         let run_v = spec.force_both_passes || !v.is_identity();
         // Taps evaluated by each order: the first pass runs over every input
@@ -153,7 +162,7 @@ impl Plan {
         let cost_hv = h.total_taps() * sh + v.total_taps() * dw;
         let cost_vh = v.total_taps() * sw + h.total_taps() * dh;
         let order = if cost_vh < cost_hv { PassOrder::VerticalFirst } else { PassOrder::HorizontalFirst };
-        Ok(Plan { spec: spec.clone(), h, v, run_h, run_v, order })
+        Plan { spec, h, v, run_h, run_v, order }
     }
 
     /// Output width.

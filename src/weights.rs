@@ -332,8 +332,7 @@ impl WeightTable {
         if weights.len() > MAX_TABLE_WEIGHTS {
             return Err(WeightsError::TableTooLarge { weights: weights.len() });
         }
-        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
-        let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let id = next_id();
         Ok(WeightTable { n_in: axis.n_in, edge, rows, weights, guarded_rows, outside_rows, id })
     }
 
@@ -375,6 +374,61 @@ impl WeightTable {
                 .all(|(i, r)| r.count == 1 && r.first == i as i64 && self.weights[r.offset as usize] == 1.0)
     }
 
+    /// The widest input span that any run of `along` consecutive rows,
+    /// starting at a multiple of `along`, reads (at least 1, so that no
+    /// buffer is empty): the size of the largest tile such a cut needs.
+    pub fn max_span(&self, along: usize) -> usize {
+        let n_out = self.n_out();
+        (0..n_out)
+            .step_by(along.max(1))
+            .map(|a0| {
+                let (lo, hi) = self.span(a0..(a0 + along).min(n_out));
+                (hi - lo).max(1) as usize
+            })
+            .max()
+            .unwrap_or(1)
+    }
+
+    /// The part of rows `rows` that reads input indices `cols` (before edge
+    /// mapping), rebased so that index `cols.start` becomes 0: a table over
+    /// an input of `cols.len()` pixels gathered by the caller, whose indices
+    /// need no mapping. Weights are kept as they are, not renormalised, so
+    /// the partial sums over a partition of the indices add up to the whole
+    /// row; a row with no tap in `cols` gets none (its partial sum is 0).
+    /// A window that cuts a row has the [`EdgeMode::Zero`] edge.
+    pub fn window(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<i64>) -> WeightTable {
+        let mut out_rows = Vec::with_capacity(rows.len());
+        let mut weights = Vec::new();
+        let mut cut = false;
+        for i in rows {
+            let r = self.rows[i];
+            let lo = r.first.max(cols.start);
+            let hi = (r.first + i64::from(r.count)).min(cols.end);
+            let offset = weights.len() as u32;
+            cut |= r.count > 0 && (lo > r.first || hi < r.first + i64::from(r.count));
+            if lo >= hi {
+                out_rows.push(TapRow { first: 0, count: 0, offset });
+                continue;
+            }
+            let w = self.row_weights(i);
+            weights.extend_from_slice(&w[(lo - r.first) as usize..(hi - r.first) as usize]);
+            out_rows.push(TapRow { first: lo - cols.start, count: (hi - lo) as u32, offset });
+        }
+        WeightTable {
+            n_in: (cols.end - cols.start).max(1) as usize,
+            // A cut row is the whole row with zeros outside the window, so
+            // its sum is not 1: that is the zero mode's meaning (and an
+            // opaque input's alpha no longer stays 1). Uncut windows of the
+            // other modes need no mapping once the input is gathered.
+            edge: if cut || self.edge == EdgeMode::Zero { EdgeMode::Zero } else { EdgeMode::Renormalise },
+            rows: out_rows,
+            weights,
+            guarded_rows: Vec::new(),
+            outside_rows: Vec::new(),
+            id: next_id(),
+        }
+    }
+
     /// The range of input indices (before edge mapping) that rows
     /// `rows` read, as `[min, max)`; empty rows read nothing.
     pub fn span(&self, rows: std::ops::Range<usize>) -> (i64, i64) {
@@ -392,6 +446,12 @@ impl WeightTable {
             (lo, hi)
         }
     }
+}
+
+/// A fresh table identity.
+fn next_id() -> u64 {
+    static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 #[cfg(test)]

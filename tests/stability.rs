@@ -1,7 +1,6 @@
-//! Stiff and extreme cases (issue 5), the ones nyquist already answers:
-//! each either agrees with the f64 reference to a stated bound or is
-//! refused with a typed error. Still to come: non-finite input policies,
-//! 20000² images in bounded memory, property tests and fuzzing.
+//! Stiff and extreme cases (issue 5): each either agrees with the f64
+//! reference to a stated bound or is refused with a typed error. Random
+//! jobs are in `properties.rs`, fuzzing in `fuzz.rs`.
 
 mod common;
 
@@ -11,6 +10,7 @@ use nyquist::filter::{sinc, Filter, FilterParams, Window};
 use nyquist::gpu::GpuZonePlate;
 use nyquist::image::Image;
 use nyquist::plan::{Plan, PlanError, ResizeSpec};
+use nyquist::stream;
 use nyquist::zoneplate::pattern::Pattern;
 use nyquist::zoneplate::ZonePlate;
 use nyquist::EdgeMode;
@@ -123,6 +123,9 @@ fn extreme_scale_factors_agree_with_the_reference() {
     type Size = (usize, usize);
     let cases: Vec<(&str, Size, Size)> = vec![
         ("strip 100000x1 -> 10x1", (100_000, 1), (10, 1)),
+        // 140000 taps in one row: past lavapipe's 65535 loop iterations,
+        // so the row runs in chunks (it was silently cut short before).
+        ("strip 140000x1 -> 1x1", (140_000, 1), (1, 1)),
         ("1000x both axes", (2000, 2000), (2, 2)),
         ("10000x horizontally", (20_000, 3), (2, 3)),
         ("10000x vertically", (3, 20_000), (3, 2)),
@@ -407,4 +410,84 @@ fn gpu_kernels_match_f64_at_the_same_f32_arguments() {
         }
     }
     eprintln!("worst GPU kernel error: {worst:e}");
+}
+
+fn cpu_engine(p: &Plan, img: Image<f64>) -> Result<Image<f64>, std::convert::Infallible> {
+    Ok(nyquist::cpu::resample(p, &img))
+}
+
+#[test]
+fn streamed_tiles_and_chunks_add_up_to_the_whole_job() {
+    // Every edge mode, crops and shifts, up- and downscales, an identity
+    // axis, and downscales whose single pixels need more than the budget
+    // (chunked): the streamed f64 result equals the whole-image one.
+    let input = random_image(300, 210, 41);
+    let mut chunked = 0;
+    let mut jobs = 0;
+    for edge in EdgeMode::ALL {
+        for (dst, crop, shift) in [
+            ((97, 61), None, (0.0, 0.0)),
+            ((450, 320), Some([3.5, -7.25, 280.0, 230.0]), (0.3, -0.6)),
+            ((300, 53), None, (0.0, 0.0)),
+            ((2, 3), None, (0.0, 0.0)),
+            ((1, 1), Some([-40.0, -30.0, 400.0, 300.0]), (0.0, 0.0)),
+        ] {
+            for filter in [Filter::LANCZOS3, Filter::MITCHELL, Filter::Box] {
+                let mut spec = ResizeSpec::new(filter, (300, 210), dst);
+                (spec.crop, spec.shift, spec.edge) = (crop, shift, edge);
+                let plan = Plan::new(&spec).unwrap();
+                let whole = nyquist::cpu::resample(&plan, &input);
+                for budget in [300, 3000, 1 << 22] {
+                    let budget = stream::Budget::pixels(budget);
+                    let t = stream::tiling(&plan, budget);
+                    chunked += usize::from(t.chunked(&plan));
+                    jobs += 1;
+                    let out = stream::resample_tiled(&plan, budget, &input, cpu_engine).unwrap();
+                    let err = max_abs_diff(&whole, &out);
+                    assert!(err <= 1e-12, "{spec:?} {budget:?} ({t:?}): error {err:e}");
+                }
+            }
+        }
+    }
+    eprintln!("{chunked} of {jobs} streamed jobs were chunked");
+    assert!(chunked >= 30, "only {chunked} of {jobs} jobs were chunked");
+}
+
+#[test]
+fn streamed_gpu_tiles_match_the_whole_reference() {
+    // Random alpha, and opaque input, whose chunks must still carry alpha
+    // (a chunk's weights do not sum to 1). Budgets that chunk one axis only
+    // (narrow or short tiles) and both.
+    let mut opaque = random_image(300, 210, 43);
+    opaque.pixels.iter_mut().for_each(|p| p[3] = 1.0);
+    for input in [random_image(300, 210, 43), opaque] {
+        let input32 = input.convert::<f32>();
+        for (src, dst, budget) in [
+            ((300, 210), (150, 105), stream::Budget::pixels(5000)),
+            ((300, 210), (2, 2), stream::Budget::pixels(2000)),
+            ((300, 210), (640, 480), stream::Budget::pixels(20_000)),
+            ((300, 210), (3, 210), stream::Budget { pixels: 1 << 20, taps: 40 }),
+            ((300, 210), (300, 2), stream::Budget { pixels: 1 << 20, taps: 40 }),
+        ] {
+            let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, src, dst)).unwrap();
+            assert!(budget.taps == usize::MAX || stream::tiling(&plan, budget).chunked(&plan));
+            let whole = nyquist::cpu::resample(&plan, &input);
+            let out = stream::resample_tiled(&plan, budget, &input32, |p, img| gpu().run(p, &img)).unwrap();
+            let err = max_abs_diff(&whole, &out.convert());
+            assert!(err <= 2.0 * f32_bound(&plan), "{dst:?}: error {err:e}");
+        }
+    }
+}
+
+#[test]
+fn streamed_nonfinite_error_names_the_input_pixel() {
+    let mut input = random_image(120, 90, 47);
+    input.pixels[77 * 120 + 101][2] = f64::INFINITY;
+    let mut spec = ResizeSpec::new(Filter::MITCHELL, (120, 90), (40, 30));
+    spec.nonfinite = nyquist::plan::NonFinite::Error;
+    let plan = Plan::new(&spec).unwrap();
+    match stream::resample_tiled(&plan, stream::Budget::pixels(500), &input, cpu_engine) {
+        Err(stream::StreamError::NonFinite(x, y)) => assert_eq!((x, y), (101, 77)),
+        other => panic!("expected a non-finite refusal, got {:?}", other.map(|_| ())),
+    }
 }

@@ -380,7 +380,19 @@ impl GpuResampler {
             channels: channels_needed(src, plan.spec.edge),
             nonfinite: plan.spec.nonfinite.shader_code(bad.is_some()),
         };
-        let result = if self.fits_direct(plan) { self.run_direct(plan, src, v) } else { self.run_tiled(plan, src, v) };
+        let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > super::LOOP_BUDGET);
+        let result = if long_rows {
+            // Rows past the loop budget run as chunks whose partial sums add up.
+            crate::stream::resample_tiled(plan, crate::stream::Budget::DEFAULT, src, |p, img| self.run(p, &img))
+                .map_err(|e| match e {
+                    crate::stream::StreamError::NonFinite(x, y) => GpuError::NonFinite(x, y),
+                    crate::stream::StreamError::Callback(e) => e,
+                })
+        } else if self.fits_direct(plan) {
+            self.run_direct(plan, src, v)
+        } else {
+            self.run_tiled(plan, src, v)
+        };
         if let Some(e) = pollster::block_on(oom.pop()) {
             drop(scope);
             return Err(GpuError::Wgpu { stage: "resampling (out of memory)", message: e.to_string() });
@@ -548,7 +560,7 @@ impl GpuResampler {
         let mut along = n_out.min(max_along);
         let mut across = across_len.min(max_across);
         loop {
-            let span = max_span(table, along) as u64;
+            let span = table.max_span(along) as u64;
             let taps = table.max_taps().max(1) as u64;
             let a = along as u64;
             let c = across as u64;
@@ -610,7 +622,7 @@ impl GpuResampler {
         };
         let mut out = Image::new(out_w, out_h);
         // Buffers sized for the largest tile, reused by every tile.
-        let max_span = max_span(table, along);
+        let max_span = table.max_span(along);
         let in_buf =
             self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
         let out_buf =
@@ -749,20 +761,6 @@ fn gpu_table(table: &WeightTable, rows: std::ops::Range<usize>) -> (Vec<[u32; 4]
     let taps = slice.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset - base, 0]).collect();
     let weights = table.weights[base as usize..end as usize].iter().map(|&w| w as f32).collect();
     (taps, weights)
-}
-
-/// The widest input span that any run of `along` consecutive table rows
-/// reads (at least 1, so that no buffer is empty).
-fn max_span(table: &WeightTable, along: usize) -> usize {
-    let n_out = table.n_out();
-    (0..n_out)
-        .step_by(along)
-        .map(|a0| {
-            let (lo, hi) = table.span(a0..(a0 + along).min(n_out));
-            (hi - lo).max(1) as usize
-        })
-        .max()
-        .unwrap_or(1)
 }
 
 /// Maps an index for reading on the host. For the non-mapping modes the

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use wgpu::util::DeviceExt;
 
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
-use super::{GpuContext, GpuError};
+use super::{GpuContext, GpuError, LOOP_BUDGET};
 use crate::cpu::zoneplate::{cell_reach, RenderSpec, RenderStats, Spp};
 use crate::filter::{Filter, Window};
 use crate::zoneplate::exact::kernel_integral;
@@ -19,12 +19,6 @@ pub const ZONEPLATE_WGSL: &str = include_str!("../../shaders/zoneplate.wgsl");
 
 /// Most sample evaluations in one submission (about 0.1–0.3 s on lavapipe).
 pub const MAX_SAMPLES_PER_DISPATCH: u64 = 1 << 24;
-
-/// Most loop iterations one invocation may run. llvmpipe (lavapipe) stops
-/// every loop of an invocation after 65535 iterations in all, silently, so
-/// the gather is split into chunks of cell rows and sample indices that
-/// stay well under that; other adapters get the same chunks.
-pub const LOOP_BUDGET: u64 = 32_768;
 
 /// Loop iterations one sample costs, beyond the sample loop itself: the
 /// Sobol generator loops over the index bits, and the Kaiser window over
