@@ -44,12 +44,15 @@ fn kernels_near_their_singular_points_are_finite_and_exact_in_f64() {
     // sinc at 0, near 0, at the f32 values nearest to integers, far out.
     assert_eq!(sinc(0.0), 1.0);
     assert!((sinc(1e-8) - 1.0).abs() < 1e-15);
+    let mut worst = 0.0f64;
     for n in 1..20 {
         for x in [f64::from((n as f32) - 1e-7 * n as f32), f64::from((n as f32) + 1e-7 * n as f32)] {
             let want = (std::f64::consts::PI * x).sin() / (std::f64::consts::PI * x);
             assert!((sinc(x) - want).abs() < 1e-12, "sinc({x})");
+            worst = worst.max((sinc(x) - want).abs());
         }
     }
+    eprintln!("MEASURED f64 sinc near integers vs closed form: worst {worst:e}");
     let far = 1e6 + 0.5;
     assert!((sinc(far) - 1.0 / (std::f64::consts::PI * far)).abs() < 1e-15);
     for lobes in [1, 32] {
@@ -92,6 +95,7 @@ fn gpu_kernels_at_their_singular_points_match_the_twin() {
         let (g, _) = zp_gpu().render(&spec).unwrap();
         let err = c.max_abs_diff(&g);
         assert!(err <= 1e-5, "{f}: GPU vs twin {err:e}");
+        eprintln!("MEASURED zone plate with {f}: GPU vs twin {err:e}");
     }
 }
 
@@ -100,6 +104,7 @@ fn extreme_cubics_never_divide_by_zero_and_match_the_reference() {
     let vals = [-2.0, 0.0, 1.0 / 3.0, 1.0, 5.0, 10.0];
     let input = random_image(23, 17, 3).convert::<f32>().convert::<f64>();
     let mut guarded = 0;
+    let (mut worst, mut worst_abs) = (0.0f64, 0.0f64);
     for b in vals {
         for c in vals {
             for dst in [(23, 17), (50, 40), (9, 7)] {
@@ -112,10 +117,12 @@ fn extreme_cubics_never_divide_by_zero_and_match_the_reference() {
                 }
                 let (err, bound) = gpu_vs_cpu(&spec, &input);
                 assert!(err <= bound.max(1e-6), "B={b} C={c} {dst:?}: error {err:e} > {bound:e}");
+                worst = worst.max(err / bound.max(1e-6));
+                worst_abs = worst_abs.max(err);
             }
         }
     }
-    eprintln!("{guarded} rows guarded over the 108 extreme-cubic jobs");
+    eprintln!("MEASURED extreme cubics: {guarded} rows guarded over 108 jobs, worst error {worst_abs:e}, worst error/bound {worst:.3}");
 }
 
 #[test]
@@ -136,6 +143,7 @@ fn extreme_scale_factors_agree_with_the_reference() {
         ("1xN", (1, 300), (1, 910)),
     ];
     for (name, src, dst) in cases {
+        let mut worst = 0.0f64;
         let input = Image::from_fn(src.0, src.1, |x, y| {
             let v = ((x * 31 + y * 17) % 97) as f64 / 96.0;
             [v, 1.0 - v, 0.5, 1.0]
@@ -146,7 +154,9 @@ fn extreme_scale_factors_agree_with_the_reference() {
             let (err, bound) = gpu_vs_cpu(&spec, &input);
             // Thousands of taps: the f32 bound grows with n (see f32_bound).
             assert!(err <= bound.max(1e-6), "{name} {filter}: error {err:e} > {bound:e}");
+            worst = worst.max(err);
         }
+        eprintln!("MEASURED {name}: worst error {worst:e} over lanczos3, mitchell, box");
     }
 }
 
@@ -184,9 +194,17 @@ fn a_shift_or_crop_a_million_pixels_out_keeps_its_sub_pixel_part() {
     let (cpu_near, _) = run(near, 0.0);
     assert!(max_abs_diff(&cpu_far, &cpu_near) < 1e-9, "the f64 reference loses the sub-pixel part far out");
     assert!(max_abs_diff(&cpu_far, &gpu_far) < 1e-5);
-    let (cpu_shift, _) = run(0.0, far);
+    let (cpu_shift, gpu_shift) = run(0.0, far);
     let (cpu_shift_near, _) = run(0.0, near);
     assert!(max_abs_diff(&cpu_shift, &cpu_shift_near) < 1e-9, "a far shift loses its sub-pixel part");
+    assert!(max_abs_diff(&cpu_shift, &gpu_shift) < 1e-5);
+    eprintln!(
+        "MEASURED crop/shift at 1e6 + 0.25: far vs near (f64) {:e} / {:e}, GPU vs f64 {:e} / {:e}",
+        max_abs_diff(&cpu_far, &cpu_near),
+        max_abs_diff(&cpu_shift, &cpu_shift_near),
+        max_abs_diff(&cpu_far, &gpu_far),
+        max_abs_diff(&cpu_shift, &gpu_shift)
+    );
 }
 
 #[test]
@@ -208,6 +226,7 @@ fn the_zone_plate_at_the_edges_of_its_range() {
         let (g, _) = zp_gpu().render(&spec).unwrap();
         let err = c.max_abs_diff(&g);
         assert!(err <= bound, "{name}: GPU vs twin {err:e}");
+        eprintln!("MEASURED zone plate {name}: GPU vs twin {err:e} (bound {bound:e})");
     }
 }
 
@@ -282,6 +301,7 @@ fn non_finite_input_affects_only_the_outputs_whose_support_holds_it() {
         let cpu = nyquist::cpu::resample(&plan, &img);
         let g = gpu().run(&plan, &img.convert::<f32>()).unwrap().convert::<f64>();
         let mut affected = 0;
+        let mut worst_rel = 0.0f64;
         for y in 0..47 {
             for x in 0..23 {
                 for c in 0..4 {
@@ -292,12 +312,14 @@ fn non_finite_input_affects_only_the_outputs_whose_support_holds_it() {
                     if !want {
                         // ±1e30 inputs: the error scales with the values summed.
                         assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "{filter} ({x},{y},{c}): {a} vs {b}");
+                        worst_rel = worst_rel.max((a - b).abs() / a.abs().max(1.0));
                     }
                     affected += usize::from(want);
                 }
             }
         }
         assert!(affected > 0 && affected < 23 * 47, "{filter}: the bad values reach some, not all, outputs");
+        eprintln!("MEASURED non-finite input, {filter}: {affected} NaN outputs as expected, others within relative {worst_rel:e}");
         // zero: they read as 0, nothing is NaN, and both sides agree.
         let mut zspec = spec.clone();
         zspec.nonfinite = NonFinite::Zero;
@@ -409,7 +431,7 @@ fn gpu_kernels_match_f64_at_the_same_f32_arguments() {
             worst = worst.max(err);
         }
     }
-    eprintln!("worst GPU kernel error: {worst:e}");
+    eprintln!("MEASURED GPU kernels vs f64 at the same f32 arguments: worst {worst:e}");
 }
 
 fn cpu_engine(p: &Plan, img: Image<f64>) -> Result<Image<f64>, std::convert::Infallible> {
@@ -449,7 +471,7 @@ fn streamed_tiles_and_chunks_add_up_to_the_whole_job() {
             }
         }
     }
-    eprintln!("{chunked} of {jobs} streamed jobs were chunked");
+    eprintln!("MEASURED streamed f64 vs whole: {chunked} of {jobs} jobs chunked, all within 1e-12");
     assert!(chunked >= 30, "only {chunked} of {jobs} jobs were chunked");
 }
 
@@ -460,6 +482,7 @@ fn streamed_gpu_tiles_match_the_whole_reference() {
     // (narrow or short tiles) and both.
     let mut opaque = random_image(300, 210, 43);
     opaque.pixels.iter_mut().for_each(|p| p[3] = 1.0);
+    let mut worst = 0.0f64;
     for input in [random_image(300, 210, 43), opaque] {
         let input32 = input.convert::<f32>();
         for (src, dst, budget) in [
@@ -475,8 +498,10 @@ fn streamed_gpu_tiles_match_the_whole_reference() {
             let out = stream::resample_tiled(&plan, budget, &input32, |p, img| gpu().run(p, &img)).unwrap();
             let err = max_abs_diff(&whole, &out.convert());
             assert!(err <= 2.0 * f32_bound(&plan), "{dst:?}: error {err:e}");
+            worst = worst.max(err);
         }
     }
+    eprintln!("MEASURED streamed GPU vs whole f64 (chunked, opaque and not): worst {worst:e}");
 }
 
 #[test]
@@ -490,4 +515,100 @@ fn streamed_nonfinite_error_names_the_input_pixel() {
         Err(stream::StreamError::NonFinite(x, y)) => assert_eq!((x, y), (101, 77)),
         other => panic!("expected a non-finite refusal, got {:?}", other.map(|_| ())),
     }
+}
+
+/// The procedural input of the bounded-memory test: premultiplied, neither
+/// grey nor opaque (all four channels run), exact in f32 and f64.
+fn huge_pixel(x: usize, y: usize) -> [f32; 4] {
+    let h = (x as u32).wrapping_mul(0x9E37_79B1) ^ (y as u32).wrapping_mul(0x85EB_CA77);
+    let v = ((h >> 16) & 0xFF) as f32 / 255.0;
+    let a = 0.25 + ((x + 3 * y) % 64) as f32 / 84.0;
+    [v * a, (1.0 - v) * a, 0.5 * a, a]
+}
+
+/// Peak resident memory of this process (VmHWM), in MiB.
+fn peak_rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmHWM in /proc/self/status");
+    kb / 1024.0
+}
+
+#[test]
+#[ignore = "run in a process of its own by a_20000_squared_rgba_f32_image_streams_in_bounded_memory"]
+fn huge_streaming_child() {
+    use std::cell::RefCell;
+    let n = 20_000;
+    for (name, dst) in [("20000² -> 10000²", (10_000, 10_000)), ("10000x in both axes, 20000² -> 2²", (2, 2))] {
+        let started = std::time::Instant::now();
+        let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (n, n), dst)).unwrap();
+        let budget = stream::Budget::DEFAULT;
+        let t = stream::tiling(&plan, budget);
+        // The f64 twin runs every chunk the GPU runs, and their sums are
+        // compared tile by tile; nothing of the image is ever held whole.
+        let cpu_tile: RefCell<Option<(Image<f64>, f64)>> = RefCell::new(None);
+        let (mut worst, mut worst_bound, mut tiles) = (0.0f64, 0.0f64, 0usize);
+        stream::resample_streamed(
+            &plan,
+            budget,
+            |y, xs, px: &mut Vec<[f32; 4]>| {
+                px.extend(xs.map(|x| huge_pixel(x, y)));
+                Ok(())
+            },
+            |p, img: Image<f32>| {
+                let cpu = nyquist::cpu::resample(p, &img.convert());
+                // Each chunk's bound, plus one f32 rounding of the running sum.
+                let bound = f32_bound(p) + 2f64.powi(-22);
+                let mut acc = cpu_tile.borrow_mut();
+                *acc = Some(match acc.take() {
+                    None => (cpu, bound),
+                    Some((mut a, b)) => {
+                        a.pixels.iter_mut().zip(&cpu.pixels).for_each(|(p, q)| (0..4).for_each(|c| p[c] += q[c]));
+                        (a, b + bound)
+                    }
+                });
+                gpu().run(p, &img)
+            },
+            |_, _, tile: Image<f32>| {
+                let (cpu, bound) = cpu_tile.borrow_mut().take().expect("a tile ran");
+                let err = max_abs_diff(&cpu, &tile.convert());
+                assert!(err <= bound, "{name}: error {err:e} > {bound:e}");
+                (worst, worst_bound, tiles) = (worst.max(err), worst_bound.max(bound), tiles + 1);
+                Ok(())
+            },
+        )
+        .unwrap();
+        eprintln!(
+            "MEASURED {name}: {tiles} tiles ({t:?}), worst error {worst:e} (bound {worst_bound:e}), {:.1} s",
+            started.elapsed().as_secs_f64()
+        );
+    }
+    eprintln!("MEASURED peak resident memory {:.0} MiB", peak_rss_mib());
+}
+
+/// The bound the test asserts on the child's peak resident memory: the
+/// budget's buffers (64 MiB each, a few copies in f32 and f64), the
+/// device's copies, and the driver. The image itself is 6.4 GB.
+const HUGE_PEAK_MIB: f64 = 1024.0;
+
+#[test]
+fn a_20000_squared_rgba_f32_image_streams_in_bounded_memory() {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["huge_streaming_child", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the streaming child failed:\n{log}");
+    for line in log.lines().filter(|l| l.starts_with("MEASURED")) {
+        eprintln!("{line}");
+    }
+    let peak: f64 = log
+        .lines()
+        .find_map(|l| l.strip_prefix("MEASURED peak resident memory "))
+        .and_then(|v| v.trim_end_matches(" MiB").parse().ok())
+        .expect("the child reports its peak");
+    assert!(peak <= HUGE_PEAK_MIB, "peak resident memory {peak} MiB > {HUGE_PEAK_MIB} MiB");
 }
