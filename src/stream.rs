@@ -11,8 +11,8 @@
 //! not renormalised per chunk.
 //!
 //! Memory is bounded by the budget, not by the image: a tile's input, its
-//! intermediate and its output each hold about `max_pixels` pixels or fewer,
-//! whatever the image size.
+//! intermediate and its output each hold about [`Budget::pixels`] pixels or
+//! fewer, whatever the image size.
 
 use std::ops::Range;
 
@@ -57,21 +57,27 @@ pub struct Budget {
     pub taps: usize,
 }
 
+impl Default for Budget {
+    fn default() -> Budget {
+        Budget::DEFAULT
+    }
+}
+
 impl Budget {
     /// [`DEFAULT_TILE_PIXELS`] and the GPU's [loop budget](crate::gpu::LOOP_BUDGET).
     pub const DEFAULT: Budget = Budget { pixels: DEFAULT_TILE_PIXELS, taps: crate::gpu::LOOP_BUDGET as usize };
 
     /// A pixel budget with no tap limit (the f64 reference has none).
-    pub fn pixels(pixels: usize) -> Budget {
+    pub fn with_pixels(pixels: usize) -> Budget {
         Budget { pixels, taps: usize::MAX }
     }
 }
 
 /// Chooses the tiling of `plan` under `budget`.
 ///
-/// Output tiles shrink (the axis with the wider input span first) until a
-/// tile's input, intermediate and output fit; full-width bands are kept
-/// where they fit, because they read no column halo. If not even one
+/// Output tiles shrink, halving the side whose input span is wider (so
+/// they tend to square input rectangles, which read the least halo),
+/// until a tile's input, intermediate and output fit. If not even one
 /// output pixel fits, or a row has more taps than the budget allows, tiles
 /// of up to `√pixels/2` a side read their input in chunks.
 pub fn tiling(plan: &Plan, budget: Budget) -> Tiling {
@@ -80,7 +86,7 @@ pub fn tiling(plan: &Plan, budget: Budget) -> Tiling {
     let (dw, dh) = plan.spec.dst;
     let footprint = |w: usize, b: usize| {
         let (sh, sv) = (plan.h.max_span(w), plan.v.max_span(b));
-        (sh * sv).max(sv * w).max(b * sh).max(b * w)
+        sh.saturating_mul(sv).max(sv.saturating_mul(w)).max(b.saturating_mul(sh)).max(b.saturating_mul(w))
     };
     let (mut w, mut b) = (dw, dh);
     while plan.h.max_taps() <= max_run && plan.v.max_taps() <= max_run {
@@ -118,12 +124,19 @@ pub enum StreamError<E> {
 /// Runs `plan` tile by tile within `budget`.
 ///
 /// * `source(y, xs, out)` appends input row `y`'s pixels `xs` to `out`, in
-///   the working form the engine takes (premultiplied, linear light);
+///   the working form the engine takes (premultiplied, linear light). It
+///   must allow random access: rows are read again for each column of
+///   tiles, for the halos between tiles and for each chunk, and out of
+///   order across the edges under reflect and wrap;
 /// * `engine(tile_plan, input)` runs one self-contained tile job, for
 ///   example [`GpuResampler::run`](crate::gpu::GpuResampler::run) or
 ///   [`cpu::resample`](crate::cpu::resample);
 /// * `sink(x, y, tile)` takes each finished output tile, whose top-left
 ///   output pixel is `(x, y)`, in row-band order.
+///
+/// Under [`NonFinite::Error`] the job stops at the first non-finite value
+/// among the pixels it reads, in tile order (not raster order, as
+/// [`GpuResampler::run`](crate::gpu::GpuResampler::run) reports).
 pub fn resample_streamed<T: Sample, E>(
     plan: &Plan,
     budget: Budget,
@@ -193,6 +206,7 @@ pub fn resample_tiled<T: Sample, E>(
     src: &Image<T>,
     engine: impl FnMut(&Plan, Image<T>) -> Result<Image<T>, E>,
 ) -> Result<Image<T>, StreamError<E>> {
+    assert_eq!((src.width, src.height), plan.spec.src, "the image is not the plan's input size");
     let mut out = Image::new(plan.dst_width(), plan.dst_height());
     let width = out.width;
     resample_streamed(

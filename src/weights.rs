@@ -210,7 +210,8 @@ pub struct WeightTable {
     pub edge: EdgeMode,
     /// One row per output pixel.
     pub rows: Vec<TapRow>,
-    /// All weights, packed row after row, each row summing to 1.
+    /// All weights, packed row after row; each row sums to 1 except in
+    /// [windows](Self::window) and under the zero edge mode.
     pub weights: Vec<f64>,
     /// Output pixels whose weight sum was near zero or negative
     /// (Σw ≤ GUARD_RATIO·Σ|w|) and which fell back to the nearest input pixel.
@@ -337,7 +338,8 @@ impl WeightTable {
     }
 
     /// This table's identity: equal for a table and its clones, distinct
-    /// for tables built separately.
+    /// for tables built separately; 0 for [windows](Self::window), which
+    /// are built per tile and never worth caching.
     pub fn id(&self) -> u64 {
         self.id
     }
@@ -425,7 +427,7 @@ impl WeightTable {
             weights,
             guarded_rows: Vec::new(),
             outside_rows: Vec::new(),
-            id: next_id(),
+            id: 0,
         }
     }
 

@@ -133,6 +133,7 @@ fn extreme_scale_factors_agree_with_the_reference() {
         // 140000 taps in one row: past lavapipe's 65535 loop iterations,
         // so the row runs in chunks (it was silently cut short before).
         ("strip 140000x1 -> 1x1", (140_000, 1), (1, 1)),
+        ("strip 1x140000 -> 1x1", (1, 140_000), (1, 1)),
         ("1000x both axes", (2000, 2000), (2, 2)),
         ("10000x horizontally", (20_000, 3), (2, 3)),
         ("10000x vertically", (3, 20_000), (3, 2)),
@@ -168,6 +169,20 @@ fn outputs_past_the_documented_limits_are_typed_errors() {
     assert!(matches!(too_many, Err(PlanError::TooLarge(..))));
     let empty = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (0, 10), (5, 5)));
     assert!(matches!(empty, Err(PlanError::EmptySize(..))));
+    // Device-resident jobs cannot chunk rows past the loop budget: refused,
+    // not silently cut short (run() chunks them instead).
+    let long = Plan::new(&ResizeSpec::new(Filter::Box, (140_000, 1), (1, 1))).unwrap();
+    let dev = &gpu().context().device;
+    let buf = |n: u64| {
+        dev.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: n,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    };
+    let job = gpu().prepare(&long, 1, &buf(140_000 * 4), &buf(16));
+    assert!(matches!(job, Err(nyquist::gpu::GpuError::TooLarge(_))), "{:?}", job.err());
     // A kernel too wide for its ratio: lanczos64 downscaling 10⁶×.
     let wide = Filter::WindowedSinc { window: Window::Lanczos, lobes: 64 };
     let mut spec = ResizeSpec::new(wide, (1_000_000, 1), (1, 1));
@@ -460,7 +475,7 @@ fn streamed_tiles_and_chunks_add_up_to_the_whole_job() {
                 let plan = Plan::new(&spec).unwrap();
                 let whole = nyquist::cpu::resample(&plan, &input);
                 for budget in [300, 3000, 1 << 22] {
-                    let budget = stream::Budget::pixels(budget);
+                    let budget = stream::Budget::with_pixels(budget);
                     let t = stream::tiling(&plan, budget);
                     chunked += usize::from(t.chunked(&plan));
                     jobs += 1;
@@ -486,9 +501,9 @@ fn streamed_gpu_tiles_match_the_whole_reference() {
     for input in [random_image(300, 210, 43), opaque] {
         let input32 = input.convert::<f32>();
         for (src, dst, budget) in [
-            ((300, 210), (150, 105), stream::Budget::pixels(5000)),
-            ((300, 210), (2, 2), stream::Budget::pixels(2000)),
-            ((300, 210), (640, 480), stream::Budget::pixels(20_000)),
+            ((300, 210), (150, 105), stream::Budget::with_pixels(5000)),
+            ((300, 210), (2, 2), stream::Budget::with_pixels(2000)),
+            ((300, 210), (640, 480), stream::Budget::with_pixels(20_000)),
             ((300, 210), (3, 210), stream::Budget { pixels: 1 << 20, taps: 40 }),
             ((300, 210), (300, 2), stream::Budget { pixels: 1 << 20, taps: 40 }),
         ] {
@@ -511,7 +526,7 @@ fn streamed_nonfinite_error_names_the_input_pixel() {
     let mut spec = ResizeSpec::new(Filter::MITCHELL, (120, 90), (40, 30));
     spec.nonfinite = nyquist::plan::NonFinite::Error;
     let plan = Plan::new(&spec).unwrap();
-    match stream::resample_tiled(&plan, stream::Budget::pixels(500), &input, cpu_engine) {
+    match stream::resample_tiled(&plan, stream::Budget::with_pixels(500), &input, cpu_engine) {
         Err(stream::StreamError::NonFinite(x, y)) => assert_eq!((x, y), (101, 77)),
         other => panic!("expected a non-finite refusal, got {:?}", other.map(|_| ())),
     }

@@ -135,6 +135,50 @@ impl GpuContext {
         Ok(out)
     }
 
+    /// Runs `f` (which submits GPU work and waits for it) between two
+    /// timestamp queries, each written by an empty compute pass submitted
+    /// before and after it: queue order makes them bracket every submission
+    /// `f` makes. Returns `f`'s result and the GPU time in milliseconds, or
+    /// `None` when the device has no `TIMESTAMP_QUERY` (time it by wall
+    /// clock then). The interval includes any idle time between `f`'s own
+    /// submissions.
+    pub fn gpu_time<R>(&self, f: impl FnOnce() -> Result<R, GpuError>) -> Result<(R, Option<f64>), GpuError> {
+        if !self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return Ok((f()?, None));
+        }
+        let set = self.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("nyquist timer"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 2,
+        });
+        let mark = |index: u32| {
+            let mut encoder =
+                self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("nyquist timer") });
+            drop(encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("nyquist timestamp"),
+                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                    query_set: &set,
+                    beginning_of_pass_write_index: Some(index),
+                    end_of_pass_write_index: None,
+                }),
+            }));
+            encoder
+        };
+        self.queue.submit([mark(0).finish()]);
+        let r = f()?;
+        let resolved = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("nyquist timer resolve"),
+            size: buffer_size(16),
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let mut encoder = mark(1);
+        encoder.resolve_query_set(&set, 0..2, &resolved, 0);
+        let ticks: Vec<u64> = self.read_buffer(encoder, &resolved, 2)?;
+        let ns = ticks[1].saturating_sub(ticks[0]) as f64 * f64::from(self.queue.get_timestamp_period());
+        Ok((r, Some(ns / 1e6)))
+    }
+
     /// One line naming the adapter, for messages.
     pub fn describe(&self) -> String {
         format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)

@@ -244,6 +244,9 @@ impl GpuResampler {
 
     /// The device copy of a whole table, uploaded on first use.
     fn upload_table(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
+        if table.id() == 0 {
+            return self.upload_table_uncached(table);
+        }
         let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(i) = cache.iter().position(|(id, _)| *id == table.id()) {
             let hit = cache.remove(i);
@@ -451,6 +454,7 @@ impl GpuResampler {
         dst: &wgpu::Buffer,
     ) -> Result<DeviceJob, GpuError> {
         let channels = v.channels;
+        check_loop_budget(plan)?;
         if !self.fits_direct(plan) {
             return Err(GpuError::TooLarge(format!(
                 "{}x{} -> {}x{} does not fit one binding or one submission on this device; use run() to tile",
@@ -699,6 +703,20 @@ impl GpuResampler {
         }
         Ok(out)
     }
+}
+
+/// Refuses a plan with rows longer than the [loop budget](super::LOOP_BUDGET)
+/// for paths that cannot chunk them (device-resident jobs, textures):
+/// lavapipe would silently cut such a row short.
+pub(crate) fn check_loop_budget(plan: &Plan) -> Result<(), GpuError> {
+    let taps = plan.h.max_taps().max(plan.v.max_taps());
+    if taps as u64 > super::LOOP_BUDGET {
+        return Err(GpuError::TooLarge(format!(
+            "a row needs {taps} taps, more than one invocation may loop over ({}); use run(), which chunks such rows",
+            super::LOOP_BUDGET
+        )));
+    }
+    Ok(())
 }
 
 /// The `TAPS` specialisation for a table: its tap count when every row has

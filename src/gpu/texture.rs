@@ -229,6 +229,7 @@ impl TextureResampler {
             return Ok(t.clone());
         }
         let plan = Plan::new(spec).map_err(|e| GpuError::TooLarge(e.to_string()))?;
+        super::resample::check_loop_budget(&plan)?;
         let up = |label: &str, t: &WeightTable| -> (wgpu::Buffer, wgpu::Buffer) {
             let taps: Vec<[u32; 4]> = t.rows.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset, 0]).collect();
             let mut w: Vec<f32> = t.weights.iter().map(|&v| v as f32).collect();
