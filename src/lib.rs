@@ -14,6 +14,7 @@
 //!   transfer, and files;
 //! * [`resize`]: a whole job on a stored image;
 //! * [`stream`]: jobs too large to hold, tile by tile in bounded memory;
+//! * [`report`]: error against run time, scene by scene;
 //! * [`cli`]: the `nyquist` command.
 //!
 //! ```
@@ -39,6 +40,7 @@ pub mod gpu;
 pub mod image;
 pub mod image_io;
 pub mod plan;
+pub mod report;
 pub mod resize;
 pub mod shaders;
 pub mod stream;

@@ -6,9 +6,10 @@
 
 mod batch;
 mod info;
+mod report;
 mod resize;
 mod shaders;
-mod zoneplate;
+pub(crate) mod zoneplate;
 
 use clap::{Parser, Subcommand};
 
@@ -49,6 +50,8 @@ enum Command {
     Batch(Box<batch::BatchArgs>),
     /// Render the zone plate sin(k r²), supersampled or exact, and measure its error.
     Zoneplate(Box<zoneplate::ZonePlateArgs>),
+    /// Measure error against run time, scene by scene: tables, CSV and plots.
+    Report(report::ReportArgs),
     /// List, time the compilation of, or export the WGSL shaders (for engines).
     Shaders(shaders::ShadersArgs),
     /// Print the GPU adapter, backend, limits and features nyquist will use.
@@ -80,6 +83,7 @@ pub fn main() -> i32 {
         Command::Zoneplate(args) => zoneplate::run(&args),
         Command::Batch(args) => batch::run(&args),
         Command::Shaders(args) => shaders::run(&args),
+        Command::Report(args) => report::run(&args),
         Command::Info => info::info(),
         Command::Filters => {
             info::filters();
