@@ -374,7 +374,11 @@ fn zoneplate_scene(
                 let mut last_plane = None;
                 for (j, &(n, spp)) in settings.iter().enumerate() {
                     progress.step(&format!("{}: {method}", z.name));
-                    if engine == EngineName::Cpu && !is_adaptive && z.cpu_max_spp.is_some_and(|m| n > m) {
+                    let placed = match spp {
+                        Spp::Uniform(n) => f64::from(n),
+                        Spp::Map(m) => m.total_in_image(z.size, z.size) as f64 / px,
+                    };
+                    if engine == EngineName::Cpu && z.cpu_max_spp.is_some_and(|m| placed > f64::from(m)) {
                         continue;
                     }
                     let spec = RenderSpec { plate: zp, filter, pattern: *pattern, seed: z.seed, spp };
@@ -387,10 +391,6 @@ fn zoneplate_scene(
                             let (r, ms) = time_cpu(z.runs, || render(&spec));
                             (r, ms, WALL_CPU)
                         }
-                    };
-                    let placed = match spp {
-                        Spp::Uniform(n) => f64::from(n),
-                        Spp::Map(m) => m.total_in_image(z.size, z.size) as f64 / px,
                     };
                     let rmse = plane.rmse(&exact);
                     rows.push(Row {
@@ -448,7 +448,7 @@ fn zoneplate_scene(
     }
     if z.cpu_max_spp.is_some() && z.engines.contains(&EngineName::Cpu) {
         left_out.push(format!(
-            "the CPU reference ran only up to {} spp (the f64 twin is slow); GPU rows cover the rest",
+            "the CPU reference ran only up to {} spp, uniform or adaptive on average (the f64 twin is slow); GPU rows cover the rest",
             z.cpu_max_spp.unwrap_or(0)
         ));
     }
