@@ -527,6 +527,24 @@ fn resample_timed(
     }
 }
 
+/// What the plan's pass choice saved: skipped identity passes and the
+/// cheaper order, against the other order's taps.
+fn order_note(plan: &Plan) -> String {
+    let (sw, sh) = plan.spec.src;
+    let (dw, dh) = plan.spec.dst;
+    let hv = plan.h.total_taps() * sh + plan.v.total_taps() * dw;
+    let vh = plan.v.total_taps() * sw + plan.h.total_taps() * dh;
+    let (chosen, other) = match plan.order {
+        crate::plan::PassOrder::HorizontalFirst => (hv, vh),
+        crate::plan::PassOrder::VerticalFirst => (vh, hv),
+    };
+    format!(
+        "passes: {}; the other order would evaluate {other} taps per channel against {chosen} ({:+.0} %)",
+        plan.skipped_summary(),
+        100.0 * (other as f64 / chosen.max(1) as f64 - 1.0)
+    )
+}
+
 /// The channel saving line of a grey, opaque scene.
 fn channel_note(c: u32) -> String {
     format!(
@@ -559,10 +577,12 @@ fn reconstruction_scene(
     let n_out = r.size * r.scale;
     let mut rows = Vec::new();
     let mut channels = 4;
+    let mut orders = Vec::new();
     for (label, filter) in &methods {
         let mut spec = ResizeSpec::new(*filter, (r.size, r.size), (n_out, n_out));
         spec.edge = EdgeMode::Wrap;
         let plan = Plan::new(&spec).map_err(|e| scene_err(e.to_string()))?;
+        orders.push(format!("{label}: {}", order_note(&plan)));
         for &engine in &r.engines {
             progress.step(&format!("{}: {} {label}", r.name, engine.name()));
             let (out, setup_ms, run_ms, timing, c) = resample_timed(engine, gpu, &plan, &input, r.runs)?;
@@ -624,8 +644,9 @@ fn reconstruction_scene(
             });
         }
     }
-    let left_out =
+    let mut left_out =
         vec![channel_note(channels), "the CPU reference filters all 4 channels, so its rows show the full work".into()];
+    left_out.extend(orders);
     let notes = vec![format!(
         "{:?} signal point-sampled on a {}² grid (f32 values), upscaled {}x with wrap edges, compared with the signal at the output pixel centres",
         r.signal, r.size, r.scale
@@ -682,6 +703,7 @@ fn downsample_scene(
     });
     let mut rows = Vec::new();
     let mut channels = 4;
+    let mut orders = Vec::new();
     for fname in &d.filters {
         let filter = scene::filter(fname).map_err(scene_err)?;
         let t = Instant::now();
@@ -694,6 +716,7 @@ fn downsample_scene(
         let mut spec = ResizeSpec::new(filter, (side, side), (d.size, d.size));
         spec.crop = Some([margin as f64, margin as f64, big as f64, big as f64]);
         let plan = Plan::new(&spec).map_err(|e| scene_err(e.to_string()))?;
+        orders.push(format!("{fname}: {}", order_note(&plan)));
         for &engine in &d.engines {
             progress.step(&format!("{}: {} {filter}", d.name, engine.name()));
             let (out, setup_ms, run_ms, timing, c) = resample_timed(engine, gpu, &plan, &input, d.runs)?;
@@ -722,7 +745,8 @@ fn downsample_scene(
             });
         }
     }
-    let left_out = vec![channel_note(channels)];
+    let mut left_out = vec![channel_note(channels)];
+    left_out.extend(orders);
     Ok(SceneResult { scene: s.clone(), rows, left_out, notes, convergence: Vec::new() })
 }
 
