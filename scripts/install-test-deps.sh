@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what `make test` needs and is missing: a Vulkan driver (lavapipe),
 # ImageMagick (the `convert` peer), Pillow from PyPI (the Python peer), and
-# spirv-val and glslangValidator (which check the exported shaders).
+# spirv-val and glslangValidator (which check the exported shaders), and Xvfb
+# for the viewer test.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 SUDO=""
@@ -15,6 +16,9 @@ fi
 command -v python3 >/dev/null || pkgs+=(python3)
 command -v spirv-val >/dev/null || pkgs+=(spirv-tools)
 command -v glslangValidator >/dev/null || pkgs+=(glslang-tools)
+# The viewer test runs a real window under Xvfb; X11 client libraries come with it.
+command -v xvfb-run >/dev/null || pkgs+=(xvfb xauth)
+[ -e /usr/lib/x86_64-linux-gnu/libxkbcommon-x11.so.0 ] || ldconfig -p | grep -q libxkbcommon-x11 || pkgs+=(libxkbcommon-x11-0)
 if ! python3 -m pip --version >/dev/null 2>&1; then
   pkgs+=(python3-pip)
 fi

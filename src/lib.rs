@@ -15,6 +15,7 @@
 //! * [`resize`]: a whole job on a stored image;
 //! * [`stream`]: jobs too large to hold, tile by tile in bounded memory;
 //! * [`report`]: error against run time, scene by scene;
+//! * `viewer` (feature `viewer`, on by default): `nyquist view`;
 //! * [`cli`]: the `nyquist` command.
 //!
 //! ```
@@ -31,6 +32,7 @@
 
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod batch;
 pub mod cli;
 pub mod color;
@@ -44,6 +46,8 @@ pub mod report;
 pub mod resize;
 pub mod shaders;
 pub mod stream;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 pub mod weights;
 pub mod zoneplate;
 

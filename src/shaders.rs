@@ -126,6 +126,21 @@ pub const SHADERS: &[ShaderInfo] = &[
         params_size: 32,
     },
     ShaderInfo {
+        name: "sq_error",
+        file: "shaders/sq_error.wgsl",
+        source: include_str!("../shaders/sq_error.wgsl"),
+        about: "sum of squared differences of two f32 arrays, one partial sum per workgroup (RMSE readouts)",
+        entry_points: &[ep("sum_sq", "64", "1", "1")],
+        bindings: &[
+            b(0, "var<uniform> params: Params"),
+            b(1, "var<storage, read> a: array<f32>"),
+            b(2, "var<storage, read> b: array<f32>"),
+            b(3, "var<storage, read_write> partial: array<f32>"),
+        ],
+        overrides: &[],
+        params_size: 16,
+    },
+    ShaderInfo {
         name: "zoneplate",
         file: "shaders/zoneplate.wgsl",
         source: include_str!("../shaders/zoneplate.wgsl"),

@@ -9,6 +9,7 @@ mod info;
 mod report;
 mod resize;
 mod shaders;
+mod view;
 pub(crate) mod zoneplate;
 
 use clap::{Parser, Subcommand};
@@ -50,6 +51,8 @@ enum Command {
     Batch(Box<batch::BatchArgs>),
     /// Render the zone plate sin(k r²), supersampled or exact, and measure its error.
     Zoneplate(Box<zoneplate::ZonePlateArgs>),
+    /// The interactive filter explorer: live B/C on the GPU, plots, zone plate or image.
+    View(Box<view::ViewArgs>),
     /// Measure error against run time, scene by scene: tables, CSV and plots.
     Report(report::ReportArgs),
     /// List, time the compilation of, or export the WGSL shaders (for engines).
@@ -84,6 +87,7 @@ pub fn main() -> i32 {
         Command::Batch(args) => batch::run(&args),
         Command::Shaders(args) => shaders::run(&args),
         Command::Report(args) => report::run(&args),
+        Command::View(args) => view::run(&args),
         Command::Info => info::info(),
         Command::Filters => {
             info::filters();

@@ -5,6 +5,7 @@
 //! [`GpuContext::from_device`], so an engine or the viewer shares its device.
 
 pub mod context;
+pub mod error;
 pub mod resample;
 pub mod texture;
 pub mod zoneplate;

@@ -1,0 +1,115 @@
+//! `nyquist view`: the interactive filter explorer.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::CliError;
+
+/// Arguments of `nyquist view`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Drag the point in the B/C plane (or the sliders) and the view updates in the same frame. Scroll over the image to zoom (nearest, pixel-exact), drag to pan.\n\nExamples:\n  nyquist view\n  nyquist view photo.png --scale 0.25 --split\n  nyquist view --screenshot shot.png --frames 20 --b 0 --c 0.5 --heatmap\n  xvfb-run -s '-screen 0 1600x1000x24' nyquist view --sweep --frames 60 --size 1024"
+)]
+pub struct ViewArgs {
+    /// An image to open (PNG, JPEG, TIFF, EXR); default: the zone plate.
+    pub input: Option<PathBuf>,
+    /// Render --frames frames, save the window to this PNG, and exit.
+    #[arg(long, value_name = "OUT.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot (or the sweep's end).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub frames: u32,
+    /// Cubic B of filter A.
+    #[arg(long, default_value_t = 1.0 / 3.0, allow_negative_numbers = true)]
+    pub b: f64,
+    /// Cubic C of filter A.
+    #[arg(long, default_value_t = 1.0 / 3.0, allow_negative_numbers = true)]
+    pub c: f64,
+    /// Zone plate side in pixels.
+    #[arg(long, default_value_t = 512)]
+    pub size: usize,
+    /// Zone plate chirp rate in rad/px² [default: π/size].
+    #[arg(long)]
+    pub k: Option<f64>,
+    /// Zone plate pixel filter: box, gaussian, mitchell or lanczos3.
+    #[arg(long, default_value = "gaussian")]
+    pub zp_filter: String,
+    /// Zone plate samples per pixel.
+    #[arg(long, default_value_t = 16)]
+    pub spp: u32,
+    /// Zone plate pattern: grid, jitter or sobol.
+    #[arg(long, default_value = "sobol")]
+    pub pattern: String,
+    /// View scale, output over input (0.1 to 4).
+    #[arg(long, default_value_t = 0.5)]
+    pub scale: f64,
+    /// Start with filter B beside A.
+    #[arg(long)]
+    pub split: bool,
+    /// Compute the RMSE heat map over the B/C plane at start.
+    #[arg(long)]
+    pub heatmap: bool,
+    /// Change B every frame, as a drag does, and print frame times at the end.
+    #[arg(long)]
+    pub sweep: bool,
+}
+
+#[cfg(feature = "viewer")]
+pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
+    use crate::filter::Filter;
+    use crate::zoneplate::pattern::Pattern;
+    let usage = CliError::Usage;
+    if !(args.b.is_finite() && args.c.is_finite()) || !(-0.5..=1.5).contains(&args.b) || !(-0.5..=1.5).contains(&args.c) {
+        return Err(usage(format!("--b and --c must be in [-0.5, 1.5] (the picker's range), got {} and {}", args.b, args.c)));
+    }
+    if !(64..=4096).contains(&args.size) {
+        return Err(usage(format!("--size must be 64 to 4096, got {}", args.size)));
+    }
+    if !(args.scale.is_finite() && (0.1..=4.0).contains(&args.scale)) {
+        return Err(usage(format!("--scale must be 0.1 to 4, got {}", args.scale)));
+    }
+    if let Some(k) = args.k {
+        if !(k.is_finite() && k > 0.0 && k <= 1e3) {
+            return Err(usage(format!("--k must be in (0, 1000], got {k}")));
+        }
+    }
+    if let Some(p) = &args.input {
+        if !p.is_file() {
+            return Err(usage(format!("{}: no such file", p.display())));
+        }
+    }
+    if let Some(p) = &args.screenshot {
+        super::check_output_dir(p)?;
+    }
+    let zp_filter = match args.zp_filter.as_str() {
+        "box" => Filter::Box,
+        "gaussian" => Filter::Gaussian { sigma: 0.5 },
+        "mitchell" => Filter::MITCHELL,
+        "lanczos3" => Filter::WindowedSinc { window: crate::filter::Window::Lanczos, lobes: 3 },
+        other => return Err(usage(format!("--zp-filter must be box, gaussian, mitchell or lanczos3, got '{other}'"))),
+    };
+    let pattern = Pattern::parse(&args.pattern).map_err(|e| usage(e.to_string()))?;
+    pattern.check_spp(u64::from(args.spp)).map_err(|e| usage(e.to_string()))?;
+    let opts = crate::viewer::Options {
+        input: args.input.clone(),
+        screenshot: args.screenshot.clone(),
+        frames: args.frames.max(1),
+        bc: (args.b, args.c),
+        size: args.size,
+        k: args.k,
+        zp_filter,
+        spp: args.spp,
+        pattern,
+        scale: args.scale,
+        split: args.split,
+        heatmap: args.heatmap,
+        sweep: args.sweep,
+    };
+    crate::viewer::run(opts).map_err(|e| CliError::Runtime(e.to_string()))
+}
+
+#[cfg(not(feature = "viewer"))]
+pub(super) fn run(_args: &ViewArgs) -> Result<(), CliError> {
+    Err(CliError::Usage("this nyquist was built without the viewer (cargo feature \"viewer\")".into()))
+}

@@ -1,0 +1,254 @@
+//! The viewer's GPU work, on eframe's own device: the source texture, the
+//! resampled views, their timing, the RMSE readout and the B/C heat map.
+//!
+//! Nothing here creates a device or compiles a pipeline per change: a B or
+//! C change builds two small f64 tables (cached per geometry by the texture
+//! resampler) and records two passes into the frame's encoder.
+use eframe::egui;
+
+use std::sync::{Arc, Mutex};
+
+use wgpu::util::DeviceExt;
+
+use crate::filter::Filter;
+use crate::gpu::error::{GpuSqError, RESULT_BYTES};
+use crate::gpu::texture::{TextureParams, TextureResampler};
+use crate::gpu::{GpuContext, GpuError, GpuResampler};
+use crate::image::Image;
+use crate::plan::{Plan, ResizeSpec};
+use crate::zoneplate::Plane;
+
+/// One resampled view: an output texture egui shows, nearest-filtered.
+pub struct View {
+    /// The output, `Rgba8Unorm` with storage and texture usage.
+    pub texture: wgpu::Texture,
+    /// Its view.
+    pub view: wgpu::TextureView,
+    /// The egui id it is registered under.
+    pub id: egui::TextureId,
+}
+
+/// The source image on the device, in two forms: a texture for the views
+/// and (for zone plates) a one-channel buffer for the RMSE jobs.
+pub struct Source {
+    /// Width and height.
+    pub size: (usize, usize),
+    /// `Rgba32Float` texture of the (premultiplied) working values.
+    pub view: wgpu::TextureView,
+    /// The grey values as f32, for error jobs (zone plates only).
+    pub grey: Option<wgpu::Buffer>,
+}
+
+/// Timestamps of the last update, read back a frame or two later.
+struct Timer {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    period_ns: f64,
+    busy: Arc<Mutex<bool>>,
+    last_ms: Arc<Mutex<Option<f64>>>,
+}
+
+/// The viewer's GPU state.
+pub struct ViewGpu {
+    /// Shared context (eframe's device and queue).
+    pub ctx: GpuContext,
+    textures: TextureResampler,
+    buffers: GpuResampler,
+    sq_error: GpuSqError,
+    timer: Option<Timer>,
+}
+
+impl ViewGpu {
+    /// Builds everything on eframe's device.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> ViewGpu {
+        let ctx = GpuContext::from_device(device.clone(), queue.clone());
+        let timer = device.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| Timer {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("view timer"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("view timer resolve"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("view timer readback"),
+                size: 16,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            period_ns: f64::from(queue.get_timestamp_period()),
+            busy: Arc::new(Mutex::new(false)),
+            last_ms: Arc::new(Mutex::new(None)),
+        });
+        ViewGpu {
+            textures: TextureResampler::new(device),
+            buffers: GpuResampler::new(&ctx),
+            sq_error: GpuSqError::new(&ctx),
+            ctx,
+            timer,
+        }
+    }
+
+    /// Whether update times come from timestamp queries.
+    pub fn has_timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// Uploads a working image (premultiplied RGBA) as the source.
+    pub fn upload(&self, img: &Image<f32>, grey: bool) -> Source {
+        let (w, h) = (img.width, img.height);
+        let texture = self.ctx.device.create_texture_with_data(
+            &self.ctx.queue,
+            &wgpu::TextureDescriptor {
+                label: Some("view source"),
+                size: wgpu::Extent3d { width: w as u32, height: h as u32, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            bytemuck::cast_slice(&img.pixels),
+        );
+        let grey = grey.then(|| {
+            let v: Vec<f32> = img.pixels.iter().map(|p| p[0]).collect();
+            self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("view source grey"),
+                contents: bytemuck::cast_slice(&v),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        });
+        Source { size: (w, h), view: texture.create_view(&Default::default()), grey }
+    }
+
+    /// An output texture of `size`, registered with egui's renderer.
+    pub fn view(&self, renderer: &mut egui_wgpu::Renderer, size: (usize, usize), old: Option<View>) -> View {
+        if let Some(v) = old {
+            renderer.free_texture(&v.id);
+        }
+        let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("view output"),
+            size: wgpu::Extent3d { width: size.0 as u32, height: size.1 as u32, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let id = renderer.register_native_texture(&self.ctx.device, &view, wgpu::FilterMode::Nearest);
+        View { texture, view, id }
+    }
+
+    fn mark(&self, encoder: &mut wgpu::CommandEncoder, index: u32) {
+        if let Some(t) = &self.timer {
+            drop(encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("view timestamp"),
+                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                    query_set: &t.set,
+                    beginning_of_pass_write_index: Some(index),
+                    end_of_pass_write_index: None,
+                }),
+            }));
+        }
+    }
+
+    /// Records the resampling of `src` into each view with its filter,
+    /// between two timestamps, into `encoder` (the frame's).
+    pub fn encode_views(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        src: &Source,
+        views: &[(&View, Filter)],
+    ) -> Result<(), GpuError> {
+        let timing = self.timer.as_ref().is_some_and(|t| !*t.busy.lock().unwrap_or_else(|p| p.into_inner()));
+        if timing {
+            self.mark(encoder, 0);
+        }
+        for (v, f) in views {
+            self.textures.encode(encoder, &src.view, &v.view, &TextureParams::new(*f))?;
+        }
+        if let (true, Some(t)) = (timing, &self.timer) {
+            self.mark(encoder, 1);
+            encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 16);
+            *t.busy.lock().unwrap_or_else(|p| p.into_inner()) = true;
+        }
+        Ok(())
+    }
+
+    /// After the frame holding [`Self::encode_views`] is submitted: maps the
+    /// timestamps; the result shows up in [`Self::last_update_ms`].
+    pub fn collect_timing(&self) {
+        let Some(t) = &self.timer else { return };
+        if !*t.busy.lock().unwrap_or_else(|p| p.into_inner()) {
+            return;
+        }
+        let (buf, busy, last, period) = (t.readback.clone(), t.busy.clone(), t.last_ms.clone(), t.period_ns);
+        t.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            if r.is_ok() {
+                if let Ok(view) = buf.get_mapped_range(..) {
+                    let ticks: &[u64] = bytemuck::cast_slice(&view[..16]);
+                    let ms = ticks[1].saturating_sub(ticks[0]) as f64 * period / 1e6;
+                    *last.lock().unwrap_or_else(|p| p.into_inner()) = Some(ms);
+                }
+                buf.unmap();
+            }
+            *busy.lock().unwrap_or_else(|p| p.into_inner()) = false;
+        });
+    }
+
+    /// GPU time of the last timed update.
+    pub fn last_update_ms(&self) -> Option<f64> {
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        self.timer.as_ref().and_then(|t| *t.last_ms.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+
+    /// RMSE of `src` resampled to `exact`'s size with each filter, against
+    /// `exact`: every resample and every squared-error sum runs on the GPU
+    /// in one submission; only the partial sums come back.
+    pub fn rmse_many(&self, src: &Source, exact: &Plane, filters: &[Filter]) -> Result<Vec<f64>, GpuError> {
+        let Some(grey) = &src.grey else {
+            return Err(GpuError::Unsupported("RMSE needs a zone plate source".into()));
+        };
+        let d = &self.ctx.device;
+        let n = exact.width * exact.height;
+        let reference: Vec<f32> = exact.data.iter().map(|&v| v as f32).collect();
+        let refbuf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("view exact"),
+            contents: bytemuck::cast_slice(&reference),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let partial = GpuSqError::partial_buffer(&self.ctx, filters.len());
+        let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view rmse") });
+        let mut jobs = Vec::new();
+        let mut groups = 0;
+        for (i, f) in filters.iter().enumerate() {
+            let plan = Plan::new(&ResizeSpec::new(*f, src.size, (exact.width, exact.height)))
+                .map_err(|e| GpuError::Unsupported(e.to_string()))?;
+            let out = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("view rmse out"),
+                size: crate::gpu::context::buffer_size((n * 4) as u64),
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            });
+            let job = self.buffers.prepare(&plan, 1, grey, &out)?;
+            job.encode(&mut encoder);
+            groups = self.sq_error.encode(&self.ctx, &mut encoder, (&out, &refbuf), n as u32, &partial, i as u64 * RESULT_BYTES)?;
+            jobs.push((job, out));
+        }
+        let per = RESULT_BYTES as usize / 4;
+        let sums: Vec<f32> = self.ctx.read_buffer(encoder, &partial, per * filters.len())?;
+        Ok((0..filters.len())
+            .map(|i| (sums[i * per..i * per + groups as usize].iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64).sqrt())
+            .collect())
+    }
+}
