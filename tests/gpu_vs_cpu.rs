@@ -364,3 +364,27 @@ fn tables_of_a_plan_are_uploaded_once_and_reused() {
     r.run(&other, &input).unwrap();
     assert_eq!(r.cached_tables(), 4, "a separately built plan gets its own");
 }
+
+#[test]
+fn squared_error_sums_match_the_twin() {
+    use nyquist::gpu::error::{groups_for, GpuSqError};
+    use wgpu::util::DeviceExt;
+    let ctx = gpu().context();
+    let sq = GpuSqError::new(ctx);
+    for n in [1usize, 63, 64, 1000, 70_000] {
+        let a: Vec<f32> = (0..n).map(|i| ((i as f32) * 0.37).sin()).collect();
+        let b: Vec<f32> = (0..n).map(|i| ((i as f32) * 0.11).cos() * 0.5).collect();
+        let up = |v: &[f32]| {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: None,
+                contents: bytemuck::cast_slice(v),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let g = sq.rmse(ctx, &up(&a), &up(&b), n as u32).unwrap();
+        let a64: Vec<f64> = a.iter().map(|&v| f64::from(v)).collect();
+        let b64: Vec<f64> = b.iter().map(|&v| f64::from(v)).collect();
+        let c = nyquist::cpu::error::rmse(&a64, &b64, groups_for(n as u32) as usize);
+        assert!((g - c).abs() <= 1e-5 * c, "n = {n}: GPU {g} vs twin {c}");
+    }
+}

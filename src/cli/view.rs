@@ -60,8 +60,12 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     use crate::filter::Filter;
     use crate::zoneplate::pattern::Pattern;
     let usage = CliError::Usage;
-    if !(args.b.is_finite() && args.c.is_finite()) || !(-0.5..=1.5).contains(&args.b) || !(-0.5..=1.5).contains(&args.c) {
-        return Err(usage(format!("--b and --c must be in [-0.5, 1.5] (the picker's range), got {} and {}", args.b, args.c)));
+    let in_plane = |v: f64| (-0.5..=1.5).contains(&v);
+    if !(in_plane(args.b) && in_plane(args.c)) {
+        return Err(usage(format!(
+            "--b and --c must be in [-0.5, 1.5] (the picker's range), got {} and {}",
+            args.b, args.c
+        )));
     }
     if !(64..=4096).contains(&args.size) {
         return Err(usage(format!("--size must be 64 to 4096, got {}", args.size)));

@@ -42,7 +42,9 @@ impl HeatMap {
 
     /// The cell with the smallest RMSE, as (B, C, RMSE).
     pub fn best(&self) -> Option<(f64, f64, f64)> {
-        let k = (0..self.rmse.len()).filter(|&k| self.rmse[k].is_finite()).min_by(|&a, &b| self.rmse[a].total_cmp(&self.rmse[b]))?;
+        let k = (0..self.rmse.len())
+            .filter(|&k| self.rmse[k].is_finite())
+            .min_by(|&a, &b| self.rmse[a].total_cmp(&self.rmse[b]))?;
         let (b, c) = HeatMap::bc(self.n, k % self.n, k / self.n);
         Some((b, c, self.rmse[k]))
     }
@@ -50,12 +52,35 @@ impl HeatMap {
 
 /// Mitchell and Netravali's regions (1988, their figure of subjective
 /// quality), traced by eye: polygons in (B, C) with a label.
-fn regions() -> Vec<(&'static str, Color32, Vec<(f64, f64)>)> {
+/// A region: its label, where the label goes, its colour and its outline.
+type Region = (&'static str, (f64, f64), Color32, Vec<(f64, f64)>);
+
+fn regions() -> Vec<Region> {
     vec![
-        ("blurring", Color32::from_rgba_unmultiplied(60, 120, 255, 40), vec![(0.55, -0.5), (1.5, -0.5), (1.5, 0.55), (0.8, 0.1)]),
-        ("ringing", Color32::from_rgba_unmultiplied(255, 80, 60, 40), vec![(-0.5, 0.6), (-0.5, 1.5), (1.5, 1.5), (0.6, 0.55)]),
-        ("anisotropy", Color32::from_rgba_unmultiplied(255, 200, 0, 40), vec![(-0.5, -0.5), (0.5, -0.5), (0.0, 0.25), (-0.5, 0.45)]),
-        ("anisotropy", Color32::from_rgba_unmultiplied(255, 200, 0, 40), vec![(0.9, 0.35), (1.5, 0.65), (1.5, 1.2), (0.75, 0.6)]),
+        (
+            "blurring",
+            (1.15, -0.35),
+            Color32::from_rgba_unmultiplied(60, 120, 255, 40),
+            vec![(0.55, -0.5), (1.5, -0.5), (1.5, 0.55), (0.8, 0.1)],
+        ),
+        (
+            "ringing",
+            (0.3, 1.2),
+            Color32::from_rgba_unmultiplied(255, 80, 60, 40),
+            vec![(-0.5, 0.6), (-0.5, 1.5), (1.5, 1.5), (0.6, 0.55)],
+        ),
+        (
+            "anisotropy",
+            (-0.2, -0.35),
+            Color32::from_rgba_unmultiplied(255, 200, 0, 40),
+            vec![(-0.5, -0.5), (0.5, -0.5), (0.0, 0.25), (-0.5, 0.45)],
+        ),
+        (
+            "anisotropy",
+            (1.2, 0.8),
+            Color32::from_rgba_unmultiplied(255, 200, 0, 40),
+            vec![(0.9, 0.35), (1.5, 0.65), (1.5, 1.2), (0.75, 0.6)],
+        ),
     ]
 }
 
@@ -79,7 +104,8 @@ pub fn picker(ui: &mut egui::Ui, b: &mut f64, c: &mut f64, heat: Option<&HeatMap
     };
     painter.rect_filled(rect, 0.0, Color32::from_gray(24));
     if let Some(h) = heat {
-        let (lo, hi) = h.rmse.iter().filter(|v| v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        let (lo, hi) =
+            h.rmse.iter().filter(|v| v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
         let cell = rect.width() / h.n as f32;
         for j in 0..h.n {
             for i in 0..h.n {
@@ -96,26 +122,53 @@ pub fn picker(ui: &mut egui::Ui, b: &mut f64, c: &mut f64, heat: Option<&HeatMap
             }
         }
     }
-    for (label, colour, poly) in regions() {
+    for (label, (lb, lc), colour, poly) in regions() {
         let pts: Vec<Pos2> = poly.iter().map(|&(bb, cc)| to_screen(bb, cc)).collect();
-        let centre = pts.iter().fold(Vec2::ZERO, |a, p| a + p.to_vec2()) / pts.len() as f32;
         painter.add(egui::Shape::convex_polygon(pts, colour, Stroke::NONE));
-        painter.text(centre.to_pos2(), egui::Align2::CENTER_CENTER, label, egui::FontId::proportional(12.0), Color32::from_gray(200));
+        painter.text(
+            to_screen(lb, lc),
+            egui::Align2::CENTER_CENTER,
+            label,
+            egui::FontId::proportional(12.0),
+            Color32::from_gray(200),
+        );
     }
     // Axes and the line B + 2C = 1.
     let axis = Stroke::new(1.0, Color32::from_gray(90));
     painter.line_segment([to_screen(0.0, RANGE.0), to_screen(0.0, RANGE.1)], axis);
     painter.line_segment([to_screen(RANGE.0, 0.0), to_screen(RANGE.1, 0.0)], axis);
-    painter.line_segment([to_screen(RANGE.0, 0.75), to_screen(RANGE.1, -0.25)], Stroke::new(1.5, Color32::from_gray(220)));
-    painter.text(to_screen(-0.45, 0.72), egui::Align2::LEFT_TOP, "B + 2C = 1", egui::FontId::proportional(12.0), Color32::from_gray(220));
-    painter.text(rect.right_bottom() + Vec2::new(-4.0, -4.0), egui::Align2::RIGHT_BOTTOM, "B (right), C (up): -0.5 to 1.5", egui::FontId::proportional(11.0), Color32::GRAY);
-    painter.text(rect.left_top() + Vec2::new(4.0, 4.0), egui::Align2::LEFT_TOP, "regions approximate (Mitchell & Netravali 1988)", egui::FontId::proportional(11.0), Color32::GRAY);
+    painter
+        .line_segment([to_screen(RANGE.0, 0.75), to_screen(RANGE.1, -0.25)], Stroke::new(1.5, Color32::from_gray(220)));
+    painter.text(
+        to_screen(-0.45, 0.72),
+        egui::Align2::LEFT_TOP,
+        "B + 2C = 1",
+        egui::FontId::proportional(12.0),
+        Color32::from_gray(220),
+    );
+    painter.text(
+        rect.right_bottom() + Vec2::new(-4.0, -4.0),
+        egui::Align2::RIGHT_BOTTOM,
+        "B (right), C (up): -0.5 to 1.5",
+        egui::FontId::proportional(11.0),
+        Color32::GRAY,
+    );
+    painter.text(
+        rect.left_top() + Vec2::new(4.0, 4.0),
+        egui::Align2::LEFT_TOP,
+        "regions approximate (Mitchell & Netravali 1988)",
+        egui::FontId::proportional(11.0),
+        Color32::GRAY,
+    );
     let mut changed = false;
     // Presets: click to jump.
     for (name, pb, pc, align) in presets() {
         let p = to_screen(pb, pc);
         painter.circle_filled(p, 4.0, Color32::WHITE);
-        let off = Vec2::new(if align.x() == egui::Align::Min { 6.0 } else { -6.0 }, if align.y() == egui::Align::Min { 3.0 } else { -3.0 });
+        let off = Vec2::new(
+            if align.x() == egui::Align::Min { 6.0 } else { -6.0 },
+            if align.y() == egui::Align::Min { 3.0 } else { -3.0 },
+        );
         painter.text(p + off, align, name, egui::FontId::proportional(11.0), Color32::WHITE);
         if resp.clicked() && resp.interact_pointer_pos().is_some_and(|q| q.distance(p) < 8.0) {
             (*b, *c) = (pb, pc);
@@ -134,7 +187,13 @@ pub fn picker(ui: &mut egui::Ui, b: &mut f64, c: &mut f64, heat: Option<&HeatMap
     if let Some((bb, cc, _)) = heat.and_then(HeatMap::best) {
         let p = to_screen(bb, cc);
         painter.circle_stroke(p, 7.0, Stroke::new(2.0, Color32::from_rgb(0, 255, 120)));
-        painter.text(p + Vec2::new(8.0, 8.0), egui::Align2::LEFT_TOP, "best", egui::FontId::proportional(12.0), Color32::from_rgb(0, 255, 120));
+        painter.text(
+            p + Vec2::new(8.0, 8.0),
+            egui::Align2::LEFT_TOP,
+            "best",
+            egui::FontId::proportional(12.0),
+            Color32::from_rgb(0, 255, 120),
+        );
     }
     if !changed && (resp.dragged() || resp.clicked()) {
         if let Some(p) = resp.interact_pointer_pos() {

@@ -242,13 +242,22 @@ impl ViewGpu {
             });
             let job = self.buffers.prepare(&plan, 1, grey, &out)?;
             job.encode(&mut encoder);
-            groups = self.sq_error.encode(&self.ctx, &mut encoder, (&out, &refbuf), n as u32, &partial, i as u64 * RESULT_BYTES)?;
+            groups = self.sq_error.encode(
+                &self.ctx,
+                &mut encoder,
+                (&out, &refbuf),
+                n as u32,
+                &partial,
+                i as u64 * RESULT_BYTES,
+            )?;
             jobs.push((job, out));
         }
         let per = RESULT_BYTES as usize / 4;
         let sums: Vec<f32> = self.ctx.read_buffer(encoder, &partial, per * filters.len())?;
         Ok((0..filters.len())
-            .map(|i| (sums[i * per..i * per + groups as usize].iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64).sqrt())
+            .map(|i| {
+                (sums[i * per..i * per + groups as usize].iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64).sqrt()
+            })
             .collect())
     }
 }

@@ -137,11 +137,14 @@ impl Setting {
             1 | 2 => {
                 ui.add(egui::Slider::new(&mut self.lobes, 1..=8).text("lobes"));
                 if self.family == 1 {
-                    egui::ComboBox::from_id_salt(format!("{id}-window")).selected_text(WINDOWS[self.window]).show_ui(ui, |ui| {
-                        for (i, w) in WINDOWS.iter().enumerate() {
-                            ui.selectable_value(&mut self.window, i, *w);
-                        }
-                    });
+                    egui::ComboBox::from_id_salt(format!("{id}-window")).selected_text(WINDOWS[self.window]).show_ui(
+                        ui,
+                        |ui| {
+                            for (i, w) in WINDOWS.iter().enumerate() {
+                                ui.selectable_value(&mut self.window, i, *w);
+                            }
+                        },
+                    );
                     if self.window == 4 {
                         ui.add(egui::Slider::new(&mut self.beta, 0.0..=20.0).text("β"));
                     }
@@ -195,7 +198,13 @@ impl egui_wgpu::CallbackTrait for EncodeViews {
         Vec::new()
     }
 
-    fn paint(&self, _info: egui::PaintCallbackInfo, _pass: &mut wgpu::RenderPass<'static>, _res: &egui_wgpu::CallbackResources) {}
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        _pass: &mut wgpu::RenderPass<'static>,
+        _res: &egui_wgpu::CallbackResources,
+    ) {
+    }
 }
 
 /// Screenshot and sweep bookkeeping.
@@ -386,7 +395,10 @@ impl App {
         }
         let src = self.source.as_ref().expect("built above");
         let (w, h) = src.size;
-        let size = (((w as f64 * self.scale).round() as usize).clamp(1, 8192), ((h as f64 * self.scale).round() as usize).clamp(1, 8192));
+        let size = (
+            ((w as f64 * self.scale).round() as usize).clamp(1, 8192),
+            ((h as f64 * self.scale).round() as usize).clamp(1, 8192),
+        );
         self.exact_view = match &self.scene {
             Scene::ZonePlate { k, .. } => {
                 let s = size.0 as f64 / w as f64;
@@ -433,7 +445,11 @@ impl App {
         let t = Instant::now();
         match self.gpu.rmse_many(src, exact, &filters) {
             Ok(rmse) => {
-                self.status = format!("heat map: {} cubics resampled and measured on the GPU in {:.0} ms", n * n, t.elapsed().as_secs_f64() * 1e3);
+                self.status = format!(
+                    "heat map: {} cubics resampled and measured on the GPU in {:.0} ms",
+                    n * n,
+                    t.elapsed().as_secs_f64() * 1e3
+                );
                 self.heat = Some(HeatMap { n, rmse });
             }
             Err(e) => self.status = format!("heat map failed: {e}"),
@@ -446,7 +462,8 @@ impl App {
             let mut zp = matches!(self.scene, Scene::ZonePlate { .. });
             ui.horizontal(|ui| {
                 if ui.radio_value(&mut zp, true, "zone plate").changed() {
-                    self.scene = Scene::ZonePlate { size: 512, k: std::f64::consts::PI / 512.0, filter: 1, spp: 16, pattern: 2 };
+                    self.scene =
+                        Scene::ZonePlate { size: 512, k: std::f64::consts::PI / 512.0, filter: 1, spp: 16, pattern: 2 };
                 }
                 if ui.radio(!zp, "image").clicked() && zp {
                     self.browser = Some(std::env::current_dir().unwrap_or_default());
@@ -512,10 +529,8 @@ impl App {
         let filters = self.filters();
         ui.heading("Kernel");
         plots::kernel(ui, &filters, Vec2::new(360.0, 200.0));
-        let curves: Vec<Vec<f64>> = filters
-            .iter()
-            .filter_map(|f| self.facts.iter().find(|(g, ..)| g == f).map(|(.., c)| c.clone()))
-            .collect();
+        let curves: Vec<Vec<f64>> =
+            filters.iter().filter_map(|f| self.facts.iter().find(|(g, ..)| g == f).map(|(.., c)| c.clone())).collect();
         plots::response(ui, &curves, Vec2::new(360.0, 200.0));
         ui.separator();
         ui.heading("Readouts");
@@ -528,7 +543,10 @@ impl App {
         }
         for (i, f) in filters.iter().enumerate() {
             let name = if i == 0 { "A" } else { "B" };
-            ui.colored_label(if i == 0 { Color32::from_rgb(255, 90, 200) } else { Color32::from_rgb(80, 200, 255) }, format!("{name}: {f}"));
+            ui.colored_label(
+                if i == 0 { Color32::from_rgb(255, 90, 200) } else { Color32::from_rgb(80, 200, 255) },
+                format!("{name}: {f}"),
+            );
             if let Some(e) = self.rmse[i] {
                 ui.label(format!("  view RMSE vs the exact plate (box pixels): {e:.3e}"));
             }
@@ -536,13 +554,16 @@ impl App {
                 ui.label(format!(
                     "  {}; negative lobes {:.3}; step overshoot {:.2} %; partition-of-unity error {:.1e}",
                     if k.interpolating { "interpolating" } else { "not interpolating" },
-                    k.negative_lobe_area,
+                    k.negative_lobe_area.max(0.0),
                     100.0 * k.step_overshoot,
                     k.partition_error
                 ));
             }
         }
-        ui.label(format!("view {}x{}, zoom {}x (scroll to zoom, drag to pan)", self.view_size.0, self.view_size.1, self.zoom));
+        ui.label(format!(
+            "view {}x{}, zoom {}x (scroll to zoom, drag to pan)",
+            self.view_size.0, self.view_size.1, self.zoom
+        ));
         if !self.status.is_empty() {
             ui.separator();
             ui.label(&self.status);
@@ -585,7 +606,8 @@ impl App {
             self.fitted = true;
         }
         for (i, (v, f, name)) in panes.iter().enumerate() {
-            let pane = egui::Rect::from_min_size(rect.min + Vec2::new(w * i as f32, 0.0), Vec2::new(w - 4.0, rect.height()));
+            let pane =
+                egui::Rect::from_min_size(rect.min + Vec2::new(w * i as f32, 0.0), Vec2::new(w - 4.0, rect.height()));
             let painter = ui.painter_at(pane);
             painter.rect_filled(pane, 0.0, Color32::from_gray(10));
             let size = Vec2::new(self.view_size.0 as f32, self.view_size.1 as f32) * self.zoom;
@@ -594,8 +616,19 @@ impl App {
             let ppp = ui.ctx().pixels_per_point();
             let min = ((pane.center() + self.pan - size / 2.0) * ppp).round() / ppp;
             let img = egui::Rect::from_min_size(min, size);
-            painter.image(v.id, img, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), Color32::WHITE);
-            painter.text(pane.left_top() + Vec2::new(6.0, 6.0), egui::Align2::LEFT_TOP, format!("{name}: {f}"), egui::FontId::proportional(14.0), Color32::YELLOW);
+            painter.image(
+                v.id,
+                img,
+                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                Color32::WHITE,
+            );
+            painter.text(
+                pane.left_top() + Vec2::new(6.0, 6.0),
+                egui::Align2::LEFT_TOP,
+                format!("{name}: {f}"),
+                egui::FontId::proportional(14.0),
+                Color32::YELLOW,
+            );
         }
     }
 
@@ -611,7 +644,8 @@ impl App {
                         next = Some(parent.to_path_buf());
                     }
                 }
-                let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir).map(|r| r.flatten().map(|e| e.path()).collect()).unwrap_or_default();
+                let mut entries: Vec<PathBuf> =
+                    std::fs::read_dir(&dir).map(|r| r.flatten().map(|e| e.path()).collect()).unwrap_or_default();
                 entries.sort();
                 for p in entries {
                     let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
@@ -711,7 +745,9 @@ impl eframe::App for App {
         if let Some(e) = self.gpu_error.lock().unwrap_or_else(|p| p.into_inner()).take() {
             self.status = format!("GPU: {e}");
         }
-        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect());
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect()
+        });
         if let Some(p) = dropped.into_iter().next() {
             self.path_text = p.display().to_string();
             self.scene = Scene::Image(p);
@@ -720,7 +756,8 @@ impl eframe::App for App {
         if let Err(e) = self.rebuild() {
             self.status = e;
             if let Scene::Image(_) = self.scene {
-                self.scene = Scene::ZonePlate { size: 512, k: std::f64::consts::PI / 512.0, filter: 1, spp: 16, pattern: 2 };
+                self.scene =
+                    Scene::ZonePlate { size: 512, k: std::f64::consts::PI / 512.0, filter: 1, spp: 16, pattern: 2 };
                 self.built = None;
                 self.source = None;
             }

@@ -14,7 +14,13 @@ fn frame(ui: &mut egui::Ui, size: Vec2, title: &str) -> (Rect, egui::Painter) {
     let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, Color32::from_gray(20));
-    painter.text(rect.left_top() + Vec2::new(6.0, 4.0), egui::Align2::LEFT_TOP, title, egui::FontId::proportional(12.0), Color32::GRAY);
+    painter.text(
+        rect.left_top() + Vec2::new(6.0, 4.0),
+        egui::Align2::LEFT_TOP,
+        title,
+        egui::FontId::proportional(12.0),
+        Color32::GRAY,
+    );
     (rect.shrink2(Vec2::new(30.0, 18.0)), painter)
 }
 
@@ -40,7 +46,13 @@ pub fn kernel(ui: &mut egui::Ui, filters: &[Filter], size: Vec2) {
         let x = i as f64;
         if x.abs() <= reach {
             painter.line_segment([map(x, lo), map(x, hi)], Stroke::new(0.5, Color32::from_gray(45)));
-            painter.text(map(x, lo), egui::Align2::CENTER_TOP, format!("{i}"), egui::FontId::proportional(10.0), Color32::GRAY);
+            painter.text(
+                map(x, lo),
+                egui::Align2::CENTER_TOP,
+                format!("{i}"),
+                egui::FontId::proportional(10.0),
+                Color32::GRAY,
+            );
         }
     }
     painter.text(map(-reach, 1.0), egui::Align2::RIGHT_CENTER, "1 ", egui::FontId::proportional(10.0), Color32::GRAY);
@@ -69,11 +81,23 @@ pub fn response(ui: &mut egui::Ui, curves: &[Vec<f64>], size: Vec2) {
     };
     for db in [0.0, -20.0, -40.0, -60.0, -80.0] {
         painter.line_segment([map(0.0, db), map(f_max, db)], Stroke::new(0.5, Color32::from_gray(45)));
-        painter.text(map(0.0, db), egui::Align2::RIGHT_CENTER, format!("{db:.0} "), egui::FontId::proportional(10.0), Color32::GRAY);
+        painter.text(
+            map(0.0, db),
+            egui::Align2::RIGHT_CENTER,
+            format!("{db:.0} "),
+            egui::FontId::proportional(10.0),
+            Color32::GRAY,
+        );
     }
     for (f, label) in [(0.5, "Nyquist 0.5"), (1.0, "sampling rate 1")] {
         painter.line_segment([map(f, 0.0), map(f, db_lo)], Stroke::new(1.0, Color32::from_rgb(200, 200, 90)));
-        painter.text(map(f, db_lo), egui::Align2::CENTER_TOP, label, egui::FontId::proportional(10.0), Color32::from_rgb(200, 200, 90));
+        painter.text(
+            map(f, db_lo),
+            egui::Align2::CENTER_TOP,
+            label,
+            egui::FontId::proportional(10.0),
+            Color32::from_rgb(200, 200, 90),
+        );
     }
     for (i, curve) in curves.iter().enumerate() {
         let pts: Vec<Pos2> = curve
