@@ -14,8 +14,8 @@
 //   @group(0) @binding(1) var<storage, read> a: array<f32>
 //   @group(0) @binding(2) var<storage, read> b: array<f32>
 //   @group(0) @binding(3) var<storage, read_write> partial: array<f32>
-//   a and b hold at least n elements; partial holds `groups` (bind it at an
-//   offset to keep several results in one buffer).
+//   a and b hold at least n elements; partial holds `groups` (several results
+//   can share one buffer, each bound at its own 256-byte-aligned start).
 //
 // struct Params (uniform, 16 bytes):
 //   offset 0 n: u32        elements compared

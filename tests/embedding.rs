@@ -12,23 +12,8 @@ use nyquist::plan::{Plan, ResizeSpec};
 use nyquist::{EdgeMode, Filter};
 
 fn texture(ctx: &nyquist::gpu::GpuContext, img: &Image<f64>) -> wgpu::Texture {
-    use wgpu::util::DeviceExt;
-    let data: Vec<f32> = img.pixels.iter().flat_map(|p| p.map(|v| v as f32)).collect();
-    ctx.device.create_texture_with_data(
-        &ctx.queue,
-        &wgpu::TextureDescriptor {
-            label: Some("src"),
-            size: wgpu::Extent3d { width: img.width as u32, height: img.height as u32, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba32Float,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        },
-        wgpu::util::TextureDataOrder::LayerMajor,
-        bytemuck::cast_slice(&data),
-    )
+    let px: Vec<[f32; 4]> = img.pixels.iter().map(|p| p.map(|v| v as f32)).collect();
+    nyquist::gpu::texture::upload_rgba32f(&ctx.device, &ctx.queue, "src", (img.width as u32, img.height as u32), &px)
 }
 
 fn read(ctx: &nyquist::gpu::GpuContext, tex: &wgpu::Texture, encoder: wgpu::CommandEncoder) -> Image<f64> {

@@ -70,6 +70,32 @@ impl TextureParams {
     }
 }
 
+/// Uploads an RGBA f32 image as an `Rgba32Float` texture that a
+/// [`TextureResampler`] can read (`TEXTURE_BINDING`).
+pub fn upload_rgba32f(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    (width, height): (u32, u32),
+    pixels: &[[f32; 4]],
+) -> wgpu::Texture {
+    device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        bytemuck::cast_slice(pixels),
+    )
+}
+
 /// The shader's `Params` uniform (layout in the shader header).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]

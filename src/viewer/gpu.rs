@@ -102,20 +102,12 @@ impl ViewGpu {
     /// Uploads a working image (premultiplied RGBA) as the source.
     pub fn upload(&self, img: &Image<f32>, grey: bool) -> Source {
         let (w, h) = (img.width, img.height);
-        let texture = self.ctx.device.create_texture_with_data(
+        let texture = crate::gpu::texture::upload_rgba32f(
+            &self.ctx.device,
             &self.ctx.queue,
-            &wgpu::TextureDescriptor {
-                label: Some("view source"),
-                size: wgpu::Extent3d { width: w as u32, height: h as u32, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba32Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            },
-            wgpu::util::TextureDataOrder::LayerMajor,
-            bytemuck::cast_slice(&img.pixels),
+            "view source",
+            (w as u32, h as u32),
+            &img.pixels,
         );
         let grey = grey.then(|| {
             let v: Vec<f32> = img.pixels.iter().map(|p| p[0]).collect();
