@@ -15,6 +15,7 @@
 //! * [`resize`]: a whole job on a stored image;
 //! * [`stream`]: jobs too large to hold, tile by tile in bounded memory;
 //! * [`report`]: error against run time, scene by scene;
+//! * [`bench`]: speed against fast_image_resize;
 //! * `viewer` (feature `viewer`, on by default): `nyquist view`;
 //! * [`cli`]: the `nyquist` command.
 //!
@@ -34,6 +35,7 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod bench;
 pub mod cli;
 pub mod color;
 pub mod cpu;

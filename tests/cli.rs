@@ -409,3 +409,25 @@ fn decompression_bombs_are_refused_before_decoding() {
     std::fs::write(&wide, png_with_header(3_000_000, 1)).unwrap();
     expect_failure(&["resize", s(&wide), "-o", s(&out), "--width", "10"], &out, 1, "wide.png");
 }
+
+#[test]
+fn bench_quick_writes_every_competitor_with_the_csv_columns() {
+    // Speed is never asserted here: this checks that the benchmark runs
+    // and reports every line the issue asks for.
+    let dir = tmpdir();
+    let csv = dir.path().join("bench.csv");
+    let o = run(&["bench", "--quick", "--no-cpu", "--csv", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for col in ["job", "competitor", "mpix_per_s"] {
+        assert!(header.contains(&col), "{header:?}");
+    }
+    for who in
+        ["nyquist-gpu host-to-host", "nyquist-gpu device-resident", "nyquist-gpu cold start", "fast_image_resize"]
+    {
+        assert_eq!(text.lines().filter(|l| l.split(',').nth(1) == Some(who)).count(), 8, "{who}");
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("copy bandwidth") && stdout.contains("per-pass breakdown"), "{stdout}");
+}

@@ -5,6 +5,7 @@
 //! failure, write failure).
 
 mod batch;
+mod bench;
 mod info;
 mod report;
 mod resize;
@@ -53,6 +54,8 @@ enum Command {
     Zoneplate(Box<zoneplate::ZonePlateArgs>),
     /// The interactive filter explorer: live B/C on the GPU, plots, zone plate or image.
     View(Box<view::ViewArgs>),
+    /// Time the GPU path against fast_image_resize and the CPU reference on this machine.
+    Bench(bench::BenchArgs),
     /// Measure error against run time, scene by scene: tables, CSV and plots.
     Report(report::ReportArgs),
     /// List, time the compilation of, or export the WGSL shaders (for engines).
@@ -87,6 +90,7 @@ pub fn main() -> i32 {
         Command::Batch(args) => batch::run(&args),
         Command::Shaders(args) => shaders::run(&args),
         Command::Report(args) => report::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::View(args) => view::run(&args),
         Command::Info => info::info(),
         Command::Filters => {

@@ -1,0 +1,429 @@
+//! `nyquist bench`: the same resampling jobs, on the same data, in the same
+//! run, for nyquist's GPU path (host to host and device-resident), its f64
+//! CPU reference and fast_image_resize (the `peer` feature), with each
+//! result's share of this machine's memory bandwidth.
+
+use std::time::Instant;
+
+use crate::filter::{Filter, Window};
+use crate::gpu::texture::{upload_rgba32f, TextureParams, TextureResampler};
+use crate::gpu::{GpuContext, GpuError, GpuResampler};
+use crate::image::Image;
+use crate::image_io::{Channels, Depth, Layout, Light};
+use crate::plan::{Plan, ResizeSpec};
+
+/// One measured line.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// The job, e.g. `4096²->2048² mitchell rgba32f`.
+    pub job: String,
+    /// Who ran it.
+    pub competitor: String,
+    /// Median milliseconds.
+    pub ms: f64,
+    /// Output megapixels per second.
+    pub mpix_per_s: f64,
+    /// nyquist / fast_image_resize in Mpix/s, where the peer ran.
+    pub ratio: Option<f64>,
+    /// Bytes the job must move at the least (read input, write output).
+    pub bytes: u64,
+    /// `bytes` per second over the measured copy bandwidth.
+    pub bandwidth_fraction: f64,
+}
+
+/// Errors of the benchmark.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// A GPU failure.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// A job could not be planned or the peer failed.
+    #[error("{0}")]
+    Job(String),
+}
+
+/// The formats benchmarked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// RGBA8, sRGB-encoded values filtered as stored (`--light srgb`), as
+    /// the peer does.
+    Rgba8,
+    /// RGBA f32, premultiplied working values.
+    Rgba32f,
+}
+
+impl Format {
+    fn name(self) -> &'static str {
+        match self {
+            Format::Rgba8 => "rgba8",
+            Format::Rgba32f => "rgba32f",
+        }
+    }
+    fn bytes(self) -> u64 {
+        match self {
+            Format::Rgba8 => 4,
+            Format::Rgba32f => 16,
+        }
+    }
+}
+
+/// Copy bandwidth of this machine in bytes per second: the best of a few
+/// multi-threaded copies of 256 MiB (counting read and write), a
+/// STREAM-like "copy" figure.
+pub fn copy_bandwidth() -> f64 {
+    let n = 256usize << 20;
+    let src = vec![1u8; n];
+    let mut dst = vec![0u8; n];
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
+    let mut best = f64::INFINITY;
+    for _ in 0..4 {
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for (d, c) in dst.chunks_mut(n.div_ceil(threads)).zip(src.chunks(n.div_ceil(threads))) {
+                s.spawn(move || d.copy_from_slice(c));
+            }
+        });
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(&dst);
+    2.0 * n as f64 / best
+}
+
+/// The benchmark's input: a deterministic photo-like image (gradients and
+/// noise) with varying alpha, so that every competitor filters 4 channels.
+fn input(n: usize) -> Image<f32> {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    Image::from_fn(n, n, |x, y| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let noise = (state >> 40) as f32 / (1u64 << 24) as f32;
+        let (u, v) = (x as f32 / n as f32, y as f32 / n as f32);
+        let a = 0.5 + 0.5 * ((u * 7.0).sin() * (v * 5.0).cos()).abs();
+        [(0.6 * u + 0.4 * noise) * a, (0.5 * v + 0.5 * noise) * a, (0.3 + 0.4 * u * v) * a, a]
+    })
+}
+
+fn to_u8(img: &Image<f32>) -> image::RgbaImage {
+    // Straight (not premultiplied) 8-bit values, as a file holds them.
+    let q = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    image::RgbaImage::from_fn(img.width as u32, img.height as u32, |x, y| {
+        let p = img.pixels[y as usize * img.width + x as usize];
+        let a = p[3].max(1e-6);
+        image::Rgba([q(p[0] / a), q(p[1] / a), q(p[2] / a), q(p[3])])
+    })
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Times `f` over `runs` runs after a warm-up; the median in ms.
+fn time(runs: usize, mut f: impl FnMut() -> Result<(), BenchError>) -> Result<f64, BenchError> {
+    f()?;
+    let mut t = Vec::new();
+    for _ in 0..runs.max(1) {
+        let s = Instant::now();
+        f()?;
+        t.push(s.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(median(t))
+}
+
+/// What a run covers.
+#[derive(Debug, Clone, Copy)]
+pub struct Config {
+    /// Small sizes (1024² in) and one run each: a smoke run.
+    pub quick: bool,
+    /// Timed runs per figure.
+    pub runs: usize,
+    /// Include the f64 CPU reference (slow at full size).
+    pub cpu: bool,
+}
+
+/// Runs every job; `progress` gets one line per figure.
+pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec<String>), BenchError> {
+    let bw = copy_bandwidth();
+    let mut notes = vec![format!("copy bandwidth (STREAM-like, all cores): {:.1} GB/s", bw / 1e9)];
+    let ctx = GpuContext::new()?;
+    notes.push(format!("adapter: {}", ctx.describe()));
+    let gpu = GpuResampler::new(&ctx);
+    let textures = TextureResampler::new(&ctx.device);
+    let n = if cfg.quick { 1024 } else { 4096 };
+    let src = input(n);
+    let src8 = to_u8(&src);
+    let mut rows = Vec::new();
+    let lanczos3 = Filter::WindowedSinc { window: Window::Lanczos, lobes: 3 };
+    for dst in [n / 2, n * 2] {
+        for (fname, filter) in [("mitchell", Filter::MITCHELL), ("lanczos3", lanczos3)] {
+            for format in [Format::Rgba32f, Format::Rgba8] {
+                let job = format!("{n}²->{dst}² {fname} {}", format.name());
+                let plan = Plan::new(&ResizeSpec::new(filter, (n, n), (dst, dst)))
+                    .map_err(|e| BenchError::Job(e.to_string()))?;
+                let out_px = (dst * dst) as f64;
+                let bytes = ((n * n + dst * dst) as u64) * format.bytes();
+                let mut push = |competitor: &str, ms: f64| {
+                    progress(&format!("{job}: {competitor} {ms:.1} ms"));
+                    rows.push(Row {
+                        job: job.clone(),
+                        competitor: competitor.to_string(),
+                        ms,
+                        mpix_per_s: out_px / 1e6 / (ms / 1e3),
+                        ratio: None,
+                        bytes,
+                        bandwidth_fraction: bytes as f64 / (ms / 1e3) / bw,
+                    });
+                };
+                // Cold start: a fresh resampler, its pipelines and first dispatch.
+                let t = Instant::now();
+                let cold = GpuResampler::new(&ctx);
+                match format {
+                    Format::Rgba32f => drop(cold.run(&plan, &src)?),
+                    Format::Rgba8 => drop(host_u8(&cold, &plan, &src8)?),
+                }
+                push("nyquist-gpu cold start", t.elapsed().as_secs_f64() * 1e3);
+                let ms = match format {
+                    Format::Rgba32f => time(cfg.runs, || gpu.run(&plan, &src).map(drop).map_err(BenchError::from))?,
+                    Format::Rgba8 => time(cfg.runs, || host_u8(&gpu, &plan, &src8).map(drop))?,
+                };
+                push("nyquist-gpu host-to-host", ms);
+                push(
+                    "nyquist-gpu device-resident",
+                    device_resident(&ctx, &textures, &src, &src8, format, filter, dst, cfg.runs)?,
+                );
+                if cfg.cpu {
+                    let src64 = src.convert::<f64>();
+                    let ms = time(1, || {
+                        drop(crate::cpu::resample(&plan, &src64));
+                        Ok(())
+                    })?;
+                    push("nyquist-cpu-f64", ms);
+                }
+                #[cfg(feature = "peer")]
+                push("fast_image_resize", peer::time(&src, &src8, format, fname, dst, cfg.runs)?);
+            }
+        }
+    }
+    // Ratios against the peer, per job.
+    let peers: Vec<(String, f64)> =
+        rows.iter().filter(|r| r.competitor == "fast_image_resize").map(|r| (r.job.clone(), r.mpix_per_s)).collect();
+    for r in &mut rows {
+        if let Some((_, p)) = peers.iter().find(|(j, _)| *j == r.job) {
+            if r.competitor.starts_with("nyquist") && !r.competitor.ends_with("cold start") {
+                r.ratio = Some(r.mpix_per_s / p);
+            }
+        }
+    }
+    notes.extend(breakdown(&ctx, &gpu)?);
+    Ok((rows, notes))
+}
+
+/// The u8 job as an API user with an RGBA8 image in memory runs it.
+fn host_u8(gpu: &GpuResampler, plan: &Plan, img: &image::RgbaImage) -> Result<image::DynamicImage, BenchError> {
+    let d = image::DynamicImage::ImageRgba8(img.clone());
+    let layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
+    Ok(crate::resize::resize_stored(&d, plan, Light::Srgb, layout, crate::resize::Engine::Gpu(gpu))?)
+}
+
+/// The kernel alone, texture to texture, timed with timestamp queries.
+#[allow(clippy::too_many_arguments)]
+fn device_resident(
+    ctx: &GpuContext,
+    textures: &TextureResampler,
+    src: &Image<f32>,
+    src8: &image::RgbaImage,
+    format: Format,
+    filter: Filter,
+    dst: usize,
+    runs: usize,
+) -> Result<f64, BenchError> {
+    use wgpu::util::DeviceExt;
+    let n = src.width as u32;
+    let (src_tex, dst_format) = match format {
+        Format::Rgba32f => (
+            upload_rgba32f(&ctx.device, &ctx.queue, "bench src", (n, n), &src.pixels),
+            wgpu::TextureFormat::Rgba32Float,
+        ),
+        Format::Rgba8 => (
+            ctx.device.create_texture_with_data(
+                &ctx.queue,
+                &wgpu::TextureDescriptor {
+                    label: Some("bench src8"),
+                    size: wgpu::Extent3d { width: n, height: n, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                },
+                wgpu::util::TextureDataOrder::LayerMajor,
+                src8.as_raw(),
+            ),
+            wgpu::TextureFormat::Rgba8Unorm,
+        ),
+    };
+    let dst_tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench dst"),
+        size: wgpu::Extent3d { width: dst as u32, height: dst as u32, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: dst_format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    let (sv, dv) = (src_tex.create_view(&Default::default()), dst_tex.create_view(&Default::default()));
+    let mut params = TextureParams::new(filter);
+    params.premultiply = format == Format::Rgba8;
+    let submit = || -> Result<(), GpuError> {
+        let mut e = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bench") });
+        textures.encode(&mut e, &sv, &dv, &params)?;
+        ctx.queue.submit([e.finish()]);
+        ctx.wait()
+    };
+    submit()?;
+    let mut t = Vec::new();
+    for _ in 0..runs.max(1) {
+        let s = Instant::now();
+        let ((), gpu_ms) = ctx.gpu_time(submit)?;
+        t.push(gpu_ms.unwrap_or(s.elapsed().as_secs_f64() * 1e3));
+    }
+    Ok(median(t))
+}
+
+/// Where the time goes: each pass of a device-resident f32 job that fits
+/// one binding and one submission (2048² → 1024², 1024² → 2048², mitchell),
+/// each pass in a submission of its own between timestamp markers.
+fn breakdown(ctx: &GpuContext, gpu: &GpuResampler) -> Result<Vec<String>, BenchError> {
+    use wgpu::util::DeviceExt;
+    if !ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        return Ok(vec!["per-pass breakdown: no timestamp queries on this adapter".into()]);
+    }
+    let mut notes = Vec::new();
+    for (label, m, dst) in [("downscale", 2048, 1024), ("upscale", 1024, 2048)] {
+        let sub = input(m);
+        let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (m, m), (dst, dst)))
+            .map_err(|e| BenchError::Job(e.to_string()))?;
+        if !gpu.fits_direct(&plan) {
+            continue;
+        }
+        let input = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("breakdown src"),
+            contents: bytemuck::cast_slice(&crate::gpu::resample::pack(&sub.pixels, 4)),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("breakdown dst"),
+            size: (dst * dst * 16) as u64,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let job = gpu.prepare(&plan, 4, &input, &out)?;
+        let passes = job.pass_count();
+        // Each pass in a submission of its own, bracketed by timestamp
+        // markers (on lavapipe, timestamps inside one submission do not
+        // split the time between its passes reliably; brackets across
+        // submissions agree with the wall clock).
+        let mut per: Vec<Vec<f64>> = vec![Vec::new(); passes];
+        for _ in 0..4 {
+            for (i, p) in per.iter_mut().enumerate() {
+                let ((), ms) = ctx.gpu_time(|| {
+                    let mut e =
+                        ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("breakdown") });
+                    job.encode_pass(i, &mut e);
+                    ctx.queue.submit([e.finish()]);
+                    ctx.wait()
+                })?;
+                p.push(ms.unwrap_or(f64::NAN));
+            }
+        }
+        let names = job.pass_names();
+        let parts: Vec<String> = per
+            .into_iter()
+            .zip(&names)
+            .map(|(t, name)| {
+                let ms = median(t[1..].to_vec());
+                let outputs = if *name == "resample_h" {
+                    dst * if plan.order == crate::plan::PassOrder::HorizontalFirst { m } else { dst }
+                } else {
+                    dst * dst
+                };
+                format!("{name} {ms:.1} ms ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
+            })
+            .collect();
+        notes.push(format!(
+            "per-pass breakdown, {label} {m}²->{dst}² mitchell rgba32f, device-resident: {}",
+            parts.join(", ")
+        ));
+    }
+    Ok(notes)
+}
+
+#[cfg(feature = "peer")]
+mod peer {
+    //! fast_image_resize on the same data: multi-threaded (rayon), with the
+    //! CPU extensions it detects (AVX2 where present).
+
+    use fast_image_resize as fr;
+
+    use super::{BenchError, Format};
+    use crate::image::Image;
+
+    pub fn time(
+        src: &Image<f32>,
+        src8: &image::RgbaImage,
+        format: Format,
+        filter: &str,
+        dst: usize,
+        runs: usize,
+    ) -> Result<f64, BenchError> {
+        let err = |e: String| BenchError::Job(format!("fast_image_resize: {e}"));
+        let n = src.width as u32;
+        let alg = fr::ResizeAlg::Convolution(if filter == "mitchell" {
+            fr::FilterType::Mitchell
+        } else {
+            fr::FilterType::Lanczos3
+        });
+        let (src_img, pt, use_alpha) = match format {
+            Format::Rgba32f => {
+                let bytes: Vec<u8> = bytemuck::cast_slice(&src.pixels).to_vec();
+                (
+                    fr::images::Image::from_vec_u8(n, n, bytes, fr::PixelType::F32x4)
+                        .map_err(|e| err(e.to_string()))?,
+                    fr::PixelType::F32x4,
+                    false,
+                )
+            }
+            Format::Rgba8 => (
+                fr::images::Image::from_vec_u8(n, n, src8.as_raw().clone(), fr::PixelType::U8x4)
+                    .map_err(|e| err(e.to_string()))?,
+                fr::PixelType::U8x4,
+                true,
+            ),
+        };
+        let mut out = fr::images::Image::new(dst as u32, dst as u32, pt);
+        let mut resizer = fr::Resizer::new();
+        let opts = fr::ResizeOptions::new().resize_alg(alg).use_alpha(use_alpha);
+        super::time(runs, || resizer.resize(&src_img, &mut out, &opts).map_err(|e| err(e.to_string())))
+    }
+}
+
+/// The CSV of a run.
+pub fn csv(rows: &[Row]) -> String {
+    let mut s = String::from("job,competitor,mpix_per_s,ms,ratio_vs_fast_image_resize,bytes,bandwidth_fraction\n");
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{:.2},{:.2},{},{},{:.3}\n",
+            r.job,
+            r.competitor,
+            r.mpix_per_s,
+            r.ms,
+            r.ratio.map_or(String::new(), |x| format!("{x:.3}")),
+            r.bytes,
+            r.bandwidth_fraction
+        ));
+    }
+    s
+}

@@ -1,0 +1,63 @@
+//! `nyquist bench`: speed against fast_image_resize on this machine.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::CliError;
+
+/// Arguments of `nyquist bench`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Jobs: 4096² -> 2048² and -> 8192², mitchell and lanczos3, RGBA8 (sRGB values, --light srgb) and RGBA32F.\nCompetitors: nyquist GPU host-to-host (upload and readback included), nyquist GPU device-resident (texture to texture, timestamp queries), the f64 CPU reference, and fast_image_resize (multi-threaded) when built with the default `peer` feature.\n\nExamples:\n  nyquist bench\n  nyquist bench --quick --csv bench.csv"
+)]
+pub struct BenchArgs {
+    /// 1024² inputs and one timed run each: a smoke run of every line.
+    #[arg(long)]
+    pub quick: bool,
+    /// Also write the rows as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Timed runs per figure, after one warm-up [default: 3, 1 with --quick].
+    #[arg(long, value_name = "N")]
+    pub runs: Option<usize>,
+    /// Leave out the f64 CPU reference (the slowest line).
+    #[arg(long)]
+    pub no_cpu: bool,
+}
+
+pub(super) fn run(args: &BenchArgs) -> Result<(), CliError> {
+    let runs = args.runs.unwrap_or(if args.quick { 1 } else { 3 });
+    if !(1..=100).contains(&runs) {
+        return Err(CliError::Usage(format!("--runs must be 1 to 100, got {runs}")));
+    }
+    if let Some(p) = &args.csv {
+        super::check_output_dir(p)?;
+    }
+    let cfg = crate::bench::Config { quick: args.quick, runs, cpu: !args.no_cpu };
+    let (rows, notes) =
+        crate::bench::run(cfg, |line| eprintln!("  {line}")).map_err(|e| CliError::Runtime(e.to_string()))?;
+    for n in &notes {
+        println!("# {n}");
+    }
+    println!("{:<34} {:<28} {:>10} {:>10} {:>8} {:>8}", "job", "competitor", "Mpix/s", "ms", "ratio", "of BW");
+    for r in &rows {
+        println!(
+            "{:<34} {:<28} {:>10.1} {:>10.1} {:>8} {:>7.1}%",
+            r.job,
+            r.competitor,
+            r.mpix_per_s,
+            r.ms,
+            r.ratio.map_or("".into(), |x| format!("{x:.3}")),
+            100.0 * r.bandwidth_fraction
+        );
+    }
+    if cfg!(not(feature = "peer")) {
+        println!("# fast_image_resize is not in this build (cargo feature \"peer\"): no ratios");
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, crate::bench::csv(&rows))
+            .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", p.display())))?;
+    }
+    Ok(())
+}
