@@ -345,11 +345,9 @@ fn breakdown(ctx: &GpuContext, gpu: &GpuResampler) -> Result<Vec<String>, BenchE
             .zip(&names)
             .map(|(t, name)| {
                 let ms = median(t[1..].to_vec());
-                let outputs = if *name == "resample_h" {
-                    dst * if plan.order == crate::plan::PassOrder::HorizontalFirst { m } else { dst }
-                } else {
-                    dst * dst
-                };
+                // The first pass writes the intermediate, the second the output.
+                let first = (*name == "resample_h") == (plan.order == crate::plan::PassOrder::HorizontalFirst);
+                let outputs = if first { dst * m } else { dst * dst };
                 format!("{name} {ms:.1} ms ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
             })
             .collect();

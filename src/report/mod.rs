@@ -157,6 +157,7 @@ impl Gpu {
 const TIMESTAMPS: &str = "gpu timestamps";
 const WALL_QUEUE: &str = "wall clock to queue completion";
 const WALL_CPU: &str = "wall clock";
+const TILED: &str = "gpu timestamps, host-to-host (tiled: the job exceeds one binding or submission)";
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -494,8 +495,17 @@ fn resample_timed(
             let ctx = g.ctx();
             let input32 = input.convert::<f32>();
             let t = Instant::now();
-            // Device-resident: upload once, then time the passes alone.
             let c = channels_needed(&input32, plan.spec.edge);
+            if !g.resampler.fits_direct(plan) {
+                // Too large for one binding or submission: the tiled host
+                // path, upload and readback included, and said so.
+                let first = g.resampler.run(plan, &input32)?;
+                let setup_ms = t.elapsed().as_secs_f64() * 1e3;
+                let (out, ms, _) = time_gpu(ctx, runs, || g.resampler.run(plan, &input32))?;
+                drop(first);
+                return Ok((out.convert(), setup_ms, ms, TILED, c));
+            }
+            // Device-resident: upload once, then time the passes alone.
             let src = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("report src"),
                 contents: bytemuck::cast_slice(&pack(&input32.pixels, c)),
@@ -858,11 +868,13 @@ pub fn write(report: &Report, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
         let points: Vec<plot::Point> =
             sr.rows.iter().map(|r| plot::Point { method: r.method.clone(), ms: r.run_ms, error: r.rmse }).collect();
         let front = plot::pareto_front(&points);
-        if !points.is_empty() {
+        if points.iter().any(|p| p.ms > 0.0 && p.error > 0.0 && p.error.is_finite()) {
             let path = out.join(&plot_name);
             plot::error_vs_time(&path, name, &points)?;
             written.push(path);
             md.push_str(&format!("![{name}]({plot_name})\n\n"));
+        } else {
+            md.push_str("(no row with a positive time and a finite error to plot)\n\n");
         }
         md.push_str("| method | setting | work | RMSE | PSNR dB | max abs | setup ms | run ms | front |\n");
         md.push_str("|---|---|---|---|---|---|---|---|---|\n");

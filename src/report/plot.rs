@@ -28,10 +28,15 @@ pub struct Point {
 /// Indices of the points on the Pareto front: no other point is at least as
 /// fast and at least as accurate, and strictly better in one.
 pub fn pareto_front(points: &[Point]) -> Vec<usize> {
+    let ok = |p: &Point| p.ms.is_finite() && p.error.is_finite();
     (0..points.len())
         .filter(|&i| {
             let p = &points[i];
-            !points.iter().any(|q| q.ms <= p.ms && q.error <= p.error && (q.ms < p.ms || q.error < p.error))
+            ok(p)
+                && !points
+                    .iter()
+                    .filter(|q| ok(q))
+                    .any(|q| q.ms <= p.ms && q.error <= p.error && (q.ms < p.ms || q.error < p.error))
         })
         .collect()
 }

@@ -246,6 +246,7 @@ impl Scene {
                 if !(1..=4096).contains(&s.size) {
                     return Err(bad(format!("size must be 1 to 4096, got {}", s.size)));
                 }
+                check_k(s.k).map_err(bad)?;
                 for f in &s.filters {
                     filter(f).map_err(bad)?;
                 }
@@ -261,9 +262,9 @@ impl Scene {
                 s.runs
             }
             Scene::Reconstruction(s) => {
-                if !(2..=2048).contains(&s.size) || !(1..=16).contains(&s.scale) {
+                if !(2..=2048).contains(&s.size) || !(1..=16).contains(&s.scale) || s.size * s.scale > 4096 {
                     return Err(bad(format!(
-                        "size must be 2 to 2048 and scale 1 to 16, got {} and {}",
+                        "size must be 2 to 2048 and scale 1 to 16, with size·scale ≤ 4096; got {} and {}",
                         s.size, s.scale
                     )));
                 }
@@ -275,14 +276,16 @@ impl Scene {
                     return Err(bad("cubic B and C must be finite".into()));
                 }
                 if let Some(c) = &s.convergence {
-                    if c.sizes.len() < 2 || c.sizes.windows(2).any(|w| w[1] != 2 * w[0]) || c.sizes[0] < 4 {
+                    // The sinusoids reach 4 cycles per side: 16 samples is
+                    // the least well clear of Nyquist.
+                    if c.sizes.len() < 2 || c.sizes.windows(2).any(|w| w[1] != 2 * w[0]) || c.sizes[0] < 16 {
                         return Err(bad(format!(
-                            "convergence sizes must be two or more, from 4 up, each twice the last; got {:?}",
+                            "convergence sizes must be two or more, from 16 up, each twice the last; got {:?}",
                             c.sizes
                         )));
                     }
-                    if c.sizes.last().is_some_and(|&n| n > 2048) {
-                        return Err(bad("convergence sizes must stay at or below 2048".into()));
+                    if c.sizes.last().is_some_and(|&n| n * s.scale > 4096) {
+                        return Err(bad("convergence sizes times scale must stay at or below 4096".into()));
                     }
                 }
                 s.runs
@@ -294,6 +297,7 @@ impl Scene {
                         s.size, s.factor
                     )));
                 }
+                check_k(s.k).map_err(bad)?;
                 for f in s.filters.iter().chain([&s.fine_filter]) {
                     filter(f).map_err(bad)?;
                 }
@@ -314,6 +318,16 @@ impl Scene {
 /// `mitchell`, `gaussian`, …).
 pub fn filter(name: &str) -> Result<Filter, String> {
     Filter::from_name(name, &FilterParams::default()).map_err(|e| format!("filter '{name}': {e}"))
+}
+
+/// A chirp rate must be finite, positive and within the zone plate's range.
+fn check_k(k: Option<f64>) -> Result<(), String> {
+    match k {
+        Some(k) if !(k.is_finite() && k > 0.0 && k <= crate::zoneplate::MAX_K) => {
+            Err(format!("k must be in (0, {}], got {k}", crate::zoneplate::MAX_K))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The first line of a multi-line message.

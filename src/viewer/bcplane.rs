@@ -106,7 +106,7 @@ pub fn picker(ui: &mut egui::Ui, b: &mut f64, c: &mut f64, heat: Option<&HeatMap
     if let Some(h) = heat {
         let (lo, hi) =
             h.rmse.iter().filter(|v| v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
-        let cell = rect.width() / h.n as f32;
+        let cell = rect.width() / (h.n - 1).max(1) as f32;
         for j in 0..h.n {
             for i in 0..h.n {
                 let v = h.rmse[j * h.n + i];

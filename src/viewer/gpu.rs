@@ -6,7 +6,12 @@
 //! resampler) and records two passes into the frame's encoder.
 use eframe::egui;
 
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
+
+const IDLE: u8 = 0;
+const RECORDED: u8 = 1;
+const MAPPING: u8 = 2;
 
 use wgpu::util::DeviceExt;
 
@@ -45,7 +50,9 @@ struct Timer {
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
     period_ns: f64,
-    busy: Arc<Mutex<bool>>,
+    /// 0 idle, 1 recorded into a frame, 2 mapping: a new update is timed
+    /// only when idle, and only a recorded one is mapped.
+    state: Arc<std::sync::atomic::AtomicU8>,
     last_ms: Arc<Mutex<Option<f64>>>,
 }
 
@@ -82,7 +89,7 @@ impl ViewGpu {
                 mapped_at_creation: false,
             }),
             period_ns: f64::from(queue.get_timestamp_period()),
-            busy: Arc::new(Mutex::new(false)),
+            state: Arc::new(std::sync::atomic::AtomicU8::new(IDLE)),
             last_ms: Arc::new(Mutex::new(None)),
         });
         ViewGpu {
@@ -161,7 +168,7 @@ impl ViewGpu {
         src: &Source,
         views: &[(&View, Filter)],
     ) -> Result<(), GpuError> {
-        let timing = self.timer.as_ref().is_some_and(|t| !*t.busy.lock().unwrap_or_else(|p| p.into_inner()));
+        let timing = self.timer.as_ref().is_some_and(|t| t.state.load(Ordering::Acquire) == IDLE);
         if timing {
             self.mark(encoder, 0);
         }
@@ -172,7 +179,7 @@ impl ViewGpu {
             self.mark(encoder, 1);
             encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
             encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 16);
-            *t.busy.lock().unwrap_or_else(|p| p.into_inner()) = true;
+            t.state.store(RECORDED, Ordering::Release);
         }
         Ok(())
     }
@@ -181,10 +188,10 @@ impl ViewGpu {
     /// timestamps; the result shows up in [`Self::last_update_ms`].
     pub fn collect_timing(&self) {
         let Some(t) = &self.timer else { return };
-        if !*t.busy.lock().unwrap_or_else(|p| p.into_inner()) {
+        if t.state.compare_exchange(RECORDED, MAPPING, Ordering::AcqRel, Ordering::Acquire).is_err() {
             return;
         }
-        let (buf, busy, last, period) = (t.readback.clone(), t.busy.clone(), t.last_ms.clone(), t.period_ns);
+        let (buf, state, last, period) = (t.readback.clone(), t.state.clone(), t.last_ms.clone(), t.period_ns);
         t.readback.map_async(wgpu::MapMode::Read, .., move |r| {
             if r.is_ok() {
                 if let Ok(view) = buf.get_mapped_range(..) {
@@ -194,7 +201,7 @@ impl ViewGpu {
                 }
                 buf.unmap();
             }
-            *busy.lock().unwrap_or_else(|p| p.into_inner()) = false;
+            state.store(IDLE, Ordering::Release);
         });
     }
 
@@ -219,37 +226,42 @@ impl ViewGpu {
             contents: bytemuck::cast_slice(&reference),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let partial = GpuSqError::partial_buffer(&self.ctx, filters.len());
-        let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view rmse") });
-        let mut jobs = Vec::new();
-        let mut groups = 0;
-        for (i, f) in filters.iter().enumerate() {
-            let plan = Plan::new(&ResizeSpec::new(*f, src.size, (exact.width, exact.height)))
-                .map_err(|e| GpuError::Unsupported(e.to_string()))?;
-            let out = d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("view rmse out"),
-                size: crate::gpu::context::buffer_size((n * 4) as u64),
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            });
-            let job = self.buffers.prepare(&plan, 1, grey, &out)?;
-            job.encode(&mut encoder);
-            groups = self.sq_error.encode(
-                &self.ctx,
-                &mut encoder,
-                (&out, &refbuf),
-                n as u32,
-                &partial,
-                i as u64 * RESULT_BYTES,
-            )?;
-            jobs.push((job, out));
-        }
+        // One output buffer for every job (passes in one encoder run in
+        // order), and submissions of at most 16 jobs, so that the jobs'
+        // intermediates stay bounded however many filters there are.
+        let out = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("view rmse out"),
+            size: crate::gpu::context::buffer_size((n * 4) as u64),
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         let per = RESULT_BYTES as usize / 4;
-        let sums: Vec<f32> = self.ctx.read_buffer(encoder, &partial, per * filters.len())?;
-        Ok((0..filters.len())
-            .map(|i| {
+        let mut result = Vec::with_capacity(filters.len());
+        for chunk in filters.chunks(16) {
+            let partial = GpuSqError::partial_buffer(&self.ctx, chunk.len());
+            let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view rmse") });
+            let mut jobs = Vec::new();
+            let mut groups = 0;
+            for (i, f) in chunk.iter().enumerate() {
+                let plan = Plan::new(&ResizeSpec::new(*f, src.size, (exact.width, exact.height)))
+                    .map_err(|e| GpuError::Unsupported(e.to_string()))?;
+                let job = self.buffers.prepare(&plan, 1, grey, &out)?;
+                job.encode(&mut encoder);
+                groups = self.sq_error.encode(
+                    &self.ctx,
+                    &mut encoder,
+                    (&out, &refbuf),
+                    n as u32,
+                    &partial,
+                    i as u64 * RESULT_BYTES,
+                )?;
+                jobs.push(job);
+            }
+            let sums: Vec<f32> = self.ctx.read_buffer(encoder, &partial, per * chunk.len())?;
+            result.extend((0..chunk.len()).map(|i| {
                 (sums[i * per..i * per + groups as usize].iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64).sqrt()
-            })
-            .collect())
+            }));
+        }
+        Ok(result)
     }
 }

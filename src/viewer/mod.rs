@@ -395,10 +395,11 @@ impl App {
         }
         let src = self.source.as_ref().expect("built above");
         let (w, h) = src.size;
-        let size = (
-            ((w as f64 * self.scale).round() as usize).clamp(1, 8192),
-            ((h as f64 * self.scale).round() as usize).clamp(1, 8192),
-        );
+        // One factor for both sides, so that the aspect survives the
+        // device's texture limit.
+        let max = f64::from(self.gpu.ctx.device.limits().max_texture_dimension_2d.min(8192));
+        let s = self.scale.min(max / w.max(h) as f64);
+        let size = (((w as f64 * s).round() as usize).max(1), ((h as f64 * s).round() as usize).max(1));
         self.exact_view = match &self.scene {
             Scene::ZonePlate { k, .. } => {
                 let s = size.0 as f64 / w as f64;
