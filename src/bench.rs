@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use crate::filter::{Filter, Window};
-use crate::gpu::texture::{upload_rgba32f, TextureParams, TextureResampler};
+use crate::gpu::texture::{upload_rgba32f, upload_texture, TextureParams, TextureResampler};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image::Image;
 use crate::image_io::{Channels, Depth, Layout, Light};
@@ -114,21 +114,9 @@ fn to_u8(img: &Image<f32>) -> image::RgbaImage {
     })
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// Times `f` over `runs` runs after a warm-up; the median in ms.
-fn time(runs: usize, mut f: impl FnMut() -> Result<(), BenchError>) -> Result<f64, BenchError> {
-    f()?;
-    let mut t = Vec::new();
-    for _ in 0..runs.max(1) {
-        let s = Instant::now();
-        f()?;
-        t.push(s.elapsed().as_secs_f64() * 1e3);
-    }
-    Ok(median(t))
+fn time<R>(runs: usize, f: impl FnMut() -> Result<R, BenchError>) -> Result<f64, BenchError> {
+    Ok(crate::timing::wall_median(runs, f)?.1)
 }
 
 /// What a run covers.
@@ -153,6 +141,7 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
     let n = if cfg.quick { 1024 } else { 4096 };
     let src = input(n);
     let src8 = to_u8(&src);
+    let stored8 = image::DynamicImage::ImageRgba8(src8.clone());
     let mut rows = Vec::new();
     let lanczos3 = Filter::WindowedSinc { window: Window::Lanczos, lobes: 3 };
     for dst in [n / 2, n * 2] {
@@ -180,12 +169,12 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
                 let cold = GpuResampler::new(&ctx);
                 match format {
                     Format::Rgba32f => drop(cold.run(&plan, &src)?),
-                    Format::Rgba8 => drop(host_u8(&cold, &plan, &src8)?),
+                    Format::Rgba8 => drop(host_u8(&cold, &plan, &stored8)?),
                 }
                 push("nyquist-gpu cold start", t.elapsed().as_secs_f64() * 1e3);
                 let ms = match format {
-                    Format::Rgba32f => time(cfg.runs, || gpu.run(&plan, &src).map(drop).map_err(BenchError::from))?,
-                    Format::Rgba8 => time(cfg.runs, || host_u8(&gpu, &plan, &src8).map(drop))?,
+                    Format::Rgba32f => time(cfg.runs, || Ok(gpu.run(&plan, &src)?))?,
+                    Format::Rgba8 => time(cfg.runs, || host_u8(&gpu, &plan, &stored8))?,
                 };
                 push("nyquist-gpu host-to-host", ms);
                 push(
@@ -194,10 +183,7 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
                 );
                 if cfg.cpu {
                     let src64 = src.convert::<f64>();
-                    let ms = time(1, || {
-                        drop(crate::cpu::resample(&plan, &src64));
-                        Ok(())
-                    })?;
+                    let ms = time(1, || Ok(crate::cpu::resample(&plan, &src64)))?;
                     push("nyquist-cpu-f64", ms);
                 }
                 #[cfg(feature = "peer")]
@@ -220,10 +206,9 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
 }
 
 /// The u8 job as an API user with an RGBA8 image in memory runs it.
-fn host_u8(gpu: &GpuResampler, plan: &Plan, img: &image::RgbaImage) -> Result<image::DynamicImage, BenchError> {
-    let d = image::DynamicImage::ImageRgba8(img.clone());
+fn host_u8(gpu: &GpuResampler, plan: &Plan, img: &image::DynamicImage) -> Result<image::DynamicImage, BenchError> {
     let layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
-    Ok(crate::resize::resize_stored(&d, plan, Light::Srgb, layout, crate::resize::Engine::Gpu(gpu))?)
+    Ok(crate::resize::resize_stored(img, plan, Light::Srgb, layout, crate::resize::Engine::Gpu(gpu))?)
 }
 
 /// The kernel alone, texture to texture, timed with timestamp queries.
@@ -238,7 +223,6 @@ fn device_resident(
     dst: usize,
     runs: usize,
 ) -> Result<f64, BenchError> {
-    use wgpu::util::DeviceExt;
     let n = src.width as u32;
     let (src_tex, dst_format) = match format {
         Format::Rgba32f => (
@@ -246,19 +230,12 @@ fn device_resident(
             wgpu::TextureFormat::Rgba32Float,
         ),
         Format::Rgba8 => (
-            ctx.device.create_texture_with_data(
+            upload_texture(
+                &ctx.device,
                 &ctx.queue,
-                &wgpu::TextureDescriptor {
-                    label: Some("bench src8"),
-                    size: wgpu::Extent3d { width: n, height: n, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8Unorm,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                },
-                wgpu::util::TextureDataOrder::LayerMajor,
+                "bench src8",
+                (n, n),
+                wgpu::TextureFormat::Rgba8Unorm,
                 src8.as_raw(),
             ),
             wgpu::TextureFormat::Rgba8Unorm,
@@ -283,14 +260,7 @@ fn device_resident(
         ctx.queue.submit([e.finish()]);
         ctx.wait()
     };
-    submit()?;
-    let mut t = Vec::new();
-    for _ in 0..runs.max(1) {
-        let s = Instant::now();
-        let ((), gpu_ms) = ctx.gpu_time(submit)?;
-        t.push(gpu_ms.unwrap_or(s.elapsed().as_secs_f64() * 1e3));
-    }
-    Ok(median(t))
+    Ok(crate::timing::gpu_median(ctx, runs, submit)?.1)
 }
 
 /// Where the time goes: each pass of a device-resident f32 job that fits
@@ -344,7 +314,7 @@ fn breakdown(ctx: &GpuContext, gpu: &GpuResampler) -> Result<Vec<String>, BenchE
             .into_iter()
             .zip(&names)
             .map(|(t, name)| {
-                let ms = median(t[1..].to_vec());
+                let ms = crate::timing::median(&t[1..]);
                 // The first pass writes the intermediate, the second the output.
                 let first = (*name == "resample_h") == (plan.order == crate::plan::PassOrder::HorizontalFirst);
                 let outputs = if first { dst * m } else { dst * dst };

@@ -48,6 +48,7 @@ pub mod report;
 pub mod resize;
 pub mod shaders;
 pub mod stream;
+pub mod timing;
 #[cfg(feature = "viewer")]
 pub mod viewer;
 pub mod weights;

@@ -154,14 +154,7 @@ impl GpuContext {
         let mark = |index: u32| {
             let mut encoder =
                 self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("nyquist timer") });
-            drop(encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("nyquist timestamp"),
-                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                    query_set: &set,
-                    beginning_of_pass_write_index: Some(index),
-                    end_of_pass_write_index: None,
-                }),
-            }));
+            timestamp_marker(&mut encoder, &set, index);
             encoder
         };
         self.queue.submit([mark(0).finish()]);
@@ -183,6 +176,21 @@ impl GpuContext {
     pub fn describe(&self) -> String {
         format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
     }
+}
+
+/// Records an empty compute pass that writes timestamp `index` of `set` as
+/// it begins. On lavapipe the begin and end timestamps of a pass that
+/// dispatches do not bracket its execution; such markers, around the work,
+/// do (and agree with the wall clock).
+pub fn timestamp_marker(encoder: &mut wgpu::CommandEncoder, set: &wgpu::QuerySet, index: u32) {
+    drop(encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some("nyquist timestamp"),
+        timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+            query_set: set,
+            beginning_of_pass_write_index: Some(index),
+            end_of_pass_write_index: None,
+        }),
+    }));
 }
 
 /// Device buffers must not be empty and must be a multiple of 16 bytes

@@ -392,7 +392,9 @@ impl GpuResampler {
             drop(scope);
             return Err(GpuError::NonFinite(x, y));
         }
-        let v = Variant {
+        // The variant is chosen per chunk on the long-row path, so the
+        // channel scan happens only where it is used.
+        let variant = || Variant {
             channels: channels_needed(src, plan.spec.edge),
             nonfinite: plan.spec.nonfinite.shader_code(bad.is_some()),
         };
@@ -405,9 +407,9 @@ impl GpuResampler {
                     crate::stream::StreamError::Callback(e) => e,
                 })
         } else if self.fits_direct(plan) {
-            self.run_direct(plan, src, v)
+            self.run_direct(plan, src, variant())
         } else {
-            self.run_tiled(plan, src, v)
+            self.run_tiled(plan, src, variant())
         };
         if let Some(e) = pollster::block_on(oom.pop()) {
             drop(scope);

@@ -70,14 +70,15 @@ impl TextureParams {
     }
 }
 
-/// Uploads an RGBA f32 image as an `Rgba32Float` texture that a
-/// [`TextureResampler`] can read (`TEXTURE_BINDING`).
-pub fn upload_rgba32f(
+/// Uploads `bytes` (tightly packed rows) as a 2-D texture of `format` that
+/// a [`TextureResampler`] can read (`TEXTURE_BINDING`).
+pub fn upload_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     label: &str,
     (width, height): (u32, u32),
-    pixels: &[[f32; 4]],
+    format: wgpu::TextureFormat,
+    bytes: &[u8],
 ) -> wgpu::Texture {
     device.create_texture_with_data(
         queue,
@@ -87,13 +88,24 @@ pub fn upload_rgba32f(
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba32Float,
+            format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         },
         wgpu::util::TextureDataOrder::LayerMajor,
-        bytemuck::cast_slice(pixels),
+        bytes,
     )
+}
+
+/// [`upload_texture`] of RGBA f32 pixels as `Rgba32Float`.
+pub fn upload_rgba32f(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: (u32, u32),
+    pixels: &[[f32; 4]],
+) -> wgpu::Texture {
+    upload_texture(device, queue, label, size, wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(pixels))
 }
 
 /// The shader's `Params` uniform (layout in the shader header).

@@ -21,9 +21,10 @@ pub use scene::{EngineName, ReportError, Scene};
 
 use crate::cpu::zoneplate::{render, RenderSpec, RenderStats, Spp};
 use crate::gpu::resample::{channels_needed, pack, unpack};
-use crate::gpu::{GpuContext, GpuError, GpuResampler, GpuZonePlate};
+use crate::gpu::{GpuContext, GpuResampler, GpuZonePlate};
 use crate::image::Image;
 use crate::plan::{Plan, ResizeSpec};
+use crate::timing::{gpu_median, wall_median, TIMESTAMPS, WALL_CPU, WALL_QUEUE};
 use crate::weights::EdgeMode;
 use crate::zoneplate::adaptive::spp_map;
 use crate::zoneplate::exact::{exact_plane, Method};
@@ -154,56 +155,11 @@ impl Gpu {
     }
 }
 
-const TIMESTAMPS: &str = "gpu timestamps";
-const WALL_QUEUE: &str = "wall clock to queue completion";
-const WALL_CPU: &str = "wall clock";
 const TILED: &str = "gpu timestamps, host-to-host (tiled: the job exceeds one binding or submission)";
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-/// Times GPU work: one warm-up, then the median of `runs`, by timestamp
-/// queries where the device has them.
-fn time_gpu<R>(
-    ctx: &GpuContext,
-    runs: usize,
-    mut f: impl FnMut() -> Result<R, GpuError>,
-) -> Result<(R, f64, &'static str), GpuError> {
-    let mut last = f()?;
-    let mut times = Vec::with_capacity(runs);
-    let mut method = TIMESTAMPS;
-    for _ in 0..runs {
-        let t = Instant::now();
-        let (r, gpu_ms) = ctx.gpu_time(&mut f)?;
-        let wall = t.elapsed().as_secs_f64() * 1e3;
-        if gpu_ms.is_none() {
-            method = WALL_QUEUE;
-        }
-        times.push(gpu_ms.unwrap_or(wall));
-        last = r;
-    }
-    Ok((last, median(times), method))
-}
 
 /// Times CPU work: one warm-up, then the median of up to [`CPU_MAX_RUNS`].
 fn time_cpu<R>(runs: usize, mut f: impl FnMut() -> R) -> (R, f64) {
-    let mut last = f();
-    let mut times = Vec::new();
-    for _ in 0..runs.min(CPU_MAX_RUNS) {
-        let t = Instant::now();
-        last = f();
-        times.push(t.elapsed().as_secs_f64() * 1e3);
-    }
-    (last, median(times))
+    wall_median(runs.min(CPU_MAX_RUNS), || Ok::<_, std::convert::Infallible>(f())).unwrap_or_else(|e| match e {})
 }
 
 fn psnr(rmse: f64) -> f64 {
@@ -386,7 +342,7 @@ fn zoneplate_scene(
                     let ((plane, stats), ms, timing): ((Plane, RenderStats), f64, &str) = match engine {
                         EngineName::Gpu => {
                             let g = need_gpu(gpu);
-                            time_gpu(g.ctx(), z.runs, || g.zoneplate.render(&spec))?
+                            gpu_median(g.ctx(), z.runs, || g.zoneplate.render(&spec))?
                         }
                         EngineName::Cpu => {
                             let (r, ms) = time_cpu(z.runs, || render(&spec));
@@ -501,7 +457,7 @@ fn resample_timed(
                 // path, upload and readback included, and said so.
                 let first = g.resampler.run(plan, &input32)?;
                 let setup_ms = t.elapsed().as_secs_f64() * 1e3;
-                let (out, ms, _) = time_gpu(ctx, runs, || g.resampler.run(plan, &input32))?;
+                let (out, ms, _) = gpu_median(ctx, runs, || g.resampler.run(plan, &input32))?;
                 drop(first);
                 return Ok((out.convert(), setup_ms, ms, TILED, c));
             }
@@ -528,7 +484,7 @@ fn resample_timed(
             };
             submit()?;
             let setup_ms = t.elapsed().as_secs_f64() * 1e3;
-            let ((), ms, timing) = time_gpu(ctx, runs, submit)?;
+            let ((), ms, timing) = gpu_median(ctx, runs, submit)?;
             let e = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("report read") });
             let raw: Vec<f32> = ctx.read_buffer(e, &dst, n_out * c as usize)?;
             let out = Image { width: plan.dst_width(), height: plan.dst_height(), pixels: unpack(&raw, c) };

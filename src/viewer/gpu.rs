@@ -44,6 +44,14 @@ pub struct Source {
     pub grey: Option<wgpu::Buffer>,
 }
 
+/// The exact zone plate at the view's size, on the device, for RMSE jobs.
+pub struct Reference {
+    /// Width and height.
+    pub size: (usize, usize),
+    exact: wgpu::Buffer,
+    out: wgpu::Buffer,
+}
+
 /// Timestamps of the last update, read back a frame or two later.
 struct Timer {
     set: wgpu::QuerySet,
@@ -149,14 +157,7 @@ impl ViewGpu {
 
     fn mark(&self, encoder: &mut wgpu::CommandEncoder, index: u32) {
         if let Some(t) = &self.timer {
-            drop(encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("view timestamp"),
-                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: Some(index),
-                    end_of_pass_write_index: None,
-                }),
-            }));
+            crate::gpu::context::timestamp_marker(encoder, &t.set, index);
         }
     }
 
@@ -211,30 +212,41 @@ impl ViewGpu {
         self.timer.as_ref().and_then(|t| *t.last_ms.lock().unwrap_or_else(|p| p.into_inner()))
     }
 
-    /// RMSE of `src` resampled to `exact`'s size with each filter, against
-    /// `exact`: every resample and every squared-error sum runs on the GPU
-    /// in one submission; only the partial sums come back.
-    pub fn rmse_many(&self, src: &Source, exact: &Plane, filters: &[Filter]) -> Result<Vec<f64>, GpuError> {
+    /// Uploads the exact reference once per scene and scale, with the
+    /// output buffer the RMSE jobs share, so that a drag uploads nothing.
+    pub fn reference(&self, exact: &Plane) -> Reference {
+        let d = &self.ctx.device;
+        let values: Vec<f32> = exact.data.iter().map(|&v| v as f32).collect();
+        Reference {
+            size: (exact.width, exact.height),
+            exact: d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("view exact"),
+                contents: bytemuck::cast_slice(&values),
+                usage: wgpu::BufferUsages::STORAGE,
+            }),
+            // One output buffer for every job: passes in one encoder run
+            // in order.
+            out: d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("view rmse out"),
+                size: crate::gpu::context::buffer_size((values.len() * 4) as u64),
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            }),
+        }
+    }
+
+    /// RMSE of `src` resampled to the reference's size with each filter,
+    /// against it: every resample and every squared-error sum runs on the
+    /// GPU, in submissions of at most 16 jobs (so that the jobs'
+    /// intermediates stay bounded however many filters there are); only the
+    /// partial sums come back.
+    pub fn rmse_many(&self, src: &Source, reference: &Reference, filters: &[Filter]) -> Result<Vec<f64>, GpuError> {
         let Some(grey) = &src.grey else {
             return Err(GpuError::Unsupported("RMSE needs a zone plate source".into()));
         };
         let d = &self.ctx.device;
-        let n = exact.width * exact.height;
-        let reference: Vec<f32> = exact.data.iter().map(|&v| v as f32).collect();
-        let refbuf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("view exact"),
-            contents: bytemuck::cast_slice(&reference),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        // One output buffer for every job (passes in one encoder run in
-        // order), and submissions of at most 16 jobs, so that the jobs'
-        // intermediates stay bounded however many filters there are.
-        let out = d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("view rmse out"),
-            size: crate::gpu::context::buffer_size((n * 4) as u64),
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let n = reference.size.0 * reference.size.1;
+        let (refbuf, out) = (&reference.exact, &reference.out);
         let per = RESULT_BYTES as usize / 4;
         let mut result = Vec::with_capacity(filters.len());
         for chunk in filters.chunks(16) {
@@ -243,14 +255,14 @@ impl ViewGpu {
             let mut jobs = Vec::new();
             let mut groups = 0;
             for (i, f) in chunk.iter().enumerate() {
-                let plan = Plan::new(&ResizeSpec::new(*f, src.size, (exact.width, exact.height)))
+                let plan = Plan::new(&ResizeSpec::new(*f, src.size, reference.size))
                     .map_err(|e| GpuError::Unsupported(e.to_string()))?;
-                let job = self.buffers.prepare(&plan, 1, grey, &out)?;
+                let job = self.buffers.prepare(&plan, 1, grey, out)?;
                 job.encode(&mut encoder);
                 groups = self.sq_error.encode(
                     &self.ctx,
                     &mut encoder,
-                    (&out, &refbuf),
+                    (out, refbuf),
                     n as u32,
                     &partial,
                     i as u64 * RESULT_BYTES,

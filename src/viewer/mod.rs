@@ -23,7 +23,7 @@ use crate::gpu::GpuZonePlate;
 use crate::image_io::Light;
 use crate::zoneplate::exact::{exact_plane, Method};
 use crate::zoneplate::pattern::Pattern;
-use crate::zoneplate::{Plane, ZonePlate};
+use crate::zoneplate::ZonePlate;
 use bcplane::HeatMap;
 use gpu::{Source, View, ViewGpu};
 
@@ -228,7 +228,7 @@ struct App {
     built: Option<(Scene, f64)>,
     source: Option<Arc<Source>>,
     render_rmse: Option<f64>,
-    exact_view: Option<Plane>,
+    exact_view: Option<gpu::Reference>,
     a: Setting,
     b: Setting,
     split: bool,
@@ -404,7 +404,7 @@ impl App {
             Scene::ZonePlate { k, .. } => {
                 let s = size.0 as f64 / w as f64;
                 let zp = ZonePlate::with(size.0, size.1, k / (s * s), None).map_err(|e| e.to_string())?;
-                Some(exact_plane(&zp, &Filter::Box, Method::Best))
+                Some(self.gpu.reference(&exact_plane(&zp, &Filter::Box, Method::Best)))
             }
             Scene::Image(_) => None,
         };
@@ -714,20 +714,14 @@ impl App {
     }
 }
 
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
-}
-
 fn frame_report(frames: &[f64], gpu: &[f64], size: (usize, usize)) -> String {
     format!(
         "view {}x{}: {} frames, median frame time {:.1} ms, median GPU update {:.2} ms",
         size.0,
         size.1,
         frames.len(),
-        median(frames),
-        median(gpu)
+        crate::timing::median(frames),
+        crate::timing::median(gpu)
     )
 }
 
