@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use crate::filter::{Filter, Window};
-use crate::gpu::texture::{upload_rgba32f, upload_texture, TextureParams, TextureResampler};
+use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image::Image;
 use crate::image_io::{Channels, Depth, Layout, Light};
@@ -137,7 +137,6 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
     let ctx = GpuContext::new()?;
     notes.push(format!("adapter: {}", ctx.describe()));
     let gpu = GpuResampler::new(&ctx);
-    let textures = TextureResampler::new(&ctx.device);
     let n = if cfg.quick { 1024 } else { 4096 };
     let src = input(n);
     let src8 = to_u8(&src);
@@ -177,10 +176,7 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
                     Format::Rgba8 => time(cfg.runs, || host_u8(&gpu, &plan, &stored8))?,
                 };
                 push("nyquist-gpu host-to-host", ms);
-                push(
-                    "nyquist-gpu device-resident",
-                    device_resident(&ctx, &textures, &src, &src8, format, filter, dst, cfg.runs)?,
-                );
+                push("nyquist-gpu device-resident", device_resident(&ctx, &gpu, &plan, &src, &src8, format, cfg.runs)?);
                 if cfg.cpu {
                     let src64 = src.convert::<f64>();
                     let ms = time(1, || Ok(crate::cpu::resample(&plan, &src64)))?;
@@ -201,7 +197,7 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
             }
         }
     }
-    notes.extend(breakdown(&ctx, &gpu)?);
+    notes.extend(breakdown(&ctx, &gpu, &src, &src8)?);
     Ok((rows, notes))
 }
 
@@ -211,118 +207,109 @@ fn host_u8(gpu: &GpuResampler, plan: &Plan, img: &image::DynamicImage) -> Result
     Ok(crate::resize::resize_stored(img, plan, Light::Srgb, layout, crate::resize::Engine::Gpu(gpu))?)
 }
 
-/// The kernel alone, texture to texture, timed with timestamp queries.
+/// The kernel alone on the image path, as an engine holding the source as
+/// a storage texture sees it: the passes, the intermediate copy and the
+/// output buffer, timed with timestamp queries (no upload, no readback).
 #[allow(clippy::too_many_arguments)]
 fn device_resident(
     ctx: &GpuContext,
-    textures: &TextureResampler,
+    gpu: &GpuResampler,
+    plan: &Plan,
     src: &Image<f32>,
     src8: &image::RgbaImage,
     format: Format,
-    filter: Filter,
-    dst: usize,
     runs: usize,
 ) -> Result<f64, BenchError> {
-    let n = src.width as u32;
-    let (src_tex, dst_format) = match format {
-        Format::Rgba32f => (
-            upload_rgba32f(&ctx.device, &ctx.queue, "bench src", (n, n), &src.pixels),
-            wgpu::TextureFormat::Rgba32Float,
-        ),
-        Format::Rgba8 => (
-            upload_texture(
-                &ctx.device,
-                &ctx.queue,
-                "bench src8",
-                (n, n),
-                wgpu::TextureFormat::Rgba8Unorm,
-                src8.as_raw(),
-            ),
-            wgpu::TextureFormat::Rgba8Unorm,
-        ),
-    };
-    let dst_tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench dst"),
-        size: wgpu::Extent3d { width: dst as u32, height: dst as u32, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: dst_format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING,
-        view_formats: &[],
-    });
-    let (sv, dv) = (src_tex.create_view(&Default::default()), dst_tex.create_view(&Default::default()));
-    let mut params = TextureParams::new(filter);
-    params.premultiply = format == Format::Rgba8;
+    let job = resident_job(gpu, plan, src, src8, format)?;
     let submit = || -> Result<(), GpuError> {
         let mut e = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bench") });
-        textures.encode(&mut e, &sv, &dv, &params)?;
+        job.encode(&mut e);
         ctx.queue.submit([e.finish()]);
         ctx.wait()
     };
     Ok(crate::timing::gpu_median(ctx, runs, submit)?.1)
 }
 
-/// Where the time goes: each pass of a device-resident f32 job that fits
-/// one binding and one submission (2048² → 1024², 1024² → 2048², mitchell),
-/// each pass in a submission of its own between timestamp markers.
-fn breakdown(ctx: &GpuContext, gpu: &GpuResampler) -> Result<Vec<String>, BenchError> {
-    use wgpu::util::DeviceExt;
+/// The bench job bound to a device-resident source texture.
+fn resident_job(
+    gpu: &GpuResampler,
+    plan: &Plan,
+    src: &Image<f32>,
+    src8: &image::RgbaImage,
+    format: Format,
+) -> Result<ImageJob, BenchError> {
+    let passes = gpu.image_passes();
+    let size = (src.width, src.height);
+    let (tex, rgba8, conv) = match format {
+        Format::Rgba32f => (
+            passes.source_texture(size, wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&src.pixels)),
+            false,
+            Rgba8Conv::default(),
+        ),
+        Format::Rgba8 => (
+            passes.source_texture(size, wgpu::TextureFormat::Rgba8Unorm, src8.as_raw()),
+            true,
+            Rgba8Conv { decode: false, premultiply: true },
+        ),
+    };
+    Ok(passes.prepare(plan, &tex, rgba8, conv, 0, &gpu.limits)?)
+}
+
+/// Where the time goes: each step of the device-resident 4096² → 2048²
+/// mitchell jobs (both formats), each in a submission of its own between
+/// timestamp markers.
+fn breakdown(
+    ctx: &GpuContext,
+    gpu: &GpuResampler,
+    src: &Image<f32>,
+    src8: &image::RgbaImage,
+) -> Result<Vec<String>, BenchError> {
     if !ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
         return Ok(vec!["per-pass breakdown: no timestamp queries on this adapter".into()]);
     }
+    let n = src.width;
+    let dst = n / 2;
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (n, n), (dst, dst)))
+        .map_err(|e| BenchError::Job(e.to_string()))?;
     let mut notes = Vec::new();
-    for (label, m, dst) in [("downscale", 2048, 1024), ("upscale", 1024, 2048)] {
-        let sub = input(m);
-        let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (m, m), (dst, dst)))
-            .map_err(|e| BenchError::Job(e.to_string()))?;
-        if !gpu.fits_direct(&plan) {
-            continue;
-        }
-        let input = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("breakdown src"),
-            contents: bytemuck::cast_slice(&crate::gpu::resample::pack(&sub.pixels, 4)),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("breakdown dst"),
-            size: (dst * dst * 16) as u64,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
-        let job = gpu.prepare(&plan, 4, &input, &out)?;
-        let passes = job.pass_count();
-        // Each pass in a submission of its own, bracketed by timestamp
+    for format in [Format::Rgba32f, Format::Rgba8] {
+        let job = resident_job(gpu, &plan, src, src8, format)?;
+        let names = job.step_names();
+        // Each step in a submission of its own, bracketed by timestamp
         // markers (on lavapipe, timestamps inside one submission do not
         // split the time between its passes reliably; brackets across
         // submissions agree with the wall clock).
-        let mut per: Vec<Vec<f64>> = vec![Vec::new(); passes];
+        let mut per: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
         for _ in 0..4 {
             for (i, p) in per.iter_mut().enumerate() {
                 let ((), ms) = ctx.gpu_time(|| {
                     let mut e =
                         ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("breakdown") });
-                    job.encode_pass(i, &mut e);
+                    job.encode_step(i, &mut e);
                     ctx.queue.submit([e.finish()]);
                     ctx.wait()
                 })?;
                 p.push(ms.unwrap_or(f64::NAN));
             }
         }
-        let names = job.pass_names();
+        // The first pass writes the intermediate (n rows of dst), the last the output.
+        let mut seen_pass = false;
         let parts: Vec<String> = per
             .into_iter()
             .zip(&names)
             .map(|(t, name)| {
                 let ms = crate::timing::median(&t[1..]);
-                // The first pass writes the intermediate, the second the output.
-                let first = (*name == "resample_h") == (plan.order == crate::plan::PassOrder::HorizontalFirst);
-                let outputs = if first { dst * m } else { dst * dst };
+                if *name == "copy" {
+                    return format!("copy of the intermediate {ms:.1} ms");
+                }
+                let outputs = if seen_pass { dst * dst } else { dst * n };
+                seen_pass = true;
                 format!("{name} {ms:.1} ms ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
             })
             .collect();
         notes.push(format!(
-            "per-pass breakdown, {label} {m}²->{dst}² mitchell rgba32f, device-resident: {}",
+            "per-pass breakdown, {n}²->{dst}² mitchell {}, device-resident: {}",
+            format.name(),
             parts.join(", ")
         ));
     }

@@ -3,9 +3,10 @@
 
 use image::DynamicImage;
 
+use crate::gpu::image_pass::Rgba8Conv;
 use crate::gpu::{GpuError, GpuResampler};
 use crate::image::{Image, Sample};
-use crate::image_io::{from_working, to_working, working_is_linear, Layout, Light};
+use crate::image_io::{from_working, to_working, working_is_linear, Channels, Depth, Layout, Light};
 use crate::plan::Plan;
 
 /// Where the filtering runs.
@@ -55,6 +56,21 @@ pub fn resize_stored(
     engine: Engine<'_>,
 ) -> Result<DynamicImage, GpuError> {
     let linear = working_is_linear(Layout::of(img).depth, light);
+    // RGBA8 to RGBA8 converts on the device when the image path takes the
+    // job: 8-bit pixels go up and come back, not f32 ones.
+    if let (Engine::Gpu(gpu), DynamicImage::ImageRgba8(raw)) = (engine, img) {
+        if out_layout == (Layout { channels: Channels::Rgba, depth: Depth::U8 }) {
+            // Premultiplying always matches with_premultiplied: it skips the
+            // step only where alpha is exactly 1, where the step is exact.
+            let conv = Rgba8Conv { decode: linear, premultiply: true };
+            if let Some(r) = gpu.run_rgba8(plan, raw.as_raw(), conv) {
+                let (w, h) = plan.spec.dst;
+                let buf = image::RgbaImage::from_raw(w as u32, h as u32, r?)
+                    .ok_or_else(|| GpuError::Unsupported("the device returned a short RGBA8 image".into()))?;
+                return Ok(DynamicImage::ImageRgba8(buf));
+            }
+        }
+    }
     Ok(match engine {
         Engine::Gpu(gpu) => from_working(&resample_gpu(gpu, plan, to_working::<f32>(img, light))?, out_layout, linear),
         Engine::Cpu => {

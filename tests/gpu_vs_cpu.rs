@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{dump_failure, gpu, max_abs_diff, random_image, Rng};
+use common::{buffer_gpu, dump_failure, gpu, gpu_paths, max_abs_diff, random_image, Rng};
 use nyquist::filter::{Filter, FilterParams};
 use nyquist::image::Image;
 use nyquist::image_io::{Channels, Depth, Layout, Light};
@@ -72,13 +72,16 @@ fn gpu_matches_cpu_in_f32_for_every_family_and_geometry() {
             assert!(plan.h.max_taps().max(plan.v.max_taps()) < 32, "{fname} {gname}: test assumes < 32 taps");
             let input = premultiplied_f64(&random_image(src.0, src.1, 7));
             let cpu = nyquist::cpu::resample(&plan, &input);
-            let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
-            let err = max_abs_diff(&cpu, &g);
-            if err > 1e-5 {
-                let dir = dump_failure(&format!("f32-{fname}-{gname}"), &cpu, &g);
-                panic!("{fname} {gname}: max abs error {err:e} > 1e-5 (images in {})", dir.display());
+            assert!(gpu().takes_image_path(&plan), "{fname} {gname}: expected the image path");
+            for (path, r) in gpu_paths() {
+                let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+                let err = max_abs_diff(&cpu, &g);
+                if err > 1e-5 {
+                    let dir = dump_failure(&format!("f32-{fname}-{gname}"), &cpu, &g);
+                    panic!("{path} {fname} {gname}: max abs error {err:e} > 1e-5 (images in {})", dir.display());
+                }
+                worst = worst.max(err);
             }
-            worst = worst.max(err);
         }
     }
     eprintln!("worst f32 error over all families and geometries: {worst:e}");
@@ -111,14 +114,18 @@ fn gpu_matches_cpu_in_u8_within_one_lsb_for_every_family_and_geometry() {
             let img = random_rgba8(src.0, src.1, 11);
             for light in [Light::Linear, Light::Srgb] {
                 let c = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap().into_rgba8();
-                let g = resize_stored(&img, &plan, light, layout, Engine::Gpu(gpu())).unwrap().into_rgba8();
-                for (p, q) in c.pixels().zip(g.pixels()) {
-                    let da = (i32::from(p[3]) - i32::from(q[3])).abs();
-                    assert!(da <= 1, "{fname} {gname} {light:?}: alpha {p:?} vs {q:?}");
-                    if p[3] > 0 && q[3] > 0 {
-                        for ch in 0..3 {
-                            let d = (i32::from(p[ch]) - i32::from(q[ch])).abs();
-                            assert!(d <= 1, "{fname} {gname} {light:?}: colour {p:?} vs {q:?}");
+                // The image path converts RGBA8 on the device; the buffer
+                // path converts on the host.
+                for (path, r) in gpu_paths() {
+                    let g = resize_stored(&img, &plan, light, layout, Engine::Gpu(r)).unwrap().into_rgba8();
+                    for (p, q) in c.pixels().zip(g.pixels()) {
+                        let da = (i32::from(p[3]) - i32::from(q[3])).abs();
+                        assert!(da <= 1, "{path} {fname} {gname} {light:?}: alpha {p:?} vs {q:?}");
+                        if p[3] > 0 && q[3] > 0 {
+                            for ch in 0..3 {
+                                let d = (i32::from(p[ch]) - i32::from(q[ch])).abs();
+                                assert!(d <= 1, "{path} {fname} {gname} {light:?}: colour {p:?} vs {q:?}");
+                            }
                         }
                     }
                 }
@@ -156,6 +163,7 @@ fn interpolating_filters_are_the_identity_at_scale_one_with_both_passes_forced()
 fn tiled_path_matches_cpu_for_every_edge_mode_shift_and_crop() {
     let ctx = gpu().context().clone();
     let mut small = nyquist::gpu::GpuResampler::new(&ctx);
+    small.image_path = false;
     // 2 KiB bindings, tiny submissions and at most 3 workgroups per
     // dimension force many tiles on a small image.
     small.limits.max_binding_bytes = 2048;
@@ -177,8 +185,9 @@ fn tiled_path_matches_cpu_for_every_edge_mode_shift_and_crop() {
             assert!(!small.fits_direct(&plan));
             let cpu = nyquist::cpu::resample(&plan, &input);
             let tiled = small.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
-            let direct = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
-            for (what, g) in [("tiled", &tiled), ("direct", &direct)] {
+            let direct = buffer_gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            let image = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            for (what, g) in [("tiled", &tiled), ("direct", &direct), ("image path", &image)] {
                 let err = max_abs_diff(&cpu, g);
                 if err > 1e-5 {
                     let dir = dump_failure(&format!("{what}-{}-{filter}", edge.name()), &cpu, g);
@@ -200,10 +209,12 @@ fn images_larger_than_one_storage_binding_are_tiled_and_correct() {
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (w, h), (1000, 700))).unwrap();
     assert!((w * h * 16) as u64 > gpu().limits.max_binding_bytes, "the test image must exceed one binding");
     assert!(!gpu().fits_direct(&plan));
-    let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
     let cpu = nyquist::cpu::resample(&plan, &input);
-    let err = max_abs_diff(&cpu, &g);
-    assert!(err <= 1e-5, "large image error {err:e}");
+    for (path, r) in gpu_paths() {
+        let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+        let err = max_abs_diff(&cpu, &g);
+        assert!(err <= 1e-5, "{path}: large image error {err:e}");
+    }
 }
 
 #[test]
@@ -302,6 +313,7 @@ fn grey_and_opaque_images_run_with_fewer_channels_and_the_same_result() {
     use nyquist::gpu::resample::channels_needed;
     let ctx = gpu().context().clone();
     let mut small = nyquist::gpu::GpuResampler::new(&ctx);
+    small.image_path = false;
     small.limits.max_binding_bytes = 2048;
     small.limits.max_work = 4096;
     let base = random_image(41, 29, 23);
@@ -323,7 +335,7 @@ fn grey_and_opaque_images_run_with_fewer_channels_and_the_same_result() {
         assert_eq!(channels_needed(&input.convert::<f32>(), EdgeMode::Renormalise), want, "{name}");
         let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (41, 29), (23, 50))).unwrap();
         let cpu = nyquist::cpu::resample(&plan, &input);
-        for (what, r) in [("direct", gpu()), ("tiled", &small)] {
+        for (what, r) in [("direct", buffer_gpu()), ("tiled", &small), ("image path", gpu())] {
             let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
             let err = max_abs_diff(&cpu, &g);
             assert!(err <= 1e-5, "{name} {what}: error {err:e}");
@@ -343,7 +355,7 @@ fn uniform_tap_counts_are_specialised_and_agree() {
     let plan = Plan::new(&spec).unwrap();
     assert!(taps_override(&plan.h) > 0 && taps_override(&plan.v) > 0, "expected fixed tap counts");
     let cpu = nyquist::cpu::resample(&plan, &input);
-    let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    let g = buffer_gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
     assert!(max_abs_diff(&cpu, &g) <= 1e-5);
     // Renormalised edges trim rows: no specialisation.
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (80, 15))).unwrap();

@@ -314,44 +314,51 @@ fn non_finite_input_affects_only_the_outputs_whose_support_holds_it() {
             bad.iter().any(|&(i, j, bc)| bc == c && reach(&plan.h, x, i) && reach(&plan.v, y, j))
         };
         let cpu = nyquist::cpu::resample(&plan, &img);
-        let g = gpu().run(&plan, &img.convert::<f32>()).unwrap().convert::<f64>();
-        let mut affected = 0;
-        let mut worst_rel = 0.0f64;
-        for y in 0..47 {
-            for x in 0..23 {
-                for c in 0..4 {
-                    let (a, b) = (cpu.get(x, y)[c], g.get(x, y)[c]);
-                    let want = expected(x, y, c);
-                    assert_eq!(a.is_nan(), want, "{filter} cpu ({x},{y},{c}) = {a}");
-                    assert_eq!(b.is_nan(), want, "{filter} gpu ({x},{y},{c}) = {b}");
-                    if !want {
-                        // ±1e30 inputs: the error scales with the values summed.
-                        assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "{filter} ({x},{y},{c}): {a} vs {b}");
-                        worst_rel = worst_rel.max((a - b).abs() / a.abs().max(1.0));
+        for (path, r) in common::gpu_paths() {
+            let g = r.run(&plan, &img.convert::<f32>()).unwrap().convert::<f64>();
+            let mut affected = 0;
+            let mut worst_rel = 0.0f64;
+            for y in 0..47 {
+                for x in 0..23 {
+                    for c in 0..4 {
+                        let (a, b) = (cpu.get(x, y)[c], g.get(x, y)[c]);
+                        let want = expected(x, y, c);
+                        assert_eq!(a.is_nan(), want, "{filter} cpu ({x},{y},{c}) = {a}");
+                        assert_eq!(b.is_nan(), want, "{path} {filter} gpu ({x},{y},{c}) = {b}");
+                        if !want {
+                            // ±1e30 inputs: the error scales with the values summed.
+                            assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "{filter} ({x},{y},{c}): {a} vs {b}");
+                            worst_rel = worst_rel.max((a - b).abs() / a.abs().max(1.0));
+                        }
+                        affected += usize::from(want);
                     }
-                    affected += usize::from(want);
                 }
             }
+            assert!(affected > 0 && affected < 23 * 47, "{filter}: the bad values reach some, not all, outputs");
+            eprintln!("MEASURED non-finite input, {path}, {filter}: {affected} NaN outputs as expected, others within relative {worst_rel:e}");
         }
-        assert!(affected > 0 && affected < 23 * 47, "{filter}: the bad values reach some, not all, outputs");
-        eprintln!("MEASURED non-finite input, {filter}: {affected} NaN outputs as expected, others within relative {worst_rel:e}");
         // zero: they read as 0, nothing is NaN, and both sides agree.
         let mut zspec = spec.clone();
         zspec.nonfinite = NonFinite::Zero;
         let zplan = Plan::new(&zspec).unwrap();
         let zc = nyquist::cpu::resample(&zplan, &img);
-        let zg = gpu().run(&zplan, &img.convert::<f32>()).unwrap().convert::<f64>();
-        assert!(zg.pixels.iter().flatten().all(|v| v.is_finite()), "{filter}: zero policy left a non-finite value");
-        for (p, q) in zc.pixels.iter().zip(&zg.pixels) {
-            for c in 0..4 {
-                assert!((p[c] - q[c]).abs() <= 1e-5 * p[c].abs().max(1.0));
+        for (path, r) in common::gpu_paths() {
+            let zg = r.run(&zplan, &img.convert::<f32>()).unwrap().convert::<f64>();
+            assert!(
+                zg.pixels.iter().flatten().all(|v| v.is_finite()),
+                "{path} {filter}: zero policy left a non-finite value"
+            );
+            for (p, q) in zc.pixels.iter().zip(&zg.pixels) {
+                for c in 0..4 {
+                    assert!((p[c] - q[c]).abs() <= 1e-5 * p[c].abs().max(1.0), "{path} {filter}");
+                }
             }
+            // error: refused with the first position in row order.
+            let mut espec = spec.clone();
+            espec.nonfinite = NonFinite::Error;
+            let e = r.run(&Plan::new(&espec).unwrap(), &img.convert::<f32>()).unwrap_err();
+            assert!(matches!(e, nyquist::gpu::GpuError::NonFinite(30, 5)), "{path}: {e}");
         }
-        // error: refused with the first position in row order.
-        let mut espec = spec.clone();
-        espec.nonfinite = NonFinite::Error;
-        let e = gpu().run(&Plan::new(&espec).unwrap(), &img.convert::<f32>()).unwrap_err();
-        assert!(matches!(e, nyquist::gpu::GpuError::NonFinite(30, 5)), "{e}");
     }
 }
 

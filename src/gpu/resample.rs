@@ -17,6 +17,7 @@ use std::sync::Mutex;
 use wgpu::util::DeviceExt;
 
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
+use super::image_pass::{Output, Rgba8Conv, Source};
 use super::{GpuContext, GpuError};
 use crate::image::Image;
 use crate::plan::{PassOrder, Plan};
@@ -183,6 +184,12 @@ pub struct GpuResampler {
     tables: Mutex<Vec<(u64, GpuTable)>>,
     /// Tile shaping limits; lower them to force tiling in tests.
     pub limits: TileLimits,
+    /// The image path (`shaders/resample_image.wgsl`).
+    image: super::image_pass::ImagePasses,
+    /// Whether [`run`](Self::run) may take the image path (the default);
+    /// off, every job runs on storage buffers, as [`prepare`](Self::prepare)
+    /// jobs do.
+    pub image_path: bool,
 }
 
 impl std::fmt::Debug for GpuResampler {
@@ -226,12 +233,14 @@ impl GpuResampler {
             pipelines: Mutex::new(HashMap::new()),
             tables: Mutex::new(Vec::new()),
             limits: TileLimits::for_device(device),
+            image: super::image_pass::ImagePasses::new(ctx),
+            image_path: true,
         }
     }
 
-    /// How many whole tables are cached on the device.
+    /// How many whole tables are cached on the device (both paths).
     pub fn cached_tables(&self) -> usize {
-        self.tables.lock().map_or(0, |c| c.len())
+        self.tables.lock().map_or(0, |c| c.len()) + self.image.cached_tables()
     }
 
     /// The context this resampler runs on.
@@ -382,6 +391,23 @@ impl GpuResampler {
         if !plan.run_h && !plan.run_v {
             return Ok(src.clone());
         }
+        if self.takes_image_path(plan) {
+            if plan.spec.nonfinite == crate::plan::NonFinite::Error {
+                if let Some((x, y)) = src.first_nonfinite() {
+                    return Err(GpuError::NonFinite(x, y));
+                }
+            }
+            // No scan otherwise: the shader's checks cost little next to its loads.
+            let nonfinite = plan.spec.nonfinite.shader_code(plan.spec.nonfinite != crate::plan::NonFinite::Error);
+            let out = self.with_scopes("resampling", || {
+                self.image.run(plan, Source::F32(&src.pixels), false, Rgba8Conv::default(), nonfinite, &self.limits)
+            })?;
+            let (width, height) = plan.spec.dst;
+            return match out {
+                Output::F32(pixels) => Ok(Image { width, height, pixels }),
+                Output::Rgba8(_) => Err(GpuError::Unsupported("an f32 job returned RGBA8".into())),
+            };
+        }
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         // Leave out the channels the image does not need, and the
@@ -419,6 +445,50 @@ impl GpuResampler {
             return Err(GpuError::Wgpu { stage: "resampling", message: e.to_string() });
         }
         result
+    }
+
+    /// Whether [`run`](Self::run) takes the image path for `plan`.
+    pub fn takes_image_path(&self, plan: &Plan) -> bool {
+        self.image_path && (plan.run_h || plan.run_v) && self.image.fits(plan, &self.limits)
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes, turning
+    /// what they catch into [`GpuError::Wgpu`].
+    fn with_scopes<R>(&self, stage: &'static str, f: impl FnOnce() -> Result<R, GpuError>) -> Result<R, GpuError> {
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let r = f();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            drop(scope);
+            return Err(GpuError::Wgpu { stage, message: format!("out of memory: {e}") });
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Wgpu { stage, message: e.to_string() });
+        }
+        r
+    }
+
+    /// Resamples stored RGBA8 pixels (`plan.spec.src`, tightly packed,
+    /// straight alpha) to RGBA8 on the image path, converting on the device
+    /// as [`crate::resize::resize_stored`] does on the host: sRGB decoded to
+    /// linear when `conv.decode`, colour premultiplied when
+    /// `conv.premultiply`. `None` when the plan does not take the image path.
+    pub fn run_rgba8(&self, plan: &Plan, src: &[u8], conv: Rgba8Conv) -> Option<Result<Vec<u8>, GpuError>> {
+        if !self.takes_image_path(plan) {
+            return None;
+        }
+        Some(
+            self.with_scopes("resampling", || self.image.run(plan, Source::Rgba8(src), true, conv, 2, &self.limits))
+                .and_then(|o| match o {
+                    Output::Rgba8(v) => Ok(v),
+                    Output::F32(_) => Err(GpuError::Unsupported("an RGBA8 job returned f32".into())),
+                }),
+        )
+    }
+
+    /// The image path itself, for callers that hold textures (the bench).
+    pub fn image_passes(&self) -> &super::image_pass::ImagePasses {
+        &self.image
     }
 
     fn run_direct(&self, plan: &Plan, src: &Image<f32>, v: Variant) -> Result<Image<f32>, GpuError> {

@@ -18,6 +18,22 @@ pub fn gpu() -> &'static GpuResampler {
     })
 }
 
+/// A resampler on the same device that never takes the image path: every
+/// job runs on storage buffers (direct or tiled), so both paths stay tested.
+pub fn buffer_gpu() -> &'static GpuResampler {
+    static GPU: OnceLock<GpuResampler> = OnceLock::new();
+    GPU.get_or_init(|| {
+        let mut r = GpuResampler::new(gpu().context());
+        r.image_path = false;
+        r
+    })
+}
+
+/// Both GPU paths, named.
+pub fn gpu_paths() -> [(&'static str, &'static GpuResampler); 2] {
+    [("image path", gpu()), ("buffer path", buffer_gpu())]
+}
+
 /// A small deterministic generator (xorshift64*), so tests need no crate.
 pub struct Rng(u64);
 

@@ -1,0 +1,721 @@
+//! Host side of `shaders/resample_image.wgsl`: the fast path of
+//! [`GpuResampler::run`](super::GpuResampler::run) and of 8-bit RGBA jobs.
+//!
+//! Each pass reads a read-only storage texture (the source, or the
+//! previous pass's result) and writes a storage buffer, in row bands that
+//! each fit one binding. An intermediate buffer is copied into a texture
+//! for the next pass; the last buffer is read back. Why images in and
+//! buffers out: see the shader's header (on lavapipe, a divergent buffer
+//! load or store runs lane by lane; an image load is a vector gather).
+//!
+//! It takes what fits the device's texture limits and the
+//! [loop budget](super::LOOP_BUDGET); [`ImagePasses::fits`] says which
+//! jobs, and everything else stays on the buffer path.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use wgpu::util::DeviceExt;
+
+use super::context::{buffer_entry, compute_pipeline, storage_entry};
+use super::resample::TileLimits;
+use super::{GpuContext, GpuError};
+use crate::plan::{PassOrder, Plan};
+use crate::weights::WeightTable;
+
+/// The shader source.
+pub const RESAMPLE_IMAGE_WGSL: &str = include_str!("../../shaders/resample_image.wgsl");
+
+/// Workgroup width of both entry points.
+const WG: u32 = 64;
+
+/// Output rows per band are a multiple of this, so that every band's
+/// window starts on a 256-byte boundary (binding offsets must be aligned).
+const BAND_ALIGN: usize = 64;
+
+/// The shader's `Params` uniform (layout in the shader header).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    dst_width: u32,
+    rows: u32,
+    row0: u32,
+    dst_stride: u32,
+}
+
+/// What the 8-bit ends of a job do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Rgba8Conv {
+    /// Colour is sRGB-encoded: decode on load, encode on store.
+    pub decode: bool,
+    /// Multiply colour by alpha on load, divide on store.
+    pub premultiply: bool,
+}
+
+/// The pixels a job starts from, row-major, tightly packed.
+#[derive(Debug, Clone, Copy)]
+pub enum Source<'a> {
+    /// Working values: linear, premultiplied RGBA f32.
+    F32(&'a [[f32; 4]]),
+    /// Stored RGBA8 values (straight alpha), converted as [`Rgba8Conv`] says.
+    Rgba8(&'a [u8]),
+}
+
+/// What a job returns.
+#[derive(Debug)]
+pub enum Output {
+    /// Working values.
+    F32(Vec<[f32; 4]>),
+    /// Stored RGBA8 values.
+    Rgba8(Vec<u8>),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Key {
+    vertical: bool,
+    edge: u32,
+    nonfinite: u32,
+    src_u8: bool,
+    dst_u8: bool,
+    conv: Rgba8Conv,
+}
+
+/// One recorded step of a job.
+#[derive(Debug)]
+enum Step {
+    Dispatch { pipeline: wgpu::ComputePipeline, bind: wgpu::BindGroup, groups: (u32, u32), work: u64, vertical: bool },
+    Copy { buffer: wgpu::Buffer, stride_bytes: u32, texture: wgpu::Texture },
+}
+
+/// A job bound to device resources: the source texture in, `out` written.
+/// [`ImageJob::encode`] records it; the caller submits.
+#[derive(Debug)]
+pub struct ImageJob {
+    steps: Vec<Step>,
+    /// The result: `width × height` pixels, row-major, tightly packed
+    /// (16 bytes per pixel for f32, 4 for RGBA8).
+    pub out: wgpu::Buffer,
+    /// Output size.
+    pub size: (usize, usize),
+    /// Whether `out` holds RGBA8.
+    pub rgba8: bool,
+    keep: Vec<wgpu::Buffer>,
+    textures: Vec<wgpu::Texture>,
+}
+
+impl ImageJob {
+    /// Records every pass and copy of the job into `encoder`, in order.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.encode_split(encoder, u64::MAX, |_| {});
+    }
+
+    /// The job's steps in order, by name: `pass_h`, `pass_v` (one per row
+    /// band) and `copy` (an intermediate buffer into its texture).
+    pub fn step_names(&self) -> Vec<&'static str> {
+        self.steps
+            .iter()
+            .map(|s| match s {
+                Step::Dispatch { vertical: true, .. } => "pass_v",
+                Step::Dispatch { vertical: false, .. } => "pass_h",
+                Step::Copy { .. } => "copy",
+            })
+            .collect()
+    }
+
+    /// Records step `i` alone (see [`step_names`](Self::step_names)), so
+    /// that a caller can time each step between timestamp markers.
+    pub fn encode_step(&self, i: usize, encoder: &mut wgpu::CommandEncoder) {
+        record(&self.steps[i], encoder);
+    }
+
+    /// Records the job, handing a full encoder to `submit` whenever the
+    /// recorded work passes `max_work` tap evaluations (watchdogs).
+    fn encode_split(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        max_work: u64,
+        mut submit: impl FnMut(&mut wgpu::CommandEncoder),
+    ) {
+        let mut work = 0u64;
+        for step in &self.steps {
+            if let Step::Dispatch { work: w, .. } = step {
+                if work > 0 && work + w > max_work {
+                    submit(encoder);
+                    work = 0;
+                }
+                work += w;
+            }
+            record(step, encoder);
+        }
+    }
+}
+
+fn record(step: &Step, encoder: &mut wgpu::CommandEncoder) {
+    match step {
+        Step::Dispatch { pipeline, bind, groups, .. } => {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("resample_image"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+        Step::Copy { buffer, stride_bytes, texture } => {
+            encoder.copy_buffer_to_texture(
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(*stride_bytes),
+                        rows_per_image: None,
+                    },
+                },
+                texture.as_image_copy(),
+                texture.size(),
+            );
+        }
+    }
+}
+
+/// Pipelines, cached tables and placeholder resources of the image path on
+/// one device.
+pub struct ImagePasses {
+    ctx: GpuContext,
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<Key, wgpu::ComputePipeline>>,
+    tables: Mutex<Vec<(u64, wgpu::Texture)>>,
+    lut: wgpu::Texture,
+    dummy_f32: wgpu::Texture,
+    dummy_u8: wgpu::Texture,
+    dummy_buf: wgpu::Buffer,
+    /// The last job's buffers and textures, kept for a next job of the same
+    /// shape: fresh allocations of hundreds of MiB cost more in page faults
+    /// than the passes themselves on a CPU adapter.
+    pool: Mutex<Pool>,
+}
+
+/// Released resources, matched by size and usage.
+#[derive(Default)]
+struct Pool {
+    buffers: Vec<wgpu::Buffer>,
+    textures: Vec<wgpu::Texture>,
+}
+
+impl Pool {
+    fn buffer(&mut self, device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        if let Some(i) = self.buffers.iter().position(|b| b.size() == size && b.usage() == usage) {
+            return self.buffers.swap_remove(i);
+        }
+        device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+    }
+
+    fn texture(
+        &mut self,
+        device: &wgpu::Device,
+        label: &str,
+        size: (usize, usize),
+        format: wgpu::TextureFormat,
+    ) -> wgpu::Texture {
+        if let Some(i) =
+            self.textures.iter().position(|t| (t.width() as usize, t.height() as usize) == size && t.format() == format)
+        {
+            return self.textures.swap_remove(i);
+        }
+        texture(device, label, size, format)
+    }
+}
+
+impl std::fmt::Debug for ImagePasses {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ImagePasses").finish_non_exhaustive()
+    }
+}
+
+/// Cached table textures.
+const TABLE_CACHE: usize = 16;
+
+fn image_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::ReadOnly,
+            format,
+            view_dimension: wgpu::TextureViewDimension::D2,
+        },
+        count: None,
+    }
+}
+
+fn texture(device: &wgpu::Device, label: &str, (w, h): (usize, usize), format: wgpu::TextureFormat) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: w as u32, height: h as u32, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
+}
+
+/// Writes tightly packed rows into all of `t`.
+fn write_texture(queue: &wgpu::Queue, t: &wgpu::Texture, bytes: &[u8], bytes_per_pixel: u32) {
+    queue.write_texture(
+        t.as_image_copy(),
+        bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(t.width() * bytes_per_pixel),
+            rows_per_image: None,
+        },
+        t.size(),
+    );
+}
+
+impl ImagePasses {
+    /// Compiles the shader and makes the placeholders on `ctx`'s device.
+    pub fn new(ctx: &GpuContext) -> ImagePasses {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("resample_image.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(RESAMPLE_IMAGE_WGSL.into()),
+        });
+        use wgpu::TextureFormat as F;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("resample_image"),
+            entries: &[
+                buffer_entry(
+                    0,
+                    wgpu::BufferBindingType::Uniform,
+                    wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
+                ),
+                image_entry(1, F::Rgba32Uint),
+                image_entry(2, F::Rgba32Float),
+                image_entry(3, F::Rgba8Unorm),
+                image_entry(4, F::R32Float),
+                storage_entry(5, false),
+                storage_entry(6, false),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("resample_image"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let lut = texture(device, "srgb lut", (256, 1), F::R32Float);
+        let values: Vec<f32> = crate::color::decode_lut(256).iter().map(|&v| v as f32).collect();
+        write_texture(&ctx.queue, &lut, bytemuck::cast_slice(&values), 4);
+        let dummy_f32 = texture(device, "placeholder f32", (1, 1), F::Rgba32Float);
+        let dummy_u8 = texture(device, "placeholder u8", (1, 1), F::Rgba8Unorm);
+        let dummy_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("placeholder"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        ImagePasses {
+            ctx: ctx.clone(),
+            module,
+            layout,
+            pipeline_layout,
+            pipelines: Mutex::new(HashMap::new()),
+            tables: Mutex::new(Vec::new()),
+            lut,
+            dummy_f32,
+            dummy_u8,
+            dummy_buf,
+            pool: Mutex::new(Pool::default()),
+        }
+    }
+
+    /// How many table textures are cached.
+    pub fn cached_tables(&self) -> usize {
+        self.tables.lock().map_or(0, |c| c.len())
+    }
+
+    /// A source texture for [`prepare`](Self::prepare): `Rgba32Float` or
+    /// `Rgba8Unorm`, `size` pixels of tightly packed `bytes`.
+    pub fn source_texture(&self, size: (usize, usize), format: wgpu::TextureFormat, bytes: &[u8]) -> wgpu::Texture {
+        let t = texture(&self.ctx.device, "resample_image src", size, format);
+        write_texture(&self.ctx.queue, &t, bytes, format.block_copy_size(None).unwrap_or(16));
+        t
+    }
+
+    /// Gives a finished job's resources back to the pool, which then holds
+    /// exactly those (a job of another shape does not pile memory up).
+    fn release(&self, buffers: Vec<wgpu::Buffer>, textures: Vec<wgpu::Texture>) {
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        *pool = Pool { buffers, textures };
+    }
+
+    fn pipeline(&self, key: Key) -> wgpu::ComputePipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        cache
+            .entry(key)
+            .or_insert_with(|| {
+                let b = |v: bool| f64::from(u8::from(v));
+                let constants = [
+                    ("EDGE", f64::from(key.edge)),
+                    ("NONFINITE", f64::from(key.nonfinite)),
+                    ("SRC_U8", b(key.src_u8)),
+                    ("DST_U8", b(key.dst_u8)),
+                    ("DECODE", b(key.conv.decode)),
+                    ("PREMULTIPLY", b(key.conv.premultiply)),
+                ];
+                let entry = if key.vertical { "pass_v" } else { "pass_h" };
+                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, entry, &constants)
+            })
+            .clone()
+    }
+
+    /// A table as an `Rgba32Uint` texture: one row per output, a header
+    /// texel then four weights per texel. Cached by table identity.
+    fn table(&self, t: &WeightTable) -> wgpu::Texture {
+        let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
+        if t.id() != 0 {
+            if let Some(i) = cache.iter().position(|(id, _)| *id == t.id()) {
+                let hit = cache.remove(i);
+                cache.push(hit.clone());
+                return hit.1;
+            }
+        }
+        let width = table_width(t);
+        let mut data = vec![[0u32; 4]; width * t.rows.len()];
+        for (i, r) in t.rows.iter().enumerate() {
+            data[i * width] = [(r.first as i32) as u32, r.count, 0, 0];
+            for k in 0..r.count as usize {
+                data[i * width + 1 + k / 4][k % 4] = (t.weights[r.offset as usize + k] as f32).to_bits();
+            }
+        }
+        let tex =
+            texture(&self.ctx.device, "resample_image table", (width, t.rows.len()), wgpu::TextureFormat::Rgba32Uint);
+        write_texture(&self.ctx.queue, &tex, bytemuck::cast_slice(&data), 16);
+        if t.id() != 0 {
+            if cache.len() >= TABLE_CACHE {
+                cache.remove(0);
+            }
+            cache.push((t.id(), tex.clone()));
+        }
+        tex
+    }
+
+    /// The passes a plan runs, in order (an identity plan runs none).
+    fn passes(plan: &Plan) -> Vec<bool> {
+        let order = match plan.order {
+            PassOrder::HorizontalFirst => [false, true],
+            PassOrder::VerticalFirst => [true, false],
+        };
+        order.into_iter().filter(|&v| if v { plan.run_v } else { plan.run_h }).collect()
+    }
+
+    /// Output rows per band for rows of `stride_bytes`: a multiple of
+    /// [`BAND_ALIGN`] whose window fits one binding.
+    fn band_rows(limits: &TileLimits, stride_bytes: u64, rows: usize) -> Option<usize> {
+        let max = (limits.max_binding_bytes / stride_bytes.max(1)) as usize;
+        if max >= rows {
+            return Some(rows);
+        }
+        let aligned = max / BAND_ALIGN * BAND_ALIGN;
+        (aligned > 0).then_some(aligned)
+    }
+
+    /// Whether this path takes the plan on this device (with `limits`).
+    pub fn fits(&self, plan: &Plan, limits: &TileLimits) -> bool {
+        let l = self.ctx.device.limits();
+        let dim = l.max_texture_dimension_2d as usize;
+        let (sw, sh) = plan.spec.src;
+        let (dw, dh) = plan.spec.dst;
+        let mid = match plan.order {
+            PassOrder::HorizontalFirst => (dw, sh),
+            PassOrder::VerticalFirst => (sw, dh),
+        };
+        let tex_ok = |(w, h): (usize, usize)| w >= 1 && h >= 1 && w <= dim && h <= dim;
+        let table_ok =
+            |t: &WeightTable| t.max_taps() as u64 <= super::LOOP_BUDGET && tex_ok((table_width(t), t.rows.len()));
+        let buf_ok = |(w, h): (usize, usize), bpp: u64| {
+            let stride = padded_stride(w, bpp) as u64 * bpp;
+            stride * h as u64 <= l.max_buffer_size
+                && Self::band_rows(limits, stride, h).is_some()
+                && (w as u64).div_ceil(u64::from(WG)) <= u64::from(limits.max_groups)
+        };
+        tex_ok((sw, sh))
+            && tex_ok(mid)
+            && tex_ok((dw, dh))
+            && table_ok(&plan.h)
+            && table_ok(&plan.v)
+            && buf_ok(mid, 16)
+            && buf_ok((dw, dh), 16)
+            && limits.max_groups >= BAND_ALIGN as u32
+    }
+
+    /// Binds a plan to `src` (a texture of the plan's source size, `Rgba32Float`
+    /// or `Rgba8Unorm` with `STORAGE_BINDING`). The caller checked [`fits`](Self::fits).
+    pub fn prepare(
+        &self,
+        plan: &Plan,
+        src: &wgpu::Texture,
+        dst_rgba8: bool,
+        conv: Rgba8Conv,
+        nonfinite: u32,
+        limits: &TileLimits,
+    ) -> Result<ImageJob, GpuError> {
+        let passes = Self::passes(plan);
+        if passes.is_empty() {
+            return Err(GpuError::Unsupported("an identity plan has no passes".into()));
+        }
+        let (dw, dh) = plan.spec.dst;
+        let mut steps = Vec::new();
+        let mut keep = Vec::new();
+        let mut textures = Vec::new();
+        let mut input = src.clone();
+        let (mut w, mut h) = plan.spec.src;
+        let mut out = None;
+        for (k, &vertical) in passes.iter().enumerate() {
+            let last = k + 1 == passes.len();
+            let table = if vertical { &plan.v } else { &plan.h };
+            let (nw, nh) = if vertical { (w, dh) } else { (dw, h) };
+            let in_u8 = input.format() == wgpu::TextureFormat::Rgba8Unorm;
+            let out_u8 = last && dst_rgba8;
+            let bpp: u64 = if out_u8 { 4 } else { 16 };
+            // Intermediate rows are padded for the buffer-to-texture copy.
+            let stride = if last { nw } else { padded_stride(nw, bpp) };
+            let stride_bytes = stride as u64 * bpp;
+            let buffer = self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(
+                &self.ctx.device,
+                if last { "resample_image dst" } else { "resample_image mid" },
+                (stride_bytes * nh as u64).max(16).next_multiple_of(16),
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            );
+            let key = Key {
+                vertical,
+                edge: plan.spec.edge.shader_code(),
+                nonfinite: if in_u8 { 2 } else { nonfinite },
+                src_u8: in_u8,
+                dst_u8: out_u8,
+                conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
+            };
+            let pipeline = self.pipeline(key);
+            let table_tex = self.table(table);
+            let views = [&table_tex, &input].map(|t| t.create_view(&Default::default()));
+            let (f32_view, u8_view) = if in_u8 {
+                (self.dummy_f32.create_view(&Default::default()), views[1].clone())
+            } else {
+                (views[1].clone(), self.dummy_u8.create_view(&Default::default()))
+            };
+            let lut_view = self.lut.create_view(&Default::default());
+            let band = Self::band_rows(limits, stride_bytes, nh)
+                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
+            let taps = table.max_taps().max(1) as u64;
+            for r0 in (0..nh).step_by(band) {
+                let rows = band.min(nh - r0);
+                let p = Params { dst_width: nw as u32, rows: rows as u32, row0: r0 as u32, dst_stride: stride as u32 };
+                let ub = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("resample_image params"),
+                    contents: bytemuck::bytes_of(&p),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let window = wgpu::BufferBinding {
+                    buffer: &buffer,
+                    offset: r0 as u64 * stride_bytes,
+                    size: wgpu::BufferSize::new((rows as u64 * stride_bytes).max(16)),
+                };
+                let (f32_out, u8_out) = if out_u8 {
+                    (self.dummy_buf.as_entire_binding(), wgpu::BindingResource::Buffer(window))
+                } else {
+                    (wgpu::BindingResource::Buffer(window), self.dummy_buf.as_entire_binding())
+                };
+                let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("resample_image"),
+                    layout: &self.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
+                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&f32_view) },
+                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&u8_view) },
+                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&lut_view) },
+                        wgpu::BindGroupEntry { binding: 5, resource: f32_out },
+                        wgpu::BindGroupEntry { binding: 6, resource: u8_out },
+                    ],
+                });
+                steps.push(Step::Dispatch {
+                    pipeline: pipeline.clone(),
+                    bind,
+                    groups: ((nw as u32).div_ceil(WG), rows as u32),
+                    work: (nw * rows) as u64 * taps,
+                    vertical,
+                });
+                keep.push(ub);
+            }
+            if last {
+                out = Some(buffer);
+            } else {
+                let tex = self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(
+                    &self.ctx.device,
+                    "resample_image mid",
+                    (nw, nh),
+                    wgpu::TextureFormat::Rgba32Float,
+                );
+                textures.push(tex.clone());
+                steps.push(Step::Copy {
+                    buffer: buffer.clone(),
+                    stride_bytes: stride_bytes as u32,
+                    texture: tex.clone(),
+                });
+                keep.push(buffer);
+                input = tex;
+            }
+            (w, h) = (nw, nh);
+        }
+        let out = out.ok_or_else(|| GpuError::Unsupported("no pass ran".into()))?;
+        Ok(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures })
+    }
+
+    /// Uploads `src` (`size` pixels), runs the plan and reads the result back.
+    pub fn run(
+        &self,
+        plan: &Plan,
+        src: Source<'_>,
+        dst_rgba8: bool,
+        conv: Rgba8Conv,
+        nonfinite: u32,
+        limits: &TileLimits,
+    ) -> Result<Output, GpuError> {
+        let (sw, sh) = plan.spec.src;
+        let (format, bytes, bpp): (_, &[u8], u32) = match src {
+            Source::F32(p) => (wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(p), 16),
+            Source::Rgba8(b) => (wgpu::TextureFormat::Rgba8Unorm, b, 4),
+        };
+        if bytes.len() != sw * sh * bpp as usize {
+            return Err(GpuError::Unsupported(format!(
+                "source holds {} bytes, the plan wants {sw}x{sh} pixels of {bpp} bytes",
+                bytes.len()
+            )));
+        }
+        let device = &self.ctx.device;
+        let queue = &self.ctx.queue;
+        let take_buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(device, label, size, usage)
+        };
+        let tex =
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format);
+        // Upload through a kept staging buffer, rows padded to the copy alignment.
+        let row = sw * bpp as usize;
+        let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
+        let upload = take_buffer(
+            "resample_image upload",
+            (padded * sh).max(16) as u64,
+            wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+        );
+        map(&self.ctx, &upload, wgpu::MapMode::Write)?;
+        {
+            let mut view = upload
+                .get_mapped_range_mut(..)
+                .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
+            if padded == row {
+                view.slice(..bytes.len()).copy_from_slice(bytes);
+            } else {
+                for (y, src) in bytes.chunks(row).enumerate() {
+                    view.slice(y * padded..y * padded + row).copy_from_slice(src);
+                }
+            }
+        }
+        upload.unmap();
+        let job = self.prepare(plan, &tex, dst_rgba8, conv, nonfinite, limits)?;
+        let new_encoder =
+            || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
+        let mut encoder = new_encoder();
+        encoder.copy_buffer_to_texture(
+            wgpu::TexelCopyBufferInfo {
+                buffer: &upload,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded as u32),
+                    rows_per_image: None,
+                },
+            },
+            tex.as_image_copy(),
+            tex.size(),
+        );
+        job.encode_split(&mut encoder, limits.max_work, |e| {
+            let full = std::mem::replace(e, new_encoder());
+            queue.submit([full.finish()]);
+        });
+        let (dw, dh) = job.size;
+        let out_bytes = (dw * dh * if dst_rgba8 { 4 } else { 16 }) as u64;
+        let readback = take_buffer(
+            "resample_image readback",
+            job.out.size(),
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        encoder.copy_buffer_to_buffer(&job.out, 0, &readback, 0, job.out.size());
+        queue.submit([encoder.finish()]);
+        map(&self.ctx, &readback, wgpu::MapMode::Read)?;
+        let out = {
+            let view = readback
+                .get_mapped_range(..)
+                .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
+            let bytes = &view[..out_bytes as usize];
+            if dst_rgba8 {
+                Output::Rgba8(bytes.to_vec())
+            } else {
+                Output::F32(bytemuck::pod_collect_to_vec(bytes))
+            }
+        };
+        readback.unmap();
+        let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
+        keep.extend([out_buf, upload, readback]);
+        textures.push(tex);
+        self.release(keep, textures);
+        Ok(out)
+    }
+}
+
+/// Maps `buf` and waits for it.
+fn map(ctx: &GpuContext, buf: &wgpu::Buffer, mode: wgpu::MapMode) -> Result<(), GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buf.map_async(mode, .., move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait()?;
+    match rx.recv() {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => Err(GpuError::Wgpu { stage: "mapping a buffer", message: e.to_string() }),
+        Err(_) => Err(GpuError::DeviceLost("the map callback never ran".into())),
+    }
+}
+
+/// Texels per table row: a header and four weights per texel.
+fn table_width(t: &WeightTable) -> usize {
+    1 + t.max_taps().div_ceil(4).max(1)
+}
+
+/// Pixels per buffer row such that a row is a multiple of 256 bytes (the
+/// buffer-to-texture copy alignment).
+fn padded_stride(w: usize, bpp: u64) -> usize {
+    let per = (256 / bpp) as usize;
+    w.div_ceil(per) * per
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn params_match_the_shader_table() {
+        let info = crate::shaders::find("resample_image").expect("in the table");
+        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
+    }
+
+    #[test]
+    fn padded_rows_are_copy_aligned() {
+        for w in [1, 15, 16, 17, 1000, 4096] {
+            let s = super::padded_stride(w, 16);
+            assert!(s >= w && (s * 16) % 256 == 0);
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! The image path (`shaders/resample_image.wgsl`): storage textures in,
+//! storage buffers out, in row bands, against the f64 reference.
+
+mod common;
+
+use common::{buffer_gpu, dump_failure, gpu, max_abs_diff, random_image};
+use nyquist::filter::Filter;
+use nyquist::gpu::image_pass::Rgba8Conv;
+use nyquist::gpu::GpuResampler;
+use nyquist::image::Image;
+use nyquist::image_io::{Channels, Depth, Layout, Light};
+use nyquist::plan::{Plan, ResizeSpec};
+use nyquist::resize::{resize_stored, Engine};
+use nyquist::EdgeMode;
+
+fn premultiplied(img: &Image<f64>) -> Image<f64> {
+    let mut p = img.clone();
+    p.premultiply();
+    p.convert::<f32>().convert::<f64>()
+}
+
+/// A resampler whose bindings hold 64 KiB, so that buffers of more than a
+/// few hundred small rows run in several 64-row bands (and submissions
+/// split after 20000 tap evaluations).
+fn banded() -> GpuResampler {
+    let mut r = GpuResampler::new(gpu().context());
+    r.limits.max_binding_bytes = 65_536;
+    r.limits.max_work = 20_000;
+    r
+}
+
+#[test]
+fn image_path_matches_cpu_for_every_edge_mode_shift_crop_and_band() {
+    let small = banded();
+    let input = premultiplied(&random_image(53, 141, 5));
+    let mut worst = 0.0f64;
+    for edge in EdgeMode::ALL {
+        for (filter, dst, shift, crop) in [
+            (Filter::LANCZOS3, (23, 267), (0.0, 0.0), None),
+            (Filter::MITCHELL, (17, 19), (0.3, -2.7), None),
+            (Filter::Gaussian { sigma: 0.8 }, (40, 130), (0.0, 0.0), Some([-3.5, 5.25, 60.0, 100.0])),
+            (Filter::CATMULL_ROM, (70, 5), (0.5, 0.0), None),
+            (Filter::Box, (7, 300), (0.0, 0.25), None),
+        ] {
+            let mut spec = ResizeSpec::new(filter, (53, 141), dst);
+            spec.edge = edge;
+            spec.shift = shift;
+            spec.crop = crop;
+            let plan = Plan::new(&spec).unwrap();
+            let cpu = nyquist::cpu::resample(&plan, &input);
+            for (what, r) in [("whole", gpu()), ("banded", &small)] {
+                assert!(r.takes_image_path(&plan), "{what} {edge:?} {filter}: expected the image path");
+                let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+                let err = max_abs_diff(&cpu, &g);
+                if err > 1e-5 {
+                    let dir = dump_failure(&format!("image-{what}-{}-{filter}", edge.name()), &cpu, &g);
+                    panic!("{what} {edge:?} {filter}: error {err:e} (images in {})", dir.display());
+                }
+                worst = worst.max(err);
+            }
+        }
+    }
+    eprintln!("MEASURED image path vs f64, every edge mode, banded and whole: worst {worst:e}");
+    // The banded resampler really splits: 23 x 267 f32 outputs are 98 KB.
+    let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (53, 141), (23, 267))).unwrap();
+    let src = small.image_passes().source_texture(
+        (53, 141),
+        wgpu::TextureFormat::Rgba32Float,
+        bytemuck::cast_slice(&input.convert::<f32>().pixels),
+    );
+    let job = small.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &small.limits).unwrap();
+    let bands = job.step_names().iter().filter(|n| n.starts_with("pass")).count();
+    assert!(bands >= 4, "expected several bands, got {:?}", job.step_names());
+}
+
+#[test]
+fn single_pass_jobs_write_the_output_directly() {
+    // Only one axis changes: one pass, from the source texture to the output.
+    let input = premultiplied(&random_image(31, 20, 8));
+    for (dst, h, v) in [((31, 45), false, true), ((12, 20), true, false)] {
+        let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (31, 20), dst)).unwrap();
+        assert_eq!((plan.run_h, plan.run_v), (h, v));
+        let cpu = nyquist::cpu::resample(&plan, &input);
+        let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+        assert!(max_abs_diff(&cpu, &g) <= 1e-5);
+        let src = gpu().image_passes().source_texture(
+            (31, 20),
+            wgpu::TextureFormat::Rgba32Float,
+            bytemuck::cast_slice(&input.convert::<f32>().pixels),
+        );
+        let job = gpu().image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &gpu().limits).unwrap();
+        assert_eq!(job.step_names(), [if v { "pass_v" } else { "pass_h" }]);
+    }
+}
+
+#[test]
+fn two_pass_jobs_copy_the_intermediate_once_between_the_passes() {
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
+    let src = gpu().image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
+    let conv = Rgba8Conv { decode: true, premultiply: true };
+    let job = gpu().image_passes().prepare(&plan, &src, true, conv, 2, &gpu().limits).unwrap();
+    let names = job.step_names();
+    assert_eq!(names.iter().filter(|n| **n == "copy").count(), 1, "{names:?}");
+    assert_eq!(names.len(), 3, "{names:?}");
+    assert!(job.rgba8 && job.size == (20, 60));
+}
+
+#[test]
+fn rgba8_jobs_convert_on_the_device_as_the_host_does() {
+    // Odd sizes (rows that are not a multiple of the copy alignment), a
+    // transparent corner, and both light modes, whole and banded.
+    let layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
+    let (w, h) = (37, 90);
+    let raw: Vec<u8> = (0..w * h * 4)
+        .map(|i| {
+            let (p, c) = (i / 4, i % 4);
+            let (x, y) = (p % w, p / w);
+            if c == 3 {
+                if x < 5 && y < 5 {
+                    0
+                } else {
+                    (255 - (x * 3 + y) % 200) as u8
+                }
+            } else {
+                ((x * 7 + y * 11 + c * 50) % 256) as u8
+            }
+        })
+        .collect();
+    let img = image::DynamicImage::ImageRgba8(image::RgbaImage::from_raw(w as u32, h as u32, raw).unwrap());
+    let small = banded();
+    for (filter, dst) in [(Filter::MITCHELL, (20, 180)), (Filter::LANCZOS3, (75, 41))] {
+        let plan = Plan::new(&ResizeSpec::new(filter, (w, h), dst)).unwrap();
+        for light in [Light::Linear, Light::Srgb] {
+            let cpu = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap().into_rgba8();
+            let host = resize_stored(&img, &plan, light, layout, Engine::Gpu(buffer_gpu())).unwrap().into_rgba8();
+            for (what, r) in [("whole", gpu()), ("banded", &small)] {
+                assert!(r.takes_image_path(&plan));
+                let dev = resize_stored(&img, &plan, light, layout, Engine::Gpu(r)).unwrap().into_rgba8();
+                let mut off = 0;
+                for ((p, q), o) in cpu.pixels().zip(dev.pixels()).zip(host.pixels()) {
+                    for c in 0..4 {
+                        let d = (i32::from(p[c]) - i32::from(q[c])).abs();
+                        let colour_hidden = c < 3 && (p[3] == 0 || q[3] == 0);
+                        assert!(d <= 1 || colour_hidden, "{what} {filter} {light:?}: {p:?} vs {q:?}");
+                        off += usize::from(q[c] != o[c]);
+                    }
+                }
+                eprintln!(
+                    "MEASURED rgba8 {what} {filter} {light:?}: {off} channels differ by 1 from the host conversion"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn jobs_outside_the_texture_limits_fall_back_to_the_buffer_path() {
+    let dim = gpu().context().device.limits().max_texture_dimension_2d as usize;
+    // A single row wider than any texture.
+    let (w, h) = (dim + 10, 1);
+    let input = Image::from_fn(w, h, |x, _| [(x % 17) as f64 / 17.0, 0.5, 0.25, 1.0]);
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (w, h), (w / 3, 2))).unwrap();
+    assert!(!gpu().takes_image_path(&plan));
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    assert!(max_abs_diff(&cpu, &g) <= 1e-5);
+    // Rows past the loop budget run as chunks on the buffer path.
+    let long = Plan::new(&ResizeSpec::new(Filter::Box, (40_000, 1), (1, 1))).unwrap();
+    assert!(!gpu().takes_image_path(&long));
+}
+
+#[test]
+fn repeated_jobs_reuse_the_kept_resources_and_agree() {
+    let r = GpuResampler::new(gpu().context());
+    let input = premultiplied(&random_image(64, 48, 12)).convert::<f32>();
+    let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (64, 48), (30, 100))).unwrap();
+    let first = r.run(&plan, &input).unwrap();
+    let other = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (64, 48), (100, 30))).unwrap();
+    let between = r.run(&other, &input).unwrap();
+    let again = r.run(&plan, &input).unwrap();
+    assert_eq!(first, again, "a job after another shape gives the same pixels");
+    assert_eq!((between.width, between.height), (100, 30));
+}
