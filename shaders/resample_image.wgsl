@@ -19,13 +19,31 @@
 //     out(x, y) = sum_t w[x][t] * src(map(first_x + t), row0 + y)
 //   entry pass_v @workgroup_size(64, 1, 1)
 //     out(x, y) = sum_t w[row0 + y][t] * src(x, map(first_(row0 + y) + t))
+//   entry pass_h4 @workgroup_size(64, 1, 1)
+//     block kernel: invocation (b, g) writes outputs x = 4b .. 4b + 3 of rows
+//     g * REPEAT .. g * REPEAT + REPEAT - 1; dispatch
+//     (ceil(ceil(dst_width / 4) / 64), ceil(rows / REPEAT), 1)
+//   entry pass_v4 @workgroup_size(64, 1, 1)
+//     block kernel: invocation (g, b) writes output rows row0 + 4b .. + 3 of
+//     columns g * REPEAT .. g * REPEAT + REPEAT - 1; dispatch
+//     (ceil(ceil(dst_width / REPEAT) / 64), ceil(rows / 4), 1); row0 is a
+//     multiple of 4
 //   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
+//   The block kernels read the BLOCK_SPAN pixels that four neighbouring
+//   outputs share once, with the block's weights held in registers: on a
+//   2x mitchell downscale that is 3.5 loads per output instead of 11.
+//   They run only under NONFINITE 2 (a pixel weighted 0 for one output of
+//   the block is still read for it).
 //
 // Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
 //   @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>
 //     row r is output r's taps: texel (0, r) = (first as i32 bits, count, 0, 0),
-//     texels (1 + q, r) = weights 4q .. 4q + 3 as f32 bits (zero past count)
+//     texels (1 + q, r) = weights 4q .. 4q + 3 as f32 bits (zero past count);
+//     for pass_h4 / pass_v4, row b is block b (outputs 4b .. 4b + 3):
+//     texel (0, b) = (base as i32 bits, span, 0, 0), texel (1 + i, b) = the
+//     four outputs' weights for pixel base + i, i < span (zero where a pixel
+//     is outside an output's taps)
 //   @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>
 //     read when SRC_U8 is false: linear, premultiplied working values
 //   @group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>
@@ -52,6 +70,10 @@
 //     decode it through lut on load and encode it on store (alpha stays linear)
 //   override PREMULTIPLY: bool = false   range false..=true: multiply 8-bit
 //     colour by alpha on load, and divide on store (alpha < 0.5/255 gives 0)
+//   override BLOCK_SPAN: u32 = 1u   range 1..=24: pixels per block (pass_h4,
+//     pass_v4), the largest span of the table's blocks
+//   override REPEAT: u32 = 4u   range 1..=16: rows (pass_h4) or columns
+//     (pass_v4) each block invocation runs with the same weights
 //
 // struct Params (uniform, 16 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -75,6 +97,9 @@ override SRC_U8: bool = false;
 override DST_U8: bool = false;
 override DECODE: bool = false;
 override PREMULTIPLY: bool = false;
+override BLOCK_SPAN: u32 = 1u;
+override REPEAT: u32 = 4u;
+
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -233,4 +258,191 @@ fn pass_v(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     store(gid.y * params.dst_stride + gid.x, filter_axis(params.row0 + gid.y, i32(gid.x), true));
+}
+
+// A block's weights and mapped indices, one field per pixel (not an
+// array: a loop over an array indexed by its counter would not stay in
+// registers on every compiler; these are unrolled by hand and the
+// BLOCK_SPAN guards fold away).
+struct Block {
+    w0: vec4<f32>,
+    w1: vec4<f32>,
+    w2: vec4<f32>,
+    w3: vec4<f32>,
+    w4: vec4<f32>,
+    w5: vec4<f32>,
+    w6: vec4<f32>,
+    w7: vec4<f32>,
+    w8: vec4<f32>,
+    w9: vec4<f32>,
+    w10: vec4<f32>,
+    w11: vec4<f32>,
+    w12: vec4<f32>,
+    w13: vec4<f32>,
+    w14: vec4<f32>,
+    w15: vec4<f32>,
+    w16: vec4<f32>,
+    w17: vec4<f32>,
+    w18: vec4<f32>,
+    w19: vec4<f32>,
+    w20: vec4<f32>,
+    w21: vec4<f32>,
+    w22: vec4<f32>,
+    w23: vec4<f32>,
+    j0: i32,
+    j1: i32,
+    j2: i32,
+    j3: i32,
+    j4: i32,
+    j5: i32,
+    j6: i32,
+    j7: i32,
+    j8: i32,
+    j9: i32,
+    j10: i32,
+    j11: i32,
+    j12: i32,
+    j13: i32,
+    j14: i32,
+    j15: i32,
+    j16: i32,
+    j17: i32,
+    j18: i32,
+    j19: i32,
+    j20: i32,
+    j21: i32,
+    j22: i32,
+    j23: i32,
+}
+
+fn weight(i: u32, b: u32) -> vec4<f32> {
+    return bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(i + 1u, b)));
+}
+
+// Table row `b` as a block, along an axis of length `len`; pixels past
+// the block's span read its last pixel again (with weight 0).
+fn block(b: u32, len: i32) -> Block {
+    let hdr = textureLoad(table, vec2<u32>(0u, b));
+    let base = bitcast<i32>(hdr.x);
+    let last = base + max(i32(hdr.y), 1) - 1;
+    var k: Block;
+    if (BLOCK_SPAN > 0u) { k.w0 = weight(0u, b); k.j0 = map_edge(min(base + 0, last), len); }
+    if (BLOCK_SPAN > 1u) { k.w1 = weight(1u, b); k.j1 = map_edge(min(base + 1, last), len); }
+    if (BLOCK_SPAN > 2u) { k.w2 = weight(2u, b); k.j2 = map_edge(min(base + 2, last), len); }
+    if (BLOCK_SPAN > 3u) { k.w3 = weight(3u, b); k.j3 = map_edge(min(base + 3, last), len); }
+    if (BLOCK_SPAN > 4u) { k.w4 = weight(4u, b); k.j4 = map_edge(min(base + 4, last), len); }
+    if (BLOCK_SPAN > 5u) { k.w5 = weight(5u, b); k.j5 = map_edge(min(base + 5, last), len); }
+    if (BLOCK_SPAN > 6u) { k.w6 = weight(6u, b); k.j6 = map_edge(min(base + 6, last), len); }
+    if (BLOCK_SPAN > 7u) { k.w7 = weight(7u, b); k.j7 = map_edge(min(base + 7, last), len); }
+    if (BLOCK_SPAN > 8u) { k.w8 = weight(8u, b); k.j8 = map_edge(min(base + 8, last), len); }
+    if (BLOCK_SPAN > 9u) { k.w9 = weight(9u, b); k.j9 = map_edge(min(base + 9, last), len); }
+    if (BLOCK_SPAN > 10u) { k.w10 = weight(10u, b); k.j10 = map_edge(min(base + 10, last), len); }
+    if (BLOCK_SPAN > 11u) { k.w11 = weight(11u, b); k.j11 = map_edge(min(base + 11, last), len); }
+    if (BLOCK_SPAN > 12u) { k.w12 = weight(12u, b); k.j12 = map_edge(min(base + 12, last), len); }
+    if (BLOCK_SPAN > 13u) { k.w13 = weight(13u, b); k.j13 = map_edge(min(base + 13, last), len); }
+    if (BLOCK_SPAN > 14u) { k.w14 = weight(14u, b); k.j14 = map_edge(min(base + 14, last), len); }
+    if (BLOCK_SPAN > 15u) { k.w15 = weight(15u, b); k.j15 = map_edge(min(base + 15, last), len); }
+    if (BLOCK_SPAN > 16u) { k.w16 = weight(16u, b); k.j16 = map_edge(min(base + 16, last), len); }
+    if (BLOCK_SPAN > 17u) { k.w17 = weight(17u, b); k.j17 = map_edge(min(base + 17, last), len); }
+    if (BLOCK_SPAN > 18u) { k.w18 = weight(18u, b); k.j18 = map_edge(min(base + 18, last), len); }
+    if (BLOCK_SPAN > 19u) { k.w19 = weight(19u, b); k.j19 = map_edge(min(base + 19, last), len); }
+    if (BLOCK_SPAN > 20u) { k.w20 = weight(20u, b); k.j20 = map_edge(min(base + 20, last), len); }
+    if (BLOCK_SPAN > 21u) { k.w21 = weight(21u, b); k.j21 = map_edge(min(base + 21, last), len); }
+    if (BLOCK_SPAN > 22u) { k.w22 = weight(22u, b); k.j22 = map_edge(min(base + 22, last), len); }
+    if (BLOCK_SPAN > 23u) { k.w23 = weight(23u, b); k.j23 = map_edge(min(base + 23, last), len); }
+    return k;
+}
+
+// The four outputs of a block.
+struct Acc {
+    a0: vec4<f32>,
+    a1: vec4<f32>,
+    a2: vec4<f32>,
+    a3: vec4<f32>,
+}
+
+fn mac(a: ptr<function, Acc>, w: vec4<f32>, v: vec4<f32>) {
+    (*a).a0 = (*a).a0 + w.x * v;
+    (*a).a1 = (*a).a1 + w.y * v;
+    (*a).a2 = (*a).a2 + w.z * v;
+    (*a).a3 = (*a).a3 + w.w * v;
+}
+
+fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {
+    if (vertical) {
+        return load(fixed, j);
+    }
+    return load(j, fixed);
+}
+
+// The block's four sums at `fixed` (a row for pass_h4, a column for pass_v4).
+fn block_sums(k: Block, fixed: i32, vertical: bool) -> Acc {
+    var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if (BLOCK_SPAN > 0u) { mac(&a, k.w0, pick(k.j0, fixed, vertical)); }
+    if (BLOCK_SPAN > 1u) { mac(&a, k.w1, pick(k.j1, fixed, vertical)); }
+    if (BLOCK_SPAN > 2u) { mac(&a, k.w2, pick(k.j2, fixed, vertical)); }
+    if (BLOCK_SPAN > 3u) { mac(&a, k.w3, pick(k.j3, fixed, vertical)); }
+    if (BLOCK_SPAN > 4u) { mac(&a, k.w4, pick(k.j4, fixed, vertical)); }
+    if (BLOCK_SPAN > 5u) { mac(&a, k.w5, pick(k.j5, fixed, vertical)); }
+    if (BLOCK_SPAN > 6u) { mac(&a, k.w6, pick(k.j6, fixed, vertical)); }
+    if (BLOCK_SPAN > 7u) { mac(&a, k.w7, pick(k.j7, fixed, vertical)); }
+    if (BLOCK_SPAN > 8u) { mac(&a, k.w8, pick(k.j8, fixed, vertical)); }
+    if (BLOCK_SPAN > 9u) { mac(&a, k.w9, pick(k.j9, fixed, vertical)); }
+    if (BLOCK_SPAN > 10u) { mac(&a, k.w10, pick(k.j10, fixed, vertical)); }
+    if (BLOCK_SPAN > 11u) { mac(&a, k.w11, pick(k.j11, fixed, vertical)); }
+    if (BLOCK_SPAN > 12u) { mac(&a, k.w12, pick(k.j12, fixed, vertical)); }
+    if (BLOCK_SPAN > 13u) { mac(&a, k.w13, pick(k.j13, fixed, vertical)); }
+    if (BLOCK_SPAN > 14u) { mac(&a, k.w14, pick(k.j14, fixed, vertical)); }
+    if (BLOCK_SPAN > 15u) { mac(&a, k.w15, pick(k.j15, fixed, vertical)); }
+    if (BLOCK_SPAN > 16u) { mac(&a, k.w16, pick(k.j16, fixed, vertical)); }
+    if (BLOCK_SPAN > 17u) { mac(&a, k.w17, pick(k.j17, fixed, vertical)); }
+    if (BLOCK_SPAN > 18u) { mac(&a, k.w18, pick(k.j18, fixed, vertical)); }
+    if (BLOCK_SPAN > 19u) { mac(&a, k.w19, pick(k.j19, fixed, vertical)); }
+    if (BLOCK_SPAN > 20u) { mac(&a, k.w20, pick(k.j20, fixed, vertical)); }
+    if (BLOCK_SPAN > 21u) { mac(&a, k.w21, pick(k.j21, fixed, vertical)); }
+    if (BLOCK_SPAN > 22u) { mac(&a, k.w22, pick(k.j22, fixed, vertical)); }
+    if (BLOCK_SPAN > 23u) { mac(&a, k.w23, pick(k.j23, fixed, vertical)); }
+    return a;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_h4(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let b = gid.x;
+    if (4u * b >= params.dst_width) {
+        return;
+    }
+    let k = block(b, src_size().x);
+    for (var rep = 0u; rep < REPEAT; rep = rep + 1u) {
+        let y = gid.y * REPEAT + rep;
+        if (y >= params.rows) {
+            break;
+        }
+        let a = block_sums(k, i32(params.row0 + y), false);
+        let o = y * params.dst_stride + 4u * b;
+        store(o, a.a0);
+        if (4u * b + 1u < params.dst_width) { store(o + 1u, a.a1); }
+        if (4u * b + 2u < params.dst_width) { store(o + 2u, a.a2); }
+        if (4u * b + 3u < params.dst_width) { store(o + 3u, a.a3); }
+    }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let y = 4u * gid.y;
+    if (y >= params.rows) {
+        return;
+    }
+    let k = block(params.row0 / 4u + gid.y, src_size().y);
+    for (var rep = 0u; rep < REPEAT; rep = rep + 1u) {
+        let x = gid.x * REPEAT + rep;
+        if (x >= params.dst_width) {
+            break;
+        }
+        let a = block_sums(k, i32(x), true);
+        let o = y * params.dst_stride + x;
+        store(o, a.a0);
+        if (y + 1u < params.rows) { store(o + params.dst_stride, a.a1); }
+        if (y + 2u < params.rows) { store(o + 2u * params.dst_stride, a.a2); }
+        if (y + 3u < params.rows) { store(o + 3u * params.dst_stride, a.a3); }
+    }
 }

@@ -252,7 +252,9 @@ fn resident_job(
             Rgba8Conv { decode: false, premultiply: true },
         ),
     };
-    Ok(passes.prepare(plan, &tex, rgba8, conv, 0, &gpu.limits)?)
+    // The bench made the data and knows it finite: the promise of
+    // NONFINITE 2, as the host path gives after its scan.
+    Ok(passes.prepare(plan, &tex, rgba8, conv, 2, &gpu.limits)?)
 }
 
 /// Where the time goes: each step of the device-resident 4096² → 2048²

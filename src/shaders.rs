@@ -104,7 +104,12 @@ pub const SHADERS: &[ShaderInfo] = &[
         file: "shaders/resample_image.wgsl",
         source: include_str!("../shaders/resample_image.wgsl"),
         about: "one separable resampling pass from a read-only storage texture (f32 or RGBA8) into a storage buffer: the fast host path",
-        entry_points: &[ep("pass_h", "64", "1", "1"), ep("pass_v", "64", "1", "1")],
+        entry_points: &[
+            ep("pass_h", "64", "1", "1"),
+            ep("pass_v", "64", "1", "1"),
+            ep("pass_h4", "64", "1", "1"),
+            ep("pass_v4", "64", "1", "1"),
+        ],
         bindings: &[
             b(0, "var<uniform> params: Params"),
             b(1, "var table: texture_storage_2d<rgba32uint, read>"),
@@ -121,6 +126,8 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("DST_U8", "bool", 0.0, 0.0, 1.0),
             ov("DECODE", "bool", 0.0, 0.0, 1.0),
             ov("PREMULTIPLY", "bool", 0.0, 0.0, 1.0),
+            ov("BLOCK_SPAN", "u32", 1.0, 1.0, 24.0),
+            ov("REPEAT", "u32", 4.0, 1.0, 16.0),
         ],
         params_size: 16,
     },

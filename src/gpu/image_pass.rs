@@ -73,6 +73,9 @@ pub enum Output {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct Key {
     vertical: bool,
+    /// `(BLOCK_SPAN, REPEAT)` for the block kernels, `None` for one output
+    /// per invocation.
+    block: Option<(u32, u32)>,
     edge: u32,
     nonfinite: u32,
     src_u8: bool,
@@ -186,7 +189,7 @@ pub struct ImagePasses {
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: Mutex<HashMap<Key, wgpu::ComputePipeline>>,
-    tables: Mutex<Vec<(u64, wgpu::Texture)>>,
+    tables: Mutex<Vec<((u64, bool), wgpu::Texture)>>,
     lut: wgpu::Texture,
     dummy_f32: wgpu::Texture,
     dummy_u8: wgpu::Texture,
@@ -361,7 +364,7 @@ impl ImagePasses {
             .entry(key)
             .or_insert_with(|| {
                 let b = |v: bool| f64::from(u8::from(v));
-                let constants = [
+                let mut constants = vec![
                     ("EDGE", f64::from(key.edge)),
                     ("NONFINITE", f64::from(key.nonfinite)),
                     ("SRC_U8", b(key.src_u8)),
@@ -369,39 +372,42 @@ impl ImagePasses {
                     ("DECODE", b(key.conv.decode)),
                     ("PREMULTIPLY", b(key.conv.premultiply)),
                 ];
-                let entry = if key.vertical { "pass_v" } else { "pass_h" };
+                if let Some((span, repeat)) = key.block {
+                    constants.extend([("BLOCK_SPAN", f64::from(span)), ("REPEAT", f64::from(repeat))]);
+                }
+                let entry = match (key.vertical, key.block.is_some()) {
+                    (false, false) => "pass_h",
+                    (true, false) => "pass_v",
+                    (false, true) => "pass_h4",
+                    (true, true) => "pass_v4",
+                };
                 compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, entry, &constants)
             })
             .clone()
     }
 
-    /// A table as an `Rgba32Uint` texture: one row per output, a header
-    /// texel then four weights per texel. Cached by table identity.
-    fn table(&self, t: &WeightTable) -> wgpu::Texture {
+    /// A table as an `Rgba32Uint` texture (layouts in the shader header):
+    /// one row per output, or with `block`, one row per block of four.
+    /// Cached by table identity.
+    fn table(&self, t: &WeightTable, block: bool) -> wgpu::Texture {
+        let key = (t.id(), block);
         let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
         if t.id() != 0 {
-            if let Some(i) = cache.iter().position(|(id, _)| *id == t.id()) {
+            if let Some(i) = cache.iter().position(|(k, _)| *k == key) {
                 let hit = cache.remove(i);
                 cache.push(hit.clone());
                 return hit.1;
             }
         }
-        let width = table_width(t);
-        let mut data = vec![[0u32; 4]; width * t.rows.len()];
-        for (i, r) in t.rows.iter().enumerate() {
-            data[i * width] = [(r.first as i32) as u32, r.count, 0, 0];
-            for k in 0..r.count as usize {
-                data[i * width + 1 + k / 4][k % 4] = (t.weights[r.offset as usize + k] as f32).to_bits();
-            }
-        }
-        let tex =
-            texture(&self.ctx.device, "resample_image table", (width, t.rows.len()), wgpu::TextureFormat::Rgba32Uint);
+        let (width, data) = if block { block_table(t) } else { output_table(t) };
+        let height = data.len() / width;
+        let tex = texture(&self.ctx.device, "resample_image table", (width, height), wgpu::TextureFormat::Rgba32Uint);
         write_texture(&self.ctx.queue, &tex, bytemuck::cast_slice(&data), 16);
         if t.id() != 0 {
             if cache.len() >= TABLE_CACHE {
                 cache.remove(0);
             }
-            cache.push((t.id(), tex.clone()));
+            cache.push((key, tex.clone()));
         }
         tex
     }
@@ -493,16 +499,22 @@ impl ImagePasses {
                 (stride_bytes * nh as u64).max(16).next_multiple_of(16),
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             );
+            let nf = if in_u8 { 2 } else { nonfinite };
+            // Spans round up to a multiple of 4 (zero weights), so that few
+            // pipelines serve all geometries.
+            let span = block_span(table).next_multiple_of(4);
+            let block = (nf == 2 && span <= MAX_SPAN).then_some((span as u32, REPEAT));
             let key = Key {
                 vertical,
+                block,
                 edge: plan.spec.edge.shader_code(),
-                nonfinite: if in_u8 { 2 } else { nonfinite },
+                nonfinite: nf,
                 src_u8: in_u8,
                 dst_u8: out_u8,
                 conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
             };
             let pipeline = self.pipeline(key);
-            let table_tex = self.table(table);
+            let table_tex = self.table(table, block.is_some());
             let views = [&table_tex, &input].map(|t| t.create_view(&Default::default()));
             let (f32_view, u8_view) = if in_u8 {
                 (self.dummy_f32.create_view(&Default::default()), views[1].clone())
@@ -544,10 +556,16 @@ impl ImagePasses {
                         wgpu::BindGroupEntry { binding: 6, resource: u8_out },
                     ],
                 });
+                let (nw32, rows32) = (nw as u32, rows as u32);
+                let groups = match (vertical, block) {
+                    (_, None) => (nw32.div_ceil(WG), rows32),
+                    (false, Some((_, rep))) => (nw32.div_ceil(4).div_ceil(WG), rows32.div_ceil(rep)),
+                    (true, Some((_, rep))) => (nw32.div_ceil(rep).div_ceil(WG), rows32.div_ceil(4)),
+                };
                 steps.push(Step::Dispatch {
                     pipeline: pipeline.clone(),
                     bind,
-                    groups: ((nw as u32).div_ceil(WG), rows as u32),
+                    groups,
                     work: (nw * rows) as u64 * taps,
                     vertical,
                 });
@@ -694,6 +712,72 @@ fn map(ctx: &GpuContext, buf: &wgpu::Buffer, mode: wgpu::MapMode) -> Result<(), 
 /// Texels per table row: a header and four weights per texel.
 fn table_width(t: &WeightTable) -> usize {
     1 + t.max_taps().div_ceil(4).max(1)
+}
+
+/// Rows (invocations' rows or columns) a block invocation repeats with the
+/// same weights.
+const REPEAT: u32 = 8;
+
+/// The most pixels a block may span (the shader's `MAX_SPAN`).
+const MAX_SPAN: usize = 24;
+
+/// The one-output-per-row table: `(width, texels)`.
+fn output_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
+    let width = table_width(t);
+    let mut data = vec![[0u32; 4]; width * t.rows.len().max(1)];
+    for (i, r) in t.rows.iter().enumerate() {
+        data[i * width] = [(r.first as i32) as u32, r.count, 0, 0];
+        for k in 0..r.count as usize {
+            data[i * width + 1 + k / 4][k % 4] = (t.weights[r.offset as usize + k] as f32).to_bits();
+        }
+    }
+    (width, data)
+}
+
+/// The input range `(base, span)` that outputs `4b .. 4b + 3` read.
+fn block_range(t: &WeightTable, b: usize) -> (i64, usize) {
+    let rows = &t.rows[4 * b..(4 * b + 4).min(t.rows.len())];
+    let live = rows.iter().filter(|r| r.count > 0);
+    let lo = live.clone().map(|r| r.first).min();
+    let hi = live.map(|r| r.first + i64::from(r.count)).max();
+    match (lo, hi) {
+        (Some(lo), Some(hi)) => (lo, (hi - lo) as usize),
+        _ => (0, 0),
+    }
+}
+
+/// The largest span of a table's blocks of four outputs.
+fn block_span(t: &WeightTable) -> usize {
+    (0..t.rows.len().div_ceil(4)).map(|b| block_range(t, b).1).max().unwrap_or(0).max(1)
+}
+
+/// The block table: `(width, texels)`, one row per block of four outputs.
+fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
+    let blocks = t.rows.len().div_ceil(4);
+    let width = 1 + block_span(t).next_multiple_of(4);
+    let mut data = vec![[0u32; 4]; width * blocks.max(1)];
+    for b in 0..blocks {
+        let (base, span) = block_range(t, b);
+        data[b * width] = [(base as i32) as u32, span as u32, 0, 0];
+        for (k, r) in t.rows[4 * b..(4 * b + 4).min(t.rows.len())].iter().enumerate() {
+            for tap in 0..r.count as usize {
+                let i = (r.first - base) as usize + tap;
+                data[b * width + 1 + i][k] = (t.weights[r.offset as usize + tap] as f32).to_bits();
+            }
+        }
+    }
+    (width, data)
+}
+
+/// Whether any value is NaN or infinite, split over the cores.
+pub fn any_nonfinite(px: &[[f32; 4]]) -> bool {
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(8);
+    let chunk = px.len().div_ceil(threads).max(1);
+    let bad = |c: &[[f32; 4]]| c.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = px.chunks(chunk).map(|c| s.spawn(move || bad(c))).collect();
+        handles.into_iter().any(|h| h.join().unwrap_or(true))
+    })
 }
 
 /// Pixels per buffer row such that a row is a multiple of 256 bytes (the

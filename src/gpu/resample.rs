@@ -392,13 +392,14 @@ impl GpuResampler {
             return Ok(src.clone());
         }
         if self.takes_image_path(plan) {
-            if plan.spec.nonfinite == crate::plan::NonFinite::Error {
-                if let Some((x, y)) = src.first_nonfinite() {
-                    return Err(GpuError::NonFinite(x, y));
-                }
+            // A (parallel) scan: clean images run the block kernels, which
+            // need the promise that no value is NaN or infinite.
+            let has = super::image_pass::any_nonfinite(&src.pixels);
+            if let (true, crate::plan::NonFinite::Error) = (has, plan.spec.nonfinite) {
+                let (x, y) = src.first_nonfinite().unwrap_or((0, 0));
+                return Err(GpuError::NonFinite(x, y));
             }
-            // No scan otherwise: the shader's checks cost little next to its loads.
-            let nonfinite = plan.spec.nonfinite.shader_code(plan.spec.nonfinite != crate::plan::NonFinite::Error);
+            let nonfinite = plan.spec.nonfinite.shader_code(has);
             let out = self.with_scopes("resampling", || {
                 self.image.run(plan, Source::F32(&src.pixels), false, Rgba8Conv::default(), nonfinite, &self.limits)
             })?;
