@@ -636,6 +636,8 @@ impl ImagePasses {
             let mut view = upload
                 .get_mapped_range_mut(..)
                 .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
+            // One core: wgpu's write-only views of mapped memory are not
+            // Send, so this copy cannot be split over threads.
             if padded == row {
                 view.slice(..bytes.len()).copy_from_slice(bytes);
             } else {
@@ -681,9 +683,13 @@ impl ImagePasses {
                 .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
             let bytes = &view[..out_bytes as usize];
             if dst_rgba8 {
-                Output::Rgba8(bytes.to_vec())
+                let mut v = vec![0u8; bytes.len()];
+                par_copy(&mut v, bytes);
+                Output::Rgba8(v)
             } else {
-                Output::F32(bytemuck::pod_collect_to_vec(bytes))
+                let mut v = vec![[0f32; 4]; dw * dh];
+                par_copy(bytemuck::cast_slice_mut(&mut v), bytes);
+                Output::F32(v)
             }
         };
         readback.unmap();
@@ -769,10 +775,25 @@ fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
     (width, data)
 }
 
+/// Threads for host-side copies and scans.
+fn threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |t| t.get()).min(8)
+}
+
+/// `dst.copy_from_slice(src)`, split over the cores (the page faults of a
+/// fresh `dst` included).
+fn par_copy(dst: &mut [u8], src: &[u8]) {
+    let chunk = src.len().div_ceil(threads()).max(1);
+    std::thread::scope(|s| {
+        for (d, c) in dst.chunks_mut(chunk).zip(src.chunks(chunk)) {
+            s.spawn(move || d.copy_from_slice(c));
+        }
+    });
+}
+
 /// Whether any value is NaN or infinite, split over the cores.
 pub fn any_nonfinite(px: &[[f32; 4]]) -> bool {
-    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(8);
-    let chunk = px.len().div_ceil(threads).max(1);
+    let chunk = px.len().div_ceil(threads()).max(1);
     let bad = |c: &[[f32; 4]]| c.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
     std::thread::scope(|s| {
         let handles: Vec<_> = px.chunks(chunk).map(|c| s.spawn(move || bad(c))).collect();
