@@ -116,16 +116,7 @@ impl GpuContext {
         });
         encoder.copy_buffer_to_buffer(buf, 0, &staging, 0, size.min(buf.size()));
         self.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.wait()?;
-        match rx.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(GpuError::Wgpu { stage: "reading back", message: e.to_string() }),
-            Err(_) => return Err(GpuError::DeviceLost("the map callback never ran".into())),
-        }
+        self.map_and_wait(&staging, wgpu::MapMode::Read)?;
         let view = staging
             .get_mapped_range(..)
             .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
@@ -133,6 +124,20 @@ impl GpuContext {
         drop(view);
         staging.unmap();
         Ok(out)
+    }
+
+    /// Maps all of `buf` and waits for the device until it is mapped.
+    pub fn map_and_wait(&self, buf: &wgpu::Buffer, mode: wgpu::MapMode) -> Result<(), GpuError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        buf.map_async(mode, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        match rx.recv() {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(GpuError::Wgpu { stage: "mapping a buffer", message: e.to_string() }),
+            Err(_) => Err(GpuError::DeviceLost("the map callback never ran".into())),
+        }
     }
 
     /// Runs `f` (which submits GPU work and waits for it) between two

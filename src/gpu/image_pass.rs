@@ -631,7 +631,7 @@ impl ImagePasses {
             (padded * sh).max(16) as u64,
             wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
         );
-        map(&self.ctx, &upload, wgpu::MapMode::Write)?;
+        self.ctx.map_and_wait(&upload, wgpu::MapMode::Write)?;
         {
             let mut view = upload
                 .get_mapped_range_mut(..)
@@ -676,7 +676,7 @@ impl ImagePasses {
         );
         encoder.copy_buffer_to_buffer(&job.out, 0, &readback, 0, job.out.size());
         queue.submit([encoder.finish()]);
-        map(&self.ctx, &readback, wgpu::MapMode::Read)?;
+        self.ctx.map_and_wait(&readback, wgpu::MapMode::Read)?;
         let out = {
             let view = readback
                 .get_mapped_range(..)
@@ -698,20 +698,6 @@ impl ImagePasses {
         textures.push(tex);
         self.release(keep, textures);
         Ok(out)
-    }
-}
-
-/// Maps `buf` and waits for it.
-fn map(ctx: &GpuContext, buf: &wgpu::Buffer, mode: wgpu::MapMode) -> Result<(), GpuError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buf.map_async(mode, .., move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.wait()?;
-    match rx.recv() {
-        Ok(Ok(())) => Ok(()),
-        Ok(Err(e)) => Err(GpuError::Wgpu { stage: "mapping a buffer", message: e.to_string() }),
-        Err(_) => Err(GpuError::DeviceLost("the map callback never ran".into())),
     }
 }
 

@@ -409,14 +409,10 @@ impl GpuResampler {
                 Output::Rgba8(_) => Err(GpuError::Unsupported("an f32 job returned RGBA8".into())),
             };
         }
-        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let oom = self.ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         // Leave out the channels the image does not need, and the
         // non-finite checks when it holds no NaN or infinity (DESIGN §5).
         let bad = src.first_nonfinite();
         if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
-            drop(oom);
-            drop(scope);
             return Err(GpuError::NonFinite(x, y));
         }
         // The variant is chosen per chunk on the long-row path, so the
@@ -426,26 +422,20 @@ impl GpuResampler {
             nonfinite: plan.spec.nonfinite.shader_code(bad.is_some()),
         };
         let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > super::LOOP_BUDGET);
-        let result = if long_rows {
-            // Rows past the loop budget run as chunks whose partial sums add up.
-            crate::stream::resample_tiled(plan, crate::stream::Budget::DEFAULT, src, |p, img| self.run(p, &img))
-                .map_err(|e| match e {
-                    crate::stream::StreamError::NonFinite(x, y) => GpuError::NonFinite(x, y),
-                    crate::stream::StreamError::Callback(e) => e,
-                })
-        } else if self.fits_direct(plan) {
-            self.run_direct(plan, src, variant())
-        } else {
-            self.run_tiled(plan, src, variant())
-        };
-        if let Some(e) = pollster::block_on(oom.pop()) {
-            drop(scope);
-            return Err(GpuError::Wgpu { stage: "resampling (out of memory)", message: e.to_string() });
-        }
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Wgpu { stage: "resampling", message: e.to_string() });
-        }
-        result
+        self.with_scopes("resampling", || {
+            if long_rows {
+                // Rows past the loop budget run as chunks whose partial sums add up.
+                crate::stream::resample_tiled(plan, crate::stream::Budget::DEFAULT, src, |p, img| self.run(p, &img))
+                    .map_err(|e| match e {
+                        crate::stream::StreamError::NonFinite(x, y) => GpuError::NonFinite(x, y),
+                        crate::stream::StreamError::Callback(e) => e,
+                    })
+            } else if self.fits_direct(plan) {
+                self.run_direct(plan, src, variant())
+            } else {
+                self.run_tiled(plan, src, variant())
+            }
+        })
     }
 
     /// Whether [`run`](Self::run) takes the image path for `plan`.
