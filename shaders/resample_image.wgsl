@@ -60,8 +60,8 @@
 //   override EDGE: u32 = 0u   range 0..=3: 0 = indices are in range, 1 clamp,
 //     2 reflect (half-sample symmetric), 3 wrap
 //   override NONFINITE: u32 = 0u   range 0..=2: 0 propagate (an output channel
-//     whose f32 sum is not finite, as a NaN or infinite tap makes it, is NaN),
-//     1 such values read as 0, 2 the host checked that none exist
+//     whose taps saw NaN or infinity, found from the bits, is NaN), 1 such
+//     values read as 0, 2 the host checked that none exist
 //   override SRC_U8: bool = false   range false..=true: read src_u8 (and convert
 //     to working values) instead of src_f32
 //   override DST_U8: bool = false   range false..=true: write dst_u8 (convert
@@ -82,7 +82,10 @@
 //   offset 12 dst_stride: u32  pixels between output rows in dst
 //
 // Accuracy: as resample.wgsl (f32 sums, f32 weights). 8-bit stores clamp
-// to [0, 1] and round to nearest, ties away from zero; NaN stores 0.
+// to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
+// near the f32 limit can overflow a first pass to infinity, which the
+// second pass then carries (as NaN where a block weighs it by 0); the f64
+// reference stays finite there.
 
 struct Params {
     dst_width: u32,
@@ -122,13 +125,20 @@ fn screen(v: vec4<f32>) -> vec4<f32> {
     return v;
 }
 
-// The output value. Under NONFINITE 0 a channel whose sum is not finite
-// is NaN: a NaN or infinite tap makes the f32 sum NaN or infinite (0 times
-// infinity included), and the bit test cannot be folded away by a compiler
-// that assumes finite floats. (A finite sum that overflows f32 is NaN too.)
-fn finish(acc: vec4<f32>) -> vec4<f32> {
+// Channels that saw a NaN or infinite tap, under NONFINITE 0. Found from
+// the loaded bits, which no compiler may change: one that assumes finite
+// floats may fold away a NaN that arithmetic would have carried.
+fn seen(bad: vec4<bool>, v: vec4<f32>) -> vec4<bool> {
     if (NONFINITE == 0u) {
-        return select(acc, vec4<f32>(bitcast<f32>(0x7fc00000u)), nonfinite(acc));
+        return bad | nonfinite(v);
+    }
+    return bad;
+}
+
+// The output value: NaN in the channels that saw a non-finite tap.
+fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
+    if (NONFINITE == 0u) {
+        return select(acc, vec4<f32>(bitcast<f32>(0x7fc00000u)), bad);
     }
     return acc;
 }
@@ -180,10 +190,14 @@ fn encode(v: f32) -> f32 {
     return select(e, -e, v < 0.0);
 }
 
-// Clamps to [0, 1] and rounds to a code, ties away from zero; NaN gives 0.
+// Clamps to [0, 1] and rounds to a code, ties away from zero; NaN gives 0
+// (found from the bits). The fraction test is exact where adding 0.5
+// could round a value just under a tie up.
 fn quantise(v: f32) -> u32 {
-    let c = select(clamp(v, 0.0, 1.0), 0.0, v != v);
-    return u32(floor(c * 255.0 + 0.5));
+    let is_nan = (bitcast<u32>(v) & 0x7fffffffu) > 0x7f800000u;
+    let x = select(clamp(v, 0.0, 1.0), 0.0, is_nan) * 255.0;
+    let f = floor(x);
+    return u32(f) + select(0u, 1u, x - f >= 0.5);
 }
 
 fn store(i: u32, v: vec4<f32>) {
@@ -233,15 +247,18 @@ fn filter_axis(r: u32, fixed: i32, vertical: bool) -> vec4<f32> {
     let size = src_size();
     let len = select(size.x, size.y, vertical);
     var acc = vec4<f32>(0.0);
+    var bad = vec4<bool>(false);
     for (var q = 0u; 4u * q < hdr.y; q = q + 1u) {
         let w = bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(q + 1u, r)));
         let j = first + i32(4u * q);
-        acc = acc + w.x * fetch(j, len, fixed, vertical);
-        acc = acc + w.y * fetch(min(j + 1, last), len, fixed, vertical);
-        acc = acc + w.z * fetch(min(j + 2, last), len, fixed, vertical);
-        acc = acc + w.w * fetch(min(j + 3, last), len, fixed, vertical);
+        let v0 = fetch(j, len, fixed, vertical);
+        let v1 = fetch(min(j + 1, last), len, fixed, vertical);
+        let v2 = fetch(min(j + 2, last), len, fixed, vertical);
+        let v3 = fetch(min(j + 3, last), len, fixed, vertical);
+        bad = seen(seen(seen(seen(bad, v0), v1), v2), v3);
+        acc = acc + w.x * v0 + w.y * v1 + w.z * v2 + w.w * v3;
     }
-    return finish(acc);
+    return finish(acc, bad);
 }
 
 @compute @workgroup_size(64, 1, 1)

@@ -181,3 +181,41 @@ fn repeated_jobs_reuse_the_kept_resources_and_agree() {
     assert_eq!(first, again, "a job after another shape gives the same pixels");
     assert_eq!((between.width, between.height), (100, 30));
 }
+
+#[test]
+fn opaque_images_stay_exactly_opaque() {
+    let input = Image::from_fn(61, 43, |x, y| [(x % 9) as f32 / 9.0, (y % 4) as f32 / 4.0, 0.5, 1.0]);
+    for (filter, dst) in [(Filter::LANCZOS3, (29, 87)), (Filter::MITCHELL, (120, 20))] {
+        let plan = Plan::new(&ResizeSpec::new(filter, (61, 43), dst)).unwrap();
+        assert!(gpu().takes_image_path(&plan));
+        let g = gpu().run(&plan, &input).unwrap();
+        assert!(g.pixels.iter().all(|p| p[3] == 1.0), "{filter}: alpha left 1");
+    }
+    // Zero edges make an opaque image transparent at its borders.
+    let mut spec = ResizeSpec::new(Filter::LANCZOS3, (61, 43), (29, 87));
+    spec.edge = EdgeMode::Zero;
+    let g = gpu().run(&Plan::new(&spec).unwrap(), &input).unwrap();
+    assert!(g.pixels.iter().any(|p| p[3] < 0.999), "zero edges must show in alpha");
+}
+
+#[test]
+fn one_band_never_exceeds_the_work_budget() {
+    let mut r = GpuResampler::new(gpu().context());
+    r.limits.max_work = 64 * 40 * 12; // 64 rows of a 40-wide, 12-tap pass
+    let input = premultiplied(&random_image(80, 300, 14));
+    let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (80, 300), (40, 600))).unwrap();
+    let src = r.image_passes().source_texture(
+        (80, 300),
+        wgpu::TextureFormat::Rgba32Float,
+        bytemuck::cast_slice(&input.convert::<f32>().pixels),
+    );
+    let job = r.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 2, &r.limits).unwrap();
+    // Horizontal: 480 tap evaluations a row, so 64-row bands over 300 rows.
+    // Vertical (6 taps): 240 a row, so 128-row bands over 600 rows.
+    let names = job.step_names();
+    let count = |n: &str| names.iter().filter(|s| **s == n).count();
+    assert_eq!((count("pass_h"), count("pass_v")), (5, 5), "{names:?}");
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    assert!(max_abs_diff(&cpu, &g) <= 1e-5);
+}

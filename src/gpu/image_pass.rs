@@ -432,6 +432,15 @@ impl ImagePasses {
         (aligned > 0).then_some(aligned)
     }
 
+    /// [`band_rows`](Self::band_rows), further cut so that one band does at
+    /// most `limits.max_work` tap evaluations (at least [`BAND_ALIGN`] rows):
+    /// each band is a dispatch, and submissions split between them.
+    fn band_rows_for_work(limits: &TileLimits, stride_bytes: u64, rows: usize, per_row: u64) -> Option<usize> {
+        let bytes = Self::band_rows(limits, stride_bytes, rows)?;
+        let work = (limits.max_work / per_row.max(1)) as usize / BAND_ALIGN * BAND_ALIGN;
+        Some(if work >= rows { bytes } else { bytes.min(work.max(BAND_ALIGN)) })
+    }
+
     /// Whether this path takes the plan on this device (with `limits`).
     pub fn fits(&self, plan: &Plan, limits: &TileLimits) -> bool {
         let l = self.ctx.device.limits();
@@ -451,7 +460,9 @@ impl ImagePasses {
                 && Self::band_rows(limits, stride, h).is_some()
                 && (w as u64).div_ceil(u64::from(WG)) <= u64::from(limits.max_groups)
         };
+        let upload = padded_stride(sw, 16) as u64 * 16 * sh as u64;
         tex_ok((sw, sh))
+            && upload <= l.max_buffer_size
             && tex_ok(mid)
             && tex_ok((dw, dh))
             && table_ok(&plan.h)
@@ -522,9 +533,9 @@ impl ImagePasses {
                 (views[1].clone(), self.dummy_u8.create_view(&Default::default()))
             };
             let lut_view = self.lut.create_view(&Default::default());
-            let band = Self::band_rows(limits, stride_bytes, nh)
-                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
             let taps = table.max_taps().max(1) as u64;
+            let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
+                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
             for r0 in (0..nh).step_by(band) {
                 let rows = band.min(nh - r0);
                 let p = Params { dst_width: nw as u32, rows: rows as u32, row0: r0 as u32, dst_stride: stride as u32 };
@@ -777,13 +788,21 @@ fn par_copy(dst: &mut [u8], src: &[u8]) {
     });
 }
 
-/// Whether any value is NaN or infinite, split over the cores.
-pub fn any_nonfinite(px: &[[f32; 4]]) -> bool {
+/// What the host path needs to know of an image, in one pass split over
+/// the cores: whether any value is NaN or infinite, and whether every alpha
+/// is exactly 1.
+pub fn scan(px: &[[f32; 4]]) -> (bool, bool) {
     let chunk = px.len().div_ceil(threads()).max(1);
-    let bad = |c: &[[f32; 4]]| c.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
+    let part = |c: &[[f32; 4]]| {
+        let bad = c.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
+        (bad, c.iter().all(|p| p[3] == 1.0))
+    };
     std::thread::scope(|s| {
-        let handles: Vec<_> = px.chunks(chunk).map(|c| s.spawn(move || bad(c))).collect();
-        handles.into_iter().any(|h| h.join().unwrap_or(true))
+        let handles: Vec<_> = px.chunks(chunk).map(|c| s.spawn(move || part(c))).collect();
+        handles.into_iter().fold((false, true), |(bad, opaque), h| {
+            let (b, o) = h.join().unwrap_or((true, false));
+            (bad || b, opaque && o)
+        })
     })
 }
 

@@ -394,7 +394,7 @@ impl GpuResampler {
         if self.takes_image_path(plan) {
             // A (parallel) scan: clean images run the block kernels, which
             // need the promise that no value is NaN or infinite.
-            let has = super::image_pass::any_nonfinite(&src.pixels);
+            let (has, opaque) = super::image_pass::scan(&src.pixels);
             if let (true, crate::plan::NonFinite::Error) = (has, plan.spec.nonfinite) {
                 let (x, y) = src.first_nonfinite().unwrap_or((0, 0));
                 return Err(GpuError::NonFinite(x, y));
@@ -405,7 +405,15 @@ impl GpuResampler {
             })?;
             let (width, height) = plan.spec.dst;
             return match out {
-                Output::F32(pixels) => Ok(Image { width, height, pixels }),
+                Output::F32(mut pixels) => {
+                    // Opaque stays exactly opaque, as on the buffer path
+                    // (which leaves alpha out): an f32 sum of weights is 1
+                    // only to a few ulp.
+                    if opaque && plan.spec.edge != EdgeMode::Zero {
+                        pixels.iter_mut().for_each(|p| p[3] = 1.0);
+                    }
+                    Ok(Image { width, height, pixels })
+                }
                 Output::Rgba8(_) => Err(GpuError::Unsupported("an f32 job returned RGBA8".into())),
             };
         }
