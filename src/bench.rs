@@ -294,19 +294,29 @@ fn breakdown(
                 p.push(ms.unwrap_or(f64::NAN));
             }
         }
-        // The first pass writes the intermediate (n rows of dst), the last the output.
+        // Steps of one pass (its row bands) add up; the first pass writes
+        // the intermediate (n rows of dst pixels), the last the output.
+        let mut totals: Vec<(&str, f64, usize)> = Vec::new();
+        for (t, name) in per.iter().zip(&names) {
+            let ms = crate::timing::median(&t[1..]);
+            match totals.last_mut() {
+                Some((last, total, bands)) if last == name => {
+                    *total += ms;
+                    *bands += 1;
+                }
+                _ => totals.push((name, ms, 1)),
+            }
+        }
         let mut seen_pass = false;
-        let parts: Vec<String> = per
+        let parts: Vec<String> = totals
             .into_iter()
-            .zip(&names)
-            .map(|(t, name)| {
-                let ms = crate::timing::median(&t[1..]);
-                if *name == "copy" {
+            .map(|(name, ms, bands)| {
+                if name == "copy" {
                     return format!("copy of the intermediate {ms:.1} ms");
                 }
                 let outputs = if seen_pass { dst * dst } else { dst * n };
                 seen_pass = true;
-                format!("{name} {ms:.1} ms ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
+                format!("{name} {ms:.1} ms in {bands} band(s) ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
             })
             .collect();
         notes.push(format!(
