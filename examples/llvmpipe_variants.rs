@@ -19,12 +19,13 @@ use nyquist::gpu::GpuContext;
 use nyquist::plan::{Plan, ResizeSpec};
 use nyquist::weights::WeightTable;
 
-const WGSL: &str = r#"
+/// Uniform, tables, source and the filtering functions, reading sampled
+/// textures; [`storage_images`] turns them into read-only storage images.
+const COMMON: &str = r#"
 struct P { src_w: u32, src_h: u32, dst_w: u32, rows: u32 }
 @group(0) @binding(0) var<uniform> p: P;
 @group(0) @binding(1) var table: texture_2d<u32>;
 @group(0) @binding(2) var src: texture_2d<f32>;
-@group(0) @binding(3) var dst: texture_storage_2d<rgba32float, write>;
 
 fn h_at(ox: u32, oy: u32) -> vec4<f32> {
     let hdr = textureLoad(table, vec2<u32>(0u, ox), 0);
@@ -60,93 +61,12 @@ fn v_at(ox: u32, oy: u32) -> vec4<f32> {
     return acc;
 }
 
-// lanes along x
-@compute @workgroup_size(64, 1, 1)
-fn h_x(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
-    textureStore(dst, gid.xy, h_at(gid.x, gid.y));
-}
-
-// lanes along y: one column per workgroup
-@compute @workgroup_size(64, 1, 1)
-fn h_y(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) l: vec3<u32>) {
-    let ox = wg.x;
-    let oy = wg.y * 64u + l.x;
-    if (ox >= p.dst_w || oy >= p.rows) { return; }
-    textureStore(dst, vec2<u32>(ox, oy), h_at(ox, oy));
-}
-
-@compute @workgroup_size(64, 1, 1)
-fn v_x(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
-    textureStore(dst, gid.xy, v_at(gid.x, gid.y));
-}
-
-@compute @workgroup_size(64, 1, 1)
-fn h_ns(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
-    let v = h_at(gid.x, gid.y);
-    if (v.x == 12345.0) { textureStore(dst, gid.xy, v); }
-}
-@compute @workgroup_size(64, 1, 1)
-fn s_only(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
-    textureStore(dst, gid.xy, vec4<f32>(f32(gid.x), f32(textureDimensions(table).x), f32(textureDimensions(src).x), 3.0));
-}
-// 8x8 tiles
-@compute @workgroup_size(8, 8, 1)
-fn v_t(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
-    textureStore(dst, gid.xy, v_at(gid.x, gid.y));
-}
-@compute @workgroup_size(8, 8, 1)
-fn h_t(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
-    textureStore(dst, gid.xy, h_at(gid.x, gid.y));
-}
 "#;
 
-const WGSL_IMG: &str = r#"
-struct P { src_w: u32, src_h: u32, dst_w: u32, rows: u32 }
-@group(0) @binding(0) var<uniform> p: P;
-@group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
-@group(0) @binding(2) var src: texture_storage_2d<rgba32float, read>;
+/// Entry points writing a storage texture.
+const TEXTURE_DST: &str = r#"
 @group(0) @binding(3) var dst: texture_storage_2d<rgba32float, write>;
 
-fn h_at(ox: u32, oy: u32) -> vec4<f32> {
-    let hdr = textureLoad(table, vec2<u32>(0u, ox));
-    let first = bitcast<i32>(hdr.x);
-    let n = hdr.y;
-    var acc = vec4<f32>(0.0);
-    let y = i32(oy);
-    for (var q = 0u; q * 4u < n; q = q + 1u) {
-        let w = bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(q + 1u, ox)));
-        let x = first + i32(q * 4u);
-        acc = acc + w.x * textureLoad(src, vec2<i32>(x, y));
-        acc = acc + w.y * textureLoad(src, vec2<i32>(x + 1, y));
-        acc = acc + w.z * textureLoad(src, vec2<i32>(x + 2, y));
-        acc = acc + w.w * textureLoad(src, vec2<i32>(x + 3, y));
-    }
-    return acc;
-}
-
-fn v_at(ox: u32, oy: u32) -> vec4<f32> {
-    let hdr = textureLoad(table, vec2<u32>(0u, oy));
-    let first = bitcast<i32>(hdr.x);
-    let n = hdr.y;
-    var acc = vec4<f32>(0.0);
-    let x = i32(ox);
-    for (var q = 0u; q * 4u < n; q = q + 1u) {
-        let w = bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(q + 1u, oy)));
-        let y = first + i32(q * 4u);
-        acc = acc + w.x * textureLoad(src, vec2<i32>(x, y));
-        acc = acc + w.y * textureLoad(src, vec2<i32>(x, y + 1));
-        acc = acc + w.z * textureLoad(src, vec2<i32>(x, y + 2));
-        acc = acc + w.w * textureLoad(src, vec2<i32>(x, y + 3));
-    }
-    return acc;
-}
-
 // lanes along x
 @compute @workgroup_size(64, 1, 1)
 fn h_x(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -193,29 +113,10 @@ fn h_t(@builtin(global_invocation_id) gid: vec3<u32>) {
 }
 "#;
 
-const WGSL_BUF: &str = r#"
-struct P { src_w: u32, src_h: u32, dst_w: u32, rows: u32 }
-@group(0) @binding(0) var<uniform> p: P;
-@group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
-@group(0) @binding(2) var src: texture_storage_2d<rgba32float, read>;
+/// Entry points writing a storage buffer.
+const BUFFER_DST: &str = r#"
 @group(0) @binding(3) var<storage, read_write> dst: array<vec4<f32>>;
 
-fn h_at(ox: u32, oy: u32) -> vec4<f32> {
-    let hdr = textureLoad(table, vec2<u32>(0u, ox));
-    let first = bitcast<i32>(hdr.x);
-    let n = hdr.y;
-    var acc = vec4<f32>(0.0);
-    let y = i32(oy);
-    for (var q = 0u; q * 4u < n; q = q + 1u) {
-        let w = bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(q + 1u, ox)));
-        let x = first + i32(q * 4u);
-        acc = acc + w.x * textureLoad(src, vec2<i32>(x, y));
-        acc = acc + w.y * textureLoad(src, vec2<i32>(x + 1, y));
-        acc = acc + w.z * textureLoad(src, vec2<i32>(x + 2, y));
-        acc = acc + w.w * textureLoad(src, vec2<i32>(x + 3, y));
-    }
-    return acc;
-}
 @compute @workgroup_size(64, 1, 1)
 fn s_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= p.dst_w || gid.y >= p.rows) { return; }
@@ -227,6 +128,14 @@ fn h_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
     dst[gid.y * p.dst_w + gid.x] = h_at(gid.x, gid.y);
 }
 "#;
+
+/// `COMMON` reading read-only storage images instead (no level argument).
+fn storage_images(common: &str) -> String {
+    common
+        .replace("var table: texture_2d<u32>", "var table: texture_storage_2d<rgba32uint, read>")
+        .replace("var src: texture_2d<f32>", "var src: texture_storage_2d<rgba32float, read>")
+        .replace("), 0)", "))")
+}
 
 fn tex(ctx: &GpuContext, size: (u32, u32), format: wgpu::TextureFormat, usage: wgpu::TextureUsages) -> wgpu::Texture {
     ctx.device.create_texture(&wgpu::TextureDescriptor {
@@ -278,11 +187,11 @@ fn main() {
     println!("{}", ctx.describe());
     let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: None,
-        source: wgpu::ShaderSource::Wgsl(WGSL.into()),
+        source: wgpu::ShaderSource::Wgsl(format!("{COMMON}{TEXTURE_DST}").into()),
     });
     let module_img = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: None,
-        source: wgpu::ShaderSource::Wgsl(WGSL_IMG.into()),
+        source: wgpu::ShaderSource::Wgsl(format!("{}{TEXTURE_DST}", storage_images(COMMON)).into()),
     });
     let n = 4096usize;
     let m = 2048usize;
@@ -352,13 +261,16 @@ fn main() {
     let (n32, m32) = (n as u32, m as u32);
     let module_unchecked = unsafe {
         ctx.device.create_shader_module_trusted(
-            wgpu::ShaderModuleDescriptor { label: None, source: wgpu::ShaderSource::Wgsl(WGSL_IMG.into()) },
+            wgpu::ShaderModuleDescriptor {
+                label: None,
+                source: wgpu::ShaderSource::Wgsl(format!("{}{TEXTURE_DST}", storage_images(COMMON)).into()),
+            },
             wgpu::ShaderRuntimeChecks::unchecked(),
         )
     };
     let module_buf = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: None,
-        source: wgpu::ShaderSource::Wgsl(WGSL_BUF.into()),
+        source: wgpu::ShaderSource::Wgsl(format!("{}{BUFFER_DST}", storage_images(COMMON)).into()),
     });
     let midbuf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: None,

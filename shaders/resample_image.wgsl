@@ -103,7 +103,6 @@ override PREMULTIPLY: bool = false;
 override BLOCK_SPAN: u32 = 1u;
 override REPEAT: u32 = 4u;
 
-
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
 @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>;

@@ -133,19 +133,6 @@ impl DeviceJob {
         }
     }
 
-    /// Records pass `i` alone (0 or 1, in order), so that a caller can put
-    /// timestamp markers between passes. (On lavapipe the begin and end
-    /// timestamps of a dispatching pass do not bracket its execution;
-    /// markers in passes of their own do, and agree with the wall clock.)
-    pub fn encode_pass(&self, i: usize, encoder: &mut wgpu::CommandEncoder) {
-        self.passes[i].record(encoder);
-    }
-
-    /// The entry point each pass runs, in order.
-    pub fn pass_names(&self) -> Vec<&'static str> {
-        self.passes.iter().map(|p| p.label).collect()
-    }
-
     /// Number of compute passes it records: 1 or 2.
     pub fn pass_count(&self) -> usize {
         self.passes.len()
