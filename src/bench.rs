@@ -9,7 +9,7 @@ use crate::filter::{Filter, Window};
 use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image::Image;
-use crate::image_io::{Channels, Depth, Layout, Light};
+
 use crate::plan::{Plan, ResizeSpec};
 
 /// One measured line.
@@ -140,7 +140,6 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
     let n = if cfg.quick { 1024 } else { 4096 };
     let src = input(n);
     let src8 = to_u8(&src);
-    let stored8 = image::DynamicImage::ImageRgba8(src8.clone());
     let mut rows = Vec::new();
     let lanczos3 = Filter::WindowedSinc { window: Window::Lanczos, lobes: 3 };
     for dst in [n / 2, n * 2] {
@@ -168,12 +167,19 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
                 let cold = GpuResampler::new(&ctx);
                 match format {
                     Format::Rgba32f => drop(cold.run(&plan, &src)?),
-                    Format::Rgba8 => drop(host_u8(&cold, &plan, &stored8)?),
+                    Format::Rgba8 => host_u8(&cold, &plan, &src8, &mut Vec::new())?,
                 }
                 push("nyquist-gpu cold start", t.elapsed().as_secs_f64() * 1e3);
+                // Into a kept output, as fast_image_resize writes into one.
                 let ms = match format {
-                    Format::Rgba32f => time(cfg.runs, || Ok(gpu.run(&plan, &src)?))?,
-                    Format::Rgba8 => time(cfg.runs, || host_u8(&gpu, &plan, &stored8))?,
+                    Format::Rgba32f => {
+                        let mut out = Image { width: 0, height: 0, pixels: Vec::new() };
+                        time(cfg.runs, || Ok(gpu.run_into(&plan, &src, &mut out)?))?
+                    }
+                    Format::Rgba8 => {
+                        let mut out = Vec::new();
+                        time(cfg.runs, || host_u8(&gpu, &plan, &src8, &mut out))?
+                    }
                 };
                 push("nyquist-gpu host-to-host", ms);
                 push("nyquist-gpu device-resident", device_resident(&ctx, &gpu, &plan, &src, &src8, format, cfg.runs)?);
@@ -201,10 +207,14 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
     Ok((rows, notes))
 }
 
-/// The u8 job as an API user with an RGBA8 image in memory runs it.
-fn host_u8(gpu: &GpuResampler, plan: &Plan, img: &image::DynamicImage) -> Result<image::DynamicImage, BenchError> {
-    let layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
-    Ok(crate::resize::resize_stored(img, plan, Light::Srgb, layout, crate::resize::Engine::Gpu(gpu))?)
+/// The u8 job as an API user with an RGBA8 image in memory runs it: what
+/// `resize_stored` does for RGBA8 in and out with `--light srgb` (no
+/// decode; premultiplied on the device), into a kept output.
+fn host_u8(gpu: &GpuResampler, plan: &Plan, img: &image::RgbaImage, out: &mut Vec<u8>) -> Result<(), BenchError> {
+    let conv = Rgba8Conv { decode: false, premultiply: true };
+    gpu.run_rgba8_into(plan, img.as_raw(), conv, out)
+        .ok_or_else(|| BenchError::Job("the RGBA8 job does not take the image path".into()))??;
+    Ok(())
 }
 
 /// The kernel alone on the image path, as an engine holding the source as

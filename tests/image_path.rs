@@ -219,3 +219,41 @@ fn one_band_never_exceeds_the_work_budget() {
     let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
     assert!(max_abs_diff(&cpu, &g) <= 1e-5);
 }
+
+#[test]
+fn run_into_reuses_the_callers_output_and_matches_run() {
+    let input = premultiplied(&random_image(70, 50, 21)).convert::<f32>();
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (70, 50), (33, 81))).unwrap();
+    let fresh = gpu().run(&plan, &input).unwrap();
+    let mut out = Image { width: 0, height: 0, pixels: Vec::new() };
+    gpu().run_into(&plan, &input, &mut out).unwrap();
+    assert_eq!(out, fresh);
+    let at = out.pixels.as_ptr();
+    // Stale values from another image must all be overwritten.
+    out.pixels.iter_mut().for_each(|p| *p = [f32::NAN; 4]);
+    gpu().run_into(&plan, &input, &mut out).unwrap();
+    assert_eq!(out, fresh);
+    assert_eq!(out.pixels.as_ptr(), at, "an output of the right size is overwritten in place");
+    // RGBA8 likewise.
+    let raw: Vec<u8> = (0..70 * 50 * 4).map(|i| (i * 37 % 251) as u8).collect();
+    let conv = Rgba8Conv { decode: true, premultiply: true };
+    let once = gpu().run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+    let mut out8 = vec![7u8; 33 * 81 * 4];
+    gpu().run_rgba8_into(&plan, &raw, conv, &mut out8).unwrap().unwrap();
+    assert_eq!(out8, once);
+}
+
+#[test]
+fn cpu_adapters_read_the_output_buffer_in_place() {
+    // GpuContext::new asks for mappable storage buffers on CPU adapters,
+    // and the image path then maps its output instead of copying it.
+    let ctx = gpu().context();
+    let mappable = ctx.device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+    if ctx.info.device_type == wgpu::DeviceType::Cpu {
+        assert!(mappable, "a CPU adapter offers MAPPABLE_PRIMARY_BUFFERS and nyquist asks for it");
+    }
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
+    let src = gpu().image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![9u8; 40 * 30 * 4]);
+    let job = gpu().image_passes().prepare(&plan, &src, true, Rgba8Conv::default(), 2, &gpu().limits).unwrap();
+    assert_eq!(job.out.usage().contains(wgpu::BufferUsages::MAP_READ), mappable);
+}

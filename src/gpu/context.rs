@@ -54,7 +54,15 @@ impl GpuContext {
                 .map_err(|e| GpuError::NoAdapter(format!(" ({e})")))?,
         };
         let info = adapter.get_info();
-        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let mut wanted = wgpu::Features::TIMESTAMP_QUERY;
+        // On a CPU adapter every buffer is host memory, so one the shaders
+        // write can also be mapped: the image path then reads its output in
+        // place instead of copying it first (a GPU keeps the copy, so that
+        // its storage stays in device memory).
+        if info.device_type == wgpu::DeviceType::Cpu {
+            wanted |= wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
+        }
+        let features = adapter.features() & wanted;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("nyquist"),

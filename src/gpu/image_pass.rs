@@ -61,13 +61,15 @@ pub enum Source<'a> {
     Rgba8(&'a [u8]),
 }
 
-/// What a job returns.
+/// Where a job's result goes: a vector the caller may reuse from job to
+/// job (it is resized to the output; one of the right length is
+/// overwritten without a fresh allocation and its page faults).
 #[derive(Debug)]
-pub enum Output {
+pub enum Dest<'a> {
     /// Working values.
-    F32(Vec<[f32; 4]>),
+    F32(&'a mut Vec<[f32; 4]>),
     /// Stored RGBA8 values.
-    Rgba8(Vec<u8>),
+    Rgba8(&'a mut Vec<u8>),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -194,6 +196,10 @@ pub struct ImagePasses {
     dummy_f32: wgpu::Texture,
     dummy_u8: wgpu::Texture,
     dummy_buf: wgpu::Buffer,
+    /// The device maps storage buffers (`MAPPABLE_PRIMARY_BUFFERS`, which
+    /// [`GpuContext::new`] asks for on CPU adapters): the output buffer is
+    /// then read in place, without a copy into a readback buffer.
+    mappable: bool,
     /// The last job's buffers and textures, kept for a next job of the same
     /// shape: fresh allocations of hundreds of MiB cost more in page faults
     /// than the passes themselves on a CPU adapter.
@@ -332,6 +338,7 @@ impl ImagePasses {
             dummy_f32,
             dummy_u8,
             dummy_buf,
+            mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             pool: Mutex::new(Pool::default()),
         }
     }
@@ -506,12 +513,14 @@ impl ImagePasses {
                 &self.ctx.device,
                 if last { "resample_image dst" } else { "resample_image mid" },
                 (stride_bytes * nh as u64).max(16).next_multiple_of(16),
-                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | if last && self.mappable { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::empty() },
             );
             let nf = if in_u8 { 2 } else { nonfinite };
-            // Spans round up to a multiple of 4 (zero weights), so that few
-            // pipelines serve all geometries.
-            let span = block_span(table).next_multiple_of(4);
+            // The exact span: rounding it up would save pipelines but cost
+            // loads and multiply-adds of zero weights in every block.
+            let span = block_span(table);
             let block = (nf == 2 && span <= MAX_SPAN).then_some((span as u32, REPEAT));
             let key = Key {
                 vertical,
@@ -604,25 +613,32 @@ impl ImagePasses {
         Ok(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures })
     }
 
-    /// Uploads `src` (`size` pixels), runs the plan and reads the result back.
+    /// Uploads `src` (the plan's source size), runs the plan and reads the
+    /// result back.
+    ///
+    /// f32 sources are scanned as they are copied up: the plan's
+    /// [`NonFinite`](crate::plan::NonFinite) policy then picks the kernels
+    /// (the block kernels need the promise that no value is NaN or
+    /// infinite), refuses the image under `Error`, and an opaque image
+    /// comes back exactly opaque (an f32 sum of weights is 1 only to a few
+    /// ulp). RGBA8 sources hold no such values.
     pub fn run(
         &self,
         plan: &Plan,
         src: Source<'_>,
-        dst_rgba8: bool,
+        dst: Dest<'_>,
         conv: Rgba8Conv,
-        nonfinite: u32,
         limits: &TileLimits,
-    ) -> Result<Output, GpuError> {
+    ) -> Result<(), GpuError> {
+        let dst_rgba8 = matches!(dst, Dest::Rgba8(_));
         let (sw, sh) = plan.spec.src;
-        let (format, bytes, bpp): (_, &[u8], u32) = match src {
-            Source::F32(p) => (wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(p), 16),
-            Source::Rgba8(b) => (wgpu::TextureFormat::Rgba8Unorm, b, 4),
+        let (format, len, bpp): (_, usize, u32) = match src {
+            Source::F32(p) => (wgpu::TextureFormat::Rgba32Float, p.len() * 16, 16),
+            Source::Rgba8(b) => (wgpu::TextureFormat::Rgba8Unorm, b.len(), 4),
         };
-        if bytes.len() != sw * sh * bpp as usize {
+        if len != sw * sh * bpp as usize {
             return Err(GpuError::Unsupported(format!(
-                "source holds {} bytes, the plan wants {sw}x{sh} pixels of {bpp} bytes",
-                bytes.len()
+                "source holds {len} bytes, the plan wants {sw}x{sh} pixels of {bpp} bytes"
             )));
         }
         let device = &self.ctx.device;
@@ -633,7 +649,6 @@ impl ImagePasses {
         let tex =
             self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format);
         // Upload through a kept staging buffer, rows padded to the copy alignment.
-        let row = sw * bpp as usize;
         let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
         let upload = take_buffer(
             "resample_image upload",
@@ -641,21 +656,22 @@ impl ImagePasses {
             wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
         );
         self.ctx.map_and_wait(&upload, wgpu::MapMode::Write)?;
-        {
+        let scanned = {
             let mut view = upload
                 .get_mapped_range_mut(..)
                 .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
-            // One core: wgpu's write-only views of mapped memory are not
-            // Send, so this copy cannot be split over threads.
-            if padded == row {
-                view.slice(..bytes.len()).copy_from_slice(bytes);
-            } else {
-                for (y, src) in bytes.chunks(row).enumerate() {
-                    view.slice(y * padded..y * padded + row).copy_from_slice(src);
-                }
-            }
-        }
+            upload_rows(&mut view, src, sw, padded)
+        };
         upload.unmap();
+        let nonfinite = match (src, scanned.nonfinite) {
+            (Source::F32(px), true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
+                let i = px.iter().position(|p| p.iter().any(|v| !v.is_finite())).unwrap_or(0);
+                return Err(GpuError::NonFinite(i % sw.max(1), i / sw.max(1)));
+            }
+            (Source::F32(_), has) => plan.spec.nonfinite.shader_code(has),
+            (Source::Rgba8(_), _) => 2,
+        };
+        let opaque = scanned.opaque && plan.spec.edge != crate::weights::EdgeMode::Zero;
         let job = self.prepare(plan, &tex, dst_rgba8, conv, nonfinite, limits)?;
         let new_encoder =
             || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
@@ -677,36 +693,51 @@ impl ImagePasses {
             queue.submit([full.finish()]);
         });
         let (dw, dh) = job.size;
-        let out_bytes = (dw * dh * if dst_rgba8 { 4 } else { 16 }) as u64;
-        let readback = take_buffer(
-            "resample_image readback",
-            job.out.size(),
-            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        );
-        encoder.copy_buffer_to_buffer(&job.out, 0, &readback, 0, job.out.size());
+        let out_bytes = dw * dh * if dst_rgba8 { 4 } else { 16 };
+        // Where the output buffer itself maps (a CPU adapter), it is read in
+        // place; elsewhere it is copied into a mappable one first.
+        let readback = if job.out.usage().contains(wgpu::BufferUsages::MAP_READ) {
+            None
+        } else {
+            let b = take_buffer(
+                "resample_image readback",
+                job.out.size(),
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            );
+            encoder.copy_buffer_to_buffer(&job.out, 0, &b, 0, job.out.size());
+            Some(b)
+        };
         queue.submit([encoder.finish()]);
-        self.ctx.map_and_wait(&readback, wgpu::MapMode::Read)?;
-        let out = {
-            let view = readback
+        let mapped = readback.as_ref().unwrap_or(&job.out);
+        self.ctx.map_and_wait(mapped, wgpu::MapMode::Read)?;
+        {
+            let view = mapped
                 .get_mapped_range(..)
                 .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
-            let bytes = &view[..out_bytes as usize];
-            if dst_rgba8 {
-                let mut v = vec![0u8; bytes.len()];
-                par_copy(&mut v, bytes);
-                Output::Rgba8(v)
-            } else {
-                let mut v = vec![[0f32; 4]; dw * dh];
-                par_copy(bytemuck::cast_slice_mut(&mut v), bytes);
-                Output::F32(v)
+            let bytes = &view[..out_bytes];
+            match dst {
+                Dest::Rgba8(v) => {
+                    v.resize(bytes.len(), 0);
+                    par_copy(v, bytes, |_| {});
+                }
+                Dest::F32(v) => {
+                    v.resize(dw * dh, [0.0; 4]);
+                    par_copy(bytemuck::cast_slice_mut(v), bytes, |chunk| {
+                        if opaque {
+                            let px: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
+                            px.iter_mut().for_each(|p| p[3] = 1.0);
+                        }
+                    });
+                }
             }
-        };
-        readback.unmap();
+        }
+        mapped.unmap();
         let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
-        keep.extend([out_buf, upload, readback]);
+        keep.extend([out_buf, upload]);
+        keep.extend(readback);
         textures.push(tex);
         self.release(keep, textures);
-        Ok(out)
+        Ok(())
     }
 }
 
@@ -776,30 +807,78 @@ fn threads() -> usize {
 }
 
 /// `dst.copy_from_slice(src)`, split over the cores (the page faults of a
-/// fresh `dst` included).
-fn par_copy(dst: &mut [u8], src: &[u8]) {
-    let chunk = src.len().div_ceil(threads()).max(1);
+/// fresh `dst` included), then `after` on each copied chunk while it is in
+/// cache. Chunks are whole multiples of 16 bytes (one f32 pixel).
+fn par_copy(dst: &mut [u8], src: &[u8], after: impl Fn(&mut [u8]) + Sync) {
+    let chunk = src.len().div_ceil(threads()).next_multiple_of(16).max(16);
+    let after = &after;
     std::thread::scope(|s| {
         for (d, c) in dst.chunks_mut(chunk).zip(src.chunks(chunk)) {
-            s.spawn(move || d.copy_from_slice(c));
+            s.spawn(move || {
+                d.copy_from_slice(c);
+                after(d);
+            });
         }
     });
 }
 
-/// What the host path needs to know of an image, in one pass split over
-/// the cores: whether any value is NaN or infinite, and whether every alpha
-/// is exactly 1.
-pub fn scan(px: &[[f32; 4]]) -> (bool, bool) {
-    let chunk = px.len().div_ceil(threads()).max(1);
-    let part = |c: &[[f32; 4]]| {
-        let bad = c.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
-        (bad, c.iter().all(|p| p[3] == 1.0))
+/// What the upload saw of an f32 source.
+#[derive(Debug, Clone, Copy)]
+struct Scanned {
+    /// Some value is NaN or infinite.
+    nonfinite: bool,
+    /// Every alpha is exactly 1.
+    opaque: bool,
+}
+
+/// A pointer into mapped memory that scoped threads may write through.
+#[derive(Clone, Copy)]
+struct MappedPtr(*mut u8);
+
+// SAFETY: the pointer is only written through, by threads that each own a
+// disjoint range of rows, inside a scope that ends before the mapping does.
+unsafe impl Send for MappedPtr {}
+
+/// Copies the source's rows into the mapped upload buffer (rows `padded`
+/// bytes apart), split over the cores, and scans f32 rows as they pass:
+/// one trip through memory instead of a copy on one core and a scan.
+/// (wgpu's write-only view is not `Send`, hence its raw pointer.)
+fn upload_rows(view: &mut wgpu::BufferViewMut, src: Source<'_>, width: usize, padded: usize) -> Scanned {
+    let (bytes, row): (&[u8], usize) = match src {
+        Source::F32(p) => (bytemuck::cast_slice(p), width * 16),
+        Source::Rgba8(b) => (b, width * 4),
     };
+    let rows = bytes.len().checked_div(row).unwrap_or(0);
+    let mut whole = view.slice(..);
+    assert!(rows * padded <= whole.len() && row <= padded, "the upload buffer holds the padded rows");
+    let base = MappedPtr(whole.as_raw_ptr().cast::<u8>().as_ptr());
+    let per = rows.div_ceil(threads()).max(1);
     std::thread::scope(|s| {
-        let handles: Vec<_> = px.chunks(chunk).map(|c| s.spawn(move || part(c))).collect();
-        handles.into_iter().fold((false, true), |(bad, opaque), h| {
-            let (b, o) = h.join().unwrap_or((true, false));
-            (bad || b, opaque && o)
+        let parts: Vec<_> = (0..rows)
+            .step_by(per)
+            .map(|y0| {
+                s.spawn(move || {
+                    let base = base;
+                    let mut seen = Scanned { nonfinite: false, opaque: true };
+                    for y in y0..(y0 + per).min(rows) {
+                        let line = &bytes[y * row..(y + 1) * row];
+                        // SAFETY: row y's `row` bytes at `y * padded` lie
+                        // inside the mapped range (asserted above), and no
+                        // other thread writes them.
+                        unsafe { std::ptr::copy_nonoverlapping(line.as_ptr(), base.0.add(y * padded), row) };
+                        if let Source::F32(p) = src {
+                            let px = &p[y * width..(y + 1) * width];
+                            seen.nonfinite |= px.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
+                            seen.opaque &= px.iter().all(|p| p[3] == 1.0);
+                        }
+                    }
+                    seen
+                })
+            })
+            .collect();
+        parts.into_iter().fold(Scanned { nonfinite: false, opaque: !matches!(src, Source::Rgba8(_)) }, |acc, h| {
+            let p = h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+            Scanned { nonfinite: acc.nonfinite || p.nonfinite, opaque: acc.opaque && p.opaque }
         })
     })
 }

@@ -17,7 +17,7 @@ use std::sync::Mutex;
 use wgpu::util::DeviceExt;
 
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
-use super::image_pass::{Output, Rgba8Conv, Source};
+use super::image_pass::{Dest, Rgba8Conv, Source};
 use super::{GpuContext, GpuError};
 use crate::image::Image;
 use crate::plan::{PassOrder, Plan};
@@ -379,30 +379,9 @@ impl GpuResampler {
             return Ok(src.clone());
         }
         if self.takes_image_path(plan) {
-            // A (parallel) scan: clean images run the block kernels, which
-            // need the promise that no value is NaN or infinite.
-            let (has, opaque) = super::image_pass::scan(&src.pixels);
-            if let (true, crate::plan::NonFinite::Error) = (has, plan.spec.nonfinite) {
-                let (x, y) = src.first_nonfinite().unwrap_or((0, 0));
-                return Err(GpuError::NonFinite(x, y));
-            }
-            let nonfinite = plan.spec.nonfinite.shader_code(has);
-            let out = self.with_scopes("resampling", || {
-                self.image.run(plan, Source::F32(&src.pixels), false, Rgba8Conv::default(), nonfinite, &self.limits)
-            })?;
-            let (width, height) = plan.spec.dst;
-            return match out {
-                Output::F32(mut pixels) => {
-                    // Opaque stays exactly opaque, as on the buffer path
-                    // (which leaves alpha out): an f32 sum of weights is 1
-                    // only to a few ulp.
-                    if opaque && plan.spec.edge != EdgeMode::Zero {
-                        pixels.iter_mut().for_each(|p| p[3] = 1.0);
-                    }
-                    Ok(Image { width, height, pixels })
-                }
-                Output::Rgba8(_) => Err(GpuError::Unsupported("an f32 job returned RGBA8".into())),
-            };
+            let mut dst = Image { width: 0, height: 0, pixels: Vec::new() };
+            self.run_into(plan, src, &mut dst)?;
+            return Ok(dst);
         }
         // Leave out the channels the image does not need, and the
         // non-finite checks when it holds no NaN or infinity (DESIGN §5).
@@ -454,22 +433,53 @@ impl GpuResampler {
         r
     }
 
+    /// [`run`](Self::run) into `dst`, whose pixel vector is reused: a
+    /// caller resizing many images to one size keeps one output image and
+    /// skips a fresh allocation (and, on a CPU adapter, its page faults)
+    /// per job.
+    pub fn run_into(&self, plan: &Plan, src: &Image<f32>, dst: &mut Image<f32>) -> Result<(), GpuError> {
+        if (plan.run_h || plan.run_v) && self.takes_image_path(plan) {
+            self.with_scopes("resampling", || {
+                self.image.run(
+                    plan,
+                    Source::F32(&src.pixels),
+                    Dest::F32(&mut dst.pixels),
+                    Rgba8Conv::default(),
+                    &self.limits,
+                )
+            })?;
+            (dst.width, dst.height) = plan.spec.dst;
+            return Ok(());
+        }
+        *dst = self.run(plan, src)?;
+        Ok(())
+    }
+
     /// Resamples stored RGBA8 pixels (`plan.spec.src`, tightly packed,
     /// straight alpha) to RGBA8 on the image path, converting on the device
     /// as [`crate::resize::resize_stored`] does on the host: sRGB decoded to
     /// linear when `conv.decode`, colour premultiplied when
     /// `conv.premultiply`. `None` when the plan does not take the image path.
     pub fn run_rgba8(&self, plan: &Plan, src: &[u8], conv: Rgba8Conv) -> Option<Result<Vec<u8>, GpuError>> {
+        let mut out = Vec::new();
+        self.run_rgba8_into(plan, src, conv, &mut out).map(|r| r.map(|()| out))
+    }
+
+    /// [`run_rgba8`](Self::run_rgba8) into `dst`, reused as
+    /// [`run_into`](Self::run_into) reuses its image.
+    pub fn run_rgba8_into(
+        &self,
+        plan: &Plan,
+        src: &[u8],
+        conv: Rgba8Conv,
+        dst: &mut Vec<u8>,
+    ) -> Option<Result<(), GpuError>> {
         if !self.takes_image_path(plan) {
             return None;
         }
-        Some(
-            self.with_scopes("resampling", || self.image.run(plan, Source::Rgba8(src), true, conv, 2, &self.limits))
-                .and_then(|o| match o {
-                    Output::Rgba8(v) => Ok(v),
-                    Output::F32(_) => Err(GpuError::Unsupported("an RGBA8 job returned f32".into())),
-                }),
-        )
+        Some(self.with_scopes("resampling", || {
+            self.image.run(plan, Source::Rgba8(src), Dest::Rgba8(dst), conv, &self.limits)
+        }))
     }
 
     /// The image path itself, for callers that hold textures (the bench).
