@@ -1,6 +1,6 @@
 // resample_image.wgsl: one separable resampling pass that reads a
-// read-only storage texture and writes a storage buffer: nyquist's fast
-// host path.
+// read-only storage texture (or the previous pass's buffer) and writes a
+// storage buffer: nyquist's fast host path.
 // SPDX-License-Identifier: MIT OR Apache-2.0
 // Part of nyquist. CPU twin: src/cpu/resample.rs (same per-pixel loop); the
 // 8-bit conversions mirror crate::image_io::{to_working, from_working}.
@@ -8,10 +8,12 @@
 // Why this shape: on llvmpipe (lavapipe) a storage-buffer load or store
 // whose address differs across lanes runs lane by lane with a branch per
 // 32-bit word, while a storage-image load is one vector gather per texel.
-// So everything this pass reads (pixels and weight tables) is an image,
-// and its one write per output pixel goes to a buffer (cheaper there than
-// an image store). The host copies an intermediate buffer into an image
-// for the second pass.
+// So the source and the weight tables are images, and the one write per
+// output pixel goes to a buffer (cheaper there than an image store). A
+// second pass reads the first pass's buffer directly (SRC_BUF): its
+// lane-by-lane loads cost less than copying the intermediate into an image
+// (on a 2x mitchell downscale of 4096^2, about 6 ms of loads against 21 ms
+// of copy).
 //
 // Entry points (one invocation per output pixel; dispatch
 // (ceil(dst_width / 64), rows, 1)):
@@ -54,6 +56,9 @@
 //     written when DST_U8 is false
 //   @group(0) @binding(6) var<storage, read_write> dst_u8: array<u32>
 //     written when DST_U8 is true: RGBA8 packed little-endian (R lowest)
+//   @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>
+//     read instead of src_f32 when SRC_BUF is true: a window of the source's
+//     rows, source row src_row0 + i at index i * src_stride (working values)
 //   Bindings a variant does not read or write still need a resource bound.
 //
 // Overrides:
@@ -74,12 +79,18 @@
 //     pass_v4), the largest span of the table's blocks
 //   override REPEAT: u32 = 4u   range 1..=16: rows (pass_h4) or columns
 //     (pass_v4) each block invocation runs with the same weights
+//   override SRC_BUF: bool = false   range false..=true: read the source from
+//     src_buf (sized by params.src_width / src_height) instead of src_f32
 //
-// struct Params (uniform, 16 bytes):
+// struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
 //   offset 4 rows: u32         output rows in this dispatch
 //   offset 8 row0: u32         first output row of this dispatch
 //   offset 12 dst_stride: u32  pixels between output rows in dst
+//   offset 16 src_width: u32   source size, read when SRC_BUF
+//   offset 20 src_height: u32
+//   offset 24 src_stride: u32  pixels between source rows in src_buf
+//   offset 28 src_row0: u32    the source row at src_buf index 0
 //
 // Accuracy: as resample.wgsl (f32 sums, f32 weights). 8-bit stores clamp
 // to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
@@ -92,6 +103,10 @@ struct Params {
     rows: u32,
     row0: u32,
     dst_stride: u32,
+    src_width: u32,
+    src_height: u32,
+    src_stride: u32,
+    src_row0: u32,
 }
 
 override EDGE: u32 = 0u;
@@ -102,6 +117,7 @@ override DECODE: bool = false;
 override PREMULTIPLY: bool = false;
 override BLOCK_SPAN: u32 = 1u;
 override REPEAT: u32 = 4u;
+override SRC_BUF: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -110,6 +126,7 @@ override REPEAT: u32 = 4u;
 @group(0) @binding(4) var lut: texture_storage_2d<r32float, read>;
 @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> dst_u8: array<u32>;
+@group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>;
 
 // Channels of v that are NaN or infinite (exponent bits all set).
 fn nonfinite(v: vec4<f32>) -> vec4<bool> {
@@ -177,6 +194,9 @@ fn load(x: i32, y: i32) -> vec4<f32> {
         }
         return p;
     }
+    if (SRC_BUF) {
+        return src_buf[(u32(y) - params.src_row0) * params.src_stride + u32(x)];
+    }
     return textureLoad(src_f32, vec2<i32>(x, y));
 }
 
@@ -219,6 +239,9 @@ fn store(i: u32, v: vec4<f32>) {
 }
 
 fn src_size() -> vec2<i32> {
+    if (SRC_BUF) {
+        return vec2<i32>(i32(params.src_width), i32(params.src_height));
+    }
     if (SRC_U8) {
         return vec2<i32>(textureDimensions(src_u8));
     }

@@ -103,7 +103,7 @@ pub const SHADERS: &[ShaderInfo] = &[
         name: "resample_image",
         file: "shaders/resample_image.wgsl",
         source: include_str!("../shaders/resample_image.wgsl"),
-        about: "one separable resampling pass from a read-only storage texture (f32 or RGBA8) into a storage buffer: the fast host path",
+        about: "one separable resampling pass from a read-only storage texture (f32 or RGBA8) or the previous pass's buffer into a storage buffer: the fast host path",
         entry_points: &[
             ep("pass_h", "64", "1", "1"),
             ep("pass_v", "64", "1", "1"),
@@ -118,6 +118,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             b(4, "var lut: texture_storage_2d<r32float, read>"),
             b(5, "var<storage, read_write> dst_f32: array<vec4<f32>>"),
             b(6, "var<storage, read_write> dst_u8: array<u32>"),
+            b(7, "var<storage, read> src_buf: array<vec4<f32>>"),
         ],
         overrides: &[
             ov("EDGE", "u32", 0.0, 0.0, 3.0),
@@ -128,8 +129,9 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("PREMULTIPLY", "bool", 0.0, 0.0, 1.0),
             ov("BLOCK_SPAN", "u32", 1.0, 1.0, 24.0),
             ov("REPEAT", "u32", 4.0, 1.0, 16.0),
+            ov("SRC_BUF", "bool", 0.0, 0.0, 1.0),
         ],
-        params_size: 16,
+        params_size: 32,
     },
     ShaderInfo {
         name: "resample_texture",

@@ -9,7 +9,7 @@ use nyquist::gpu::image_pass::Rgba8Conv;
 use nyquist::gpu::GpuResampler;
 use nyquist::image::Image;
 use nyquist::image_io::{Channels, Depth, Layout, Light};
-use nyquist::plan::{Plan, ResizeSpec};
+use nyquist::plan::{PassOrder, Plan, ResizeSpec};
 use nyquist::resize::{resize_stored, Engine};
 use nyquist::EdgeMode;
 
@@ -94,15 +94,63 @@ fn single_pass_jobs_write_the_output_directly() {
 }
 
 #[test]
-fn two_pass_jobs_copy_the_intermediate_once_between_the_passes() {
+fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
+    // An RGBA8 job: the vertical pass reads the horizontal pass's buffer.
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
     let src = gpu().image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
     let conv = Rgba8Conv { decode: true, premultiply: true };
     let job = gpu().image_passes().prepare(&plan, &src, true, conv, 2, &gpu().limits).unwrap();
-    let names = job.step_names();
-    assert_eq!(names.iter().filter(|n| **n == "copy").count(), 1, "{names:?}");
-    assert_eq!(names.len(), 3, "{names:?}");
+    assert_eq!(job.step_names(), ["pass_h", "pass_v"]);
     assert!(job.rgba8 && job.size == (20, 60));
+    // A 20x vertical downscale reads all 600 intermediate rows (300 KiB) for
+    // its 30 output rows: in place with the default limits, through a copy
+    // into a texture where one binding holds 64 KiB.
+    let input = premultiplied(&random_image(40, 600, 31));
+    let mut plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 600), (20, 30))).unwrap();
+    plan.order = PassOrder::HorizontalFirst;
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    let tight = banded();
+    for (r, copies) in [(gpu(), 0), (&tight, 1)] {
+        let src = r.image_passes().source_texture(
+            (40, 600),
+            wgpu::TextureFormat::Rgba32Float,
+            bytemuck::cast_slice(&input.convert::<f32>().pixels),
+        );
+        let job = r.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &r.limits).unwrap();
+        let names = job.step_names();
+        assert_eq!(names.iter().filter(|n| **n == "copy").count(), copies, "{names:?}");
+        let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+        assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{copies} copies: error {:e}", max_abs_diff(&cpu, &g));
+    }
+    // Bands shrink until their windows fit: 64 output rows of a 2x
+    // downscale read about 136 rows of 256 bytes, 128 rows would not fit.
+    // Each window starts where its band's taps do, through the edge mode.
+    let input = premultiplied(&random_image(12, 2000, 32));
+    for edge in EdgeMode::ALL {
+        let mut spec = ResizeSpec::new(Filter::MITCHELL, (12, 2000), (8, 1000));
+        spec.edge = edge;
+        spec.shift = (0.0, 0.7);
+        let mut plan = Plan::new(&spec).unwrap();
+        plan.order = PassOrder::HorizontalFirst;
+        let src = tight.image_passes().source_texture(
+            (12, 2000),
+            wgpu::TextureFormat::Rgba32Float,
+            bytemuck::cast_slice(&input.convert::<f32>().pixels),
+        );
+        let job = tight.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &tight.limits).unwrap();
+        let names = job.step_names();
+        let count = |n: &str| names.iter().filter(|s| **s == n).count();
+        if edge == EdgeMode::Wrap {
+            // The first and last bands wrap to the far end: their windows
+            // span the image, so the intermediate goes through a texture.
+            assert_eq!(count("copy"), 1, "{edge:?}: {names:?}");
+        } else {
+            assert_eq!((count("copy"), count("pass_v")), (0, 16), "{edge:?}: {names:?}");
+        }
+        let cpu = nyquist::cpu::resample(&plan, &input);
+        let g = tight.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+        assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{edge:?}: error {:e}", max_abs_diff(&cpu, &g));
+    }
 }
 
 #[test]

@@ -41,6 +41,10 @@ struct Params {
     rows: u32,
     row0: u32,
     dst_stride: u32,
+    src_width: u32,
+    src_height: u32,
+    src_stride: u32,
+    src_row0: u32,
 }
 
 /// What the 8-bit ends of a job do.
@@ -81,6 +85,8 @@ struct Key {
     edge: u32,
     nonfinite: u32,
     src_u8: bool,
+    /// The source is the previous pass's buffer (`SRC_BUF`).
+    src_buf: bool,
     dst_u8: bool,
     conv: Rgba8Conv,
 }
@@ -196,6 +202,9 @@ pub struct ImagePasses {
     dummy_f32: wgpu::Texture,
     dummy_u8: wgpu::Texture,
     dummy_buf: wgpu::Buffer,
+    /// A read-only placeholder for `src_buf` (a dispatch may not bind one
+    /// buffer both read-write and read-only).
+    dummy_src: wgpu::Buffer,
     /// The device maps storage buffers (`MAPPABLE_PRIMARY_BUFFERS`, which
     /// [`GpuContext::new`] asks for on CPU adapters): the output buffer is
     /// then read in place, without a copy into a readback buffer.
@@ -309,6 +318,7 @@ impl ImagePasses {
                 image_entry(4, F::R32Float),
                 storage_entry(5, false),
                 storage_entry(6, false),
+                storage_entry(7, true),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -327,6 +337,12 @@ impl ImagePasses {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
+        let dummy_src = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("placeholder src"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         ImagePasses {
             ctx: ctx.clone(),
             module,
@@ -338,6 +354,7 @@ impl ImagePasses {
             dummy_f32,
             dummy_u8,
             dummy_buf,
+            dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             pool: Mutex::new(Pool::default()),
         }
@@ -376,6 +393,7 @@ impl ImagePasses {
                     ("DST_U8", b(key.dst_u8)),
                     ("DECODE", b(key.conv.decode)),
                     ("PREMULTIPLY", b(key.conv.premultiply)),
+                    ("SRC_BUF", b(key.src_buf)),
                 ];
                 if let Some((span, repeat)) = key.block {
                     constants.extend([("BLOCK_SPAN", f64::from(span)), ("REPEAT", f64::from(repeat))]);
@@ -497,16 +515,19 @@ impl ImagePasses {
         let mut keep = Vec::new();
         let mut textures = Vec::new();
         let mut input = src.clone();
+        // The previous pass's output: (buffer, its row stride in pixels).
+        let mut prev: Option<(wgpu::Buffer, usize)> = None;
         let (mut w, mut h) = plan.spec.src;
         let mut out = None;
         for (k, &vertical) in passes.iter().enumerate() {
             let last = k + 1 == passes.len();
             let table = if vertical { &plan.v } else { &plan.h };
             let (nw, nh) = if vertical { (w, dh) } else { (dw, h) };
-            let in_u8 = input.format() == wgpu::TextureFormat::Rgba8Unorm;
             let out_u8 = last && dst_rgba8;
             let bpp: u64 = if out_u8 { 4 } else { 16 };
-            // Intermediate rows are padded for the buffer-to-texture copy.
+            // Intermediate rows are padded to 256 bytes: the windows a next
+            // pass binds then start on aligned offsets, and the copy into a
+            // texture (where a window would not fit) needs it too.
             let stride = if last { nw } else { padded_stride(nw, bpp) };
             let stride_bytes = stride as u64 * bpp;
             let buffer = self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(
@@ -517,6 +538,50 @@ impl ImagePasses {
                     | wgpu::BufferUsages::COPY_SRC
                     | if last && self.mappable { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::empty() },
             );
+            let taps = table.max_taps().max(1) as u64;
+            let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
+                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
+            // A second pass reads the first one's buffer in place when each
+            // band's window of input rows fits one binding (bands shrink to
+            // make it fit); else the buffer is copied into a texture.
+            let direct = prev.as_ref().and_then(|(_, in_stride)| {
+                let in_bytes = *in_stride as u64 * 16;
+                let edge = plan.spec.edge;
+                let fits = |b: usize| {
+                    (0..nh).step_by(b).all(|r0| {
+                        let (lo, hi) = input_rows(table, edge, vertical, h, r0, b.min(nh - r0));
+                        (hi - lo) as u64 * in_bytes <= limits.max_binding_bytes
+                    })
+                };
+                let mut b = band;
+                loop {
+                    if fits(b) {
+                        break Some(b);
+                    }
+                    if b <= BAND_ALIGN {
+                        break None;
+                    }
+                    b = (b / 2 / BAND_ALIGN * BAND_ALIGN).max(BAND_ALIGN);
+                }
+            });
+            if let (Some((mid, in_stride)), None) = (&prev, direct) {
+                let tex = self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(
+                    &self.ctx.device,
+                    "resample_image mid",
+                    (w, h),
+                    wgpu::TextureFormat::Rgba32Float,
+                );
+                textures.push(tex.clone());
+                steps.push(Step::Copy {
+                    buffer: mid.clone(),
+                    stride_bytes: (*in_stride * 16) as u32,
+                    texture: tex.clone(),
+                });
+                input = tex;
+            }
+            let band = direct.unwrap_or(band);
+            let src_buf = direct.and(prev.as_ref());
+            let in_u8 = src_buf.is_none() && input.format() == wgpu::TextureFormat::Rgba8Unorm;
             let nf = if in_u8 { 2 } else { nonfinite };
             // The exact span: rounding it up would save pipelines but cost
             // loads and multiply-adds of zero weights in every block.
@@ -528,24 +593,33 @@ impl ImagePasses {
                 edge: plan.spec.edge.shader_code(),
                 nonfinite: nf,
                 src_u8: in_u8,
+                src_buf: src_buf.is_some(),
                 dst_u8: out_u8,
                 conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
             };
             let pipeline = self.pipeline(key);
             let table_tex = self.table(table, block.is_some());
-            let views = [&table_tex, &input].map(|t| t.create_view(&Default::default()));
-            let (f32_view, u8_view) = if in_u8 {
-                (self.dummy_f32.create_view(&Default::default()), views[1].clone())
-            } else {
-                (views[1].clone(), self.dummy_u8.create_view(&Default::default()))
+            let table_view = table_tex.create_view(&Default::default());
+            let dummy = |t: &wgpu::Texture| t.create_view(&Default::default());
+            let (f32_view, u8_view) = match (src_buf, in_u8) {
+                (Some(_), _) => (dummy(&self.dummy_f32), dummy(&self.dummy_u8)),
+                (None, true) => (dummy(&self.dummy_f32), dummy(&input)),
+                (None, false) => (dummy(&input), dummy(&self.dummy_u8)),
             };
             let lut_view = self.lut.create_view(&Default::default());
-            let taps = table.max_taps().max(1) as u64;
-            let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
-                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
             for r0 in (0..nh).step_by(band) {
                 let rows = band.min(nh - r0);
-                let p = Params { dst_width: nw as u32, rows: rows as u32, row0: r0 as u32, dst_stride: stride as u32 };
+                let (lo, hi) = input_rows(table, plan.spec.edge, vertical, h, r0, rows);
+                let p = Params {
+                    dst_width: nw as u32,
+                    rows: rows as u32,
+                    row0: r0 as u32,
+                    dst_stride: stride as u32,
+                    src_width: w as u32,
+                    src_height: h as u32,
+                    src_stride: src_buf.map_or(0, |(_, s)| *s as u32),
+                    src_row0: if src_buf.is_some() { lo as u32 } else { 0 },
+                };
                 let ub = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("resample_image params"),
                     contents: bytemuck::bytes_of(&p),
@@ -561,17 +635,29 @@ impl ImagePasses {
                 } else {
                     (wgpu::BindingResource::Buffer(window), self.dummy_buf.as_entire_binding())
                 };
+                let src_window = match src_buf {
+                    Some((mid, in_stride)) => {
+                        let in_bytes = *in_stride as u64 * 16;
+                        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: mid,
+                            offset: lo as u64 * in_bytes,
+                            size: wgpu::BufferSize::new(((hi - lo) as u64 * in_bytes).max(16)),
+                        })
+                    }
+                    None => self.dummy_src.as_entire_binding(),
+                };
                 let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("resample_image"),
                     layout: &self.layout,
                     entries: &[
                         wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&table_view) },
                         wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&f32_view) },
                         wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&u8_view) },
                         wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&lut_view) },
                         wgpu::BindGroupEntry { binding: 5, resource: f32_out },
                         wgpu::BindGroupEntry { binding: 6, resource: u8_out },
+                        wgpu::BindGroupEntry { binding: 7, resource: src_window },
                     ],
                 });
                 let (nw32, rows32) = (nw as u32, rows as u32);
@@ -589,23 +675,13 @@ impl ImagePasses {
                 });
                 keep.push(ub);
             }
+            if let Some((mid, _)) = prev.take() {
+                keep.push(mid);
+            }
             if last {
                 out = Some(buffer);
             } else {
-                let tex = self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(
-                    &self.ctx.device,
-                    "resample_image mid",
-                    (nw, nh),
-                    wgpu::TextureFormat::Rgba32Float,
-                );
-                textures.push(tex.clone());
-                steps.push(Step::Copy {
-                    buffer: buffer.clone(),
-                    stride_bytes: stride_bytes as u32,
-                    texture: tex.clone(),
-                });
-                keep.push(buffer);
-                input = tex;
+                prev = Some((buffer, stride));
             }
             (w, h) = (nw, nh);
         }
@@ -738,6 +814,32 @@ impl ImagePasses {
         textures.push(tex);
         self.release(keep, textures);
         Ok(())
+    }
+}
+
+/// The input rows `[lo, hi)` that output rows `r0 .. r0 + rows` of a pass
+/// read: through the edge mode along a vertical pass (on an axis of `len`),
+/// the same rows along a horizontal one.
+fn input_rows(
+    t: &WeightTable,
+    edge: crate::weights::EdgeMode,
+    vertical: bool,
+    len: usize,
+    r0: usize,
+    rows: usize,
+) -> (usize, usize) {
+    if !vertical {
+        return (r0, r0 + rows);
+    }
+    let n = len as i64;
+    let mapped = t.rows[r0..r0 + rows]
+        .iter()
+        .flat_map(|r| (0..i64::from(r.count)).map(move |i| edge.map(r.first + i, n).clamp(0, n - 1)));
+    let (lo, hi) = mapped.fold((n - 1, 0), |(lo, hi), j| (lo.min(j), hi.max(j)));
+    if lo > hi {
+        (0, 1)
+    } else {
+        (lo as usize, hi as usize + 1)
     }
 }
 
