@@ -305,3 +305,36 @@ fn cpu_adapters_read_the_output_buffer_in_place() {
     let job = gpu().image_passes().prepare(&plan, &src, true, Rgba8Conv::default(), 2, &gpu().limits).unwrap();
     assert_eq!(job.out.usage().contains(wgpu::BufferUsages::MAP_READ), mappable);
 }
+
+#[test]
+fn f32_uploads_are_read_in_place_unless_a_window_does_not_fit() {
+    // Vertical first: the first pass reads the upload buffer itself, in
+    // windows of source rows; with wrapping edges a band's taps reach the
+    // far end, the window cannot fit 64 KiB, and the upload is copied into
+    // a texture instead. Both agree with the reference.
+    let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+    let input = premultiplied(&random_image(12, 2000, 33));
+    // Resamplers of its own: last_steps is per resampler, and tests run
+    // side by side.
+    let whole = GpuResampler::new(gpu().context());
+    let tight = banded();
+    for edge in [EdgeMode::Clamp, EdgeMode::Wrap] {
+        let mut spec = ResizeSpec::new(Filter::MITCHELL, (12, 2000), (8, 1000));
+        spec.edge = edge;
+        let mut plan = Plan::new(&spec).unwrap();
+        plan.order = PassOrder::VerticalFirst;
+        let cpu = nyquist::cpu::resample(&plan, &input);
+        for (what, r) in [("whole", &whole), ("banded", &tight)] {
+            let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+            assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{what} {edge:?}: error {:e}", max_abs_diff(&cpu, &g));
+            let steps = r.image_passes().last_steps();
+            let copied = steps[0] == "copy";
+            let expect = !mappable || (what == "banded" && edge == EdgeMode::Wrap);
+            assert_eq!(copied, expect, "{what} {edge:?}: {steps:?}");
+        }
+    }
+    // RGBA8 sources always go through a texture.
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (12, 20), (8, 10))).unwrap();
+    whole.run_rgba8(&plan, &vec![200u8; 12 * 20 * 4], Rgba8Conv::default()).unwrap().unwrap();
+    assert_eq!(whole.image_passes().last_steps()[0], "copy");
+}

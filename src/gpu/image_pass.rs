@@ -91,6 +91,15 @@ struct Key {
     conv: Rgba8Conv,
 }
 
+/// What a job's first pass reads.
+#[derive(Debug, Clone, Copy)]
+enum Input<'a> {
+    /// A source texture.
+    Texture(&'a wgpu::Texture),
+    /// Working values in a storage buffer, rows this many pixels apart.
+    Buffer(&'a wgpu::Buffer, usize),
+}
+
 /// One recorded step of a job.
 #[derive(Debug)]
 enum Step {
@@ -209,6 +218,8 @@ pub struct ImagePasses {
     /// [`GpuContext::new`] asks for on CPU adapters): the output buffer is
     /// then read in place, without a copy into a readback buffer.
     mappable: bool,
+    /// The steps of the last [`run`](Self::run), upload copy included.
+    last_steps: Mutex<Vec<&'static str>>,
     /// The last job's buffers and textures, kept for a next job of the same
     /// shape: fresh allocations of hundreds of MiB cost more in page faults
     /// than the passes themselves on a CPU adapter.
@@ -356,8 +367,17 @@ impl ImagePasses {
             dummy_buf,
             dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
+            last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
         }
+    }
+
+    /// The steps of the last job [`run`](Self::run) ran, as
+    /// [`ImageJob::step_names`] names them, with a leading `"copy"` where the
+    /// upload went through a texture (RGBA8 sources, or devices whose
+    /// storage buffers do not map).
+    pub fn last_steps(&self) -> Vec<&'static str> {
+        self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
     }
 
     /// How many table textures are cached.
@@ -506,6 +526,18 @@ impl ImagePasses {
         nonfinite: u32,
         limits: &TileLimits,
     ) -> Result<ImageJob, GpuError> {
+        self.prepare_input(plan, Input::Texture(src), dst_rgba8, conv, nonfinite, limits)
+    }
+
+    fn prepare_input(
+        &self,
+        plan: &Plan,
+        src: Input<'_>,
+        dst_rgba8: bool,
+        conv: Rgba8Conv,
+        nonfinite: u32,
+        limits: &TileLimits,
+    ) -> Result<ImageJob, GpuError> {
         let passes = Self::passes(plan);
         if passes.is_empty() {
             return Err(GpuError::Unsupported("an identity plan has no passes".into()));
@@ -514,9 +546,13 @@ impl ImagePasses {
         let mut steps = Vec::new();
         let mut keep = Vec::new();
         let mut textures = Vec::new();
-        let mut input = src.clone();
-        // The previous pass's output: (buffer, its row stride in pixels).
-        let mut prev: Option<(wgpu::Buffer, usize)> = None;
+        // What the next pass reads: a texture, or the previous pass's
+        // output (buffer, its row stride in pixels), which the job keeps
+        // unless the caller owns it (an upload buffer).
+        let (mut input, mut prev, mut prev_owned) = match src {
+            Input::Texture(t) => (t.clone(), None, false),
+            Input::Buffer(b, stride) => (self.dummy_f32.clone(), Some((b.clone(), stride)), false),
+        };
         let (mut w, mut h) = plan.spec.src;
         let mut out = None;
         for (k, &vertical) in passes.iter().enumerate() {
@@ -675,13 +711,14 @@ impl ImagePasses {
                 });
                 keep.push(ub);
             }
-            if let Some((mid, _)) = prev.take() {
+            if let (Some((mid, _)), true) = (prev.take(), prev_owned) {
                 keep.push(mid);
             }
             if last {
                 out = Some(buffer);
             } else {
                 prev = Some((buffer, stride));
+                prev_owned = true;
             }
             (w, h) = (nw, nh);
         }
@@ -722,15 +759,21 @@ impl ImagePasses {
         let take_buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(device, label, size, usage)
         };
-        let tex =
-            self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format);
-        // Upload through a kept staging buffer, rows padded to the copy alignment.
+        // Upload through a kept staging buffer, rows padded to the copy
+        // alignment. Where storage buffers map (a CPU adapter), the first
+        // pass reads f32 pixels from it in place: no copy into a texture.
+        let in_place = self.mappable && matches!(src, Source::F32(_));
         let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
         let upload = take_buffer(
             "resample_image upload",
             (padded * sh).max(16) as u64,
-            wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+            wgpu::BufferUsages::MAP_WRITE
+                | wgpu::BufferUsages::COPY_SRC
+                | if in_place { wgpu::BufferUsages::STORAGE } else { wgpu::BufferUsages::empty() },
         );
+        let tex = (!in_place).then(|| {
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format)
+        });
         self.ctx.map_and_wait(&upload, wgpu::MapMode::Write)?;
         let scanned = {
             let mut view = upload
@@ -748,22 +791,23 @@ impl ImagePasses {
             (Source::Rgba8(_), _) => 2,
         };
         let opaque = scanned.opaque && plan.spec.edge != crate::weights::EdgeMode::Zero;
-        let job = self.prepare(plan, &tex, dst_rgba8, conv, nonfinite, limits)?;
+        let input = match &tex {
+            Some(t) => Input::Texture(t),
+            None => Input::Buffer(&upload, padded / bpp as usize),
+        };
+        let job = self.prepare_input(plan, input, dst_rgba8, conv, nonfinite, limits)?;
         let new_encoder =
             || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
         let mut encoder = new_encoder();
-        encoder.copy_buffer_to_texture(
-            wgpu::TexelCopyBufferInfo {
-                buffer: &upload,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded as u32),
-                    rows_per_image: None,
-                },
-            },
-            tex.as_image_copy(),
-            tex.size(),
-        );
+        let mut names = job.step_names();
+        if let Some(t) = &tex {
+            record(
+                &Step::Copy { buffer: upload.clone(), stride_bytes: padded as u32, texture: t.clone() },
+                &mut encoder,
+            );
+            names.insert(0, "copy");
+        }
+        *self.last_steps.lock().unwrap_or_else(|p| p.into_inner()) = names;
         job.encode_split(&mut encoder, limits.max_work, |e| {
             let full = std::mem::replace(e, new_encoder());
             queue.submit([full.finish()]);
@@ -811,7 +855,7 @@ impl ImagePasses {
         let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
         keep.extend([out_buf, upload]);
         keep.extend(readback);
-        textures.push(tex);
+        textures.extend(tex);
         self.release(keep, textures);
         Ok(())
     }
@@ -933,6 +977,23 @@ struct Scanned {
     opaque: bool,
 }
 
+/// Whether a row holds a NaN or infinity, and whether its alphas are all
+/// exactly 1: integer tests on the bits, without early exits, so that the
+/// loop vectorises (it runs on every f32 upload, next to the copy).
+fn scan_row(px: &[[f32; 4]]) -> (bool, bool) {
+    const EXP: u32 = 0x7f80_0000;
+    const ONE: u32 = 0x3f80_0000;
+    let bits: &[[u32; 4]] = bytemuck::cast_slice(px);
+    let (mut bad, mut off) = (0u32, 0u32);
+    for p in bits {
+        for &w in p {
+            bad |= u32::from(!w & EXP == 0);
+        }
+        off |= p[3] ^ ONE;
+    }
+    (bad != 0, off == 0)
+}
+
 /// A pointer into mapped memory that scoped threads may write through.
 #[derive(Clone, Copy)]
 struct MappedPtr(*mut u8);
@@ -969,9 +1030,9 @@ fn upload_rows(view: &mut wgpu::BufferViewMut, src: Source<'_>, width: usize, pa
                         // other thread writes them.
                         unsafe { std::ptr::copy_nonoverlapping(line.as_ptr(), base.0.add(y * padded), row) };
                         if let Source::F32(p) = src {
-                            let px = &p[y * width..(y + 1) * width];
-                            seen.nonfinite |= px.iter().flatten().any(|v| v.to_bits() & 0x7f80_0000 == 0x7f80_0000);
-                            seen.opaque &= px.iter().all(|p| p[3] == 1.0);
+                            let (bad, ones) = scan_row(&p[y * width..(y + 1) * width]);
+                            seen.nonfinite |= bad;
+                            seen.opaque &= ones;
                         }
                     }
                     seen
@@ -998,6 +1059,25 @@ mod tests {
     fn params_match_the_shader_table() {
         let info = crate::shaders::find("resample_image").expect("in the table");
         assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
+    }
+
+    #[test]
+    fn the_row_scan_finds_every_nonfinite_value_and_any_alpha_short_of_one() {
+        let clean = [[0.5, -3.0e38, f32::MIN_POSITIVE, 1.0], [f32::MAX, -0.0, 1e-45, 1.0]];
+        assert_eq!(super::scan_row(&clean), (false, true));
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -f32::NAN] {
+            for c in 0..4 {
+                let mut px = clean;
+                px[1][c] = bad;
+                assert!(super::scan_row(&px).0, "{bad} in channel {c}");
+            }
+        }
+        for a in [0.99999994, 1.0000001, 0.0, -1.0] {
+            let mut px = clean;
+            px[0][3] = a;
+            assert_eq!(super::scan_row(&px), (false, false), "alpha {a}");
+        }
+        assert_eq!(super::scan_row(&[]), (false, true));
     }
 
     #[test]
