@@ -8,12 +8,13 @@
 // Why this shape: on llvmpipe (lavapipe) a storage-buffer load or store
 // whose address differs across lanes runs lane by lane with a branch per
 // 32-bit word, while a storage-image load is one vector gather per texel.
-// So the source and the weight tables are images, and the one write per
-// output pixel goes to a buffer (cheaper there than an image store). A
-// second pass reads the first pass's buffer directly (SRC_BUF): its
-// lane-by-lane loads cost less than copying the intermediate into an image
-// (on a 2x mitchell downscale of 4096^2, about 6 ms of loads against 21 ms
-// of copy).
+// So the weight tables are images, a source texture is a storage image,
+// and the one write per output pixel goes to a buffer (cheaper there than
+// an image store). A pass whose input is already a buffer (the previous
+// pass's result, or an f32 upload on a CPU adapter) reads it in place
+// (SRC_BUF): its lane-by-lane loads cost less than copying it into an
+// image (on a 2x mitchell downscale of 4096^2, about 6 ms more for the
+// vertical pass's loads against a 21 ms copy of the intermediate).
 //
 // Entry points (one invocation per output pixel; dispatch
 // (ceil(dst_width / 64), rows, 1)):
@@ -47,7 +48,8 @@
 //     four outputs' weights for pixel base + i, i < span (zero where a pixel
 //     is outside an output's taps)
 //   @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>
-//     read when SRC_U8 is false: linear, premultiplied working values
+//     read when SRC_U8 and SRC_BUF are false: linear, premultiplied
+//     working values
 //   @group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>
 //     read when SRC_U8 is true: stored 8-bit values, straight alpha
 //   @group(0) @binding(4) var lut: texture_storage_2d<r32float, read>

@@ -9,7 +9,6 @@ use crate::filter::{Filter, Window};
 use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image::Image;
-
 use crate::plan::{Plan, ResizeSpec};
 
 /// One measured line.
@@ -119,6 +118,26 @@ fn time<R>(runs: usize, f: impl FnMut() -> Result<R, BenchError>) -> Result<f64,
     Ok(crate::timing::wall_median(runs, f)?.1)
 }
 
+/// Runs each of `fs` once to warm up, then `runs` rounds of one run each
+/// in turn; the median of each in ms.
+fn interleaved<const N: usize>(
+    runs: usize,
+    mut fs: [&mut dyn FnMut() -> Result<(), BenchError>; N],
+) -> Result<[f64; N], BenchError> {
+    for f in fs.iter_mut() {
+        f()?;
+    }
+    let mut times = [(); N].map(|()| Vec::with_capacity(runs.max(1)));
+    for _ in 0..runs.max(1) {
+        for (f, t) in fs.iter_mut().zip(times.iter_mut()) {
+            let start = Instant::now();
+            f()?;
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    Ok(times.map(|t| crate::timing::median(&t)))
+}
+
 /// What a run covers.
 #[derive(Debug, Clone, Copy)]
 pub struct Config {
@@ -170,18 +189,22 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
                     Format::Rgba8 => host_u8(&cold, &plan, &src8, &mut Vec::new())?,
                 }
                 push("nyquist-gpu cold start", t.elapsed().as_secs_f64() * 1e3);
-                // Into a kept output, as fast_image_resize writes into one.
-                let ms = match format {
-                    Format::Rgba32f => {
-                        let mut out = Image { width: 0, height: 0, pixels: Vec::new() };
-                        time(cfg.runs, || Ok(gpu.run_into(&plan, &src, &mut out)?))?
-                    }
-                    Format::Rgba8 => {
-                        let mut out = Vec::new();
-                        time(cfg.runs, || host_u8(&gpu, &plan, &src8, &mut out))?
-                    }
+                // Host to host into a kept output, as fast_image_resize
+                // writes into one; the two take turns run by run, so that
+                // the machine's drift (large on a shared VM) hits both alike.
+                let (mut out, mut out8) = (Image { width: 0, height: 0, pixels: Vec::new() }, Vec::new());
+                let mut host = || match format {
+                    Format::Rgba32f => Ok(gpu.run_into(&plan, &src, &mut out)?),
+                    Format::Rgba8 => host_u8(&gpu, &plan, &src8, &mut out8),
                 };
-                push("nyquist-gpu host-to-host", ms);
+                #[cfg(feature = "peer")]
+                let [host_ms, peer_ms] = {
+                    let mut peer = peer::prepare(&src, &src8, format, fname, dst)?;
+                    interleaved(cfg.runs, [&mut host, &mut peer])?
+                };
+                #[cfg(not(feature = "peer"))]
+                let [host_ms] = interleaved(cfg.runs, [&mut host])?;
+                push("nyquist-gpu host-to-host", host_ms);
                 push("nyquist-gpu device-resident", device_resident(&ctx, &gpu, &plan, &src, &src8, format, cfg.runs)?);
                 if cfg.cpu {
                     let src64 = src.convert::<f64>();
@@ -189,7 +212,7 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
                     push("nyquist-cpu-f64", ms);
                 }
                 #[cfg(feature = "peer")]
-                push("fast_image_resize", peer::time(&src, &src8, format, fname, dst, cfg.runs)?);
+                push("fast_image_resize", peer_ms);
             }
         }
     }
@@ -348,14 +371,15 @@ mod peer {
     use super::{BenchError, Format};
     use crate::image::Image;
 
-    pub fn time(
+    /// The peer's job, set up (images and resizer made once); each call
+    /// of the closure is one resize.
+    pub fn prepare(
         src: &Image<f32>,
         src8: &image::RgbaImage,
         format: Format,
         filter: &str,
         dst: usize,
-        runs: usize,
-    ) -> Result<f64, BenchError> {
+    ) -> Result<impl FnMut() -> Result<(), BenchError>, BenchError> {
         let err = |e: String| BenchError::Job(format!("fast_image_resize: {e}"));
         let n = src.width as u32;
         let alg = fr::ResizeAlg::Convolution(if filter == "mitchell" {
@@ -383,7 +407,7 @@ mod peer {
         let mut out = fr::images::Image::new(dst as u32, dst as u32, pt);
         let mut resizer = fr::Resizer::new();
         let opts = fr::ResizeOptions::new().resize_alg(alg).use_alpha(use_alpha);
-        super::time(runs, || resizer.resize(&src_img, &mut out, &opts).map_err(|e| err(e.to_string())))
+        Ok(move || resizer.resize(&src_img, &mut out, &opts).map_err(|e| err(e.to_string())))
     }
 }
 

@@ -1,12 +1,15 @@
 //! Host side of `shaders/resample_image.wgsl`: the fast path of
 //! [`GpuResampler::run`](super::GpuResampler::run) and of 8-bit RGBA jobs.
 //!
-//! Each pass reads a read-only storage texture (the source, or the
-//! previous pass's result) and writes a storage buffer, in row bands that
-//! each fit one binding. An intermediate buffer is copied into a texture
-//! for the next pass; the last buffer is read back. Why images in and
-//! buffers out: see the shader's header (on lavapipe, a divergent buffer
-//! load or store runs lane by lane; an image load is a vector gather).
+//! Each pass writes a storage buffer, in row bands that each fit one
+//! binding. The first reads the source as a read-only storage texture; a
+//! second pass reads the first one's buffer in place, in windows of the
+//! rows its bands reach (a texture copy where a window cannot fit one
+//! binding). On devices whose storage buffers map (CPU adapters), f32
+//! uploads are read in place too and the output is mapped where it was
+//! written. Why images for sources and buffers for results: see the
+//! shader's header (on lavapipe, a divergent buffer load or store runs lane
+//! by lane; an image load is a vector gather).
 //!
 //! It takes what fits the device's texture limits and the
 //! [loop budget](super::LOOP_BUDGET); [`ImagePasses::fits`] says which
@@ -130,7 +133,8 @@ impl ImageJob {
     }
 
     /// The job's steps in order, by name: `pass_h`, `pass_v` (one per row
-    /// band) and `copy` (an intermediate buffer into its texture).
+    /// band) and `copy` (a buffer copied into a texture for the next pass,
+    /// where that pass's windows would not fit one binding).
     pub fn step_names(&self) -> Vec<&'static str> {
         self.steps
             .iter()
@@ -577,15 +581,23 @@ impl ImagePasses {
             let taps = table.max_taps().max(1) as u64;
             let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
                 .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
+            // Only a source texture holds RGBA8; buffers hold working values.
+            let in_u8 = prev.is_none() && input.format() == wgpu::TextureFormat::Rgba8Unorm;
+            let nf = if in_u8 { 2 } else { nonfinite };
+            // The exact span: rounding it up would save pipelines but cost
+            // loads and multiply-adds of zero weights in every block.
+            let span = block_span(table);
+            let block = (nf == 2 && span <= MAX_SPAN).then_some((span as u32, REPEAT));
+            let edge = plan.spec.edge;
+            let rows_read = |r0: usize, rows: usize| input_rows(table, edge, vertical, block.is_some(), h, r0, rows);
             // A second pass reads the first one's buffer in place when each
             // band's window of input rows fits one binding (bands shrink to
             // make it fit); else the buffer is copied into a texture.
             let direct = prev.as_ref().and_then(|(_, in_stride)| {
                 let in_bytes = *in_stride as u64 * 16;
-                let edge = plan.spec.edge;
                 let fits = |b: usize| {
                     (0..nh).step_by(b).all(|r0| {
-                        let (lo, hi) = input_rows(table, edge, vertical, h, r0, b.min(nh - r0));
+                        let (lo, hi) = rows_read(r0, b.min(nh - r0));
                         (hi - lo) as u64 * in_bytes <= limits.max_binding_bytes
                     })
                 };
@@ -617,12 +629,6 @@ impl ImagePasses {
             }
             let band = direct.unwrap_or(band);
             let src_buf = direct.and(prev.as_ref());
-            let in_u8 = src_buf.is_none() && input.format() == wgpu::TextureFormat::Rgba8Unorm;
-            let nf = if in_u8 { 2 } else { nonfinite };
-            // The exact span: rounding it up would save pipelines but cost
-            // loads and multiply-adds of zero weights in every block.
-            let span = block_span(table);
-            let block = (nf == 2 && span <= MAX_SPAN).then_some((span as u32, REPEAT));
             let key = Key {
                 vertical,
                 block,
@@ -645,7 +651,7 @@ impl ImagePasses {
             let lut_view = self.lut.create_view(&Default::default());
             for r0 in (0..nh).step_by(band) {
                 let rows = band.min(nh - r0);
-                let (lo, hi) = input_rows(table, plan.spec.edge, vertical, h, r0, rows);
+                let (lo, hi) = rows_read(r0, rows);
                 let p = Params {
                     dst_width: nw as u32,
                     rows: rows as u32,
@@ -785,6 +791,10 @@ impl ImagePasses {
         let nonfinite = match (src, scanned.nonfinite) {
             (Source::F32(px), true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
                 let i = px.iter().position(|p| p.iter().any(|v| !v.is_finite())).unwrap_or(0);
+                // Refused: the pool takes back what this job took from it.
+                let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+                pool.buffers.push(upload);
+                pool.textures.extend(tex);
                 return Err(GpuError::NonFinite(i % sw.max(1), i / sw.max(1)));
             }
             (Source::F32(_), has) => plan.spec.nonfinite.shader_code(has),
@@ -862,12 +872,17 @@ impl ImagePasses {
 }
 
 /// The input rows `[lo, hi)` that output rows `r0 .. r0 + rows` of a pass
-/// read: through the edge mode along a vertical pass (on an axis of `len`),
-/// the same rows along a horizontal one.
+/// read: along a vertical pass (on an axis of `len`), every row the kernel
+/// loads, through the edge mode; along a horizontal one, the same rows.
+/// A block kernel (`block`) loads its block's span, padded with the span's
+/// last row, and row 0 for a block without taps; a one-output kernel loads
+/// its taps, padded with its last tap, and nothing for a row without taps.
+/// `r0` is a multiple of 4, so blocks do not straddle bands.
 fn input_rows(
     t: &WeightTable,
     edge: crate::weights::EdgeMode,
     vertical: bool,
+    block: bool,
     len: usize,
     r0: usize,
     rows: usize,
@@ -876,9 +891,17 @@ fn input_rows(
         return (r0, r0 + rows);
     }
     let n = len as i64;
-    let mapped = t.rows[r0..r0 + rows]
-        .iter()
-        .flat_map(|r| (0..i64::from(r.count)).map(move |i| edge.map(r.first + i, n).clamp(0, n - 1)));
+    let ranges: Vec<(i64, i64)> = if block {
+        (r0 / 4..(r0 + rows).div_ceil(4))
+            .map(|b| {
+                let (base, span) = block_range(t, b);
+                (base, base + span.max(1) as i64)
+            })
+            .collect()
+    } else {
+        t.rows[r0..r0 + rows].iter().map(|r| (r.first, r.first + i64::from(r.count))).collect()
+    };
+    let mapped = ranges.into_iter().flat_map(|(a, b)| (a..b).map(move |j| edge.map(j, n).clamp(0, n - 1)));
     let (lo, hi) = mapped.fold((n - 1, 0), |(lo, hi), j| (lo.min(j), hi.max(j)));
     if lo > hi {
         (0, 1)
@@ -1078,6 +1101,55 @@ mod tests {
             assert_eq!(super::scan_row(&px), (false, false), "alpha {a}");
         }
         assert_eq!(super::scan_row(&[]), (false, true));
+    }
+
+    #[test]
+    fn windows_hold_every_row_the_kernels_read() {
+        // The shader's reads, replayed on the host for 64-row bands: block
+        // kernels read their span padded with its last row (row 0 for a
+        // block without taps), one-output kernels their taps padded with
+        // the last one. Zero edges with a crop past the image give rows
+        // without taps next to rows with them.
+        use crate::filter::Filter;
+        use crate::plan::{Plan, ResizeSpec};
+        use crate::weights::EdgeMode;
+        for edge in EdgeMode::ALL {
+            for (filter, crop, dst) in [
+                (Filter::MITCHELL, Some([0.0, -40.0, 30.0, 500.0]), 300),
+                (Filter::LANCZOS3, Some([0.0, 17.5, 30.0, 150.0]), 700),
+                (Filter::Box, None, 37),
+                (Filter::Gaussian { sigma: 0.7 }, None, 500),
+            ] {
+                let mut spec = ResizeSpec::new(filter, (30, 400), (20, dst));
+                spec.edge = edge;
+                spec.crop = crop;
+                let t = &Plan::new(&spec).unwrap().v;
+                let n = 400i64;
+                for block in [false, true] {
+                    for r0 in (0..dst).step_by(64) {
+                        let rows = 64.min(dst - r0);
+                        let (lo, hi) = super::input_rows(t, edge, true, block, 400, r0, rows);
+                        let check = |j: i64| {
+                            let m = edge.map(j, n) as usize;
+                            assert!(lo <= m && m < hi, "{edge:?} {filter} block {block}: row {m} outside {lo}..{hi}");
+                        };
+                        if block {
+                            for b in r0 / 4..(r0 + rows).div_ceil(4) {
+                                let (base, span) = super::block_range(t, b);
+                                let last = base + span.max(1) as i64 - 1;
+                                (0..super::block_span(t) as i64).for_each(|i| check((base + i).min(last)));
+                            }
+                        } else {
+                            for r in &t.rows[r0..r0 + rows] {
+                                let last = r.first + i64::from(r.count) - 1;
+                                let padded = u64::from(r.count).next_multiple_of(4) as i64;
+                                (0..padded).for_each(|i| check((r.first + i).min(last)));
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

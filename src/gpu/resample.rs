@@ -433,12 +433,12 @@ impl GpuResampler {
         r
     }
 
-    /// [`run`](Self::run) into `dst`, whose pixel vector is reused: a
-    /// caller resizing many images to one size keeps one output image and
-    /// skips a fresh allocation (and, on a CPU adapter, its page faults)
-    /// per job.
+    /// [`run`](Self::run) into `dst`. On the image path its pixel vector is
+    /// reused: a caller resizing many images to one size keeps one output
+    /// image and skips a fresh allocation (and, on a CPU adapter, its page
+    /// faults) per job. Other jobs replace `dst`.
     pub fn run_into(&self, plan: &Plan, src: &Image<f32>, dst: &mut Image<f32>) -> Result<(), GpuError> {
-        if (plan.run_h || plan.run_v) && self.takes_image_path(plan) {
+        if self.takes_image_path(plan) {
             self.with_scopes("resampling", || {
                 self.image.run(
                     plan,
