@@ -5,7 +5,7 @@ mod common;
 
 use common::{buffer_gpu, dump_failure, gpu, max_abs_diff, random_image};
 use nyquist::filter::Filter;
-use nyquist::gpu::image_pass::Rgba8Conv;
+use nyquist::gpu::image_pass::{ImageJob, Rgba8Conv};
 use nyquist::gpu::GpuResampler;
 use nyquist::image::Image;
 use nyquist::image_io::{Channels, Depth, Layout, Light};
@@ -27,6 +27,16 @@ fn banded() -> GpuResampler {
     r.limits.max_binding_bytes = 65_536;
     r.limits.max_work = 20_000;
     r
+}
+
+/// `plan` bound to `input` in a source texture of its own.
+fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: u32) -> ImageJob {
+    let src = r.image_passes().source_texture(
+        plan.spec.src,
+        wgpu::TextureFormat::Rgba32Float,
+        bytemuck::cast_slice(&input.convert::<f32>().pixels),
+    );
+    r.image_passes().prepare(plan, &src, false, Rgba8Conv::default(), nonfinite, &r.limits).unwrap()
 }
 
 #[test]
@@ -63,12 +73,7 @@ fn image_path_matches_cpu_for_every_edge_mode_shift_crop_and_band() {
     eprintln!("MEASURED image path vs f64, every edge mode, banded and whole: worst {worst:e}");
     // The banded resampler really splits: 23 x 267 f32 outputs are 98 KB.
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (53, 141), (23, 267))).unwrap();
-    let src = small.image_passes().source_texture(
-        (53, 141),
-        wgpu::TextureFormat::Rgba32Float,
-        bytemuck::cast_slice(&input.convert::<f32>().pixels),
-    );
-    let job = small.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &small.limits).unwrap();
+    let job = f32_job(&small, &plan, &input, 0);
     let bands = job.step_names().iter().filter(|n| n.starts_with("pass")).count();
     assert!(bands >= 4, "expected several bands, got {:?}", job.step_names());
 }
@@ -83,12 +88,7 @@ fn single_pass_jobs_write_the_output_directly() {
         let cpu = nyquist::cpu::resample(&plan, &input);
         let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
         assert!(max_abs_diff(&cpu, &g) <= 1e-5);
-        let src = gpu().image_passes().source_texture(
-            (31, 20),
-            wgpu::TextureFormat::Rgba32Float,
-            bytemuck::cast_slice(&input.convert::<f32>().pixels),
-        );
-        let job = gpu().image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &gpu().limits).unwrap();
+        let job = f32_job(gpu(), &plan, &input, 0);
         assert_eq!(job.step_names(), [if v { "pass_v" } else { "pass_h" }]);
     }
 }
@@ -111,12 +111,7 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     let cpu = nyquist::cpu::resample(&plan, &input);
     let tight = banded();
     for (r, copies) in [(gpu(), 0), (&tight, 1)] {
-        let src = r.image_passes().source_texture(
-            (40, 600),
-            wgpu::TextureFormat::Rgba32Float,
-            bytemuck::cast_slice(&input.convert::<f32>().pixels),
-        );
-        let job = r.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &r.limits).unwrap();
+        let job = f32_job(r, &plan, &input, 0);
         let names = job.step_names();
         assert_eq!(names.iter().filter(|n| **n == "copy").count(), copies, "{names:?}");
         let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
@@ -132,12 +127,7 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
         spec.shift = (0.0, 0.7);
         let mut plan = Plan::new(&spec).unwrap();
         plan.order = PassOrder::HorizontalFirst;
-        let src = tight.image_passes().source_texture(
-            (12, 2000),
-            wgpu::TextureFormat::Rgba32Float,
-            bytemuck::cast_slice(&input.convert::<f32>().pixels),
-        );
-        let job = tight.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 0, &tight.limits).unwrap();
+        let job = f32_job(&tight, &plan, &input, 0);
         let names = job.step_names();
         let count = |n: &str| names.iter().filter(|s| **s == n).count();
         if edge == EdgeMode::Wrap {
@@ -252,12 +242,7 @@ fn one_band_never_exceeds_the_work_budget() {
     r.limits.max_work = 64 * 40 * 12; // 64 rows of a 40-wide, 12-tap pass
     let input = premultiplied(&random_image(80, 300, 14));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (80, 300), (40, 600))).unwrap();
-    let src = r.image_passes().source_texture(
-        (80, 300),
-        wgpu::TextureFormat::Rgba32Float,
-        bytemuck::cast_slice(&input.convert::<f32>().pixels),
-    );
-    let job = r.image_passes().prepare(&plan, &src, false, Rgba8Conv::default(), 2, &r.limits).unwrap();
+    let job = f32_job(&r, &plan, &input, 2);
     // Horizontal: 480 tap evaluations a row, so 64-row bands over 300 rows.
     // Vertical (6 taps): 240 a row, so 128-row bands over 600 rows.
     let names = job.step_names();
