@@ -9,7 +9,7 @@ use super::CliError;
 /// Arguments of `nyquist bench`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Jobs: 4096² -> 2048² and -> 8192², mitchell and lanczos3, RGBA8 (sRGB values, --light srgb) and RGBA32F.\nCompetitors: nyquist GPU host-to-host (upload and readback included), nyquist GPU device-resident (texture to texture, timestamp queries), the f64 CPU reference, and fast_image_resize (multi-threaded) when built with the default `peer` feature.\n\nExamples:\n  nyquist bench\n  nyquist bench --quick --csv bench.csv"
+    after_help = "Jobs: 4096² -> 2048² and -> 8192², mitchell and lanczos3, RGBA8 (sRGB values, --light srgb) and RGBA32F.\nCompetitors: nyquist GPU host-to-host (upload and readback included, into a kept output), nyquist GPU device-resident (source texture to output buffer, timestamp queries), the f64 CPU reference, and fast_image_resize (multi-threaded) when built with the default `peer` feature. Host-to-host and fast_image_resize take turns run by run, so that a machine's drift hits both alike.\n\nExamples:\n  nyquist bench\n  nyquist bench --quick --csv bench.csv"
 )]
 pub struct BenchArgs {
     /// 1024² inputs and one timed run each: a smoke run of every line.
