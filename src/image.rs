@@ -78,10 +78,14 @@ impl<T: Sample> Image<T> {
 
     /// The first pixel holding a NaN or an infinity, as (x, y).
     pub fn first_nonfinite(&self) -> Option<(usize, usize)> {
-        self.pixels
-            .iter()
-            .position(|p| p.iter().any(|v| !v.to_f64().is_finite()))
-            .map(|i| (i % self.width, i / self.width))
+        Self::first_nonfinite_in(&self.pixels, self.width)
+    }
+
+    /// [`first_nonfinite`](Self::first_nonfinite) of row-major `pixels`,
+    /// `width` to a row, for callers that hold the pixels without an image.
+    pub fn first_nonfinite_in(pixels: &[[T; 4]], width: usize) -> Option<(usize, usize)> {
+        let width = width.max(1);
+        pixels.iter().position(|p| p.iter().any(|v| !v.to_f64().is_finite())).map(|i| (i % width, i / width))
     }
 
     /// Multiplies colour by alpha, so that filtering weighs colour by coverage.

@@ -790,12 +790,12 @@ impl ImagePasses {
         upload.unmap();
         let nonfinite = match (src, scanned.nonfinite) {
             (Source::F32(px), true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
-                let i = px.iter().position(|p| p.iter().any(|v| !v.is_finite())).unwrap_or(0);
+                let (x, y) = crate::image::Image::first_nonfinite_in(px, sw).unwrap_or((0, 0));
                 // Refused: the pool takes back what this job took from it.
                 let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
                 pool.buffers.push(upload);
                 pool.textures.extend(tex);
-                return Err(GpuError::NonFinite(i % sw.max(1), i / sw.max(1)));
+                return Err(GpuError::NonFinite(x, y));
             }
             (Source::F32(_), has) => plan.spec.nonfinite.shader_code(has),
             (Source::Rgba8(_), _) => 2,
@@ -1069,10 +1069,11 @@ fn upload_rows(view: &mut wgpu::BufferViewMut, src: Source<'_>, width: usize, pa
     })
 }
 
-/// Pixels per buffer row such that a row is a multiple of 256 bytes (the
-/// buffer-to-texture copy alignment).
+/// Pixels per buffer row such that a row is a multiple of the
+/// buffer-to-texture copy alignment (256 bytes, which also satisfies any
+/// device's storage-binding offset alignment: row windows start on rows).
 fn padded_stride(w: usize, bpp: u64) -> usize {
-    let per = (256 / bpp) as usize;
+    let per = (u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) / bpp) as usize;
     w.div_ceil(per) * per
 }
 
