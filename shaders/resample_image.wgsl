@@ -1,9 +1,10 @@
-// resample_image.wgsl: one separable resampling pass that reads a
-// read-only storage texture (or the previous pass's buffer) and writes a
-// storage buffer: nyquist's fast host path.
+// resample_image.wgsl: one separable resampling pass (or both, fused) that
+// reads a read-only storage texture (or the previous pass's buffer) and
+// writes a storage buffer: nyquist's fast host path.
 // SPDX-License-Identifier: MIT OR Apache-2.0
-// Part of nyquist. CPU twin: src/cpu/resample.rs (same per-pixel loop); the
-// 8-bit conversions mirror crate::image_io::{to_working, from_working}.
+// Part of nyquist. CPU twins: src/cpu/resample.rs (same per-pixel loop)
+// and src/cpu/fused.rs (pass_hv's loop); the 8-bit conversions mirror
+// crate::image_io::{to_working, from_working}.
 //
 // Why this shape: on llvmpipe (lavapipe) a storage-buffer load or store
 // whose address differs across lanes runs lane by lane with a branch per
@@ -15,6 +16,10 @@
 // (SRC_BUF): its lane-by-lane loads cost less than copying it into an
 // image (on a 2x mitchell downscale of 4096^2, about 6 ms more for the
 // vertical pass's loads against a 21 ms copy of the intermediate).
+// Where a job allows it, pass_hv runs both axes at once and keeps the
+// intermediate in registers: no store and reload of it, which on lavapipe
+// makes the 4096^2 -> 2048^2 mitchell job 15-25% faster than pass_h4 then
+// pass_v4.
 //
 // Entry points (one invocation per output pixel; dispatch
 // (ceil(dst_width / 64), rows, 1)):
@@ -31,6 +36,16 @@
 //     columns g * REPEAT .. g * REPEAT + REPEAT - 1; dispatch
 //     (ceil(ceil(dst_width / REPEAT) / 64), ceil(rows / 4), 1); row0 is a
 //     multiple of 4
+//   entry pass_hv @workgroup_size(64, 1, 1)
+//     fused kernel, both axes: invocation (b, g) writes outputs x = 4b ..
+//     4b + 3 of the rows of segment row0 / SEGMENT + g (schedule texel
+//     (0, segment)); dispatch (ceil(ceil(dst_width / 4) / 64),
+//     ceil(rows / SEGMENT), 1); row0 is a multiple of SEGMENT. Each step
+//     of the segment filters one source row horizontally as pass_h4 does
+//     (table = the horizontal block table), adds it into the SLOTS outputs
+//     in flight with the schedule's weights, then writes the `finish`
+//     oldest and shifts the others down: no intermediate image (layout and
+//     why: src/fused.rs).
 //   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
 //   outputs share once, with the block's weights held in registers: on a
@@ -61,6 +76,11 @@
 //   @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>
 //     read instead of src_f32 when SRC_BUF is true: a window of the source's
 //     rows, source row src_row0 + i at index i * src_stride (working values)
+//   @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>
+//     read by pass_hv: texel (0, s) = segment s's (first step's texel row,
+//     steps, first output row, output rows); step texel row i: texel (0, i)
+//     = (source row, outputs finished after it, 0, 0), texels (1 + q, i) =
+//     the weights of slots 4q .. 4q + 3 as f32 bits
 //   Bindings a variant does not read or write still need a resource bound.
 //
 // Overrides:
@@ -83,6 +103,8 @@
 //     (pass_v4) each block invocation runs with the same weights
 //   override SRC_BUF: bool = false   range false..=true: read the source from
 //     src_buf (sized by params.src_width / src_height) instead of src_f32
+//   override SLOTS: u32 = 1u   range 1..=16: outputs in flight (pass_hv)
+//   override SEGMENT: u32 = 64u   range 1..=4096: output rows per segment (pass_hv)
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -120,6 +142,8 @@ override PREMULTIPLY: bool = false;
 override BLOCK_SPAN: u32 = 1u;
 override REPEAT: u32 = 4u;
 override SRC_BUF: bool = false;
+override SLOTS: u32 = 1u;
+override SEGMENT: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -129,6 +153,7 @@ override SRC_BUF: bool = false;
 @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> dst_u8: array<u32>;
 @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>;
+@group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>;
 
 // Channels of v that are NaN or infinite (exponent bits all set).
 fn nonfinite(v: vec4<f32>) -> vec4<bool> {
@@ -485,5 +510,100 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (y + 1u < params.rows) { store(o + params.dst_stride, a.a1); }
         if (y + 2u < params.rows) { store(o + 2u * params.dst_stride, a.a2); }
         if (y + 3u < params.rows) { store(o + 3u * params.dst_stride, a.a3); }
+    }
+}
+
+// The outputs in flight in pass_hv: slot m is output row r + m (four
+// columns each). Fields, not an array, for the reason Block gives.
+struct Slots {
+    s0: Acc,
+    s1: Acc,
+    s2: Acc,
+    s3: Acc,
+    s4: Acc,
+    s5: Acc,
+    s6: Acc,
+    s7: Acc,
+    s8: Acc,
+    s9: Acc,
+    s10: Acc,
+    s11: Acc,
+    s12: Acc,
+    s13: Acc,
+    s14: Acc,
+    s15: Acc,
+}
+
+// A slot plus w times the four horizontal values h. (By value: naga 30's
+// SPIR-V writer fails on a pointer to a struct member passed to a function.)
+fn add(a: Acc, w: f32, h: Acc) -> Acc {
+    return Acc(a.a0 + w * h.a0, a.a1 + w * h.a1, a.a2 + w * h.a2, a.a3 + w * h.a3);
+}
+
+fn slot_weights(q: u32, i: u32) -> vec4<f32> {
+    return bitcast<vec4<f32>>(textureLoad(schedule, vec2<u32>(q + 1u, i)));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let b = gid.x;
+    if (4u * b >= params.dst_width || gid.y * SEGMENT >= params.rows) {
+        return;
+    }
+    let k = block(b, src_size().x);
+    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + gid.y));
+    let zero = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    var s: Slots;
+    var r = seg.z - params.row0;
+    for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
+        let step = textureLoad(schedule, vec2<u32>(0u, i));
+        let h = block_sums(k, bitcast<i32>(step.x), false);
+        let w0 = slot_weights(0u, i);
+        var w1 = vec4<f32>(0.0);
+        if (SLOTS > 4u) { w1 = slot_weights(1u, i); }
+        var w2 = vec4<f32>(0.0);
+        if (SLOTS > 8u) { w2 = slot_weights(2u, i); }
+        var w3 = vec4<f32>(0.0);
+        if (SLOTS > 12u) { w3 = slot_weights(3u, i); }
+        if (SLOTS > 0u) { s.s0 = add(s.s0, w0.x, h); }
+        if (SLOTS > 1u) { s.s1 = add(s.s1, w0.y, h); }
+        if (SLOTS > 2u) { s.s2 = add(s.s2, w0.z, h); }
+        if (SLOTS > 3u) { s.s3 = add(s.s3, w0.w, h); }
+        if (SLOTS > 4u) { s.s4 = add(s.s4, w1.x, h); }
+        if (SLOTS > 5u) { s.s5 = add(s.s5, w1.y, h); }
+        if (SLOTS > 6u) { s.s6 = add(s.s6, w1.z, h); }
+        if (SLOTS > 7u) { s.s7 = add(s.s7, w1.w, h); }
+        if (SLOTS > 8u) { s.s8 = add(s.s8, w2.x, h); }
+        if (SLOTS > 9u) { s.s9 = add(s.s9, w2.y, h); }
+        if (SLOTS > 10u) { s.s10 = add(s.s10, w2.z, h); }
+        if (SLOTS > 11u) { s.s11 = add(s.s11, w2.w, h); }
+        if (SLOTS > 12u) { s.s12 = add(s.s12, w3.x, h); }
+        if (SLOTS > 13u) { s.s13 = add(s.s13, w3.y, h); }
+        if (SLOTS > 14u) { s.s14 = add(s.s14, w3.z, h); }
+        if (SLOTS > 15u) { s.s15 = add(s.s15, w3.w, h); }
+        for (var f = 0u; f < step.y; f = f + 1u) {
+            let o = r * params.dst_stride + 4u * b;
+            store(o, s.s0.a0);
+            if (4u * b + 1u < params.dst_width) { store(o + 1u, s.s0.a1); }
+            if (4u * b + 2u < params.dst_width) { store(o + 2u, s.s0.a2); }
+            if (4u * b + 3u < params.dst_width) { store(o + 3u, s.s0.a3); }
+            if (SLOTS > 1u) { s.s0 = s.s1; } else if (SLOTS == 1u) { s.s0 = zero; }
+            if (SLOTS > 2u) { s.s1 = s.s2; } else if (SLOTS == 2u) { s.s1 = zero; }
+            if (SLOTS > 3u) { s.s2 = s.s3; } else if (SLOTS == 3u) { s.s2 = zero; }
+            if (SLOTS > 4u) { s.s3 = s.s4; } else if (SLOTS == 4u) { s.s3 = zero; }
+            if (SLOTS > 5u) { s.s4 = s.s5; } else if (SLOTS == 5u) { s.s4 = zero; }
+            if (SLOTS > 6u) { s.s5 = s.s6; } else if (SLOTS == 6u) { s.s5 = zero; }
+            if (SLOTS > 7u) { s.s6 = s.s7; } else if (SLOTS == 7u) { s.s6 = zero; }
+            if (SLOTS > 8u) { s.s7 = s.s8; } else if (SLOTS == 8u) { s.s7 = zero; }
+            if (SLOTS > 9u) { s.s8 = s.s9; } else if (SLOTS == 9u) { s.s8 = zero; }
+            if (SLOTS > 10u) { s.s9 = s.s10; } else if (SLOTS == 10u) { s.s9 = zero; }
+            if (SLOTS > 11u) { s.s10 = s.s11; } else if (SLOTS == 11u) { s.s10 = zero; }
+            if (SLOTS > 12u) { s.s11 = s.s12; } else if (SLOTS == 12u) { s.s11 = zero; }
+            if (SLOTS > 13u) { s.s12 = s.s13; } else if (SLOTS == 13u) { s.s12 = zero; }
+            if (SLOTS > 14u) { s.s13 = s.s14; } else if (SLOTS == 14u) { s.s13 = zero; }
+            if (SLOTS > 15u) { s.s14 = s.s15; } else if (SLOTS == 15u) { s.s14 = zero; }
+            if (SLOTS == 16u) { s.s15 = zero; }
+            r = r + 1u;
+        }
     }
 }

@@ -292,7 +292,8 @@ fn resident_job(
 
 /// Where the time goes: each step of the device-resident 4096² → 2048²
 /// mitchell jobs (both formats), each in a submission of its own between
-/// timestamp markers.
+/// timestamp markers; as the jobs run (fused) and as the two passes the
+/// fused kernel replaces.
 fn breakdown(
     ctx: &GpuContext,
     gpu: &GpuResampler,
@@ -307,8 +308,12 @@ fn breakdown(
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (n, n), (dst, dst)))
         .map_err(|e| BenchError::Job(e.to_string()))?;
     let mut notes = Vec::new();
-    for format in [Format::Rgba32f, Format::Rgba8] {
-        let job = resident_job(gpu, &plan, src, src8, format)?;
+    // The fused kernel the jobs run, then the two passes it replaces.
+    for (format, fuse) in [Format::Rgba32f, Format::Rgba8].into_iter().flat_map(|f| [(f, true), (f, false)]) {
+        gpu.image_passes().set_fuse(fuse);
+        let job = resident_job(gpu, &plan, src, src8, format);
+        gpu.image_passes().set_fuse(true);
+        let job = job?;
         let names = job.step_names();
         // Each step in a submission of its own, bracketed by timestamp
         // markers (on lavapipe, timestamps inside one submission do not
@@ -347,14 +352,15 @@ fn breakdown(
                 if name == "copy" {
                     return format!("copy of the intermediate {ms:.1} ms");
                 }
-                let outputs = if seen_pass { dst * dst } else { dst * n };
+                let outputs = if seen_pass || name == "pass_hv" { dst * dst } else { dst * n };
                 seen_pass = true;
                 format!("{name} {ms:.1} ms in {bands} band(s) ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
             })
             .collect();
         notes.push(format!(
-            "per-pass breakdown, {n}²->{dst}² mitchell {}, device-resident: {}",
+            "per-pass breakdown, {n}²->{dst}² mitchell {}, device-resident, {}: {}",
             format.name(),
+            if fuse { "as run" } else { "as two passes" },
             parts.join(", ")
         ));
     }

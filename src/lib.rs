@@ -40,6 +40,7 @@ pub mod cli;
 pub mod color;
 pub mod cpu;
 pub mod filter;
+pub mod fused;
 pub mod gpu;
 pub mod image;
 pub mod image_io;

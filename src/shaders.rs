@@ -103,12 +103,13 @@ pub const SHADERS: &[ShaderInfo] = &[
         name: "resample_image",
         file: "shaders/resample_image.wgsl",
         source: include_str!("../shaders/resample_image.wgsl"),
-        about: "one separable resampling pass from a read-only storage texture (f32 or RGBA8) or the previous pass's buffer into a storage buffer: the fast host path",
+        about: "one separable resampling pass, or both fused, from a read-only storage texture (f32 or RGBA8) or the previous pass's buffer into a storage buffer: the fast host path",
         entry_points: &[
             ep("pass_h", "64", "1", "1"),
             ep("pass_v", "64", "1", "1"),
             ep("pass_h4", "64", "1", "1"),
             ep("pass_v4", "64", "1", "1"),
+            ep("pass_hv", "64", "1", "1"),
         ],
         bindings: &[
             b(0, "var<uniform> params: Params"),
@@ -119,6 +120,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             b(5, "var<storage, read_write> dst_f32: array<vec4<f32>>"),
             b(6, "var<storage, read_write> dst_u8: array<u32>"),
             b(7, "var<storage, read> src_buf: array<vec4<f32>>"),
+            b(8, "var schedule: texture_storage_2d<rgba32uint, read>"),
         ],
         overrides: &[
             ov("EDGE", "u32", 0.0, 0.0, 3.0),
@@ -130,6 +132,8 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("BLOCK_SPAN", "u32", 1.0, 1.0, 24.0),
             ov("REPEAT", "u32", 4.0, 1.0, 16.0),
             ov("SRC_BUF", "bool", 0.0, 0.0, 1.0),
+            ov("SLOTS", "u32", 1.0, 1.0, 16.0),
+            ov("SEGMENT", "u32", 64.0, 1.0, 4096.0),
         ],
         params_size: 32,
     },

@@ -29,6 +29,13 @@ fn banded() -> GpuResampler {
     r
 }
 
+/// A resampler that always runs two passes (never the fused kernel), for
+/// tests of the two-pass routes.
+fn two_pass(r: GpuResampler) -> GpuResampler {
+    r.image_passes().set_fuse(false);
+    r
+}
+
 /// `plan` bound to `input` in a source texture of its own.
 fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: u32) -> ImageJob {
     let src = r.image_passes().source_texture(
@@ -96,10 +103,11 @@ fn single_pass_jobs_write_the_output_directly() {
 #[test]
 fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     // An RGBA8 job: the vertical pass reads the horizontal pass's buffer.
+    let whole = two_pass(GpuResampler::new(gpu().context()));
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
-    let src = gpu().image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
+    let src = whole.image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
     let conv = Rgba8Conv { decode: true, premultiply: true };
-    let job = gpu().image_passes().prepare(&plan, &src, true, conv, 2, &gpu().limits).unwrap();
+    let job = whole.image_passes().prepare(&plan, &src, true, conv, 2, &whole.limits).unwrap();
     assert_eq!(job.step_names(), ["pass_h", "pass_v"]);
     assert!(job.rgba8 && job.size == (20, 60));
     // A 20x vertical downscale reads all 600 intermediate rows (300 KiB) for
@@ -109,8 +117,8 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     let mut plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 600), (20, 30))).unwrap();
     plan.order = PassOrder::HorizontalFirst;
     let cpu = nyquist::cpu::resample(&plan, &input);
-    let tight = banded();
-    for (r, copies) in [(gpu(), 0), (&tight, 1)] {
+    let tight = two_pass(banded());
+    for (r, copies) in [(&whole, 0), (&tight, 1)] {
         let job = f32_job(r, &plan, &input, 0);
         let names = job.step_names();
         assert_eq!(names.iter().filter(|n| **n == "copy").count(), copies, "{names:?}");
@@ -238,7 +246,7 @@ fn opaque_images_stay_exactly_opaque() {
 
 #[test]
 fn one_band_never_exceeds_the_work_budget() {
-    let mut r = GpuResampler::new(gpu().context());
+    let mut r = two_pass(GpuResampler::new(gpu().context()));
     r.limits.max_work = 64 * 40 * 12; // 64 rows of a 40-wide, 12-tap pass
     let input = premultiplied(&random_image(80, 300, 14));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (80, 300), (40, 600))).unwrap();
@@ -322,4 +330,126 @@ fn f32_uploads_are_read_in_place_unless_a_window_does_not_fit() {
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (12, 20), (8, 10))).unwrap();
     whole.run_rgba8(&plan, &vec![200u8; 12 * 20 * 4], Rgba8Conv::default()).unwrap().unwrap();
     assert_eq!(whole.image_passes().last_steps()[0], "copy");
+}
+
+#[test]
+fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
+    // Both axes in one dispatch (pass_hv): every edge mode, down- and
+    // upscales (up to 14 outputs in flight), trimmed lanczos rows, f32 and
+    // RGBA8, whole and in bands of 128 rows (bindings of 256 KiB). The
+    // two-pass block kernels add the same products in the same order.
+    let input = premultiplied(&random_image(53, 141, 41));
+    let raw: Vec<u8> = (0..53 * 141 * 4).map(|i| (i * 29 % 253) as u8).collect();
+    let narrow = |mut r: GpuResampler| {
+        r.limits.max_binding_bytes = 262_144;
+        r
+    };
+    let whole = GpuResampler::new(gpu().context());
+    let small = narrow(GpuResampler::new(gpu().context()));
+    let (whole2, small2) =
+        (two_pass(GpuResampler::new(gpu().context())), two_pass(narrow(GpuResampler::new(gpu().context()))));
+    let mut most_bands = 0;
+    let mut worst = (0.0f64, 0.0f64);
+    for edge in EdgeMode::ALL {
+        for (filter, dst) in [
+            (Filter::MITCHELL, (26, 70)),
+            (Filter::LANCZOS3, (120, 300)),
+            (Filter::LANCZOS3, (60, 70)),
+            (Filter::Box, (20, 13)),
+            (Filter::Gaussian { sigma: 0.8 }, (40, 200)),
+        ] {
+            let mut spec = ResizeSpec::new(filter, (53, 141), dst);
+            spec.edge = edge;
+            let mut plan = Plan::new(&spec).unwrap();
+            plan.order = PassOrder::HorizontalFirst;
+            let cpu = nyquist::cpu::resample(&plan, &input);
+            for ((what, r), r2) in [("whole", &whole), ("banded", &small)].into_iter().zip([&whole2, &small2]) {
+                let g = r.run(&plan, &input.convert::<f32>()).unwrap();
+                let steps = r.image_passes().last_steps();
+                assert!(steps.iter().all(|s| *s == "pass_hv"), "{what} {edge:?} {filter} {dst:?}: {steps:?}");
+                most_bands = most_bands.max(steps.len());
+                let g2 = r2.run(&plan, &input.convert::<f32>()).unwrap();
+                assert!(!r2.image_passes().last_steps().contains(&"pass_hv"));
+                let err = max_abs_diff(&cpu, &g.convert::<f64>());
+                let between = max_abs_diff(&g.convert::<f64>(), &g2.convert::<f64>());
+                assert!(err <= 1e-5, "{what} {edge:?} {filter} {dst:?}: error {err:e}");
+                assert!(between <= 1e-6, "{what} {edge:?} {filter} {dst:?}: {between:e} from two passes");
+                worst = (worst.0.max(err), worst.1.max(between));
+                let conv = Rgba8Conv { decode: true, premultiply: true };
+                let fused8 = r.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+                assert!(r.image_passes().last_steps().contains(&"pass_hv"));
+                let two8 = r2.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+                let off = fused8.iter().zip(&two8).filter(|(a, b)| a != b).count();
+                assert!(
+                    fused8.iter().zip(&two8).all(|(&a, &b)| a.abs_diff(b) <= 1),
+                    "{what} {edge:?} {filter} {dst:?}: rgba8 differs by more than 1"
+                );
+                if off > 0 {
+                    eprintln!("MEASURED fused rgba8 {what} {edge:?} {filter} {dst:?}: {off} channels off by 1");
+                }
+            }
+        }
+    }
+    eprintln!("MEASURED fused vs f64: worst {:e}; vs two passes: worst {:e}", worst.0, worst.1);
+    assert!(most_bands >= 3, "some job ran in bands");
+}
+
+#[test]
+fn fused_bands_shrink_until_their_source_windows_fit() {
+    // 64 output rows of a 2x downscale read about 135 source rows of 256
+    // bytes (64 KiB bindings hold 256): bands of 64, each binding the rows
+    // its segment reaches. With wrapping edges the first band reaches the
+    // far end, no window fits, and the job runs as two passes.
+    let input = premultiplied(&random_image(16, 1000, 45));
+    let tight = banded();
+    for edge in EdgeMode::ALL {
+        let mut spec = ResizeSpec::new(Filter::MITCHELL, (16, 1000), (8, 500));
+        spec.edge = edge;
+        spec.shift = (0.0, 0.7);
+        let plan = Plan::new(&spec).unwrap();
+        let g = tight.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+        let steps = tight.image_passes().last_steps();
+        if edge == EdgeMode::Wrap {
+            assert!(!steps.contains(&"pass_hv"), "{edge:?}: {steps:?}");
+        } else {
+            assert_eq!(steps, vec!["pass_hv"; 8], "{edge:?}");
+        }
+        let cpu = nyquist::cpu::resample(&plan, &input);
+        assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{edge:?}: error {:e}", max_abs_diff(&cpu, &g));
+    }
+}
+
+#[test]
+fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
+    let input = premultiplied(&random_image(40, 60, 43));
+    let r = GpuResampler::new(gpu().context());
+    let run = |plan: &Plan, img: &Image<f64>| {
+        let g = r.run(plan, &img.convert::<f32>()).unwrap().convert::<f64>();
+        let cpu = nyquist::cpu::resample(plan, img);
+        let steps = r.image_passes().last_steps();
+        (g, cpu, steps)
+    };
+    // Vertical first; a 5x upscale with more outputs in flight than slots;
+    // zero edges with a crop past the image (outputs without taps).
+    let mut vfirst = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30))).unwrap();
+    vfirst.order = PassOrder::VerticalFirst;
+    let many = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (40, 60), (20, 300))).unwrap();
+    let mut spec = ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30));
+    spec.edge = EdgeMode::Zero;
+    spec.crop = Some([0.0, -30.0, 40.0, 60.0]);
+    let empty = Plan::new(&spec).unwrap();
+    for (what, plan) in [("vertical first", &vfirst), ("many in flight", &many), ("no taps", &empty)] {
+        let (g, cpu, steps) = run(plan, &input);
+        assert!(!steps.contains(&"pass_hv") && steps.contains(&"pass_v"), "{what}: {steps:?}");
+        assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{what}");
+    }
+    // A NaN under the propagating policy needs the one-output kernels.
+    let mut bad = input.clone();
+    bad.pixels[100][1] = f64::NAN;
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30))).unwrap();
+    let (g, cpu, steps) = run(&plan, &bad);
+    assert!(!steps.contains(&"pass_hv"), "{steps:?}");
+    assert!(g.pixels.iter().zip(&cpu.pixels).all(|(p, q)| (0..4).all(|c| p[c].is_nan() == q[c].is_nan())));
+    // The same plan on a clean image fuses.
+    assert!(run(&plan, &input).2.iter().all(|s| *s == "pass_hv"));
 }

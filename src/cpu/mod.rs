@@ -2,6 +2,7 @@
 //! `shaders/`, with the same loop order, so reading one explains the other.
 
 pub mod error;
+pub mod fused;
 pub mod resample;
 pub mod zoneplate;
 

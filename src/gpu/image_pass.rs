@@ -5,9 +5,13 @@
 //! binding. The first reads the source as a read-only storage texture; a
 //! second pass reads the first one's buffer in place, in windows of the
 //! rows its bands reach (a texture copy where a window cannot fit one
-//! binding). On devices whose storage buffers map (CPU adapters), f32
-//! uploads are read in place too and the output is mapped where it was
-//! written. Why images for sources and buffers for results: see the
+//! binding). Where a job allows it (no NaN or infinity to honour,
+//! horizontal first, blocks and outputs in flight within the shader's
+//! limits), both passes run as one fused dispatch per band instead, with
+//! no intermediate image ([`crate::fused`]). On devices whose storage
+//! buffers map (CPU adapters), f32 uploads are read in place too and the
+//! output is mapped where it was written. Why images for sources and
+//! buffers for results: see the
 //! shader's header (on lavapipe, a divergent buffer load or store runs lane
 //! by lane; an image load is a vector gather).
 //!
@@ -16,6 +20,7 @@
 //! jobs, and everything else stays on the buffer path.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 use wgpu::util::DeviceExt;
@@ -23,6 +28,7 @@ use wgpu::util::DeviceExt;
 use super::context::{buffer_entry, compute_pipeline, storage_entry};
 use super::resample::TileLimits;
 use super::{GpuContext, GpuError};
+use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
 use crate::plan::{PassOrder, Plan};
 use crate::weights::WeightTable;
 
@@ -35,6 +41,9 @@ const WG: u32 = 64;
 /// Output rows per band are a multiple of this, so that every band's
 /// window starts on a 256-byte boundary (binding offsets must be aligned).
 const BAND_ALIGN: usize = 64;
+
+// Fused bands hold whole segments.
+const _: () = assert!(BAND_ALIGN % SEGMENT_ROWS == 0);
 
 /// The shader's `Params` uniform (layout in the shader header).
 #[repr(C)]
@@ -90,6 +99,8 @@ struct Key {
     src_u8: bool,
     /// The source is the previous pass's buffer (`SRC_BUF`).
     src_buf: bool,
+    /// Slots of the fused kernel (`pass_hv`), `None` for one pass.
+    fused: Option<u32>,
     dst_u8: bool,
     conv: Rgba8Conv,
 }
@@ -106,8 +117,18 @@ enum Input<'a> {
 /// One recorded step of a job.
 #[derive(Debug)]
 enum Step {
-    Dispatch { pipeline: wgpu::ComputePipeline, bind: wgpu::BindGroup, groups: (u32, u32), work: u64, vertical: bool },
-    Copy { buffer: wgpu::Buffer, stride_bytes: u32, texture: wgpu::Texture },
+    Dispatch {
+        pipeline: wgpu::ComputePipeline,
+        bind: wgpu::BindGroup,
+        groups: (u32, u32),
+        work: u64,
+        name: &'static str,
+    },
+    Copy {
+        buffer: wgpu::Buffer,
+        stride_bytes: u32,
+        texture: wgpu::Texture,
+    },
 }
 
 /// A job bound to device resources: the source texture in, `out` written.
@@ -132,15 +153,15 @@ impl ImageJob {
         self.encode_split(encoder, u64::MAX, |_| {});
     }
 
-    /// The job's steps in order, by name: `pass_h`, `pass_v` (one per row
-    /// band) and `copy` (a buffer copied into a texture for the next pass,
-    /// where that pass's windows would not fit one binding).
+    /// The job's steps in order, by name: `pass_h`, `pass_v` or, fused,
+    /// `pass_hv` (one per row band) and `copy` (a buffer copied into a
+    /// texture for the next pass, where that pass's windows would not fit
+    /// one binding).
     pub fn step_names(&self) -> Vec<&'static str> {
         self.steps
             .iter()
             .map(|s| match s {
-                Step::Dispatch { vertical: true, .. } => "pass_v",
-                Step::Dispatch { vertical: false, .. } => "pass_h",
+                Step::Dispatch { name, .. } => *name,
                 Step::Copy { .. } => "copy",
             })
             .collect()
@@ -210,7 +231,7 @@ pub struct ImagePasses {
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: Mutex<HashMap<Key, wgpu::ComputePipeline>>,
-    tables: Mutex<Vec<((u64, bool), wgpu::Texture)>>,
+    tables: Mutex<Vec<((u64, TableKind), wgpu::Texture)>>,
     lut: wgpu::Texture,
     dummy_f32: wgpu::Texture,
     dummy_u8: wgpu::Texture,
@@ -222,6 +243,9 @@ pub struct ImagePasses {
     /// [`GpuContext::new`] asks for on CPU adapters): the output buffer is
     /// then read in place, without a copy into a readback buffer.
     mappable: bool,
+    /// Whether jobs that can run both axes in one dispatch do
+    /// ([`set_fuse`](Self::set_fuse)).
+    fuse: AtomicBool,
     /// The steps of the last [`run`](Self::run), upload copy included.
     last_steps: Mutex<Vec<&'static str>>,
     /// The last job's buffers and textures, kept for a next job of the same
@@ -269,6 +293,17 @@ impl std::fmt::Debug for ImagePasses {
 
 /// Cached table textures.
 const TABLE_CACHE: usize = 16;
+
+/// The layouts a weight table is uploaded in (see the shader header).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TableKind {
+    /// One row per output.
+    Output,
+    /// One row per block of four outputs.
+    Block,
+    /// The fused pass's schedule of a vertical table.
+    Schedule,
+}
 
 fn image_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
@@ -334,6 +369,7 @@ impl ImagePasses {
                 storage_entry(5, false),
                 storage_entry(6, false),
                 storage_entry(7, true),
+                image_entry(8, F::Rgba32Uint),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -371,6 +407,7 @@ impl ImagePasses {
             dummy_buf,
             dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
+            fuse: AtomicBool::new(true),
             last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
         }
@@ -382,6 +419,13 @@ impl ImagePasses {
     /// storage buffers do not map).
     pub fn last_steps(&self) -> Vec<&'static str> {
         self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
+    }
+
+    /// Whether jobs run both axes in one dispatch where they can (on by
+    /// default; see [`crate::fused`]): off, they always run as two passes,
+    /// which tests and the benchmark use to compare the two.
+    pub fn set_fuse(&self, on: bool) {
+        self.fuse.store(on, Ordering::Relaxed);
     }
 
     /// How many table textures are cached.
@@ -422,11 +466,15 @@ impl ImagePasses {
                 if let Some((span, repeat)) = key.block {
                     constants.extend([("BLOCK_SPAN", f64::from(span)), ("REPEAT", f64::from(repeat))]);
                 }
-                let entry = match (key.vertical, key.block.is_some()) {
-                    (false, false) => "pass_h",
-                    (true, false) => "pass_v",
-                    (false, true) => "pass_h4",
-                    (true, true) => "pass_v4",
+                if let Some(slots) = key.fused {
+                    constants.extend([("SLOTS", f64::from(slots)), ("SEGMENT", SEGMENT_ROWS as f64)]);
+                }
+                let entry = match (key.vertical, key.block.is_some(), key.fused.is_some()) {
+                    (_, _, true) => "pass_hv",
+                    (false, false, _) => "pass_h",
+                    (true, false, _) => "pass_v",
+                    (false, true, _) => "pass_h4",
+                    (true, true, _) => "pass_v4",
                 };
                 compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, entry, &constants)
             })
@@ -434,10 +482,10 @@ impl ImagePasses {
     }
 
     /// A table as an `Rgba32Uint` texture (layouts in the shader header):
-    /// one row per output, or with `block`, one row per block of four.
-    /// Cached by table identity.
-    fn table(&self, t: &WeightTable, block: bool) -> wgpu::Texture {
-        let key = (t.id(), block);
+    /// one row per output, one row per block of four, or the fused pass's
+    /// schedule (`kind`). Cached by table identity.
+    fn table(&self, t: &WeightTable, kind: TableKind) -> wgpu::Texture {
+        let key = (t.id(), kind);
         let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
         if t.id() != 0 {
             if let Some(i) = cache.iter().position(|(k, _)| *k == key) {
@@ -446,7 +494,14 @@ impl ImagePasses {
                 return hit.1;
             }
         }
-        let (width, data) = if block { block_table(t) } else { output_table(t) };
+        let (width, data) = match kind {
+            TableKind::Output => output_table(t),
+            TableKind::Block => block_table(t),
+            TableKind::Schedule => match Schedule::new(t, SEGMENT_ROWS, MAX_SLOTS) {
+                Some(s) => schedule_table(&s),
+                None => (1, vec![[0; 4]]),
+            },
+        };
         let height = data.len() / width;
         let tex = texture(&self.ctx.device, "resample_image table", (width, height), wgpu::TextureFormat::Rgba32Uint);
         write_texture(&self.ctx.queue, &tex, bytemuck::cast_slice(&data), 16);
@@ -457,6 +512,63 @@ impl ImagePasses {
             cache.push((key, tex.clone()));
         }
         tex
+    }
+
+    /// The source texture views of a dispatch, `(f32, u8)`: `input` where
+    /// it reads one (in the binding of its format), placeholders elsewhere.
+    fn source_views(&self, input: Option<&wgpu::Texture>) -> (wgpu::TextureView, wgpu::TextureView) {
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        match input {
+            Some(t) if t.format() == wgpu::TextureFormat::Rgba8Unorm => (view(&self.dummy_f32), view(t)),
+            Some(t) => (view(t), view(&self.dummy_u8)),
+            None => (view(&self.dummy_f32), view(&self.dummy_u8)),
+        }
+    }
+
+    /// One dispatch's bind group and the uniform it holds: `tables` are the
+    /// table and the schedule (bindings 1 and 8), `out` the output window
+    /// (RGBA8 with `out_u8`), `src` the source window where the source is a
+    /// buffer.
+    fn bind_group(
+        &self,
+        params: &Params,
+        tables: [&wgpu::TextureView; 2],
+        (src_f32, src_u8): &(wgpu::TextureView, wgpu::TextureView),
+        out: wgpu::BufferBinding<'_>,
+        out_u8: bool,
+        src: Option<wgpu::BufferBinding<'_>>,
+    ) -> (wgpu::BindGroup, wgpu::Buffer) {
+        let ub = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("resample_image params"),
+            contents: bytemuck::bytes_of(params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let (f32_out, u8_out) = if out_u8 {
+            (self.dummy_buf.as_entire_binding(), wgpu::BindingResource::Buffer(out))
+        } else {
+            (wgpu::BindingResource::Buffer(out), self.dummy_buf.as_entire_binding())
+        };
+        let lut = self.lut.create_view(&Default::default());
+        let tex = wgpu::BindingResource::TextureView;
+        let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("resample_image"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: tex(tables[0]) },
+                wgpu::BindGroupEntry { binding: 2, resource: tex(src_f32) },
+                wgpu::BindGroupEntry { binding: 3, resource: tex(src_u8) },
+                wgpu::BindGroupEntry { binding: 4, resource: tex(&lut) },
+                wgpu::BindGroupEntry { binding: 5, resource: f32_out },
+                wgpu::BindGroupEntry { binding: 6, resource: u8_out },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: src.map_or_else(|| self.dummy_src.as_entire_binding(), wgpu::BindingResource::Buffer),
+                },
+                wgpu::BindGroupEntry { binding: 8, resource: tex(tables[1]) },
+            ],
+        });
+        (bind, ub)
     }
 
     /// The passes a plan runs, in order (an identity plan runs none).
@@ -545,6 +657,9 @@ impl ImagePasses {
         let passes = Self::passes(plan);
         if passes.is_empty() {
             return Err(GpuError::Unsupported("an identity plan has no passes".into()));
+        }
+        if let Some(job) = self.prepare_fused(plan, src, dst_rgba8, conv, nonfinite, limits) {
+            return Ok(job);
         }
         let (dw, dh) = plan.spec.dst;
         let mut steps = Vec::new();
@@ -636,19 +751,14 @@ impl ImagePasses {
                 nonfinite: nf,
                 src_u8: in_u8,
                 src_buf: src_buf.is_some(),
+                fused: None,
                 dst_u8: out_u8,
                 conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
             };
             let pipeline = self.pipeline(key);
-            let table_tex = self.table(table, block.is_some());
+            let table_tex = self.table(table, if block.is_some() { TableKind::Block } else { TableKind::Output });
             let table_view = table_tex.create_view(&Default::default());
-            let dummy = |t: &wgpu::Texture| t.create_view(&Default::default());
-            let (f32_view, u8_view) = match (src_buf, in_u8) {
-                (Some(_), _) => (dummy(&self.dummy_f32), dummy(&self.dummy_u8)),
-                (None, true) => (dummy(&self.dummy_f32), dummy(&input)),
-                (None, false) => (dummy(&input), dummy(&self.dummy_u8)),
-            };
-            let lut_view = self.lut.create_view(&Default::default());
+            let src_views = self.source_views(src_buf.is_none().then_some(&input));
             for r0 in (0..nh).step_by(band) {
                 let rows = band.min(nh - r0);
                 let (lo, hi) = rows_read(r0, rows);
@@ -662,46 +772,14 @@ impl ImagePasses {
                     src_stride: src_buf.map_or(0, |(_, s)| *s as u32),
                     src_row0: if src_buf.is_some() { lo as u32 } else { 0 },
                 };
-                let ub = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("resample_image params"),
-                    contents: bytemuck::bytes_of(&p),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                let window = wgpu::BufferBinding {
-                    buffer: &buffer,
-                    offset: r0 as u64 * stride_bytes,
-                    size: wgpu::BufferSize::new((rows as u64 * stride_bytes).max(16)),
-                };
-                let (f32_out, u8_out) = if out_u8 {
-                    (self.dummy_buf.as_entire_binding(), wgpu::BindingResource::Buffer(window))
-                } else {
-                    (wgpu::BindingResource::Buffer(window), self.dummy_buf.as_entire_binding())
-                };
-                let src_window = match src_buf {
-                    Some((mid, in_stride)) => {
-                        let in_bytes = *in_stride as u64 * 16;
-                        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: mid,
-                            offset: lo as u64 * in_bytes,
-                            size: wgpu::BufferSize::new(((hi - lo) as u64 * in_bytes).max(16)),
-                        })
-                    }
-                    None => self.dummy_src.as_entire_binding(),
-                };
-                let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("resample_image"),
-                    layout: &self.layout,
-                    entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&table_view) },
-                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&f32_view) },
-                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&u8_view) },
-                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&lut_view) },
-                        wgpu::BindGroupEntry { binding: 5, resource: f32_out },
-                        wgpu::BindGroupEntry { binding: 6, resource: u8_out },
-                        wgpu::BindGroupEntry { binding: 7, resource: src_window },
-                    ],
-                });
+                let (bind, ub) = self.bind_group(
+                    &p,
+                    [&table_view, &table_view],
+                    &src_views,
+                    window(&buffer, r0, rows, stride_bytes),
+                    out_u8,
+                    src_buf.map(|(mid, in_stride)| window(mid, lo, hi - lo, *in_stride as u64 * 16)),
+                );
                 let (nw32, rows32) = (nw as u32, rows as u32);
                 let groups = match (vertical, block) {
                     (_, None) => (nw32.div_ceil(WG), rows32),
@@ -713,7 +791,7 @@ impl ImagePasses {
                     bind,
                     groups,
                     work: (nw * rows) as u64 * taps,
-                    vertical,
+                    name: if vertical { "pass_v" } else { "pass_h" },
                 });
                 keep.push(ub);
             }
@@ -730,6 +808,128 @@ impl ImagePasses {
         }
         let out = out.ok_or_else(|| GpuError::Unsupported("no pass ran".into()))?;
         Ok(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures })
+    }
+
+    /// The plan as one fused dispatch per band (`pass_hv`), where fusing is
+    /// on and the job allows it: both passes, horizontal first, no NaN or
+    /// infinity to honour (the block kernels' promise), a horizontal block
+    /// span and a vertical schedule within the shader's limits, and source
+    /// windows that fit one binding. `None` runs it as two passes.
+    fn prepare_fused(
+        &self,
+        plan: &Plan,
+        src: Input<'_>,
+        dst_rgba8: bool,
+        conv: Rgba8Conv,
+        nonfinite: u32,
+        limits: &TileLimits,
+    ) -> Option<ImageJob> {
+        let in_u8 = matches!(src, Input::Texture(t) if t.format() == wgpu::TextureFormat::Rgba8Unorm);
+        let span = block_span(&plan.h);
+        let eligible = self.fuse.load(Ordering::Relaxed)
+            && plan.run_h
+            && plan.run_v
+            && plan.order == PassOrder::HorizontalFirst
+            && (in_u8 || nonfinite == 2)
+            && span <= MAX_SPAN;
+        if !eligible {
+            return None;
+        }
+        let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
+        let dim = self.ctx.device.limits().max_texture_dimension_2d as usize;
+        if schedule.segments.len() + schedule.rows.len() > dim {
+            return None;
+        }
+        let (dw, dh) = plan.spec.dst;
+        let bpp: u64 = if dst_rgba8 { 4 } else { 16 };
+        let stride_bytes = dw as u64 * bpp;
+        // Work per output row: the horizontal filter of its share of the
+        // steps, and its vertical taps.
+        let per_row = (schedule.rows.len() * dw * plan.h.max_taps()).div_ceil(dh) + dw * plan.v.max_taps();
+        let mut band = Self::band_rows_for_work(limits, stride_bytes, dh, per_row as u64)?;
+        let segs = |r0: usize, rows: usize| r0 / SEGMENT_ROWS..(r0 + rows).div_ceil(SEGMENT_ROWS);
+        // A buffer source is bound in windows of the rows each band reads:
+        // bands shrink until those fit one binding.
+        if let Input::Buffer(_, in_stride) = src {
+            let in_bytes = in_stride as u64 * 16;
+            let fits = |b: usize| {
+                (0..dh).step_by(b).all(|r0| {
+                    let (lo, hi) = schedule.input_rows(segs(r0, b.min(dh - r0)));
+                    (hi - lo) as u64 * in_bytes <= limits.max_binding_bytes
+                })
+            };
+            while !fits(band) {
+                if band <= BAND_ALIGN {
+                    return None;
+                }
+                band = (band / 2 / BAND_ALIGN * BAND_ALIGN).max(BAND_ALIGN);
+            }
+        }
+        let out = self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(
+            &self.ctx.device,
+            "resample_image dst",
+            (stride_bytes * dh as u64).max(16).next_multiple_of(16),
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | if self.mappable { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::empty() },
+        );
+        let key = Key {
+            vertical: false,
+            block: Some((span as u32, REPEAT)),
+            edge: plan.spec.edge.shader_code(),
+            nonfinite: 2,
+            src_u8: in_u8,
+            src_buf: matches!(src, Input::Buffer(..)),
+            fused: Some(schedule.slots as u32),
+            dst_u8: dst_rgba8,
+            conv: if in_u8 || dst_rgba8 { conv } else { Rgba8Conv::default() },
+        };
+        let pipeline = self.pipeline(key);
+        let h_view = self.table(&plan.h, TableKind::Block).create_view(&Default::default());
+        let s_view = self.table(&plan.v, TableKind::Schedule).create_view(&Default::default());
+        let src_views = self.source_views(match src {
+            Input::Texture(t) => Some(t),
+            Input::Buffer(..) => None,
+        });
+        let (sw, sh) = plan.spec.src;
+        let mut steps = Vec::new();
+        let mut keep = Vec::new();
+        for r0 in (0..dh).step_by(band) {
+            let rows = band.min(dh - r0);
+            let (lo, hi) = schedule.input_rows(segs(r0, rows));
+            let src_window = match src {
+                Input::Buffer(b, in_stride) => Some((window(b, lo, hi - lo, in_stride as u64 * 16), in_stride)),
+                Input::Texture(_) => None,
+            };
+            let p = Params {
+                dst_width: dw as u32,
+                rows: rows as u32,
+                row0: r0 as u32,
+                dst_stride: dw as u32,
+                src_width: sw as u32,
+                src_height: sh as u32,
+                src_stride: src_window.as_ref().map_or(0, |w| w.1 as u32),
+                src_row0: if src_window.is_some() { lo as u32 } else { 0 },
+            };
+            let (bind, ub) = self.bind_group(
+                &p,
+                [&h_view, &s_view],
+                &src_views,
+                window(&out, r0, rows, stride_bytes),
+                dst_rgba8,
+                src_window.map(|w| w.0),
+            );
+            let groups = ((dw as u32).div_ceil(4).div_ceil(WG), (rows as u32).div_ceil(SEGMENT_ROWS as u32));
+            steps.push(Step::Dispatch {
+                pipeline: pipeline.clone(),
+                bind,
+                groups,
+                work: (rows * per_row) as u64,
+                name: "pass_hv",
+            });
+            keep.push(ub);
+        }
+        Some(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures: Vec::new() })
     }
 
     /// Uploads `src` (the plan's source size), runs the plan and reads the
@@ -871,6 +1071,16 @@ impl ImagePasses {
     }
 }
 
+/// Rows `r0 .. r0 + rows` of a buffer of rows `stride_bytes` apart, as a
+/// binding (at least 16 bytes).
+fn window(buffer: &wgpu::Buffer, r0: usize, rows: usize, stride_bytes: u64) -> wgpu::BufferBinding<'_> {
+    wgpu::BufferBinding {
+        buffer,
+        offset: r0 as u64 * stride_bytes,
+        size: wgpu::BufferSize::new((rows as u64 * stride_bytes).max(16)),
+    }
+}
+
 /// The input rows `[lo, hi)` that output rows `r0 .. r0 + rows` of a pass
 /// read: along a vertical pass (on an axis of `len`), every row the kernel
 /// loads, through the edge mode; along a horizontal one, the same rows.
@@ -965,6 +1175,25 @@ fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
                 let i = (r.first - base) as usize + tap;
                 data[b * width + 1 + i][k] = (t.weights[r.offset as usize + tap] as f32).to_bits();
             }
+        }
+    }
+    (width, data)
+}
+
+/// The fused pass's schedule table: `(width, texels)`, segment headers
+/// then one row per step (layout in the shader header).
+fn schedule_table(s: &Schedule) -> (usize, Vec<[u32; 4]>) {
+    let width = 1 + s.slots.div_ceil(4);
+    let base = s.segments.len();
+    let mut data = vec![[0u32; 4]; width * (base + s.rows.len())];
+    for (k, g) in s.segments.iter().enumerate() {
+        data[k * width] = [(base + g.first_step) as u32, g.steps as u32, g.row0 as u32, g.rows as u32];
+    }
+    for i in 0..s.rows.len() {
+        let row = (base + i) * width;
+        data[row] = [s.rows[i] as u32, s.finish[i], 0, 0];
+        for (m, &w) in s.step_weights(i).iter().enumerate() {
+            data[row + 1 + m / 4][m % 4] = (w as f32).to_bits();
         }
     }
     (width, data)

@@ -1,0 +1,82 @@
+//! The fused kernel (`pass_hv`) against the two passes it replaces, on the
+//! issue's job (4096² → 2048² mitchell RGBA32F, or `lanczos` and another
+//! output size): device-resident (source texture to output buffer) and
+//! host to host, the four taking turns run by run so that a drifting
+//! machine hits them alike. Not part of the library: a record of how the
+//! README's fused-against-two-pass figures were measured.
+//!
+//! `cargo run --release --example fused_vs_two_pass [mitchell|lanczos] [dst]`
+//! (`RUNS=N` timed runs after one warm-up, default 8).
+
+use std::time::Instant;
+
+use nyquist::filter::Filter;
+use nyquist::gpu::image_pass::{ImageJob, Rgba8Conv};
+use nyquist::gpu::{GpuContext, GpuResampler};
+use nyquist::image::Image;
+use nyquist::plan::{Plan, ResizeSpec};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let ctx = GpuContext::new()?;
+    let n = 4096;
+    let src = Image::from_fn(n, n, |x, y| {
+        let v = ((x * 7 + y * 13) % 251) as f32 / 251.0;
+        [v * 0.75, (1.0 - v) * 0.75, 0.375, 0.75]
+    });
+    let mut args = std::env::args().skip(1);
+    let filter = if args.next().as_deref() == Some("lanczos") { Filter::LANCZOS3 } else { Filter::MITCHELL };
+    let dst = args.next().map_or(Ok(n / 2), |s| s.parse())?;
+    let runs: usize = std::env::var("RUNS").map_or(Ok(8), |s| s.parse())?;
+    let plan = Plan::new(&ResizeSpec::new(filter, (n, n), (dst, dst)))?;
+    // One resampler per route: each keeps its own resources between jobs.
+    let fused = GpuResampler::new(&ctx);
+    let two = GpuResampler::new(&ctx);
+    two.image_passes().set_fuse(false);
+    let tex = fused.image_passes().source_texture(
+        (n, n),
+        wgpu::TextureFormat::Rgba32Float,
+        bytemuck::cast_slice(&src.pixels),
+    );
+    let job = |r: &GpuResampler| r.image_passes().prepare(&plan, &tex, false, Rgba8Conv::default(), 2, &r.limits);
+    let (jf, jt) = (job(&fused)?, job(&two)?);
+    println!(
+        "{} on {}: fused {:?}, two passes {:?}",
+        plan.spec.filter,
+        ctx.describe(),
+        jf.step_names(),
+        jt.step_names()
+    );
+    let time = |f: &mut dyn FnMut() -> Result<(), Box<dyn std::error::Error>>| {
+        let t = Instant::now();
+        f().map(|()| t.elapsed().as_secs_f64() * 1e3)
+    };
+    let resident = |j: &ImageJob| {
+        let mut e = ctx.device.create_command_encoder(&Default::default());
+        j.encode(&mut e);
+        ctx.queue.submit([e.finish()]);
+        ctx.wait().map_err(Into::into)
+    };
+    let (mut out_f, mut out_t) = (Image::new(0, 0), Image::new(0, 0));
+    let mut ms = vec![Vec::new(); 4];
+    for i in 0..=runs {
+        let t = [
+            time(&mut || resident(&jf))?,
+            time(&mut || resident(&jt))?,
+            time(&mut || fused.run_into(&plan, &src, &mut out_f).map_err(Into::into))?,
+            time(&mut || two.run_into(&plan, &src, &mut out_t).map_err(Into::into))?,
+        ];
+        if i > 0 {
+            ms.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
+        }
+    }
+    println!("{} host-to-host steps: {:?}", dst, fused.image_passes().last_steps());
+    for (name, v) in
+        ["device-resident fused", "device-resident two passes", "host-to-host fused", "host-to-host two passes"]
+            .iter()
+            .zip(&mut ms)
+    {
+        v.sort_by(f64::total_cmp);
+        println!("{name:28} min {:7.1} ms  median {:7.1} ms", v[0], v[v.len() / 2]);
+    }
+    Ok(())
+}

@@ -1,0 +1,100 @@
+//! CPU twin of `pass_hv` in `shaders/resample_image.wgsl`, in f64: both
+//! axes in one pass, streaming each segment's input rows through slots of
+//! outputs in flight ([`crate::fused`] has the schedule and the why).
+//!
+//! Same loop order as the shader: per segment and per block of four
+//! columns, each step filters its row horizontally (taps in table order),
+//! adds the four values into every slot with that slot's weight, then
+//! writes the finished slots and shifts the rest down. The shader runs it
+//! only on images without NaN or infinity, so there is no policy here.
+
+use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
+use crate::image::Image;
+use crate::plan::Plan;
+
+/// The plan's two passes fused, or `None` where its vertical table does
+/// not stream (see [`Schedule::new`]).
+pub fn resample_fused(plan: &Plan, src: &Image<f64>) -> Option<Image<f64>> {
+    let s = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
+    let h = &plan.h;
+    let (dw, dh) = plan.spec.dst;
+    let n = src.width as i64;
+    let mut out = Image::new(dw, dh);
+    for seg in &s.segments {
+        for b in 0..dw.div_ceil(4) {
+            let cols = 4 * b..(4 * b + 4).min(dw);
+            let mut slots = vec![[[0.0f64; 4]; 4]; s.slots];
+            let mut r = seg.row0;
+            for i in seg.first_step..seg.first_step + seg.steps {
+                let row = &src.pixels[s.rows[i] * src.width..(s.rows[i] + 1) * src.width];
+                let mut hv = [[0.0f64; 4]; 4];
+                for (c, x) in cols.clone().enumerate() {
+                    let first = h.rows[x].first;
+                    for (t, &w) in h.row_weights(x).iter().enumerate() {
+                        let p = row[h.edge.map(first + t as i64, n) as usize];
+                        (0..4).for_each(|k| hv[c][k] += w * p[k]);
+                    }
+                }
+                for (slot, &w) in slots.iter_mut().zip(s.step_weights(i)) {
+                    for (acc, v) in slot.iter_mut().zip(&hv) {
+                        (0..4).for_each(|k| acc[k] += w * v[k]);
+                    }
+                }
+                for _ in 0..s.finish[i] {
+                    for (c, x) in cols.clone().enumerate() {
+                        out.pixels[r * dw + x] = slots[0][c];
+                    }
+                    slots.remove(0);
+                    slots.push([[0.0; 4]; 4]);
+                    r += 1;
+                }
+            }
+        }
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::filter::Filter;
+    use crate::image::Image;
+    use crate::plan::{Plan, ResizeSpec};
+    use crate::weights::EdgeMode;
+
+    #[test]
+    fn the_fused_twin_matches_the_two_pass_reference() {
+        let src = Image::from_fn(37, 150, |x, y| {
+            let v = ((x * 7 + y * 13) % 23) as f64 / 23.0;
+            [v, 1.0 - v, (x % 5) as f64 / 5.0, 0.25 + 0.5 * ((y % 3) as f64 / 3.0)]
+        });
+        for edge in EdgeMode::ALL {
+            for (filter, dst, crop) in [
+                (Filter::MITCHELL, (18, 75), None),
+                (Filter::LANCZOS3, (50, 310), None),
+                (Filter::Box, (9, 20), Some([1.5, -4.0, 30.0, 140.0])),
+                (Filter::Gaussian { sigma: 0.6 }, (37, 149), None),
+            ] {
+                let mut spec = ResizeSpec::new(filter, (37, 150), dst);
+                spec.edge = edge;
+                spec.crop = crop;
+                let plan = Plan::new(&spec).unwrap();
+                let want = crate::cpu::resample(&plan, &src);
+                let Some(got) = super::resample_fused(&plan, &src) else {
+                    // Renormalised rows outside the image all start on
+                    // its edge: more in flight than slots.
+                    assert!(
+                        crop.is_some() && edge == EdgeMode::Renormalise || plan.v.rows.iter().any(|r| r.count == 0)
+                    );
+                    continue;
+                };
+                let err = want
+                    .pixels
+                    .iter()
+                    .zip(&got.pixels)
+                    .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+                    .fold(0.0, f64::max);
+                assert!(err <= 1e-12, "{edge:?} {filter} {dst:?}: error {err:e}");
+            }
+        }
+    }
+}

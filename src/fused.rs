@@ -1,0 +1,234 @@
+//! The schedule of the fused pass (`pass_hv` in
+//! `shaders/resample_image.wgsl`, twin in [`crate::cpu::fused`]): both axes
+//! in one dispatch, with no intermediate image.
+//!
+//! The output rows are cut into segments of [`SEGMENT_ROWS`]. A segment
+//! streams the input rows its outputs' vertical taps reach, in order, one
+//! step per row: each step filters that row horizontally, then adds it,
+//! weighted, into the outputs it feeds. Those outputs are in flight in
+//! slots: slot `m` holds output `r0 + m`, where `r0` is the oldest output
+//! not yet finished. After a step, the outputs whose last tap it was are
+//! slots `0 .. finish`: they are written and the slots shift down.
+//!
+//! Why: two separate passes store the intermediate and load it again,
+//! which on a CPU adapter costs more than the arithmetic (a divergent
+//! buffer access runs lane by lane there). Here the intermediate lives in
+//! registers. The price is the rows a segment's taps share with the next
+//! segment's, which are filtered twice (about 5% on a 2x downscale).
+
+use crate::weights::WeightTable;
+
+/// Output rows per segment (one invocation's rows): long enough that the
+/// rows shared with the next segment cost little, short enough to leave
+/// many segments to spread over the cores.
+pub const SEGMENT_ROWS: usize = 64;
+
+/// The most outputs a step may feed (the shader's `SLOTS` range): 2x
+/// mitchell downscales need 4, 2x lanczos3 upscales 13.
+pub const MAX_SLOTS: usize = 16;
+
+/// One segment: output rows `row0 .. row0 + rows`, fed by steps
+/// `first_step .. first_step + steps`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Segment {
+    /// First output row.
+    pub row0: usize,
+    /// Output rows.
+    pub rows: usize,
+    /// Index of the segment's first step.
+    pub first_step: usize,
+    /// Steps of the segment.
+    pub steps: usize,
+}
+
+/// The steps of every segment of a vertical table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    /// Slots in flight: the most outputs one step feeds.
+    pub slots: usize,
+    /// The segments, top to bottom.
+    pub segments: Vec<Segment>,
+    /// The input row each step reads (edge mode applied).
+    pub rows: Vec<usize>,
+    /// How many outputs finish after each step.
+    pub finish: Vec<u32>,
+    /// `slots` weights per step: slot `m`'s weight for the step's row
+    /// (zero where the row is outside that output's taps).
+    pub weights: Vec<f64>,
+}
+
+impl Schedule {
+    /// The schedule of `t` (a vertical table) in segments of `segment_rows`,
+    /// or `None` where it does not stream: an output without taps (zero
+    /// edges past the image), or more than `max_slots` outputs in flight.
+    ///
+    /// Outputs must start and finish in order, and a row whose taps were
+    /// trimmed (a lanczos output on an input pixel keeps one tap) or
+    /// guarded would break that: each output's range is widened to the
+    /// hull of its neighbours' first and last taps, with zero weights.
+    pub fn new(t: &WeightTable, segment_rows: usize, max_slots: usize) -> Option<Schedule> {
+        let rows = &t.rows;
+        if rows.is_empty() || segment_rows == 0 || rows.iter().any(|r| r.count == 0) {
+            return None;
+        }
+        // first: the least first tap of this output and every later one;
+        // last: the greatest last tap of this output and every earlier one.
+        let mut first: Vec<i64> = rows.iter().map(|r| r.first).collect();
+        for r in (1..rows.len()).rev() {
+            first[r - 1] = first[r - 1].min(first[r]);
+        }
+        let mut last: Vec<i64> = rows.iter().map(|r| r.first + i64::from(r.count) - 1).collect();
+        for r in 1..rows.len() {
+            last[r] = last[r].max(last[r - 1]);
+        }
+        let n = t.n_in as i64;
+        // Steps as (row, finish, weights of the live slots).
+        let mut steps: Vec<(usize, u32, Vec<f64>)> = Vec::new();
+        let mut segments = Vec::new();
+        let mut slots = 1;
+        for row0 in (0..rows.len()).step_by(segment_rows) {
+            let end = (row0 + segment_rows).min(rows.len());
+            let first_step = steps.len();
+            let mut r0 = row0;
+            for j in first[row0]..=last[end - 1] {
+                // Outputs in flight: r0 .. r0 + live, those begun.
+                let live = (r0..end).take_while(|&r| first[r] <= j).count();
+                if live > max_slots {
+                    return None;
+                }
+                slots = slots.max(live);
+                let w: Vec<f64> = (r0..r0 + live)
+                    .map(|r| {
+                        let off = j - rows[r].first;
+                        if (0..i64::from(rows[r].count)).contains(&off) {
+                            t.row_weights(r)[off as usize]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let done = (r0..r0 + live).take_while(|&r| last[r] == j).count();
+                steps.push((t.edge.map(j, n).clamp(0, n - 1) as usize, done as u32, w));
+                r0 += done;
+            }
+            debug_assert_eq!(r0, end, "every output of a segment finishes in it");
+            segments.push(Segment { row0, rows: end - row0, first_step, steps: steps.len() - first_step });
+        }
+        let mut weights = vec![0.0; steps.len() * slots];
+        for (i, (_, _, w)) in steps.iter().enumerate() {
+            weights[i * slots..i * slots + w.len()].copy_from_slice(w);
+        }
+        Some(Schedule {
+            slots,
+            segments,
+            rows: steps.iter().map(|s| s.0).collect(),
+            finish: steps.iter().map(|s| s.1).collect(),
+            weights,
+        })
+    }
+
+    /// Slot weights of step `i`.
+    pub fn step_weights(&self, i: usize) -> &[f64] {
+        &self.weights[i * self.slots..(i + 1) * self.slots]
+    }
+
+    /// The input rows `[lo, hi)` that segments `segs` read.
+    pub fn input_rows(&self, segs: std::ops::Range<usize>) -> (usize, usize) {
+        let steps = |s: &Segment| s.first_step..s.first_step + s.steps;
+        let read = self.segments[segs].iter().flat_map(steps).map(|i| self.rows[i]);
+        let (lo, hi) = read.fold((usize::MAX, 0), |(lo, hi), r| (lo.min(r), hi.max(r)));
+        if lo > hi {
+            (0, 1)
+        } else {
+            (lo, hi + 1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::Filter;
+    use crate::plan::{Plan, ResizeSpec};
+    use crate::weights::EdgeMode;
+
+    /// Every output gets each of its taps once, at the right input row,
+    /// and finishes in its own segment.
+    #[test]
+    fn schedules_replay_every_tap_of_every_output_once() {
+        for edge in EdgeMode::ALL {
+            for (filter, src, dst, crop) in [
+                (Filter::MITCHELL, 400, 200, None),
+                (Filter::LANCZOS3, 100, 230, None),
+                // Outputs on an input pixel keep one tap: trimmed rows.
+                (Filter::LANCZOS3, 150, 310, None),
+                (Filter::Box, 300, 37, None),
+                (Filter::Gaussian { sigma: 0.7 }, 50, 170, Some([0.0, -10.0, 10.0, 70.0])),
+                (Filter::CATMULL_ROM, 7, 5, None),
+            ] {
+                let mut spec = ResizeSpec::new(filter, (10, src), (10, dst));
+                spec.edge = edge;
+                spec.crop = crop;
+                let t = Plan::new(&spec).unwrap().v;
+                let what = format!("{edge:?} {filter} {src}->{dst}");
+                // Zero edges with a crop past the image leave outputs
+                // without taps: those tables run as two passes.
+                let schedule = Schedule::new(&t, SEGMENT_ROWS, 64);
+                if t.rows.iter().any(|r| r.count == 0) {
+                    assert!(schedule.is_none(), "{what}: outputs without taps do not stream");
+                    continue;
+                }
+                let Some(s) = schedule else {
+                    panic!("{what}: expected a schedule");
+                };
+                // Replay: (output, input row) -> summed weight.
+                let mut got = vec![vec![0.0f64; src]; dst];
+                for seg in &s.segments {
+                    let mut r0 = seg.row0;
+                    for i in seg.first_step..seg.first_step + seg.steps {
+                        for (m, &w) in s.step_weights(i).iter().enumerate() {
+                            if w != 0.0 {
+                                assert!(r0 + m < seg.row0 + seg.rows, "{what}: slot past the segment");
+                                got[r0 + m][s.rows[i]] += w;
+                            }
+                        }
+                        r0 += s.finish[i] as usize;
+                    }
+                    assert_eq!(r0, seg.row0 + seg.rows, "{what}: outputs left unfinished");
+                }
+                for (r, row) in got.iter().enumerate() {
+                    let mut want = vec![0.0f64; src];
+                    let first = t.rows[r].first;
+                    for (k, &w) in t.row_weights(r).iter().enumerate() {
+                        want[edge.map(first + k as i64, src as i64) as usize] += w;
+                    }
+                    assert_eq!(row, &want, "{what}: output {r}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn schedules_refuse_more_outputs_in_flight_than_slots() {
+        let t = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (10, 100), (10, 200))).unwrap().v;
+        assert!(Schedule::new(&t, SEGMENT_ROWS, 4).is_none());
+        let s = Schedule::new(&t, SEGMENT_ROWS, MAX_SLOTS).unwrap();
+        assert!(s.slots > 4 && s.slots <= MAX_SLOTS);
+    }
+
+    #[test]
+    fn segment_windows_cover_their_steps() {
+        let mut spec = ResizeSpec::new(Filter::MITCHELL, (10, 1000), (10, 500));
+        spec.edge = EdgeMode::Reflect;
+        let t = Plan::new(&spec).unwrap().v;
+        let s = Schedule::new(&t, SEGMENT_ROWS, MAX_SLOTS).unwrap();
+        assert_eq!(s.slots, 4, "a 2x mitchell downscale keeps four outputs in flight");
+        // The first taps reflect back into the image; the segment ends at
+        // its last output's last tap.
+        let last = &t.rows[SEGMENT_ROWS - 1];
+        assert!(t.rows[0].first < 0);
+        assert_eq!(s.input_rows(0..1), (0, (last.first + i64::from(last.count)) as usize));
+        let n = s.segments.len();
+        assert_eq!(s.input_rows(n - 1..n).1, 1000);
+    }
+}
