@@ -21,8 +21,8 @@
 // makes the 4096^2 -> 2048^2 mitchell job 15-25% faster than pass_h4 then
 // pass_v4.
 //
-// Entry points (one invocation per output pixel; dispatch
-// (ceil(dst_width / 64), rows, 1)):
+// Entry points (pass_h and pass_v: one invocation per output pixel, dispatch
+// (ceil(dst_width / 64), rows, 1); the others as given):
 //   entry pass_h @workgroup_size(64, 1, 1)
 //     out(x, y) = sum_t w[x][t] * src(map(first_x + t), row0 + y)
 //   entry pass_v @workgroup_size(64, 1, 1)
@@ -50,8 +50,8 @@
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
 //   outputs share once, with the block's weights held in registers: on a
 //   2x mitchell downscale that is 3.5 loads per output instead of 11.
-//   They run only under NONFINITE 2 (a pixel weighted 0 for one output of
-//   the block is still read for it).
+//   They and pass_hv run only under NONFINITE 2 (a pixel weighted 0 for one
+//   output of the block is still read for it).
 //
 // Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
@@ -98,13 +98,15 @@
 //   override PREMULTIPLY: bool = false   range false..=true: multiply 8-bit
 //     colour by alpha on load, and divide on store (alpha < 0.5/255 gives 0)
 //   override BLOCK_SPAN: u32 = 1u   range 1..=24: pixels per block (pass_h4,
-//     pass_v4), the largest span of the table's blocks
+//     pass_v4, pass_hv), the largest span of the table's blocks
 //   override REPEAT: u32 = 4u   range 1..=16: rows (pass_h4) or columns
 //     (pass_v4) each block invocation runs with the same weights
 //   override SRC_BUF: bool = false   range false..=true: read the source from
 //     src_buf (sized by params.src_width / src_height) instead of src_f32
 //   override SLOTS: u32 = 1u   range 1..=16: outputs in flight (pass_hv)
-//   override SEGMENT: u32 = 64u   range 1..=4096: output rows per segment (pass_hv)
+//   override SEGMENT: u32 = 64u   range 1..=4096: output rows per segment
+//     (pass_hv); the schedule's segments must be this long (nyquist's host
+//     code: crate::fused::SEGMENT_ROWS)
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -119,8 +121,9 @@
 // Accuracy: as resample.wgsl (f32 sums, f32 weights). 8-bit stores clamp
 // to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
 // near the f32 limit can overflow a first pass to infinity, which the
-// second pass then carries (as NaN where a block weighs it by 0); the f64
-// reference stays finite there.
+// second pass then carries (as NaN where a block weighs it by 0; in
+// pass_hv, in every slot that weighs it by 0, up to SLOTS rows away); the
+// f64 reference stays finite there.
 
 struct Params {
     dst_width: u32,

@@ -9,6 +9,7 @@
 //! * [`filter`]: kernels as small value types;
 //! * [`weights`]: per-axis f64 weight tables in the layout the shader reads;
 //! * [`plan`]: which passes a job needs and in which order;
+//! * [`fused`]: the schedule that runs both passes as one;
 //! * [`cpu`] and [`gpu`]: the two backends that execute a plan;
 //! * [`image`], [`color`], [`image_io`]: the working image, the sRGB
 //!   transfer, and files;

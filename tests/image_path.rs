@@ -5,6 +5,7 @@ mod common;
 
 use common::{buffer_gpu, dump_failure, gpu, max_abs_diff, random_image};
 use nyquist::filter::Filter;
+use nyquist::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
 use nyquist::gpu::image_pass::{ImageJob, Rgba8Conv};
 use nyquist::gpu::GpuResampler;
 use nyquist::image::Image;
@@ -49,6 +50,8 @@ fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: u32) ->
 #[test]
 fn image_path_matches_cpu_for_every_edge_mode_shift_crop_and_band() {
     let small = banded();
+    // The same jobs as two passes: the fused kernel takes most of them.
+    let (two, two_small) = (two_pass(GpuResampler::new(gpu().context())), two_pass(banded()));
     let input = premultiplied(&random_image(53, 141, 5));
     let mut worst = 0.0f64;
     for edge in EdgeMode::ALL {
@@ -65,7 +68,8 @@ fn image_path_matches_cpu_for_every_edge_mode_shift_crop_and_band() {
             spec.crop = crop;
             let plan = Plan::new(&spec).unwrap();
             let cpu = nyquist::cpu::resample(&plan, &input);
-            for (what, r) in [("whole", gpu()), ("banded", &small)] {
+            for (what, r) in [("whole", gpu()), ("banded", &small), ("two-pass", &two), ("two-pass banded", &two_small)]
+            {
                 assert!(r.takes_image_path(&plan), "{what} {edge:?} {filter}: expected the image path");
                 let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
                 let err = max_abs_diff(&cpu, &g);
@@ -335,11 +339,10 @@ fn f32_uploads_are_read_in_place_unless_a_window_does_not_fit() {
 #[test]
 fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     // Both axes in one dispatch (pass_hv): every edge mode, down- and
-    // upscales (up to 14 outputs in flight), trimmed lanczos rows, f32 and
-    // RGBA8, whole and in bands of 128 rows (bindings of 256 KiB). The
-    // two-pass block kernels add the same products in the same order.
-    let input = premultiplied(&random_image(53, 141, 41));
-    let raw: Vec<u8> = (0..53 * 141 * 4).map(|i| (i * 29 % 253) as u8).collect();
+    // upscales (up to 14 outputs in flight), trimmed lanczos rows (an
+    // output on an input pixel keeps one tap), f32 and RGBA8, whole and in
+    // bands of 128 rows (bindings of 256 KiB). The two-pass block kernels
+    // add the same nonzero products in the same order.
     let narrow = |mut r: GpuResampler| {
         r.limits.max_binding_bytes = 262_144;
         r
@@ -349,19 +352,25 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     let (whole2, small2) =
         (two_pass(GpuResampler::new(gpu().context())), two_pass(narrow(GpuResampler::new(gpu().context()))));
     let mut most_bands = 0;
+    let mut most_slots = 0;
     let mut worst = (0.0f64, 0.0f64);
     for edge in EdgeMode::ALL {
-        for (filter, dst) in [
-            (Filter::MITCHELL, (26, 70)),
-            (Filter::LANCZOS3, (120, 300)),
-            (Filter::LANCZOS3, (60, 70)),
-            (Filter::Box, (20, 13)),
-            (Filter::Gaussian { sigma: 0.8 }, (40, 200)),
+        for (filter, src, dst) in [
+            (Filter::MITCHELL, (53, 141), (26, 70)),
+            (Filter::LANCZOS3, (53, 141), (120, 300)),
+            (Filter::LANCZOS3, (53, 141), (60, 70)),
+            (Filter::LANCZOS3, (37, 150), (50, 310)),
+            (Filter::Box, (53, 141), (20, 13)),
+            (Filter::Gaussian { sigma: 0.8 }, (53, 141), (40, 200)),
         ] {
-            let mut spec = ResizeSpec::new(filter, (53, 141), dst);
+            let input = premultiplied(&random_image(src.0, src.1, 41));
+            let raw: Vec<u8> = (0..src.0 * src.1 * 4).map(|i| (i * 29 % 253) as u8).collect();
+            let mut spec = ResizeSpec::new(filter, src, dst);
             spec.edge = edge;
             let mut plan = Plan::new(&spec).unwrap();
             plan.order = PassOrder::HorizontalFirst;
+            let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS).expect("streams");
+            most_slots = most_slots.max(schedule.slots);
             let cpu = nyquist::cpu::resample(&plan, &input);
             for ((what, r), r2) in [("whole", &whole), ("banded", &small)].into_iter().zip([&whole2, &small2]) {
                 let g = r.run(&plan, &input.convert::<f32>()).unwrap();
@@ -392,6 +401,49 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     }
     eprintln!("MEASURED fused vs f64: worst {:e}; vs two passes: worst {:e}", worst.0, worst.1);
     assert!(most_bands >= 3, "some job ran in bands");
+    assert!(most_slots >= 13, "an upscale kept {most_slots} outputs in flight at most");
+}
+
+#[test]
+fn fused_jobs_read_f32_source_textures_too() {
+    // The route of devices whose buffers do not map: pass_hv reads an
+    // rgba32float storage texture (lavapipe's host path reads the upload
+    // buffer instead).
+    let input = premultiplied(&random_image(61, 90, 47));
+    let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (61, 90), (30, 170))).unwrap();
+    let job = f32_job(gpu(), &plan, &input, 2);
+    assert!(job.step_names().iter().all(|s| *s == "pass_hv"), "{:?}", job.step_names());
+    let ctx = gpu().context();
+    let mut e = ctx.device.create_command_encoder(&Default::default());
+    job.encode(&mut e);
+    let out: Vec<[f32; 4]> = ctx.read_buffer(e, &job.out, 30 * 170).unwrap();
+    let g = Image { width: 30, height: 170, pixels: out }.convert::<f64>();
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    assert!(max_abs_diff(&cpu, &g) <= 1e-5, "error {:e}", max_abs_diff(&cpu, &g));
+}
+
+#[test]
+fn devices_with_default_limits_run_two_passes() {
+    // WebGPU's default limits allow four storage textures per stage; the
+    // fused kernel binds five. A device made with them still resamples.
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default())).expect("an adapter");
+    let (device, queue) =
+        pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            required_limits: wgpu::Limits::default(),
+            ..Default::default()
+        }))
+        .expect("a device with default limits");
+    assert_eq!(device.limits().max_storage_textures_per_shader_stage, 4);
+    let ctx = nyquist::gpu::GpuContext::from_device(device, queue);
+    let r = GpuResampler::new(&ctx);
+    let input = premultiplied(&random_image(40, 60, 49));
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30))).unwrap();
+    let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
+    let steps = r.image_passes().last_steps();
+    assert!(steps.contains(&"pass_v") && !steps.contains(&"pass_hv"), "{steps:?}");
+    let cpu = nyquist::cpu::resample(&plan, &input);
+    assert!(max_abs_diff(&cpu, &g) <= 1e-5);
 }
 
 #[test]
@@ -401,7 +453,10 @@ fn fused_bands_shrink_until_their_source_windows_fit() {
     // its segment reaches. With wrapping edges the first band reaches the
     // far end, no window fits, and the job runs as two passes.
     let input = premultiplied(&random_image(16, 1000, 45));
-    let tight = banded();
+    let mut tight = banded();
+    // No work budget: the bands come from the windows alone (500 output
+    // rows, then 192, then 64).
+    tight.limits.max_work = u64::MAX;
     for edge in EdgeMode::ALL {
         let mut spec = ResizeSpec::new(Filter::MITCHELL, (16, 1000), (8, 500));
         spec.edge = edge;
@@ -437,7 +492,10 @@ fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
     let mut spec = ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30));
     spec.edge = EdgeMode::Zero;
     spec.crop = Some([0.0, -30.0, 40.0, 60.0]);
-    let empty = Plan::new(&spec).unwrap();
+    let mut empty = Plan::new(&spec).unwrap();
+    empty.order = PassOrder::HorizontalFirst;
+    assert!(empty.v.rows.iter().any(|r| r.count == 0));
+    assert!(Schedule::new(&many.v, SEGMENT_ROWS, MAX_SLOTS).is_none());
     for (what, plan) in [("vertical first", &vfirst), ("many in flight", &many), ("no taps", &empty)] {
         let (g, cpu, steps) = run(plan, &input);
         assert!(!steps.contains(&"pass_hv") && steps.contains(&"pass_v"), "{what}: {steps:?}");

@@ -3,10 +3,12 @@
 //! outputs in flight ([`crate::fused`] has the schedule and the why).
 //!
 //! Same loop order as the shader: per segment and per block of four
-//! columns, each step filters its row horizontally (taps in table order),
-//! adds the four values into every slot with that slot's weight, then
-//! writes the finished slots and shifts the rest down. The shader runs it
-//! only on images without NaN or infinity, so there is no policy here.
+//! columns, each step filters its row horizontally, adds the four values
+//! into every slot with that slot's weight, then writes the finished slots
+//! and shifts the rest down. The shader walks the block's whole span, with
+//! zero weights outside each output's taps; this walks each output's taps,
+//! the same nonzero products in the same order. The shader runs it only on
+//! images without NaN or infinity, so there is no policy here.
 
 use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
 use crate::image::Image;
@@ -57,6 +59,7 @@ pub fn resample_fused(plan: &Plan, src: &Image<f64>) -> Option<Image<f64>> {
 #[cfg(test)]
 mod tests {
     use crate::filter::Filter;
+    use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
     use crate::image::Image;
     use crate::plan::{Plan, ResizeSpec};
     use crate::weights::EdgeMode;
@@ -80,10 +83,13 @@ mod tests {
                 let plan = Plan::new(&spec).unwrap();
                 let want = crate::cpu::resample(&plan, &src);
                 let Some(got) = super::resample_fused(&plan, &src) else {
-                    // Renormalised rows outside the image all start on
-                    // its edge: more in flight than slots.
+                    // Refused only for a documented reason: outputs
+                    // without taps, or more in flight than slots.
+                    let no_taps = plan.v.rows.iter().any(|r| r.count == 0);
+                    let unbounded = Schedule::new(&plan.v, SEGMENT_ROWS, usize::MAX);
                     assert!(
-                        crop.is_some() && edge == EdgeMode::Renormalise || plan.v.rows.iter().any(|r| r.count == 0)
+                        no_taps || unbounded.is_some_and(|s| s.slots > MAX_SLOTS),
+                        "{edge:?} {filter} {dst:?}: refused"
                     );
                     continue;
                 };

@@ -246,6 +246,11 @@ pub struct ImagePasses {
     /// Whether jobs that can run both axes in one dispatch do
     /// ([`set_fuse`](Self::set_fuse)).
     fuse: AtomicBool,
+    /// The device binds the fused kernel's fifth storage texture (the
+    /// schedule): WebGPU's default limit is four per stage, so a device
+    /// made with default limits runs two passes, and the layout leaves
+    /// binding 8 out (only `pass_hv` uses it).
+    fusable: bool,
     /// The steps of the last [`run`](Self::run), upload copy included.
     last_steps: Mutex<Vec<&'static str>>,
     /// The last job's buffers and textures, kept for a next job of the same
@@ -354,23 +359,25 @@ impl ImagePasses {
             source: wgpu::ShaderSource::Wgsl(RESAMPLE_IMAGE_WGSL.into()),
         });
         use wgpu::TextureFormat as F;
+        let fusable = device.limits().max_storage_textures_per_shader_stage >= 5;
+        let entries = [
+            buffer_entry(
+                0,
+                wgpu::BufferBindingType::Uniform,
+                wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
+            ),
+            image_entry(1, F::Rgba32Uint),
+            image_entry(2, F::Rgba32Float),
+            image_entry(3, F::Rgba8Unorm),
+            image_entry(4, F::R32Float),
+            storage_entry(5, false),
+            storage_entry(6, false),
+            storage_entry(7, true),
+            image_entry(8, F::Rgba32Uint),
+        ];
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("resample_image"),
-            entries: &[
-                buffer_entry(
-                    0,
-                    wgpu::BufferBindingType::Uniform,
-                    wgpu::BufferSize::new(std::mem::size_of::<Params>() as u64),
-                ),
-                image_entry(1, F::Rgba32Uint),
-                image_entry(2, F::Rgba32Float),
-                image_entry(3, F::Rgba8Unorm),
-                image_entry(4, F::R32Float),
-                storage_entry(5, false),
-                storage_entry(6, false),
-                storage_entry(7, true),
-                image_entry(8, F::Rgba32Uint),
-            ],
+            entries: &entries[..if fusable { 9 } else { 8 }],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("resample_image"),
@@ -408,6 +415,7 @@ impl ImagePasses {
             dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             fuse: AtomicBool::new(true),
+            fusable,
             last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
         }
@@ -485,6 +493,21 @@ impl ImagePasses {
     /// one row per output, one row per block of four, or the fused pass's
     /// schedule (`kind`). Cached by table identity.
     fn table(&self, t: &WeightTable, kind: TableKind) -> wgpu::Texture {
+        self.table_with(t, kind, || match kind {
+            TableKind::Output => output_table(t),
+            TableKind::Block => block_table(t),
+            TableKind::Schedule => unreachable!("schedules are built by prepare_fused"),
+        })
+    }
+
+    /// [`table`](Self::table) with the texels from `build`, called only
+    /// when the table is not cached.
+    fn table_with(
+        &self,
+        t: &WeightTable,
+        kind: TableKind,
+        build: impl FnOnce() -> (usize, Vec<[u32; 4]>),
+    ) -> wgpu::Texture {
         let key = (t.id(), kind);
         let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
         if t.id() != 0 {
@@ -494,14 +517,7 @@ impl ImagePasses {
                 return hit.1;
             }
         }
-        let (width, data) = match kind {
-            TableKind::Output => output_table(t),
-            TableKind::Block => block_table(t),
-            TableKind::Schedule => match Schedule::new(t, SEGMENT_ROWS, MAX_SLOTS) {
-                Some(s) => schedule_table(&s),
-                None => (1, vec![[0; 4]]),
-            },
-        };
+        let (width, data) = build();
         let height = data.len() / width;
         let tex = texture(&self.ctx.device, "resample_image table", (width, height), wgpu::TextureFormat::Rgba32Uint);
         write_texture(&self.ctx.queue, &tex, bytemuck::cast_slice(&data), 16);
@@ -512,6 +528,18 @@ impl ImagePasses {
             cache.push((key, tex.clone()));
         }
         tex
+    }
+
+    /// A pass's output buffer from the pool (at least 16 bytes); the job's
+    /// result (`result`) maps for reading where storage buffers map.
+    fn out_buffer(&self, label: &str, bytes: u64, result: bool) -> wgpu::Buffer {
+        let map = if result && self.mappable { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::empty() };
+        self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(
+            &self.ctx.device,
+            label,
+            bytes.max(16).next_multiple_of(16),
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | map,
+        )
     }
 
     /// The source texture views of a dispatch, `(f32, u8)`: `input` where
@@ -550,23 +578,24 @@ impl ImagePasses {
         };
         let lut = self.lut.create_view(&Default::default());
         let tex = wgpu::BindingResource::TextureView;
+        let entries = [
+            wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: tex(tables[0]) },
+            wgpu::BindGroupEntry { binding: 2, resource: tex(src_f32) },
+            wgpu::BindGroupEntry { binding: 3, resource: tex(src_u8) },
+            wgpu::BindGroupEntry { binding: 4, resource: tex(&lut) },
+            wgpu::BindGroupEntry { binding: 5, resource: f32_out },
+            wgpu::BindGroupEntry { binding: 6, resource: u8_out },
+            wgpu::BindGroupEntry {
+                binding: 7,
+                resource: src.map_or_else(|| self.dummy_src.as_entire_binding(), wgpu::BindingResource::Buffer),
+            },
+            wgpu::BindGroupEntry { binding: 8, resource: tex(tables[1]) },
+        ];
         let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("resample_image"),
             layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: tex(tables[0]) },
-                wgpu::BindGroupEntry { binding: 2, resource: tex(src_f32) },
-                wgpu::BindGroupEntry { binding: 3, resource: tex(src_u8) },
-                wgpu::BindGroupEntry { binding: 4, resource: tex(&lut) },
-                wgpu::BindGroupEntry { binding: 5, resource: f32_out },
-                wgpu::BindGroupEntry { binding: 6, resource: u8_out },
-                wgpu::BindGroupEntry {
-                    binding: 7,
-                    resource: src.map_or_else(|| self.dummy_src.as_entire_binding(), wgpu::BindingResource::Buffer),
-                },
-                wgpu::BindGroupEntry { binding: 8, resource: tex(tables[1]) },
-            ],
+            entries: &entries[..if self.fusable { 9 } else { 8 }],
         });
         (bind, ub)
     }
@@ -685,14 +714,8 @@ impl ImagePasses {
             // texture (where a window would not fit) needs it too.
             let stride = if last { nw } else { padded_stride(nw, bpp) };
             let stride_bytes = stride as u64 * bpp;
-            let buffer = self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(
-                &self.ctx.device,
-                if last { "resample_image dst" } else { "resample_image mid" },
-                (stride_bytes * nh as u64).max(16).next_multiple_of(16),
-                wgpu::BufferUsages::STORAGE
-                    | wgpu::BufferUsages::COPY_SRC
-                    | if last && self.mappable { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::empty() },
-            );
+            let label = if last { "resample_image dst" } else { "resample_image mid" };
+            let buffer = self.out_buffer(label, stride_bytes * nh as u64, last);
             let taps = table.max_taps().max(1) as u64;
             let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
                 .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
@@ -708,25 +731,9 @@ impl ImagePasses {
             // A second pass reads the first one's buffer in place when each
             // band's window of input rows fits one binding (bands shrink to
             // make it fit); else the buffer is copied into a texture.
-            let direct = prev.as_ref().and_then(|(_, in_stride)| {
-                let in_bytes = *in_stride as u64 * 16;
-                let fits = |b: usize| {
-                    (0..nh).step_by(b).all(|r0| {
-                        let (lo, hi) = rows_read(r0, b.min(nh - r0));
-                        (hi - lo) as u64 * in_bytes <= limits.max_binding_bytes
-                    })
-                };
-                let mut b = band;
-                loop {
-                    if fits(b) {
-                        break Some(b);
-                    }
-                    if b <= BAND_ALIGN {
-                        break None;
-                    }
-                    b = (b / 2 / BAND_ALIGN * BAND_ALIGN).max(BAND_ALIGN);
-                }
-            });
+            let direct = prev
+                .as_ref()
+                .and_then(|(_, in_stride)| shrink_band(band, nh, *in_stride as u64 * 16, limits, rows_read));
             if let (Some((mid, in_stride)), None) = (&prev, direct) {
                 let tex = self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(
                     &self.ctx.device,
@@ -826,7 +833,8 @@ impl ImagePasses {
     ) -> Option<ImageJob> {
         let in_u8 = matches!(src, Input::Texture(t) if t.format() == wgpu::TextureFormat::Rgba8Unorm);
         let span = block_span(&plan.h);
-        let eligible = self.fuse.load(Ordering::Relaxed)
+        let eligible = self.fusable
+            && self.fuse.load(Ordering::Relaxed)
             && plan.run_h
             && plan.run_v
             && plan.order == PassOrder::HorizontalFirst
@@ -837,7 +845,10 @@ impl ImagePasses {
         }
         let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
         let dim = self.ctx.device.limits().max_texture_dimension_2d as usize;
-        if schedule.segments.len() + schedule.rows.len() > dim {
+        // The table's height, and each invocation's loop trips (steps and
+        // the stores between them) within llvmpipe's loop limit.
+        let trips = schedule.segments.iter().map(|g| g.steps + g.rows).max().unwrap_or(0);
+        if schedule.segments.len() + schedule.rows.len() > dim || trips as u64 > super::LOOP_BUDGET {
             return None;
         }
         let (dw, dh) = plan.spec.dst;
@@ -851,28 +862,10 @@ impl ImagePasses {
         // A buffer source is bound in windows of the rows each band reads:
         // bands shrink until those fit one binding.
         if let Input::Buffer(_, in_stride) = src {
-            let in_bytes = in_stride as u64 * 16;
-            let fits = |b: usize| {
-                (0..dh).step_by(b).all(|r0| {
-                    let (lo, hi) = schedule.input_rows(segs(r0, b.min(dh - r0)));
-                    (hi - lo) as u64 * in_bytes <= limits.max_binding_bytes
-                })
-            };
-            while !fits(band) {
-                if band <= BAND_ALIGN {
-                    return None;
-                }
-                band = (band / 2 / BAND_ALIGN * BAND_ALIGN).max(BAND_ALIGN);
-            }
+            let rows_read = |r0: usize, rows: usize| schedule.input_rows(segs(r0, rows));
+            band = shrink_band(band, dh, in_stride as u64 * 16, limits, rows_read)?;
         }
-        let out = self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(
-            &self.ctx.device,
-            "resample_image dst",
-            (stride_bytes * dh as u64).max(16).next_multiple_of(16),
-            wgpu::BufferUsages::STORAGE
-                | wgpu::BufferUsages::COPY_SRC
-                | if self.mappable { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::empty() },
-        );
+        let out = self.out_buffer("resample_image dst", stride_bytes * dh as u64, true);
         let key = Key {
             vertical: false,
             block: Some((span as u32, REPEAT)),
@@ -886,7 +879,9 @@ impl ImagePasses {
         };
         let pipeline = self.pipeline(key);
         let h_view = self.table(&plan.h, TableKind::Block).create_view(&Default::default());
-        let s_view = self.table(&plan.v, TableKind::Schedule).create_view(&Default::default());
+        let s_view = self
+            .table_with(&plan.v, TableKind::Schedule, || schedule_table(&schedule))
+            .create_view(&Default::default());
         let src_views = self.source_views(match src {
             Input::Texture(t) => Some(t),
             Input::Buffer(..) => None,
@@ -1069,6 +1064,31 @@ impl ImagePasses {
         self.release(keep, textures);
         Ok(())
     }
+}
+
+/// The largest band of at most `band` output rows (of `rows`), halved
+/// down to [`BAND_ALIGN`], whose every window of input rows (`rows_read`,
+/// rows of `in_bytes`) fits one binding; `None` where even that does not.
+fn shrink_band(
+    mut band: usize,
+    rows: usize,
+    in_bytes: u64,
+    limits: &TileLimits,
+    rows_read: impl Fn(usize, usize) -> (usize, usize),
+) -> Option<usize> {
+    let fits = |b: usize| {
+        (0..rows).step_by(b).all(|r0| {
+            let (lo, hi) = rows_read(r0, b.min(rows - r0));
+            (hi - lo) as u64 * in_bytes <= limits.max_binding_bytes
+        })
+    };
+    while !fits(band) {
+        if band <= BAND_ALIGN {
+            return None;
+        }
+        band = (band / 2 / BAND_ALIGN * BAND_ALIGN).max(BAND_ALIGN);
+    }
+    Some(band)
 }
 
 /// Rows `r0 .. r0 + rows` of a buffer of rows `stride_bytes` apart, as a
@@ -1308,6 +1328,22 @@ fn padded_stride(w: usize, bpp: u64) -> usize {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_fused_schedule_fits_the_shaders_overrides() {
+        // The shader holds SLOTS accumulators (16 fields) and reads
+        // segments SEGMENT rows long: the host schedule must agree.
+        let info = crate::shaders::find("resample_image").expect("in the table");
+        let ov = |name: &str| info.overrides.iter().find(|o| o.name == name).expect(name);
+        assert_eq!(ov("SLOTS").max as usize, super::MAX_SLOTS);
+        assert_eq!(ov("SEGMENT").default as usize, super::SEGMENT_ROWS);
+        let slot = |l: &&str| {
+            let t = l.trim();
+            t.strip_prefix('s').and_then(|t| t.strip_suffix(": Acc,")).is_some_and(|n| n.parse::<u32>().is_ok())
+        };
+        let fields = info.source.lines().filter(slot).count();
+        assert_eq!(fields, super::MAX_SLOTS, "Slots fields in the shader");
+    }
+
     #[test]
     fn params_match_the_shader_table() {
         let info = crate::shaders::find("resample_image").expect("in the table");
