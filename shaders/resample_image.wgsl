@@ -18,7 +18,7 @@
 // vertical pass's loads against a 21 ms copy of the intermediate).
 // Where a job allows it, pass_hv runs both axes at once and keeps the
 // intermediate in registers: no store and reload of it, which on lavapipe
-// makes the 4096^2 -> 2048^2 mitchell job 15-25% faster than pass_h4 then
+// makes the 4096^2 -> 2048^2 mitchell job 12-14% faster than pass_h4 then
 // pass_v4.
 //
 // Entry points (pass_h and pass_v: one invocation per output pixel, dispatch
