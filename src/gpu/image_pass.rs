@@ -59,6 +59,24 @@ struct Params {
     src_row0: u32,
 }
 
+impl Params {
+    /// A band of `rows` output rows from `row0`, `dst_width` wide with rows
+    /// `dst_stride` apart, from a source of `src` pixels; the source window
+    /// fields are set where a buffer is bound (see `bind_group`).
+    fn band(dst_width: usize, rows: usize, row0: usize, dst_stride: usize, src: (usize, usize)) -> Params {
+        Params {
+            dst_width: dst_width as u32,
+            rows: rows as u32,
+            row0: row0 as u32,
+            dst_stride: dst_stride as u32,
+            src_width: src.0 as u32,
+            src_height: src.1 as u32,
+            src_stride: 0,
+            src_row0: 0,
+        }
+    }
+}
+
 /// What the 8-bit ends of a job do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Rgba8Conv {
@@ -555,20 +573,26 @@ impl ImagePasses {
 
     /// One dispatch's bind group and the uniform it holds: `tables` are the
     /// table and the schedule (bindings 1 and 8), `out` the output window
-    /// (RGBA8 with `out_u8`), `src` the source window where the source is a
-    /// buffer.
+    /// (RGBA8 with `out_u8`), and `src`, where the source is a buffer, that
+    /// buffer, its row stride in pixels and the rows `[lo, hi)` to bind:
+    /// the window also sets the uniform's `src_stride` and `src_row0`.
     fn bind_group(
         &self,
-        params: &Params,
+        mut params: Params,
         tables: [&wgpu::TextureView; 2],
         (src_f32, src_u8): &(wgpu::TextureView, wgpu::TextureView),
         out: wgpu::BufferBinding<'_>,
         out_u8: bool,
-        src: Option<wgpu::BufferBinding<'_>>,
+        src: Option<(&wgpu::Buffer, usize, (usize, usize))>,
     ) -> (wgpu::BindGroup, wgpu::Buffer) {
+        let src = src.map(|(buffer, stride, (lo, hi))| {
+            params.src_stride = stride as u32;
+            params.src_row0 = lo as u32;
+            window(buffer, lo, hi - lo, stride as u64 * 16)
+        });
         let ub = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("resample_image params"),
-            contents: bytemuck::bytes_of(params),
+            contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let (f32_out, u8_out) = if out_u8 {
@@ -768,24 +792,14 @@ impl ImagePasses {
             let src_views = self.source_views(src_buf.is_none().then_some(&input));
             for r0 in (0..nh).step_by(band) {
                 let rows = band.min(nh - r0);
-                let (lo, hi) = rows_read(r0, rows);
-                let p = Params {
-                    dst_width: nw as u32,
-                    rows: rows as u32,
-                    row0: r0 as u32,
-                    dst_stride: stride as u32,
-                    src_width: w as u32,
-                    src_height: h as u32,
-                    src_stride: src_buf.map_or(0, |(_, s)| *s as u32),
-                    src_row0: if src_buf.is_some() { lo as u32 } else { 0 },
-                };
+                let p = Params::band(nw, rows, r0, stride, (w, h));
                 let (bind, ub) = self.bind_group(
-                    &p,
+                    p,
                     [&table_view, &table_view],
                     &src_views,
                     window(&buffer, r0, rows, stride_bytes),
                     out_u8,
-                    src_buf.map(|(mid, in_stride)| window(mid, lo, hi - lo, *in_stride as u64 * 16)),
+                    src_buf.map(|(mid, in_stride)| (mid, *in_stride, rows_read(r0, rows))),
                 );
                 let (nw32, rows32) = (nw as u32, rows as u32);
                 let groups = match (vertical, block) {
@@ -886,33 +900,21 @@ impl ImagePasses {
             Input::Texture(t) => Some(t),
             Input::Buffer(..) => None,
         });
-        let (sw, sh) = plan.spec.src;
         let mut steps = Vec::new();
         let mut keep = Vec::new();
         for r0 in (0..dh).step_by(band) {
             let rows = band.min(dh - r0);
-            let (lo, hi) = schedule.input_rows(segs(r0, rows));
             let src_window = match src {
-                Input::Buffer(b, in_stride) => Some((window(b, lo, hi - lo, in_stride as u64 * 16), in_stride)),
+                Input::Buffer(b, in_stride) => Some((b, in_stride, schedule.input_rows(segs(r0, rows)))),
                 Input::Texture(_) => None,
             };
-            let p = Params {
-                dst_width: dw as u32,
-                rows: rows as u32,
-                row0: r0 as u32,
-                dst_stride: dw as u32,
-                src_width: sw as u32,
-                src_height: sh as u32,
-                src_stride: src_window.as_ref().map_or(0, |w| w.1 as u32),
-                src_row0: if src_window.is_some() { lo as u32 } else { 0 },
-            };
             let (bind, ub) = self.bind_group(
-                &p,
+                Params::band(dw, rows, r0, dw, plan.spec.src),
                 [&h_view, &s_view],
                 &src_views,
                 window(&out, r0, rows, stride_bytes),
                 dst_rgba8,
-                src_window.map(|w| w.0),
+                src_window,
             );
             let groups = ((dw as u32).div_ceil(4).div_ceil(WG), (rows as u32).div_ceil(SEGMENT_ROWS as u32));
             steps.push(Step::Dispatch {
