@@ -50,8 +50,11 @@
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
 //   outputs share once, with the block's weights held in registers: on a
 //   2x mitchell downscale that is 3.5 loads per output instead of 11.
-//   They and pass_hv run only under NONFINITE 2 (a pixel weighted 0 for one
-//   output of the block is still read for it).
+//   Each output multiply-adds only the pixels of its band (BAND_LO,
+//   BAND_HI), where some block gives it a nonzero weight: 32 products of
+//   the 56 on a 2x downscale with clamped edges, about 6% of pass_hv's
+//   time. They and pass_hv run only under NONFINITE 2 (a pixel weighted 0
+//   for one output of the block is still read for it).
 //
 // Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
@@ -107,6 +110,14 @@
 //   override SEGMENT: u32 = 64u   range 1..=4096: output rows per segment
 //     (pass_hv); the schedule's segments must be this long (nyquist's host
 //     code: crate::fused::SEGMENT_ROWS)
+//   override BAND_LO: u32 = 0u   range 0..=4294967295: byte k (bits 8k ..
+//     8k + 7) is the first block pixel that output k of any block weighs
+//     (pass_h4, pass_v4, pass_hv)
+//   override BAND_HI: u32 = 404232216u   range 0..=4294967295: byte k is
+//     one past the last block pixel that output k of any block weighs (the
+//     default, 24 in each byte, is every pixel). The block kernels load
+//     and multiply-add only inside these bands (the host's block_bands: on
+//     a 2x mitchell downscale, 32 multiply-adds of the span's 56)
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -147,6 +158,8 @@ override REPEAT: u32 = 4u;
 override SRC_BUF: bool = false;
 override SLOTS: u32 = 1u;
 override SEGMENT: u32 = 64u;
+override BAND_LO: u32 = 0u;
+override BAND_HI: u32 = 404232216u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -395,30 +408,30 @@ fn block(b: u32, len: i32) -> Block {
     let base = bitcast<i32>(hdr.x);
     let last = base + max(i32(hdr.y), 1) - 1;
     var k: Block;
-    if (BLOCK_SPAN > 0u) { k.w0 = weight(0u, b); k.j0 = map_edge(min(base + 0, last), len); }
-    if (BLOCK_SPAN > 1u) { k.w1 = weight(1u, b); k.j1 = map_edge(min(base + 1, last), len); }
-    if (BLOCK_SPAN > 2u) { k.w2 = weight(2u, b); k.j2 = map_edge(min(base + 2, last), len); }
-    if (BLOCK_SPAN > 3u) { k.w3 = weight(3u, b); k.j3 = map_edge(min(base + 3, last), len); }
-    if (BLOCK_SPAN > 4u) { k.w4 = weight(4u, b); k.j4 = map_edge(min(base + 4, last), len); }
-    if (BLOCK_SPAN > 5u) { k.w5 = weight(5u, b); k.j5 = map_edge(min(base + 5, last), len); }
-    if (BLOCK_SPAN > 6u) { k.w6 = weight(6u, b); k.j6 = map_edge(min(base + 6, last), len); }
-    if (BLOCK_SPAN > 7u) { k.w7 = weight(7u, b); k.j7 = map_edge(min(base + 7, last), len); }
-    if (BLOCK_SPAN > 8u) { k.w8 = weight(8u, b); k.j8 = map_edge(min(base + 8, last), len); }
-    if (BLOCK_SPAN > 9u) { k.w9 = weight(9u, b); k.j9 = map_edge(min(base + 9, last), len); }
-    if (BLOCK_SPAN > 10u) { k.w10 = weight(10u, b); k.j10 = map_edge(min(base + 10, last), len); }
-    if (BLOCK_SPAN > 11u) { k.w11 = weight(11u, b); k.j11 = map_edge(min(base + 11, last), len); }
-    if (BLOCK_SPAN > 12u) { k.w12 = weight(12u, b); k.j12 = map_edge(min(base + 12, last), len); }
-    if (BLOCK_SPAN > 13u) { k.w13 = weight(13u, b); k.j13 = map_edge(min(base + 13, last), len); }
-    if (BLOCK_SPAN > 14u) { k.w14 = weight(14u, b); k.j14 = map_edge(min(base + 14, last), len); }
-    if (BLOCK_SPAN > 15u) { k.w15 = weight(15u, b); k.j15 = map_edge(min(base + 15, last), len); }
-    if (BLOCK_SPAN > 16u) { k.w16 = weight(16u, b); k.j16 = map_edge(min(base + 16, last), len); }
-    if (BLOCK_SPAN > 17u) { k.w17 = weight(17u, b); k.j17 = map_edge(min(base + 17, last), len); }
-    if (BLOCK_SPAN > 18u) { k.w18 = weight(18u, b); k.j18 = map_edge(min(base + 18, last), len); }
-    if (BLOCK_SPAN > 19u) { k.w19 = weight(19u, b); k.j19 = map_edge(min(base + 19, last), len); }
-    if (BLOCK_SPAN > 20u) { k.w20 = weight(20u, b); k.j20 = map_edge(min(base + 20, last), len); }
-    if (BLOCK_SPAN > 21u) { k.w21 = weight(21u, b); k.j21 = map_edge(min(base + 21, last), len); }
-    if (BLOCK_SPAN > 22u) { k.w22 = weight(22u, b); k.j22 = map_edge(min(base + 22, last), len); }
-    if (BLOCK_SPAN > 23u) { k.w23 = weight(23u, b); k.j23 = map_edge(min(base + 23, last), len); }
+    if (live(0u)) { k.w0 = weight(0u, b); k.j0 = map_edge(min(base + 0, last), len); }
+    if (live(1u)) { k.w1 = weight(1u, b); k.j1 = map_edge(min(base + 1, last), len); }
+    if (live(2u)) { k.w2 = weight(2u, b); k.j2 = map_edge(min(base + 2, last), len); }
+    if (live(3u)) { k.w3 = weight(3u, b); k.j3 = map_edge(min(base + 3, last), len); }
+    if (live(4u)) { k.w4 = weight(4u, b); k.j4 = map_edge(min(base + 4, last), len); }
+    if (live(5u)) { k.w5 = weight(5u, b); k.j5 = map_edge(min(base + 5, last), len); }
+    if (live(6u)) { k.w6 = weight(6u, b); k.j6 = map_edge(min(base + 6, last), len); }
+    if (live(7u)) { k.w7 = weight(7u, b); k.j7 = map_edge(min(base + 7, last), len); }
+    if (live(8u)) { k.w8 = weight(8u, b); k.j8 = map_edge(min(base + 8, last), len); }
+    if (live(9u)) { k.w9 = weight(9u, b); k.j9 = map_edge(min(base + 9, last), len); }
+    if (live(10u)) { k.w10 = weight(10u, b); k.j10 = map_edge(min(base + 10, last), len); }
+    if (live(11u)) { k.w11 = weight(11u, b); k.j11 = map_edge(min(base + 11, last), len); }
+    if (live(12u)) { k.w12 = weight(12u, b); k.j12 = map_edge(min(base + 12, last), len); }
+    if (live(13u)) { k.w13 = weight(13u, b); k.j13 = map_edge(min(base + 13, last), len); }
+    if (live(14u)) { k.w14 = weight(14u, b); k.j14 = map_edge(min(base + 14, last), len); }
+    if (live(15u)) { k.w15 = weight(15u, b); k.j15 = map_edge(min(base + 15, last), len); }
+    if (live(16u)) { k.w16 = weight(16u, b); k.j16 = map_edge(min(base + 16, last), len); }
+    if (live(17u)) { k.w17 = weight(17u, b); k.j17 = map_edge(min(base + 17, last), len); }
+    if (live(18u)) { k.w18 = weight(18u, b); k.j18 = map_edge(min(base + 18, last), len); }
+    if (live(19u)) { k.w19 = weight(19u, b); k.j19 = map_edge(min(base + 19, last), len); }
+    if (live(20u)) { k.w20 = weight(20u, b); k.j20 = map_edge(min(base + 20, last), len); }
+    if (live(21u)) { k.w21 = weight(21u, b); k.j21 = map_edge(min(base + 21, last), len); }
+    if (live(22u)) { k.w22 = weight(22u, b); k.j22 = map_edge(min(base + 22, last), len); }
+    if (live(23u)) { k.w23 = weight(23u, b); k.j23 = map_edge(min(base + 23, last), len); }
     return k;
 }
 
@@ -430,11 +443,28 @@ struct Acc {
     a3: vec4<f32>,
 }
 
-fn mac(a: ptr<function, Acc>, w: vec4<f32>, v: vec4<f32>) {
-    (*a).a0 = (*a).a0 + w.x * v;
-    (*a).a1 = (*a).a1 + w.y * v;
-    (*a).a2 = (*a).a2 + w.z * v;
-    (*a).a3 = (*a).a3 + w.w * v;
+// Whether output k of every block may weigh block pixel i: BAND_LO and
+// BAND_HI hold, per output, the bounds of the pixels it weighs in any
+// block. With i and k constants at every call, these fold away, so the
+// multiply-adds of weights that are zero in every block are not emitted.
+fn in_band(k: u32, i: u32) -> bool {
+    let lo = (BAND_LO >> (8u * k)) & 0xffu;
+    let hi = (BAND_HI >> (8u * k)) & 0xffu;
+    return i < BLOCK_SPAN && lo <= i && i < hi;
+}
+
+// Block pixel i is weighed by some output.
+fn live(i: u32) -> bool {
+    return in_band(0u, i) || in_band(1u, i) || in_band(2u, i) || in_band(3u, i);
+}
+
+// Adds block pixel i's value v, weighted by w, into the outputs whose band
+// holds i.
+fn mac(a: ptr<function, Acc>, i: u32, w: vec4<f32>, v: vec4<f32>) {
+    if (in_band(0u, i)) { (*a).a0 = (*a).a0 + w.x * v; }
+    if (in_band(1u, i)) { (*a).a1 = (*a).a1 + w.y * v; }
+    if (in_band(2u, i)) { (*a).a2 = (*a).a2 + w.z * v; }
+    if (in_band(3u, i)) { (*a).a3 = (*a).a3 + w.w * v; }
 }
 
 fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {
@@ -447,30 +477,30 @@ fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {
 // The block's four sums at `fixed` (a row for pass_h4, a column for pass_v4).
 fn block_sums(k: Block, fixed: i32, vertical: bool) -> Acc {
     var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-    if (BLOCK_SPAN > 0u) { mac(&a, k.w0, pick(k.j0, fixed, vertical)); }
-    if (BLOCK_SPAN > 1u) { mac(&a, k.w1, pick(k.j1, fixed, vertical)); }
-    if (BLOCK_SPAN > 2u) { mac(&a, k.w2, pick(k.j2, fixed, vertical)); }
-    if (BLOCK_SPAN > 3u) { mac(&a, k.w3, pick(k.j3, fixed, vertical)); }
-    if (BLOCK_SPAN > 4u) { mac(&a, k.w4, pick(k.j4, fixed, vertical)); }
-    if (BLOCK_SPAN > 5u) { mac(&a, k.w5, pick(k.j5, fixed, vertical)); }
-    if (BLOCK_SPAN > 6u) { mac(&a, k.w6, pick(k.j6, fixed, vertical)); }
-    if (BLOCK_SPAN > 7u) { mac(&a, k.w7, pick(k.j7, fixed, vertical)); }
-    if (BLOCK_SPAN > 8u) { mac(&a, k.w8, pick(k.j8, fixed, vertical)); }
-    if (BLOCK_SPAN > 9u) { mac(&a, k.w9, pick(k.j9, fixed, vertical)); }
-    if (BLOCK_SPAN > 10u) { mac(&a, k.w10, pick(k.j10, fixed, vertical)); }
-    if (BLOCK_SPAN > 11u) { mac(&a, k.w11, pick(k.j11, fixed, vertical)); }
-    if (BLOCK_SPAN > 12u) { mac(&a, k.w12, pick(k.j12, fixed, vertical)); }
-    if (BLOCK_SPAN > 13u) { mac(&a, k.w13, pick(k.j13, fixed, vertical)); }
-    if (BLOCK_SPAN > 14u) { mac(&a, k.w14, pick(k.j14, fixed, vertical)); }
-    if (BLOCK_SPAN > 15u) { mac(&a, k.w15, pick(k.j15, fixed, vertical)); }
-    if (BLOCK_SPAN > 16u) { mac(&a, k.w16, pick(k.j16, fixed, vertical)); }
-    if (BLOCK_SPAN > 17u) { mac(&a, k.w17, pick(k.j17, fixed, vertical)); }
-    if (BLOCK_SPAN > 18u) { mac(&a, k.w18, pick(k.j18, fixed, vertical)); }
-    if (BLOCK_SPAN > 19u) { mac(&a, k.w19, pick(k.j19, fixed, vertical)); }
-    if (BLOCK_SPAN > 20u) { mac(&a, k.w20, pick(k.j20, fixed, vertical)); }
-    if (BLOCK_SPAN > 21u) { mac(&a, k.w21, pick(k.j21, fixed, vertical)); }
-    if (BLOCK_SPAN > 22u) { mac(&a, k.w22, pick(k.j22, fixed, vertical)); }
-    if (BLOCK_SPAN > 23u) { mac(&a, k.w23, pick(k.j23, fixed, vertical)); }
+    if (live(0u)) { mac(&a, 0u, k.w0, pick(k.j0, fixed, vertical)); }
+    if (live(1u)) { mac(&a, 1u, k.w1, pick(k.j1, fixed, vertical)); }
+    if (live(2u)) { mac(&a, 2u, k.w2, pick(k.j2, fixed, vertical)); }
+    if (live(3u)) { mac(&a, 3u, k.w3, pick(k.j3, fixed, vertical)); }
+    if (live(4u)) { mac(&a, 4u, k.w4, pick(k.j4, fixed, vertical)); }
+    if (live(5u)) { mac(&a, 5u, k.w5, pick(k.j5, fixed, vertical)); }
+    if (live(6u)) { mac(&a, 6u, k.w6, pick(k.j6, fixed, vertical)); }
+    if (live(7u)) { mac(&a, 7u, k.w7, pick(k.j7, fixed, vertical)); }
+    if (live(8u)) { mac(&a, 8u, k.w8, pick(k.j8, fixed, vertical)); }
+    if (live(9u)) { mac(&a, 9u, k.w9, pick(k.j9, fixed, vertical)); }
+    if (live(10u)) { mac(&a, 10u, k.w10, pick(k.j10, fixed, vertical)); }
+    if (live(11u)) { mac(&a, 11u, k.w11, pick(k.j11, fixed, vertical)); }
+    if (live(12u)) { mac(&a, 12u, k.w12, pick(k.j12, fixed, vertical)); }
+    if (live(13u)) { mac(&a, 13u, k.w13, pick(k.j13, fixed, vertical)); }
+    if (live(14u)) { mac(&a, 14u, k.w14, pick(k.j14, fixed, vertical)); }
+    if (live(15u)) { mac(&a, 15u, k.w15, pick(k.j15, fixed, vertical)); }
+    if (live(16u)) { mac(&a, 16u, k.w16, pick(k.j16, fixed, vertical)); }
+    if (live(17u)) { mac(&a, 17u, k.w17, pick(k.j17, fixed, vertical)); }
+    if (live(18u)) { mac(&a, 18u, k.w18, pick(k.j18, fixed, vertical)); }
+    if (live(19u)) { mac(&a, 19u, k.w19, pick(k.j19, fixed, vertical)); }
+    if (live(20u)) { mac(&a, 20u, k.w20, pick(k.j20, fixed, vertical)); }
+    if (live(21u)) { mac(&a, 21u, k.w21, pick(k.j21, fixed, vertical)); }
+    if (live(22u)) { mac(&a, 22u, k.w22, pick(k.j22, fixed, vertical)); }
+    if (live(23u)) { mac(&a, 23u, k.w23, pick(k.j23, fixed, vertical)); }
     return a;
 }
 

@@ -134,6 +134,8 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("SRC_BUF", "bool", 0.0, 0.0, 1.0),
             ov("SLOTS", "u32", 1.0, 1.0, 16.0),
             ov("SEGMENT", "u32", 64.0, 1.0, 4096.0),
+            ov("BAND_LO", "u32", 0.0, 0.0, 4294967295.0),
+            ov("BAND_HI", "u32", 404232216.0, 0.0, 4294967295.0),
         ],
         params_size: 32,
     },

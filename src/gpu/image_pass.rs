@@ -26,6 +26,7 @@ use std::sync::Mutex;
 use wgpu::util::DeviceExt;
 
 use super::context::{buffer_entry, compute_pipeline, storage_entry};
+use super::host_copy::{par_copy, upload_rows, PixelOp, Scanned};
 use super::resample::TileLimits;
 use super::{GpuContext, GpuError};
 use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
@@ -109,9 +110,8 @@ pub enum Dest<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct Key {
     vertical: bool,
-    /// `(BLOCK_SPAN, REPEAT)` for the block kernels, `None` for one output
-    /// per invocation.
-    block: Option<(u32, u32)>,
+    /// The block kernels' shape, `None` for one output per invocation.
+    block: Option<BlockShape>,
     edge: u32,
     nonfinite: u32,
     src_u8: bool,
@@ -121,6 +121,22 @@ struct Key {
     fused: Option<u32>,
     dst_u8: bool,
     conv: Rgba8Conv,
+}
+
+/// A block kernel's overrides: `BLOCK_SPAN`, `REPEAT`, and the bands of
+/// block pixels its four outputs weigh (`BAND_LO`, `BAND_HI`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct BlockShape {
+    span: u32,
+    repeat: u32,
+    bands: (u32, u32),
+}
+
+impl BlockShape {
+    /// The shape for `t`'s block table.
+    fn of(t: &WeightTable) -> Self {
+        Self { span: block_span(t) as u32, repeat: REPEAT, bands: block_bands(t) }
+    }
 }
 
 /// What a job's first pass reads.
@@ -489,8 +505,13 @@ impl ImagePasses {
                     ("PREMULTIPLY", b(key.conv.premultiply)),
                     ("SRC_BUF", b(key.src_buf)),
                 ];
-                if let Some((span, repeat)) = key.block {
-                    constants.extend([("BLOCK_SPAN", f64::from(span)), ("REPEAT", f64::from(repeat))]);
+                if let Some(b) = key.block {
+                    constants.extend([
+                        ("BLOCK_SPAN", f64::from(b.span)),
+                        ("REPEAT", f64::from(b.repeat)),
+                        ("BAND_LO", f64::from(b.bands.0)),
+                        ("BAND_HI", f64::from(b.bands.1)),
+                    ]);
                 }
                 if let Some(slots) = key.fused {
                     constants.extend([("SLOTS", f64::from(slots)), ("SEGMENT", SEGMENT_ROWS as f64)]);
@@ -749,7 +770,7 @@ impl ImagePasses {
             // The exact span: rounding it up would save pipelines but cost
             // loads and multiply-adds of zero weights in every block.
             let span = block_span(table);
-            let block = (nf == 2 && span <= MAX_SPAN).then_some((span as u32, REPEAT));
+            let block = (nf == 2 && span <= MAX_SPAN).then(|| BlockShape::of(table));
             let edge = plan.spec.edge;
             let rows_read = |r0: usize, rows: usize| input_rows(table, edge, vertical, block.is_some(), h, r0, rows);
             // A second pass reads the first one's buffer in place when each
@@ -804,8 +825,8 @@ impl ImagePasses {
                 let (nw32, rows32) = (nw as u32, rows as u32);
                 let groups = match (vertical, block) {
                     (_, None) => (nw32.div_ceil(WG), rows32),
-                    (false, Some((_, rep))) => (nw32.div_ceil(4).div_ceil(WG), rows32.div_ceil(rep)),
-                    (true, Some((_, rep))) => (nw32.div_ceil(rep).div_ceil(WG), rows32.div_ceil(4)),
+                    (false, Some(b)) => (nw32.div_ceil(4).div_ceil(WG), rows32.div_ceil(b.repeat)),
+                    (true, Some(b)) => (nw32.div_ceil(b.repeat).div_ceil(WG), rows32.div_ceil(4)),
                 };
                 steps.push(Step::Dispatch {
                     pipeline: pipeline.clone(),
@@ -882,7 +903,7 @@ impl ImagePasses {
         let out = self.out_buffer("resample_image dst", stride_bytes * dh as u64, true);
         let key = Key {
             vertical: false,
-            block: Some((span as u32, REPEAT)),
+            block: Some(BlockShape::of(&plan.h)),
             edge: plan.spec.edge.shader_code(),
             nonfinite: 2,
             src_u8: in_u8,
@@ -982,7 +1003,18 @@ impl ImagePasses {
             let mut view = upload
                 .get_mapped_range_mut(..)
                 .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
-            upload_rows(&mut view, src, sw, padded)
+            let (bytes, row, op): (&[u8], usize, _) = match src {
+                Source::F32(p) => (bytemuck::cast_slice(p), sw * 16, PixelOp::Scan),
+                Source::Rgba8(b) => (b, sw * 4, PixelOp::Copy),
+            };
+            let mut whole = view.slice(..);
+            assert!(bytes.len() / row.max(1) * padded <= whole.len(), "the upload buffer holds the padded rows");
+            // wgpu's write-only view is not `Send`: its raw pointer is.
+            let dst = whole.as_raw_ptr().cast::<u8>().as_ptr();
+            // SAFETY: the mapped range holds every padded row (asserted), and
+            // nothing else touches it until the view drops.
+            let seen = unsafe { upload_rows(dst, bytes, row, padded, op) };
+            Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen }
         };
         upload.unmap();
         let nonfinite = match (src, scanned.nonfinite) {
@@ -1045,16 +1077,12 @@ impl ImagePasses {
             match dst {
                 Dest::Rgba8(v) => {
                     v.resize(bytes.len(), 0);
-                    par_copy(v, bytes, |_| {});
+                    par_copy(v, bytes, PixelOp::Copy);
                 }
                 Dest::F32(v) => {
                     v.resize(dw * dh, [0.0; 4]);
-                    par_copy(bytemuck::cast_slice_mut(v), bytes, |chunk| {
-                        if opaque {
-                            let px: &mut [[f32; 4]] = bytemuck::cast_slice_mut(chunk);
-                            px.iter_mut().for_each(|p| p[3] = 1.0);
-                        }
-                    });
+                    let op = if opaque { PixelOp::OpaqueAlpha } else { PixelOp::Copy };
+                    par_copy(bytemuck::cast_slice_mut(v), bytes, op);
                 }
             }
         }
@@ -1184,6 +1212,31 @@ fn block_span(t: &WeightTable) -> usize {
     (0..t.rows.len().div_ceil(4)).map(|b| block_range(t, b).1).max().unwrap_or(0).max(1)
 }
 
+/// Per output k of a block, the block pixels `lo ..= hi - 1` it gives a
+/// nonzero weight in any block, as bytes k of `(lo, hi)` (`(0, 0)` for an
+/// output that weighs none). The block kernels multiply-add only inside
+/// these: a product of a zero weight and a finite value adds nothing, and
+/// the block kernels run only on finite values.
+fn block_bands(t: &WeightTable) -> (u32, u32) {
+    let (mut lo, mut hi) = ([u32::MAX; 4], [0u32; 4]);
+    for b in 0..t.rows.len().div_ceil(4) {
+        let (base, _) = block_range(t, b);
+        for (k, r) in t.rows[4 * b..(4 * b + 4).min(t.rows.len())].iter().enumerate() {
+            let w = &t.weights[r.offset as usize..][..r.count as usize];
+            let nonzero = |tap: &usize| w[*tap] as f32 != 0.0;
+            if let (Some(a), Some(z)) = ((0..w.len()).find(nonzero), (0..w.len()).rfind(nonzero)) {
+                let at = (r.first - base) as u32;
+                lo[k] = lo[k].min(at + a as u32);
+                hi[k] = hi[k].max(at + z as u32 + 1);
+            }
+        }
+    }
+    (0..4).fold((0, 0), |(l, h), k| {
+        let (a, z) = if lo[k] < hi[k] { (lo[k], hi[k]) } else { (0, 0) };
+        (l | a << (8 * k), h | z << (8 * k))
+    })
+}
+
 /// The block table: `(width, texels)`, one row per block of four outputs.
 fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
     let blocks = t.rows.len().div_ceil(4);
@@ -1221,105 +1274,6 @@ fn schedule_table(s: &Schedule) -> (usize, Vec<[u32; 4]>) {
     (width, data)
 }
 
-/// Threads for host-side copies and scans.
-fn threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |t| t.get()).min(8)
-}
-
-/// `dst.copy_from_slice(src)`, split over the cores (the page faults of a
-/// fresh `dst` included), then `after` on each copied chunk while it is in
-/// cache. Chunks are whole multiples of 16 bytes (one f32 pixel).
-fn par_copy(dst: &mut [u8], src: &[u8], after: impl Fn(&mut [u8]) + Sync) {
-    let chunk = src.len().div_ceil(threads()).next_multiple_of(16).max(16);
-    let after = &after;
-    std::thread::scope(|s| {
-        for (d, c) in dst.chunks_mut(chunk).zip(src.chunks(chunk)) {
-            s.spawn(move || {
-                d.copy_from_slice(c);
-                after(d);
-            });
-        }
-    });
-}
-
-/// What the upload saw of an f32 source.
-#[derive(Debug, Clone, Copy)]
-struct Scanned {
-    /// Some value is NaN or infinite.
-    nonfinite: bool,
-    /// Every alpha is exactly 1.
-    opaque: bool,
-}
-
-/// Whether a row holds a NaN or infinity, and whether its alphas are all
-/// exactly 1: integer tests on the bits, without early exits, so that the
-/// loop vectorises (it runs on every f32 upload, next to the copy).
-fn scan_row(px: &[[f32; 4]]) -> (bool, bool) {
-    const EXP: u32 = 0x7f80_0000;
-    const ONE: u32 = 0x3f80_0000;
-    let bits: &[[u32; 4]] = bytemuck::cast_slice(px);
-    let (mut bad, mut off) = (0u32, 0u32);
-    for p in bits {
-        for &w in p {
-            bad |= u32::from(!w & EXP == 0);
-        }
-        off |= p[3] ^ ONE;
-    }
-    (bad != 0, off == 0)
-}
-
-/// A pointer into mapped memory that scoped threads may write through.
-#[derive(Clone, Copy)]
-struct MappedPtr(*mut u8);
-
-// SAFETY: the pointer is only written through, by threads that each own a
-// disjoint range of rows, inside a scope that ends before the mapping does.
-unsafe impl Send for MappedPtr {}
-
-/// Copies the source's rows into the mapped upload buffer (rows `padded`
-/// bytes apart), split over the cores, and scans f32 rows as they pass:
-/// one trip through memory instead of a copy on one core and a scan.
-/// (wgpu's write-only view is not `Send`, hence its raw pointer.)
-fn upload_rows(view: &mut wgpu::BufferViewMut, src: Source<'_>, width: usize, padded: usize) -> Scanned {
-    let (bytes, row): (&[u8], usize) = match src {
-        Source::F32(p) => (bytemuck::cast_slice(p), width * 16),
-        Source::Rgba8(b) => (b, width * 4),
-    };
-    let rows = bytes.len().checked_div(row).unwrap_or(0);
-    let mut whole = view.slice(..);
-    assert!(rows * padded <= whole.len() && row <= padded, "the upload buffer holds the padded rows");
-    let base = MappedPtr(whole.as_raw_ptr().cast::<u8>().as_ptr());
-    let per = rows.div_ceil(threads()).max(1);
-    std::thread::scope(|s| {
-        let parts: Vec<_> = (0..rows)
-            .step_by(per)
-            .map(|y0| {
-                s.spawn(move || {
-                    let base = base;
-                    let mut seen = Scanned { nonfinite: false, opaque: true };
-                    for y in y0..(y0 + per).min(rows) {
-                        let line = &bytes[y * row..(y + 1) * row];
-                        // SAFETY: row y's `row` bytes at `y * padded` lie
-                        // inside the mapped range (asserted above), and no
-                        // other thread writes them.
-                        unsafe { std::ptr::copy_nonoverlapping(line.as_ptr(), base.0.add(y * padded), row) };
-                        if let Source::F32(p) = src {
-                            let (bad, ones) = scan_row(&p[y * width..(y + 1) * width]);
-                            seen.nonfinite |= bad;
-                            seen.opaque &= ones;
-                        }
-                    }
-                    seen
-                })
-            })
-            .collect();
-        parts.into_iter().fold(Scanned { nonfinite: false, opaque: !matches!(src, Source::Rgba8(_)) }, |acc, h| {
-            let p = h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
-            Scanned { nonfinite: acc.nonfinite || p.nonfinite, opaque: acc.opaque && p.opaque }
-        })
-    })
-}
-
 /// Pixels per buffer row such that a row is a multiple of the
 /// buffer-to-texture copy alignment (256 bytes, which also satisfies any
 /// device's storage-binding offset alignment: row windows start on rows).
@@ -1350,25 +1304,6 @@ mod tests {
     fn params_match_the_shader_table() {
         let info = crate::shaders::find("resample_image").expect("in the table");
         assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
-    }
-
-    #[test]
-    fn the_row_scan_finds_every_nonfinite_value_and_any_alpha_short_of_one() {
-        let clean = [[0.5, -3.0e38, f32::MIN_POSITIVE, 1.0], [f32::MAX, -0.0, 1e-45, 1.0]];
-        assert_eq!(super::scan_row(&clean), (false, true));
-        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -f32::NAN] {
-            for c in 0..4 {
-                let mut px = clean;
-                px[1][c] = bad;
-                assert!(super::scan_row(&px).0, "{bad} in channel {c}");
-            }
-        }
-        for a in [0.99999994, 1.0000001, 0.0, -1.0] {
-            let mut px = clean;
-            px[0][3] = a;
-            assert_eq!(super::scan_row(&px), (false, false), "alpha {a}");
-        }
-        assert_eq!(super::scan_row(&[]), (false, true));
     }
 
     #[test]
@@ -1418,6 +1353,70 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn block_bands_hold_every_nonzero_weight_and_no_more() {
+        // The shader multiply-adds output k of a block only at pixels
+        // inside its band: every nonzero weight of the block table must be
+        // inside, and each band's ends must be some block's nonzero weight.
+        use crate::filter::Filter;
+        use crate::plan::{Plan, ResizeSpec};
+        use crate::weights::EdgeMode;
+        let unpack = |(lo, hi): (u32, u32)| -> [(usize, usize); 4] {
+            std::array::from_fn(|k| ((lo >> (8 * k) & 0xff) as usize, (hi >> (8 * k) & 0xff) as usize))
+        };
+        for edge in EdgeMode::ALL {
+            for (filter, crop, src, dst) in [
+                (Filter::MITCHELL, None, 64, 32),
+                (Filter::MITCHELL, None, 64, 128),
+                (Filter::LANCZOS3, None, 90, 37),
+                (Filter::LANCZOS3, None, 40, 80),
+                (Filter::MITCHELL, Some([0.0, -9.0, 30.0, 50.0]), 40, 23),
+                (Filter::Box, None, 45, 16),
+                (Filter::Gaussian { sigma: 0.7 }, None, 30, 71),
+            ] {
+                let mut spec = ResizeSpec::new(filter, (30, src), (20, dst));
+                spec.edge = edge;
+                spec.crop = crop;
+                let t = &Plan::new(&spec).unwrap().v;
+                let bands = unpack(super::block_bands(t));
+                let (width, data) = super::block_table(t);
+                let mut ends = [(false, false); 4];
+                for b in 0..t.rows.len().div_ceil(4) {
+                    for i in 0..width - 1 {
+                        for (k, &(lo, hi)) in bands.iter().enumerate() {
+                            if f32::from_bits(data[b * width + 1 + i][k]) != 0.0 {
+                                assert!(
+                                    lo <= i && i < hi,
+                                    "{edge:?} {filter} {src}->{dst}: block {b} output {k} pixel {i} outside {lo}..{hi}"
+                                );
+                                ends[k].0 |= i == lo;
+                                ends[k].1 |= i + 1 == hi;
+                            }
+                        }
+                    }
+                }
+                for (k, &(lo, hi)) in bands.iter().enumerate() {
+                    assert!(
+                        lo == hi || ends[k] == (true, true),
+                        "{edge:?} {filter} {src}->{dst}: band {k} {lo}..{hi} is not tight"
+                    );
+                }
+            }
+        }
+        // A 2x mitchell downscale: output k weighs 8 pixels from 2k; a 2x
+        // upscale: 4 pixels from 0, 1, 1, 2. Renormalised edges trim the
+        // first block's taps, which start at pixel 0 for outputs 0 and 1:
+        // that block widens the bands of every block.
+        let band = |src, dst, edge| {
+            let mut spec = ResizeSpec::new(Filter::MITCHELL, (8, src), (8, dst));
+            spec.edge = edge;
+            unpack(super::block_bands(&Plan::new(&spec).unwrap().v))
+        };
+        assert_eq!(band(64, 32, EdgeMode::Clamp), [(0, 8), (2, 10), (4, 12), (6, 14)]);
+        assert_eq!(band(64, 128, EdgeMode::Clamp), [(0, 4), (1, 5), (1, 5), (2, 6)]);
+        assert_eq!(band(64, 32, EdgeMode::Renormalise), [(0, 8), (0, 10), (1, 12), (3, 14)]);
     }
 
     #[test]

@@ -6,6 +6,7 @@
 
 pub mod context;
 pub mod error;
+mod host_copy;
 pub mod image_pass;
 pub mod resample;
 pub mod texture;
