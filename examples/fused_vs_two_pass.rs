@@ -1,7 +1,8 @@
-//! The fused kernel (`pass_hv`) against the two passes it replaces, on the
+//! The fused kernel (`pass_hv`) against the two passes it replaces, and
+//! against itself walking each block's whole span (bands off), on the
 //! issue's job (4096² → 2048² mitchell RGBA32F, or `lanczos` and another
 //! output size): device-resident (source texture to output buffer) and
-//! host to host, the four taking turns run by run so that a drifting
+//! host to host, the six taking turns run by run so that a drifting
 //! machine hits them alike. Not part of the library: a record of how the
 //! README's fused-against-two-pass figures were measured.
 //!
@@ -32,13 +33,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let fused = GpuResampler::new(&ctx);
     let two = GpuResampler::new(&ctx);
     two.image_passes().set_fuse(false);
+    let full = GpuResampler::new(&ctx);
+    full.image_passes().set_bands(false);
     let tex = fused.image_passes().source_texture(
         (n, n),
         wgpu::TextureFormat::Rgba32Float,
         bytemuck::cast_slice(&src.pixels),
     );
     let job = |r: &GpuResampler| r.image_passes().prepare(&plan, &tex, false, Rgba8Conv::default(), 2, &r.limits);
-    let (jf, jt) = (job(&fused)?, job(&two)?);
+    let (jf, jt, jw) = (job(&fused)?, job(&two)?, job(&full)?);
     println!(
         "{} on {}: fused {:?}, two passes {:?}",
         plan.spec.filter,
@@ -56,27 +59,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ctx.queue.submit([e.finish()]);
         ctx.wait().map_err(Into::into)
     };
-    let (mut out_f, mut out_t) = (Image::new(0, 0), Image::new(0, 0));
-    let mut ms = vec![Vec::new(); 4];
+    let (mut out_f, mut out_t, mut out_w) = (Image::new(0, 0), Image::new(0, 0), Image::new(0, 0));
+    let mut ms = vec![Vec::new(); 6];
     for i in 0..=runs {
         let t = [
             time(&mut || resident(&jf))?,
             time(&mut || resident(&jt))?,
             time(&mut || fused.run_into(&plan, &src, &mut out_f).map_err(Into::into))?,
             time(&mut || two.run_into(&plan, &src, &mut out_t).map_err(Into::into))?,
+            time(&mut || resident(&jw))?,
+            time(&mut || full.run_into(&plan, &src, &mut out_w).map_err(Into::into))?,
         ];
         if i > 0 {
             ms.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
         }
     }
     println!("{} host-to-host steps: {:?}", dst, fused.image_passes().last_steps());
-    for (name, v) in
-        ["device-resident fused", "device-resident two passes", "host-to-host fused", "host-to-host two passes"]
-            .iter()
-            .zip(&mut ms)
-    {
+    let names = [
+        "device-resident fused",
+        "device-resident two passes",
+        "host-to-host fused",
+        "host-to-host two passes",
+        "device-resident fused, bands off",
+        "host-to-host fused, bands off",
+    ];
+    for (name, v) in names.iter().zip(&mut ms) {
         v.sort_by(f64::total_cmp);
-        println!("{name:28} min {:7.1} ms  median {:7.1} ms", v[0], v[v.len() / 2]);
+        println!("{name:34} min {:7.1} ms  median {:7.1} ms", v[0], v[v.len() / 2]);
     }
     Ok(())
 }

@@ -405,6 +405,44 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
 }
 
 #[test]
+fn bands_change_no_output_bit() {
+    // Block kernels skip the products outside each output's band: zero
+    // weights times finite values, which add nothing. With bands off they
+    // walk the whole span; every output must agree to the bit, fused and
+    // as two passes, f32 and RGBA8.
+    let on = GpuResampler::new(gpu().context());
+    let off = GpuResampler::new(gpu().context());
+    off.image_passes().set_bands(false);
+    let (on2, off2) = (two_pass(GpuResampler::new(gpu().context())), two_pass(GpuResampler::new(gpu().context())));
+    off2.image_passes().set_bands(false);
+    for (edge, filter, src, dst) in [
+        (EdgeMode::Renormalise, Filter::MITCHELL, (64, 96), (32, 48)),
+        (EdgeMode::Clamp, Filter::MITCHELL, (40, 30), (80, 60)),
+        (EdgeMode::Reflect, Filter::LANCZOS3, (53, 141), (120, 300)),
+        (EdgeMode::Wrap, Filter::LANCZOS3, (90, 70), (37, 29)),
+        (EdgeMode::Zero, Filter::Gaussian { sigma: 0.8 }, (53, 141), (40, 200)),
+    ] {
+        let input = premultiplied(&random_image(src.0, src.1, 7)).convert::<f32>();
+        let raw: Vec<u8> = (0..src.0 * src.1 * 4).map(|i| (i * 31 % 251) as u8).collect();
+        let mut spec = ResizeSpec::new(filter, src, dst);
+        spec.edge = edge;
+        let mut plan = Plan::new(&spec).unwrap();
+        plan.order = PassOrder::HorizontalFirst;
+        for (what, a, b) in [("fused", &on, &off), ("two-pass", &on2, &off2)] {
+            let (ga, gb) = (a.run(&plan, &input).unwrap(), b.run(&plan, &input).unwrap());
+            let fused = a.image_passes().last_steps().contains(&"pass_hv");
+            assert_eq!(fused, what == "fused", "{what} {edge:?} {filter}: {:?}", a.image_passes().last_steps());
+            let bits = |g: &Image<f32>| g.pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+            assert!(bits(&ga) == bits(&gb), "{what} {edge:?} {filter} {dst:?}: f32 outputs differ");
+            let conv = Rgba8Conv { decode: true, premultiply: true };
+            let (a8, b8) =
+                (a.run_rgba8(&plan, &raw, conv).unwrap().unwrap(), b.run_rgba8(&plan, &raw, conv).unwrap().unwrap());
+            assert!(a8 == b8, "{what} {edge:?} {filter} {dst:?}: rgba8 outputs differ");
+        }
+    }
+}
+
+#[test]
 fn fused_jobs_read_f32_source_textures_too() {
     // The route of devices whose buffers do not map: pass_hv reads an
     // rgba32float storage texture (lavapipe's host path reads the upload

@@ -132,12 +132,8 @@ struct BlockShape {
     bands: (u32, u32),
 }
 
-impl BlockShape {
-    /// The shape for `t`'s block table.
-    fn of(t: &WeightTable) -> Self {
-        Self { span: block_span(t) as u32, repeat: REPEAT, bands: block_bands(t) }
-    }
-}
+/// Bands that hold every pixel of any span (the shader's defaults).
+const FULL_BANDS: (u32, u32) = (0, 0x1818_1818);
 
 /// What a job's first pass reads.
 #[derive(Debug, Clone, Copy)]
@@ -280,6 +276,9 @@ pub struct ImagePasses {
     /// Whether jobs that can run both axes in one dispatch do
     /// ([`set_fuse`](Self::set_fuse)).
     fuse: AtomicBool,
+    /// Whether block kernels skip the products outside each output's band
+    /// ([`set_bands`](Self::set_bands)).
+    bands: AtomicBool,
     /// The device binds the fused kernel's fifth storage texture (the
     /// schedule): WebGPU's default limit is four per stage, so a device
     /// made with default limits runs two passes, and the layout leaves
@@ -449,6 +448,7 @@ impl ImagePasses {
             dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             fuse: AtomicBool::new(true),
+            bands: AtomicBool::new(true),
             fusable,
             last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
@@ -468,6 +468,20 @@ impl ImagePasses {
     /// which tests and the benchmark use to compare the two.
     pub fn set_fuse(&self, on: bool) {
         self.fuse.store(on, Ordering::Relaxed);
+    }
+
+    /// Whether block kernels multiply-add only inside each output's band
+    /// of the block's span (on by default): off, they walk the whole span
+    /// with its zero weights, the same sums to the bit, which tests and
+    /// `examples/fused_vs_two_pass.rs` use to compare the two.
+    pub fn set_bands(&self, on: bool) {
+        self.bands.store(on, Ordering::Relaxed);
+    }
+
+    /// The block kernels' shape for table `t`, with or without bands.
+    fn block_shape(&self, t: &WeightTable) -> BlockShape {
+        let bands = if self.bands.load(Ordering::Relaxed) { block_bands(t) } else { FULL_BANDS };
+        BlockShape { span: block_span(t) as u32, repeat: REPEAT, bands }
     }
 
     /// How many table textures are cached.
@@ -770,7 +784,7 @@ impl ImagePasses {
             // The exact span: rounding it up would save pipelines but cost
             // loads and multiply-adds of zero weights in every block.
             let span = block_span(table);
-            let block = (nf == 2 && span <= MAX_SPAN).then(|| BlockShape::of(table));
+            let block = (nf == 2 && span <= MAX_SPAN).then(|| self.block_shape(table));
             let edge = plan.spec.edge;
             let rows_read = |r0: usize, rows: usize| input_rows(table, edge, vertical, block.is_some(), h, r0, rows);
             // A second pass reads the first one's buffer in place when each
@@ -903,7 +917,7 @@ impl ImagePasses {
         let out = self.out_buffer("resample_image dst", stride_bytes * dh as u64, true);
         let key = Key {
             vertical: false,
-            block: Some(BlockShape::of(&plan.h)),
+            block: Some(self.block_shape(&plan.h)),
             edge: plan.spec.edge.shader_code(),
             nonfinite: 2,
             src_u8: in_u8,
@@ -1298,6 +1312,18 @@ mod tests {
         };
         let fields = info.source.lines().filter(slot).count();
         assert_eq!(fields, super::MAX_SLOTS, "Slots fields in the shader");
+    }
+
+    #[test]
+    fn full_bands_are_the_shaders_defaults_and_hold_the_largest_span() {
+        let info = crate::shaders::find("resample_image").expect("in the table");
+        let ov = |name: &str| info.overrides.iter().find(|o| o.name == name).expect(name);
+        assert_eq!((ov("BAND_LO").default as u32, ov("BAND_HI").default as u32), super::FULL_BANDS);
+        assert_eq!(ov("BLOCK_SPAN").max as usize, super::MAX_SPAN);
+        for k in 0..4 {
+            assert_eq!((super::FULL_BANDS.0 >> (8 * k)) & 0xff, 0);
+            assert_eq!((super::FULL_BANDS.1 >> (8 * k)) & 0xff, super::MAX_SPAN as u32);
+        }
     }
 
     #[test]
