@@ -1,5 +1,5 @@
 //! The fused kernel (`pass_hv`) against the two passes it replaces, and
-//! against itself walking each block's whole span (bands off), on the
+//! against itself walking each block's whole span (reach off), on the
 //! issue's job (4096² → 2048² mitchell RGBA32F, or `lanczos` and another
 //! output size): device-resident (source texture to output buffer) and
 //! host to host, the six taking turns run by run so that a drifting
@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let two = GpuResampler::new(&ctx);
     two.image_passes().set_fuse(false);
     let full = GpuResampler::new(&ctx);
-    full.image_passes().set_bands(false);
+    full.image_passes().set_reach(false);
     let tex = fused.image_passes().source_texture(
         (n, n),
         wgpu::TextureFormat::Rgba32Float,
@@ -80,8 +80,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "device-resident two passes",
         "host-to-host fused",
         "host-to-host two passes",
-        "device-resident fused, bands off",
-        "host-to-host fused, bands off",
+        "device-resident fused, reach off",
+        "host-to-host fused, reach off",
     ];
     for (name, v) in names.iter().zip(&mut ms) {
         v.sort_by(f64::total_cmp);

@@ -50,11 +50,13 @@
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
 //   outputs share once, with the block's weights held in registers: on a
 //   2x mitchell downscale that is 3.5 loads per output instead of 11.
-//   Each output multiply-adds only the pixels of its band (BAND_LO,
-//   BAND_HI), where some block gives it a nonzero weight: 32 products of
-//   the 56 on a 2x downscale with clamped edges, about 6% of pass_hv's
-//   time. They and pass_hv run only under NONFINITE 2 (a pixel weighted 0
-//   for one output of the block is still read for it).
+//   Each output multiply-adds only the pixels of its reach (REACH_LO,
+//   REACH_HI: those some block gives it a nonzero weight): on a 2x
+//   mitchell downscale 32 products of the 56 with clamped edges, 40 with
+//   renormalised ones (the first block's trimmed taps widen every
+//   block's reach), which took 5-9% off pass_hv. They and pass_hv run
+//   only under NONFINITE 2 (a pixel weighted 0 for one output of the
+//   block is still read for it).
 //
 // Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
@@ -110,14 +112,13 @@
 //   override SEGMENT: u32 = 64u   range 1..=4096: output rows per segment
 //     (pass_hv); the schedule's segments must be this long (nyquist's host
 //     code: crate::fused::SEGMENT_ROWS)
-//   override BAND_LO: u32 = 0u   range 0..=4294967295: byte k (bits 8k ..
+//   override REACH_LO: u32 = 0u   range 0..=4294967295: byte k (bits 8k ..
 //     8k + 7) is the first block pixel that output k of any block weighs
 //     (pass_h4, pass_v4, pass_hv)
-//   override BAND_HI: u32 = 404232216u   range 0..=4294967295: byte k is
+//   override REACH_HI: u32 = 404232216u   range 0..=4294967295: byte k is
 //     one past the last block pixel that output k of any block weighs (the
 //     default, 24 in each byte, is every pixel). The block kernels load
-//     and multiply-add only inside these bands (the host's block_bands: on
-//     a 2x mitchell downscale, 32 multiply-adds of the span's 56)
+//     and multiply-add only inside these reaches (the host's block_reach)
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -132,9 +133,12 @@
 // Accuracy: as resample.wgsl (f32 sums, f32 weights). 8-bit stores clamp
 // to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
 // near the f32 limit can overflow a first pass to infinity, which the
-// second pass then carries (as NaN where a block weighs it by 0; in
-// pass_hv, in every slot that weighs it by 0, up to SLOTS rows away); the
-// f64 reference stays finite there.
+// second pass then carries (as NaN where a block kernel weighs it by 0
+// inside the output's reach; in pass_hv, in every slot that weighs it by
+// 0, up to SLOTS rows away); the f64 reference stays finite there. So the
+// reach leaves every output bit as the whole span gives it only where the
+// intermediate is finite, and up to the sign of zero on a device that
+// flushes subnormal results.
 
 struct Params {
     dst_width: u32,
@@ -158,8 +162,8 @@ override REPEAT: u32 = 4u;
 override SRC_BUF: bool = false;
 override SLOTS: u32 = 1u;
 override SEGMENT: u32 = 64u;
-override BAND_LO: u32 = 0u;
-override BAND_HI: u32 = 404232216u;
+override REACH_LO: u32 = 0u;
+override REACH_HI: u32 = 404232216u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -345,7 +349,7 @@ fn pass_v(@builtin(global_invocation_id) gid: vec3<u32>) {
 // A block's weights and mapped indices, one field per pixel (not an
 // array: a loop over an array indexed by its counter would not stay in
 // registers on every compiler; these are unrolled by hand and the
-// BLOCK_SPAN guards fold away).
+// live() guards fold away).
 struct Block {
     w0: vec4<f32>,
     w1: vec4<f32>,
@@ -443,28 +447,28 @@ struct Acc {
     a3: vec4<f32>,
 }
 
-// Whether output k of every block may weigh block pixel i: BAND_LO and
-// BAND_HI hold, per output, the bounds of the pixels it weighs in any
+// Whether output k of every block may weigh block pixel i: REACH_LO and
+// REACH_HI hold, per output, the bounds of the pixels it weighs in any
 // block. With i and k constants at every call, these fold away, so the
 // multiply-adds of weights that are zero in every block are not emitted.
-fn in_band(k: u32, i: u32) -> bool {
-    let lo = (BAND_LO >> (8u * k)) & 0xffu;
-    let hi = (BAND_HI >> (8u * k)) & 0xffu;
+fn in_reach(k: u32, i: u32) -> bool {
+    let lo = (REACH_LO >> (8u * k)) & 0xffu;
+    let hi = (REACH_HI >> (8u * k)) & 0xffu;
     return i < BLOCK_SPAN && lo <= i && i < hi;
 }
 
 // Block pixel i is weighed by some output.
 fn live(i: u32) -> bool {
-    return in_band(0u, i) || in_band(1u, i) || in_band(2u, i) || in_band(3u, i);
+    return in_reach(0u, i) || in_reach(1u, i) || in_reach(2u, i) || in_reach(3u, i);
 }
 
-// Adds block pixel i's value v, weighted by w, into the outputs whose band
-// holds i.
+// Adds block pixel i's value v, weighted by w, into the outputs whose
+// reach holds i.
 fn mac(a: ptr<function, Acc>, i: u32, w: vec4<f32>, v: vec4<f32>) {
-    if (in_band(0u, i)) { (*a).a0 = (*a).a0 + w.x * v; }
-    if (in_band(1u, i)) { (*a).a1 = (*a).a1 + w.y * v; }
-    if (in_band(2u, i)) { (*a).a2 = (*a).a2 + w.z * v; }
-    if (in_band(3u, i)) { (*a).a3 = (*a).a3 + w.w * v; }
+    if (in_reach(0u, i)) { (*a).a0 = (*a).a0 + w.x * v; }
+    if (in_reach(1u, i)) { (*a).a1 = (*a).a1 + w.y * v; }
+    if (in_reach(2u, i)) { (*a).a2 = (*a).a2 + w.z * v; }
+    if (in_reach(3u, i)) { (*a).a3 = (*a).a3 + w.w * v; }
 }
 
 fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {

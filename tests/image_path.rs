@@ -405,16 +405,18 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
 }
 
 #[test]
-fn bands_change_no_output_bit() {
-    // Block kernels skip the products outside each output's band: zero
-    // weights times finite values, which add nothing. With bands off they
-    // walk the whole span; every output must agree to the bit, fused and
-    // as two passes, f32 and RGBA8.
+fn reach_changes_no_output_bit() {
+    // Block kernels skip the products outside each output's reach: zero
+    // weights times finite values, which add nothing. With the reach off
+    // they walk the whole span; every output must agree to the bit, fused
+    // and as two passes in both orders (the second pass reading the first
+    // one's buffer), f32 and RGBA8. The images are finite and every span
+    // is at most 24, so the two-pass jobs run the block kernels.
     let on = GpuResampler::new(gpu().context());
     let off = GpuResampler::new(gpu().context());
-    off.image_passes().set_bands(false);
+    off.image_passes().set_reach(false);
     let (on2, off2) = (two_pass(GpuResampler::new(gpu().context())), two_pass(GpuResampler::new(gpu().context())));
-    off2.image_passes().set_bands(false);
+    off2.image_passes().set_reach(false);
     for (edge, filter, src, dst) in [
         (EdgeMode::Renormalise, Filter::MITCHELL, (64, 96), (32, 48)),
         (EdgeMode::Clamp, Filter::MITCHELL, (40, 30), (80, 60)),
@@ -426,18 +428,22 @@ fn bands_change_no_output_bit() {
         let raw: Vec<u8> = (0..src.0 * src.1 * 4).map(|i| (i * 31 % 251) as u8).collect();
         let mut spec = ResizeSpec::new(filter, src, dst);
         spec.edge = edge;
-        let mut plan = Plan::new(&spec).unwrap();
-        plan.order = PassOrder::HorizontalFirst;
-        for (what, a, b) in [("fused", &on, &off), ("two-pass", &on2, &off2)] {
+        for (what, a, b, order) in [
+            ("fused", &on, &off, PassOrder::HorizontalFirst),
+            ("two-pass", &on2, &off2, PassOrder::HorizontalFirst),
+            ("two-pass", &on2, &off2, PassOrder::VerticalFirst),
+        ] {
+            let mut plan = Plan::new(&spec).unwrap();
+            plan.order = order;
             let (ga, gb) = (a.run(&plan, &input).unwrap(), b.run(&plan, &input).unwrap());
             let fused = a.image_passes().last_steps().contains(&"pass_hv");
             assert_eq!(fused, what == "fused", "{what} {edge:?} {filter}: {:?}", a.image_passes().last_steps());
             let bits = |g: &Image<f32>| g.pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
-            assert!(bits(&ga) == bits(&gb), "{what} {edge:?} {filter} {dst:?}: f32 outputs differ");
+            assert!(bits(&ga) == bits(&gb), "{what} {order:?} {edge:?} {filter} {dst:?}: f32 outputs differ");
             let conv = Rgba8Conv { decode: true, premultiply: true };
             let (a8, b8) =
                 (a.run_rgba8(&plan, &raw, conv).unwrap().unwrap(), b.run_rgba8(&plan, &raw, conv).unwrap().unwrap());
-            assert!(a8 == b8, "{what} {edge:?} {filter} {dst:?}: rgba8 outputs differ");
+            assert!(a8 == b8, "{what} {order:?} {edge:?} {filter} {dst:?}: rgba8 outputs differ");
         }
     }
 }

@@ -5,10 +5,10 @@
 //! Same loop order as the shader: per segment and per block of four
 //! columns, each step filters its row horizontally, adds the four values
 //! into every slot with that slot's weight, then writes the finished slots
-//! and shifts the rest down. The shader walks each output's band of the
-//! block's span (its taps in any block, zero weights outside its own);
-//! this walks each output's taps, the same nonzero products in the same
-//! order. The shader runs it only on
+//! and shifts the rest down. The shader walks each output's reach in the
+//! block's span (its taps in any block, with zero weights outside its
+//! own); this walks each output's taps: the same nonzero products in the
+//! same order. The shader runs it only on
 //! images without NaN or infinity, so there is no policy here.
 
 use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};

@@ -11,7 +11,7 @@
 //! the same pass over the pixels, and so does the readback's exact alpha.
 
 /// Threads for host-side copies and scans.
-pub(crate) fn threads() -> usize {
+fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |t| t.get()).min(8)
 }
 
@@ -46,17 +46,20 @@ pub(crate) enum PixelOp {
     OpaqueAlpha,
 }
 
+/// The exponent bits of an f32: all set for NaN and infinity.
 const EXP: u32 = 0x7f80_0000;
+/// The bits of 1.0f32.
 const ONE: u32 = 0x3f80_0000;
 
 /// Copies `src` to `dst` and does `op` on the way; the result is
-/// meaningful for [`PixelOp::Scan`] only.
+/// meaningful for [`PixelOp::Scan`] only. Panics if `op` works on f32
+/// pixels and `src` is not whole pixels.
 ///
 /// # Safety
 /// `dst` is valid for `src.len()` bytes of writes, which no one else reads
 /// or writes meanwhile, and does not overlap `src`.
 pub(crate) unsafe fn copy_run(dst: *mut u8, src: &[u8], op: PixelOp) -> Scanned {
-    debug_assert!(op == PixelOp::Copy || src.len() % 16 == 0, "f32 operations take whole pixels");
+    assert!(op == PixelOp::Copy || src.len() % 16 == 0, "f32 operations take whole 16-byte pixels");
     #[cfg(target_arch = "x86_64")]
     if dst.align_offset(16) == 0 {
         // SAFETY: as this function's contract; dst is 16-byte aligned.
@@ -74,7 +77,7 @@ pub(crate) unsafe fn copy_run(dst: *mut u8, src: &[u8], op: PixelOp) -> Scanned 
         PixelOp::Copy => Scanned::CLEAN,
         PixelOp::Scan => scan(src),
         PixelOp::OpaqueAlpha => {
-            for p in (0..src.len()).step_by(16) {
+            for p in (0..src.len() / 16 * 16).step_by(16) {
                 // SAFETY: pixel p's alpha lies inside dst's src.len() bytes.
                 unsafe { dst.add(p + 12).cast::<u32>().write_unaligned(ONE) };
             }
@@ -148,10 +151,10 @@ struct SharedPtr(*mut u8);
 unsafe impl Send for SharedPtr {}
 
 /// `dst.copy_from_slice(src)` with `op`, split over the cores in chunks of
-/// whole pixels (the page faults of a fresh `dst` included).
+/// whole cache lines (the page faults of a fresh `dst` included).
 pub(crate) fn par_copy(dst: &mut [u8], src: &[u8], op: PixelOp) {
     assert_eq!(dst.len(), src.len(), "par_copy takes slices of one length");
-    let chunk = src.len().div_ceil(threads()).next_multiple_of(16).max(16);
+    let chunk = src.len().div_ceil(threads()).next_multiple_of(64).max(64);
     std::thread::scope(|s| {
         for (d, c) in dst.chunks_mut(chunk).zip(src.chunks(chunk)) {
             // SAFETY: d is this thread's own chunk, as long as c.
@@ -168,6 +171,7 @@ pub(crate) fn par_copy(dst: &mut [u8], src: &[u8], op: PixelOp) {
 /// `dst` is valid for writes of `src.len() / row * padded` bytes, which no
 /// one else reads or writes meanwhile, and `row <= padded`.
 pub(crate) unsafe fn upload_rows(dst: *mut u8, src: &[u8], row: usize, padded: usize, op: PixelOp) -> Scanned {
+    assert!(row <= padded, "rows of {row} bytes do not fit {padded} apart");
     let rows = src.len().checked_div(row).unwrap_or(0);
     let base = SharedPtr(dst);
     let per = rows.div_ceil(threads()).max(1);
@@ -205,6 +209,7 @@ mod tests {
     fn both_paths(src: &[u8], op: PixelOp) -> (Scanned, Vec<u8>) {
         let mut store = vec![[0u128; 1]; src.len() / 16 + 2];
         let base: &mut [u8] = bytemuck::cast_slice_mut(&mut store);
+        assert_eq!(base.as_ptr().align_offset(16), 0, "the streaming path's target is aligned");
         let mut out = Vec::new();
         for shift in [0, 1] {
             let dst = &mut base[shift..shift + src.len()];
@@ -256,18 +261,36 @@ mod tests {
 
     #[test]
     fn split_copies_cover_every_row_and_every_chunk() {
-        let px: Vec<[f32; 4]> = (0..7 * 5).map(|i| [i as f32, 0.0, 0.0, 1.0]).collect();
+        // Seven rows over the threads: every row lands, padding stays
+        // untouched, and what the last thread's rows hold (a NaN) and the
+        // first one's (an alpha short of 1) both reach the result.
+        let mut px: Vec<[f32; 4]> = (0..7 * 5).map(|i| [i as f32, 0.0, 0.0, 1.0]).collect();
         let src = bytes(&px);
         let (row, padded) = (5 * 16, 6 * 16);
-        let mut dst = vec![0u8; 7 * padded];
-        // SAFETY: dst holds the 7 padded rows.
-        let seen = unsafe { upload_rows(dst.as_mut_ptr(), &src, row, padded, PixelOp::Scan) };
+        let upload = |src: &[u8]| {
+            let mut dst = vec![0xa5u8; 7 * padded];
+            // SAFETY: dst holds the 7 padded rows.
+            let seen = unsafe { upload_rows(dst.as_mut_ptr(), src, row, padded, PixelOp::Scan) };
+            (seen, dst)
+        };
+        let (seen, dst) = upload(&src);
         assert_eq!(seen, Scanned::CLEAN);
         for y in 0..7 {
             assert_eq!(&dst[y * padded..y * padded + row], &src[y * row..(y + 1) * row], "row {y}");
+            assert!(dst[y * padded + row..(y + 1) * padded].iter().all(|&b| b == 0xa5), "row {y}'s padding");
         }
-        let mut back = vec![0u8; src.len()];
-        par_copy(&mut back, &src, PixelOp::Copy);
-        assert_eq!(back, src);
+        px[34][1] = f32::NAN;
+        assert_eq!(upload(&bytes(&px)).0, Scanned { nonfinite: true, opaque: true });
+        px[34][1] = 0.0;
+        px[0][3] = 0.5;
+        assert_eq!(upload(&bytes(&px)).0, Scanned { nonfinite: false, opaque: false });
+        for op in [PixelOp::Copy, PixelOp::OpaqueAlpha] {
+            let mut back = vec![0u8; src.len()];
+            par_copy(&mut back, &bytes(&px), op);
+            let want = if op == PixelOp::Copy { 0.5 } else { 1.0 };
+            let got: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&back);
+            assert_eq!(got[0][3], want, "{op:?}");
+            assert!(got.iter().zip(&px).all(|(g, p)| g[..3] == p[..3]), "{op:?} keeps colour");
+        }
     }
 }

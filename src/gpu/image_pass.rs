@@ -123,17 +123,20 @@ struct Key {
     conv: Rgba8Conv,
 }
 
-/// A block kernel's overrides: `BLOCK_SPAN`, `REPEAT`, and the bands of
-/// block pixels its four outputs weigh (`BAND_LO`, `BAND_HI`).
+/// A block kernel's overrides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct BlockShape {
+    /// `BLOCK_SPAN`: the largest span of the table's blocks.
     span: u32,
+    /// `REPEAT`: rows or columns an invocation runs with one block.
     repeat: u32,
-    bands: (u32, u32),
+    /// `(REACH_LO, REACH_HI)`: the block pixels each of the four outputs
+    /// weighs ([`block_reach`]).
+    reach: (u32, u32),
 }
 
-/// Bands that hold every pixel of any span (the shader's defaults).
-const FULL_BANDS: (u32, u32) = (0, 0x1818_1818);
+/// Reaches that hold every pixel of any span (the shader's defaults).
+const FULL_REACH: (u32, u32) = (0, 0x1818_1818);
 
 /// What a job's first pass reads.
 #[derive(Debug, Clone, Copy)]
@@ -276,9 +279,9 @@ pub struct ImagePasses {
     /// Whether jobs that can run both axes in one dispatch do
     /// ([`set_fuse`](Self::set_fuse)).
     fuse: AtomicBool,
-    /// Whether block kernels skip the products outside each output's band
-    /// ([`set_bands`](Self::set_bands)).
-    bands: AtomicBool,
+    /// Whether block kernels skip the products outside each output's reach
+    /// ([`set_reach`](Self::set_reach)).
+    reach: AtomicBool,
     /// The device binds the fused kernel's fifth storage texture (the
     /// schedule): WebGPU's default limit is four per stage, so a device
     /// made with default limits runs two passes, and the layout leaves
@@ -448,7 +451,7 @@ impl ImagePasses {
             dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             fuse: AtomicBool::new(true),
-            bands: AtomicBool::new(true),
+            reach: AtomicBool::new(true),
             fusable,
             last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
@@ -470,18 +473,21 @@ impl ImagePasses {
         self.fuse.store(on, Ordering::Relaxed);
     }
 
-    /// Whether block kernels multiply-add only inside each output's band
-    /// of the block's span (on by default): off, they walk the whole span
-    /// with its zero weights, the same sums to the bit, which tests and
+    /// Whether block kernels multiply-add only inside each output's reach
+    /// in the block's span, the pixels some block gives it a nonzero weight
+    /// (on by default): off, they walk the whole span with its zero
+    /// weights. The sums are the same to the bit where the values they add
+    /// are finite (a first pass can overflow to infinity, which a zero
+    /// weight turns into NaN only inside the reach), which tests and
     /// `examples/fused_vs_two_pass.rs` use to compare the two.
-    pub fn set_bands(&self, on: bool) {
-        self.bands.store(on, Ordering::Relaxed);
+    pub fn set_reach(&self, on: bool) {
+        self.reach.store(on, Ordering::Relaxed);
     }
 
-    /// The block kernels' shape for table `t`, with or without bands.
+    /// The block kernels' shape for table `t`, with or without reaches.
     fn block_shape(&self, t: &WeightTable) -> BlockShape {
-        let bands = if self.bands.load(Ordering::Relaxed) { block_bands(t) } else { FULL_BANDS };
-        BlockShape { span: block_span(t) as u32, repeat: REPEAT, bands }
+        let reach = if self.reach.load(Ordering::Relaxed) { block_reach(t) } else { FULL_REACH };
+        BlockShape { span: block_span(t) as u32, repeat: REPEAT, reach }
     }
 
     /// How many table textures are cached.
@@ -523,8 +529,8 @@ impl ImagePasses {
                     constants.extend([
                         ("BLOCK_SPAN", f64::from(b.span)),
                         ("REPEAT", f64::from(b.repeat)),
-                        ("BAND_LO", f64::from(b.bands.0)),
-                        ("BAND_HI", f64::from(b.bands.1)),
+                        ("REACH_LO", f64::from(b.reach.0)),
+                        ("REACH_HI", f64::from(b.reach.1)),
                     ]);
                 }
                 if let Some(slots) = key.fused {
@@ -781,8 +787,8 @@ impl ImagePasses {
             // Only a source texture holds RGBA8; buffers hold working values.
             let in_u8 = prev.is_none() && input.format() == wgpu::TextureFormat::Rgba8Unorm;
             let nf = if in_u8 { 2 } else { nonfinite };
-            // The exact span: rounding it up would save pipelines but cost
-            // loads and multiply-adds of zero weights in every block.
+            // The exact span (with the reach off, rounding it up would cost
+            // loads and multiply-adds of zero weights in every block).
             let span = block_span(table);
             let block = (nf == 2 && span <= MAX_SPAN).then(|| self.block_shape(table));
             let edge = plan.spec.edge;
@@ -1022,7 +1028,10 @@ impl ImagePasses {
                 Source::Rgba8(b) => (b, sw * 4, PixelOp::Copy),
             };
             let mut whole = view.slice(..);
-            assert!(bytes.len() / row.max(1) * padded <= whole.len(), "the upload buffer holds the padded rows");
+            assert!(
+                row <= padded && bytes.len() / row.max(1) * padded <= whole.len(),
+                "the upload buffer holds the padded rows"
+            );
             // wgpu's write-only view is not `Send`: its raw pointer is.
             let dst = whole.as_raw_ptr().cast::<u8>().as_ptr();
             // SAFETY: the mapped range holds every padded row (asserted), and
@@ -1228,10 +1237,11 @@ fn block_span(t: &WeightTable) -> usize {
 
 /// Per output k of a block, the block pixels `lo ..= hi - 1` it gives a
 /// nonzero weight in any block, as bytes k of `(lo, hi)` (`(0, 0)` for an
-/// output that weighs none). The block kernels multiply-add only inside
-/// these: a product of a zero weight and a finite value adds nothing, and
-/// the block kernels run only on finite values.
-fn block_bands(t: &WeightTable) -> (u32, u32) {
+/// output that weighs none): its reach. The block kernels multiply-add
+/// only inside it: a product of a zero weight and a finite value adds
+/// nothing, and the host checked the source for NaN and infinity (a
+/// first pass can still overflow; see the shader's accuracy note).
+fn block_reach(t: &WeightTable) -> (u32, u32) {
     let (mut lo, mut hi) = ([u32::MAX; 4], [0u32; 4]);
     for b in 0..t.rows.len().div_ceil(4) {
         let (base, _) = block_range(t, b);
@@ -1315,14 +1325,14 @@ mod tests {
     }
 
     #[test]
-    fn full_bands_are_the_shaders_defaults_and_hold_the_largest_span() {
+    fn full_reach_is_the_shaders_defaults_and_holds_the_largest_span() {
         let info = crate::shaders::find("resample_image").expect("in the table");
         let ov = |name: &str| info.overrides.iter().find(|o| o.name == name).expect(name);
-        assert_eq!((ov("BAND_LO").default as u32, ov("BAND_HI").default as u32), super::FULL_BANDS);
+        assert_eq!((ov("REACH_LO").default as u32, ov("REACH_HI").default as u32), super::FULL_REACH);
         assert_eq!(ov("BLOCK_SPAN").max as usize, super::MAX_SPAN);
         for k in 0..4 {
-            assert_eq!((super::FULL_BANDS.0 >> (8 * k)) & 0xff, 0);
-            assert_eq!((super::FULL_BANDS.1 >> (8 * k)) & 0xff, super::MAX_SPAN as u32);
+            assert_eq!((super::FULL_REACH.0 >> (8 * k)) & 0xff, 0);
+            assert_eq!((super::FULL_REACH.1 >> (8 * k)) & 0xff, super::MAX_SPAN as u32);
         }
     }
 
@@ -1382,10 +1392,10 @@ mod tests {
     }
 
     #[test]
-    fn block_bands_hold_every_nonzero_weight_and_no_more() {
+    fn block_reach_holds_every_nonzero_weight_and_no_more() {
         // The shader multiply-adds output k of a block only at pixels
-        // inside its band: every nonzero weight of the block table must be
-        // inside, and each band's ends must be some block's nonzero weight.
+        // inside its reach: every nonzero weight of the block table must be
+        // inside, and each reach's ends must be some block's nonzero weight.
         use crate::filter::Filter;
         use crate::plan::{Plan, ResizeSpec};
         use crate::weights::EdgeMode;
@@ -1406,12 +1416,12 @@ mod tests {
                 spec.edge = edge;
                 spec.crop = crop;
                 let t = &Plan::new(&spec).unwrap().v;
-                let bands = unpack(super::block_bands(t));
+                let reach = unpack(super::block_reach(t));
                 let (width, data) = super::block_table(t);
                 let mut ends = [(false, false); 4];
                 for b in 0..t.rows.len().div_ceil(4) {
                     for i in 0..width - 1 {
-                        for (k, &(lo, hi)) in bands.iter().enumerate() {
+                        for (k, &(lo, hi)) in reach.iter().enumerate() {
                             if f32::from_bits(data[b * width + 1 + i][k]) != 0.0 {
                                 assert!(
                                     lo <= i && i < hi,
@@ -1423,10 +1433,10 @@ mod tests {
                         }
                     }
                 }
-                for (k, &(lo, hi)) in bands.iter().enumerate() {
+                for (k, &(lo, hi)) in reach.iter().enumerate() {
                     assert!(
                         lo == hi || ends[k] == (true, true),
-                        "{edge:?} {filter} {src}->{dst}: band {k} {lo}..{hi} is not tight"
+                        "{edge:?} {filter} {src}->{dst}: reach {k} {lo}..{hi} is not tight"
                     );
                 }
             }
@@ -1434,15 +1444,15 @@ mod tests {
         // A 2x mitchell downscale: output k weighs 8 pixels from 2k; a 2x
         // upscale: 4 pixels from 0, 1, 1, 2. Renormalised edges trim the
         // first block's taps, which start at pixel 0 for outputs 0 and 1:
-        // that block widens the bands of every block.
-        let band = |src, dst, edge| {
+        // that block widens the reach of every block.
+        let reach_of = |src, dst, edge| {
             let mut spec = ResizeSpec::new(Filter::MITCHELL, (8, src), (8, dst));
             spec.edge = edge;
-            unpack(super::block_bands(&Plan::new(&spec).unwrap().v))
+            unpack(super::block_reach(&Plan::new(&spec).unwrap().v))
         };
-        assert_eq!(band(64, 32, EdgeMode::Clamp), [(0, 8), (2, 10), (4, 12), (6, 14)]);
-        assert_eq!(band(64, 128, EdgeMode::Clamp), [(0, 4), (1, 5), (1, 5), (2, 6)]);
-        assert_eq!(band(64, 32, EdgeMode::Renormalise), [(0, 8), (0, 10), (1, 12), (3, 14)]);
+        assert_eq!(reach_of(64, 32, EdgeMode::Clamp), [(0, 8), (2, 10), (4, 12), (6, 14)]);
+        assert_eq!(reach_of(64, 128, EdgeMode::Clamp), [(0, 4), (1, 5), (1, 5), (2, 6)]);
+        assert_eq!(reach_of(64, 32, EdgeMode::Renormalise), [(0, 8), (0, 10), (1, 12), (3, 14)]);
     }
 
     #[test]
