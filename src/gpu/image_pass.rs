@@ -484,10 +484,11 @@ impl ImagePasses {
         self.reach.store(on, Ordering::Relaxed);
     }
 
-    /// The block kernels' shape for table `t`, with or without reaches.
-    fn block_shape(&self, t: &WeightTable) -> BlockShape {
+    /// The block kernels' shape for table `t`, whose [`block_span`] is
+    /// `span`, with or without reaches.
+    fn block_shape(&self, t: &WeightTable, span: usize) -> BlockShape {
         let reach = if self.reach.load(Ordering::Relaxed) { block_reach(t) } else { FULL_REACH };
-        BlockShape { span: block_span(t) as u32, repeat: REPEAT, reach }
+        BlockShape { span: span as u32, repeat: REPEAT, reach }
     }
 
     /// How many table textures are cached.
@@ -790,7 +791,7 @@ impl ImagePasses {
             // The exact span (with the reach off, rounding it up would cost
             // loads and multiply-adds of zero weights in every block).
             let span = block_span(table);
-            let block = (nf == 2 && span <= MAX_SPAN).then(|| self.block_shape(table));
+            let block = (nf == 2 && span <= MAX_SPAN).then(|| self.block_shape(table, span));
             let edge = plan.spec.edge;
             let rows_read = |r0: usize, rows: usize| input_rows(table, edge, vertical, block.is_some(), h, r0, rows);
             // A second pass reads the first one's buffer in place when each
@@ -923,7 +924,7 @@ impl ImagePasses {
         let out = self.out_buffer("resample_image dst", stride_bytes * dh as u64, true);
         let key = Key {
             vertical: false,
-            block: Some(self.block_shape(&plan.h)),
+            block: Some(self.block_shape(&plan.h, span)),
             edge: plan.spec.edge.shader_code(),
             nonfinite: 2,
             src_u8: in_u8,
@@ -1028,14 +1029,12 @@ impl ImagePasses {
                 Source::Rgba8(b) => (b, sw * 4, PixelOp::Copy),
             };
             let mut whole = view.slice(..);
-            assert!(
-                row <= padded && bytes.len() / row.max(1) * padded <= whole.len(),
-                "the upload buffer holds the padded rows"
-            );
+            assert!(bytes.len() / row.max(1) * padded <= whole.len(), "the upload buffer holds the padded rows");
             // wgpu's write-only view is not `Send`: its raw pointer is.
             let dst = whole.as_raw_ptr().cast::<u8>().as_ptr();
-            // SAFETY: the mapped range holds every padded row (asserted), and
-            // nothing else touches it until the view drops.
+            // SAFETY: the mapped range holds every padded row (asserted here;
+            // upload_rows asserts row <= padded), and nothing else touches it
+            // until the view drops.
             let seen = unsafe { upload_rows(dst, bytes, row, padded, op) };
             Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen }
         };
@@ -1218,10 +1217,14 @@ fn output_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
     (width, data)
 }
 
+/// The rows of block `b`: outputs `4b .. 4b + 3` (fewer in a last block).
+fn block_rows(t: &WeightTable, b: usize) -> &[crate::weights::TapRow] {
+    &t.rows[4 * b..(4 * b + 4).min(t.rows.len())]
+}
+
 /// The input range `(base, span)` that outputs `4b .. 4b + 3` read.
 fn block_range(t: &WeightTable, b: usize) -> (i64, usize) {
-    let rows = &t.rows[4 * b..(4 * b + 4).min(t.rows.len())];
-    let live = rows.iter().filter(|r| r.count > 0);
+    let live = block_rows(t, b).iter().filter(|r| r.count > 0);
     let lo = live.clone().map(|r| r.first).min();
     let hi = live.map(|r| r.first + i64::from(r.count)).max();
     match (lo, hi) {
@@ -1245,7 +1248,7 @@ fn block_reach(t: &WeightTable) -> (u32, u32) {
     let (mut lo, mut hi) = ([u32::MAX; 4], [0u32; 4]);
     for b in 0..t.rows.len().div_ceil(4) {
         let (base, _) = block_range(t, b);
-        for (k, r) in t.rows[4 * b..(4 * b + 4).min(t.rows.len())].iter().enumerate() {
+        for (k, r) in block_rows(t, b).iter().enumerate() {
             let w = &t.weights[r.offset as usize..][..r.count as usize];
             let nonzero = |tap: &usize| w[*tap] as f32 != 0.0;
             if let (Some(a), Some(z)) = ((0..w.len()).find(nonzero), (0..w.len()).rfind(nonzero)) {
@@ -1269,7 +1272,7 @@ fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
     for b in 0..blocks {
         let (base, span) = block_range(t, b);
         data[b * width] = [(base as i32) as u32, span as u32, 0, 0];
-        for (k, r) in t.rows[4 * b..(4 * b + 4).min(t.rows.len())].iter().enumerate() {
+        for (k, r) in block_rows(t, b).iter().enumerate() {
             for tap in 0..r.count as usize {
                 let i = (r.first - base) as usize + tap;
                 data[b * width + 1 + i][k] = (t.weights[r.offset as usize + tap] as f32).to_bits();
