@@ -1,8 +1,10 @@
 //! The fused kernel (`pass_hv`) against the two passes it replaces, and
-//! against itself walking each block's whole span (reach off), on the
+//! against itself walking each block's whole span (reach off) and without
+//! its barrier per step (row sync off: host to host on a CPU adapter, that
+//! also reads the upload buffer in place instead of a texture copy), on the
 //! issue's job (4096² → 2048² mitchell RGBA32F, or `lanczos` and another
 //! output size): device-resident (source texture to output buffer) and
-//! host to host, the six taking turns run by run so that a drifting
+//! host to host, the eight taking turns run by run so that a drifting
 //! machine hits them alike. Not part of the library: a record of how the
 //! README's fused-against-two-pass figures were measured.
 //!
@@ -35,13 +37,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     two.image_passes().set_fuse(false);
     let full = GpuResampler::new(&ctx);
     full.image_passes().set_reach(false);
+    let nosync = GpuResampler::new(&ctx);
+    nosync.image_passes().set_row_sync(false);
     let tex = fused.image_passes().source_texture(
         (n, n),
         wgpu::TextureFormat::Rgba32Float,
         bytemuck::cast_slice(&src.pixels),
     );
     let job = |r: &GpuResampler| r.image_passes().prepare(&plan, &tex, false, Rgba8Conv::default(), 2, &r.limits);
-    let (jf, jt, jw) = (job(&fused)?, job(&two)?, job(&full)?);
+    let (jf, jt, jw, jn) = (job(&fused)?, job(&two)?, job(&full)?, job(&nosync)?);
     println!(
         "{} on {}: fused {:?}, two passes {:?}",
         plan.spec.filter,
@@ -59,8 +63,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ctx.queue.submit([e.finish()]);
         ctx.wait().map_err(Into::into)
     };
-    let (mut out_f, mut out_t, mut out_w) = (Image::new(0, 0), Image::new(0, 0), Image::new(0, 0));
-    let mut ms = vec![Vec::new(); 6];
+    let (mut out_f, mut out_t, mut out_w, mut out_n) =
+        (Image::new(0, 0), Image::new(0, 0), Image::new(0, 0), Image::new(0, 0));
+    let mut ms = vec![Vec::new(); 8];
     for i in 0..=runs {
         let t = [
             time(&mut || resident(&jf))?,
@@ -69,12 +74,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             time(&mut || two.run_into(&plan, &src, &mut out_t).map_err(Into::into))?,
             time(&mut || resident(&jw))?,
             time(&mut || full.run_into(&plan, &src, &mut out_w).map_err(Into::into))?,
+            time(&mut || resident(&jn))?,
+            time(&mut || nosync.run_into(&plan, &src, &mut out_n).map_err(Into::into))?,
         ];
         if i > 0 {
             ms.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
         }
     }
-    println!("{} host-to-host steps: {:?}", dst, fused.image_passes().last_steps());
+    println!(
+        "{} host-to-host steps: {:?}; row sync off: {:?}",
+        dst,
+        fused.image_passes().last_steps(),
+        nosync.image_passes().last_steps()
+    );
     let names = [
         "device-resident fused",
         "device-resident two passes",
@@ -82,10 +94,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "host-to-host two passes",
         "device-resident fused, reach off",
         "host-to-host fused, reach off",
+        "device-resident fused, row sync off",
+        "host-to-host fused, row sync off",
     ];
     for (name, v) in names.iter().zip(&mut ms) {
         v.sort_by(f64::total_cmp);
-        println!("{name:34} min {:7.1} ms  median {:7.1} ms", v[0], v[v.len() / 2]);
+        println!("{name:36} min {:7.1} ms  median {:7.1} ms", v[0], v[v.len() / 2]);
     }
     Ok(())
 }

@@ -15,11 +15,13 @@
 // pass's result, or an f32 upload on a CPU adapter) reads it in place
 // (SRC_BUF): its lane-by-lane loads cost less than copying it into an
 // image (on a 2x mitchell downscale of 4096^2, about 6 ms more for the
-// vertical pass's loads against a 21 ms copy of the intermediate).
+// vertical pass's loads against a 21 ms copy of the intermediate). Not
+// pass_hv under ROW_SYNC: with a barrier llvmpipe keeps each lane loop's
+// counter in memory, and the copy into an image costs less than that.
 // Where a job allows it, pass_hv runs both axes at once and keeps the
 // intermediate in registers: no store and reload of it, which on lavapipe
-// makes the 4096^2 -> 2048^2 mitchell job 12-14% faster than pass_h4 then
-// pass_v4.
+// took 12-14% off the 4096^2 -> 2048^2 mitchell job's time against pass_h4
+// then pass_v4 before ROW_SYNC, and 32% with it.
 //
 // Entry points (pass_h and pass_v: one invocation per output pixel, dispatch
 // (ceil(dst_width / 64), rows, 1); the others as given):
@@ -45,7 +47,9 @@
 //     (table = the horizontal block table), adds it into the SLOTS outputs
 //     in flight with the schedule's weights, then writes the `finish`
 //     oldest and shifts the others down: no intermediate image (layout and
-//     why: src/fused.rs).
+//     why: src/fused.rs). Every invocation of a workgroup runs its
+//     segment's steps, those past the row's end on the last block and
+//     storing nothing, so that under ROW_SYNC a barrier can open each step.
 //   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
 //   outputs share once, with the block's weights held in registers: on a
@@ -119,6 +123,17 @@
 //     one past the last block pixel that output k of any block weighs (the
 //     default, 24 in each byte, is every pixel). The block kernels load
 //     and multiply-add only inside these reaches (the host's block_reach)
+//   override ROW_SYNC: bool = false   range false..=true: pass_hv opens
+//     each step with a workgroup barrier. For CPU adapters: llvmpipe runs
+//     a workgroup's SIMD groups one after another up to a barrier, so
+//     without one each group of 8 invocations walks its segment's source
+//     rows alone, 1 KiB of each row 64 KiB apart (on the 4096^2 job),
+//     which the hardware prefetchers do not follow; with one, the
+//     workgroup's 8 groups read each row in turn, 8 KiB in order. That
+//     took the 4096^2 -> 2048^2 mitchell pass_hv from about 79 to 58 ms
+//     on lavapipe (2 cores), within 3 ms of the same kernel reading only
+//     32 source rows (2 MiB, which stay in cache). The results are the
+//     same bits either way.
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -164,6 +179,7 @@ override SLOTS: u32 = 1u;
 override SEGMENT: u32 = 64u;
 override REACH_LO: u32 = 0u;
 override REACH_HI: u32 = 404232216u;
+override ROW_SYNC: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -582,17 +598,24 @@ fn slot_weights(q: u32, i: u32) -> vec4<f32> {
 }
 
 @compute @workgroup_size(64, 1, 1)
-fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let b = gid.x;
-    if (4u * b >= params.dst_width || gid.y * SEGMENT >= params.rows) {
+fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    // The workgroup's segment (uniform across it, so that the steps and
+    // their barriers are too); invocations past the row's end repeat the
+    // last block and store nothing.
+    if (wid.y * SEGMENT >= params.rows) {
         return;
     }
-    let k = block(b, src_size().x);
-    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + gid.y));
+    let b = gid.x;
+    let in_row = 4u * b < params.dst_width;
+    let k = block(min(b, (params.dst_width - 1u) / 4u), src_size().x);
+    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
     let zero = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     var s: Slots;
     var r = seg.z - params.row0;
     for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
+        if (ROW_SYNC) {
+            workgroupBarrier();
+        }
         let step = textureLoad(schedule, vec2<u32>(0u, i));
         let h = block_sums(k, bitcast<i32>(step.x), false);
         let w0 = slot_weights(0u, i);
@@ -620,7 +643,7 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (SLOTS > 15u) { s.s15 = add(s.s15, w3.w, h); }
         for (var f = 0u; f < step.y; f = f + 1u) {
             let o = r * params.dst_stride + 4u * b;
-            store(o, s.s0.a0);
+            if (in_row) { store(o, s.s0.a0); }
             if (4u * b + 1u < params.dst_width) { store(o + 1u, s.s0.a1); }
             if (4u * b + 2u < params.dst_width) { store(o + 2u, s.s0.a2); }
             if (4u * b + 3u < params.dst_width) { store(o + 3u, s.s0.a3); }

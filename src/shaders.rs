@@ -136,6 +136,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("SEGMENT", "u32", 64.0, 1.0, 4096.0),
             ov("REACH_LO", "u32", 0.0, 0.0, 4294967295.0),
             ov("REACH_HI", "u32", 404232216.0, 0.0, 4294967295.0),
+            ov("ROW_SYNC", "bool", 0.0, 0.0, 1.0),
         ],
         params_size: 32,
     },

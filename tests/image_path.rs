@@ -37,6 +37,28 @@ fn two_pass(r: GpuResampler) -> GpuResampler {
     r
 }
 
+/// A resampler whose fused kernel runs without its row barriers, so that on
+/// a CPU adapter its f32 jobs read the upload buffer in place (in windows
+/// of source rows), for tests of that route.
+fn without_row_sync(r: GpuResampler) -> GpuResampler {
+    r.image_passes().set_row_sync(false);
+    r
+}
+
+/// A bit-identity test's job: a premultiplied f32 image and stored RGBA8
+/// bytes of `src` pixels (both from `seed`), and the spec to `dst` under
+/// `edge`.
+fn job_inputs(
+    (edge, filter, src, dst): (EdgeMode, Filter, (usize, usize), (usize, usize)),
+    seed: u64,
+) -> (Image<f32>, Vec<u8>, ResizeSpec) {
+    let input = premultiplied(&random_image(src.0, src.1, seed)).convert::<f32>();
+    let raw: Vec<u8> = (0..src.0 * src.1 * 4).map(|i| ((i as u64 * (seed + 24)) % 251) as u8).collect();
+    let mut spec = ResizeSpec::new(filter, src, dst);
+    spec.edge = edge;
+    (input, raw, spec)
+}
+
 /// `plan` bound to `input` in a source texture of its own.
 fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: u32) -> ImageJob {
     let src = r.image_passes().source_texture(
@@ -341,14 +363,20 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     // Both axes in one dispatch (pass_hv): every edge mode, down- and
     // upscales (up to 14 outputs in flight), trimmed lanczos rows (an
     // output on an input pixel keeps one tap), f32 and RGBA8, whole and in
-    // bands of 128 rows (bindings of 256 KiB). The two-pass block kernels
-    // add the same nonzero products in the same order.
+    // bands of 128 rows (bindings of 256 KiB), from a source texture and,
+    // without the row barriers, from the upload buffer in place on a CPU
+    // adapter. The two-pass block kernels add the same nonzero products in
+    // the same order.
     let narrow = |mut r: GpuResampler| {
         r.limits.max_binding_bytes = 262_144;
         r
     };
+    let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+    // The row barriers are on by default on CPU adapters only.
+    let synced = gpu().context().info.device_type == wgpu::DeviceType::Cpu;
     let whole = GpuResampler::new(gpu().context());
     let small = narrow(GpuResampler::new(gpu().context()));
+    let small_in_place = without_row_sync(narrow(GpuResampler::new(gpu().context())));
     let (whole2, small2) =
         (two_pass(GpuResampler::new(gpu().context())), two_pass(narrow(GpuResampler::new(gpu().context()))));
     let mut most_bands = 0;
@@ -372,11 +400,15 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
             let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS).expect("streams");
             most_slots = most_slots.max(schedule.slots);
             let cpu = nyquist::cpu::resample(&plan, &input);
-            for ((what, r), r2) in [("whole", &whole), ("banded", &small)].into_iter().zip([&whole2, &small2]) {
+            let routes = [("whole", &whole), ("banded", &small), ("banded in place", &small_in_place)];
+            for ((what, r), r2) in routes.into_iter().zip([&whole2, &small2, &small2]) {
                 let g = r.run(&plan, &input.convert::<f32>()).unwrap();
                 let steps = r.image_passes().last_steps();
-                assert!(steps.iter().all(|s| *s == "pass_hv"), "{what} {edge:?} {filter} {dst:?}: {steps:?}");
-                most_bands = most_bands.max(steps.len());
+                let copied = steps[0] == "copy";
+                let kernels = &steps[usize::from(copied)..];
+                assert!(kernels.iter().all(|s| *s == "pass_hv"), "{what} {edge:?} {filter} {dst:?}: {steps:?}");
+                assert_eq!(copied, !mappable || (synced && what != "banded in place"), "{what}: {steps:?}");
+                most_bands = most_bands.max(kernels.len());
                 let g2 = r2.run(&plan, &input.convert::<f32>()).unwrap();
                 assert!(!r2.image_passes().last_steps().contains(&"pass_hv"));
                 let err = max_abs_diff(&cpu, &g.convert::<f64>());
@@ -417,17 +449,15 @@ fn reach_changes_no_output_bit() {
     off.image_passes().set_reach(false);
     let (on2, off2) = (two_pass(GpuResampler::new(gpu().context())), two_pass(GpuResampler::new(gpu().context())));
     off2.image_passes().set_reach(false);
-    for (edge, filter, src, dst) in [
+    for job in [
         (EdgeMode::Renormalise, Filter::MITCHELL, (64, 96), (32, 48)),
         (EdgeMode::Clamp, Filter::MITCHELL, (40, 30), (80, 60)),
         (EdgeMode::Reflect, Filter::LANCZOS3, (53, 141), (120, 300)),
         (EdgeMode::Wrap, Filter::LANCZOS3, (90, 70), (37, 29)),
         (EdgeMode::Zero, Filter::Gaussian { sigma: 0.8 }, (53, 141), (40, 200)),
     ] {
-        let input = premultiplied(&random_image(src.0, src.1, 7)).convert::<f32>();
-        let raw: Vec<u8> = (0..src.0 * src.1 * 4).map(|i| (i * 31 % 251) as u8).collect();
-        let mut spec = ResizeSpec::new(filter, src, dst);
-        spec.edge = edge;
+        let (edge, filter, _, dst) = job;
+        let (input, raw, spec) = job_inputs(job, 7);
         for (what, a, b, order) in [
             ("fused", &on, &off, PassOrder::HorizontalFirst),
             ("two-pass", &on2, &off2, PassOrder::HorizontalFirst),
@@ -449,10 +479,64 @@ fn reach_changes_no_output_bit() {
 }
 
 #[test]
+fn row_sync_changes_no_output_bit() {
+    // The fused kernel's barrier per step (on by default on CPU adapters)
+    // changes only the order in which invocations run. Every output must
+    // agree to the bit with and without it: from a source texture (as an
+    // engine binds one), and host to host (with it, through a texture copy;
+    // without, from the upload buffer in place where buffers map), f32 and
+    // RGBA8; and both must match the reference. Rows of 7, 10, 38 and 68
+    // blocks leave 57, 54, 26 and 60 of their last workgroup's 64
+    // invocations past the row's end (the last job in a second
+    // workgroup): those must store nothing.
+    let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+    let on = GpuResampler::new(gpu().context());
+    on.image_passes().set_row_sync(true);
+    let off = without_row_sync(GpuResampler::new(gpu().context()));
+    for job in [
+        (EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)),
+        (EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)),
+        (EdgeMode::Wrap, Filter::Gaussian { sigma: 0.8 }, (300, 90), (150, 200)),
+        (EdgeMode::Reflect, Filter::MITCHELL, (540, 40), (270, 30)),
+    ] {
+        let (edge, filter, _, dst) = job;
+        let (input, raw, spec) = job_inputs(job, 53);
+        let mut plan = Plan::new(&spec).unwrap();
+        plan.order = PassOrder::HorizontalFirst;
+        let what = format!("{edge:?} {filter} {dst:?}");
+        let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+        let resident = |r: &GpuResampler| {
+            let job = f32_job(r, &plan, &input.convert::<f64>(), 2);
+            assert!(job.step_names().iter().all(|s| *s == "pass_hv"), "{what}: {:?}", job.step_names());
+            let ctx = gpu().context();
+            let mut e = ctx.device.create_command_encoder(&Default::default());
+            job.encode(&mut e);
+            ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap()
+        };
+        assert!(bits(&resident(&on)) == bits(&resident(&off)), "{what}: device-resident f32 outputs differ");
+        let (a, b) = (on.run(&plan, &input).unwrap(), off.run(&plan, &input).unwrap());
+        let (sa, sb) = (on.image_passes().last_steps(), off.image_passes().last_steps());
+        assert!(sa[0] == "copy" && sa.contains(&"pass_hv"), "{what}: {sa:?}");
+        let copied = sb[0] == "copy";
+        assert!(copied != mappable && sb.contains(&"pass_hv"), "{what}: {sb:?}");
+        assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: host-to-host f32 outputs differ");
+        let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
+        let err = max_abs_diff(&cpu, &a.convert::<f64>());
+        assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
+        let conv = Rgba8Conv { decode: true, premultiply: true };
+        let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+        assert!(on.image_passes().last_steps().contains(&"pass_hv"), "{what}");
+        let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+        assert!(off.image_passes().last_steps().contains(&"pass_hv"), "{what}");
+        assert!(a8 == b8, "{what}: rgba8 outputs differ");
+    }
+}
+
+#[test]
 fn fused_jobs_read_f32_source_textures_too() {
-    // The route of devices whose buffers do not map: pass_hv reads an
-    // rgba32float storage texture (lavapipe's host path reads the upload
-    // buffer instead).
+    // pass_hv reading an rgba32float storage texture, as an engine's
+    // texture is bound (run() also copies f32 uploads into one, on devices
+    // whose buffers do not map and for the row barriers).
     let input = premultiplied(&random_image(61, 90, 47));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (61, 90), (30, 170))).unwrap();
     let job = f32_job(gpu(), &plan, &input, 2);
@@ -494,10 +578,11 @@ fn devices_with_default_limits_run_two_passes() {
 fn fused_bands_shrink_until_their_source_windows_fit() {
     // 64 output rows of a 2x downscale read about 135 source rows of 256
     // bytes (64 KiB bindings hold 256): bands of 64, each binding the rows
-    // its segment reaches. With wrapping edges the first band reaches the
-    // far end, no window fits, and the job runs as two passes.
+    // its segment reaches (the in-place route, without the row barriers).
+    // With wrapping edges the first band reaches the far end, no window
+    // fits, and the job runs as two passes.
     let input = premultiplied(&random_image(16, 1000, 45));
-    let mut tight = banded();
+    let mut tight = without_row_sync(banded());
     // No work budget: the bands come from the windows alone (500 output
     // rows, then 192, then 64).
     tight.limits.max_work = u64::MAX;
@@ -552,6 +637,9 @@ fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
     let (g, cpu, steps) = run(&plan, &bad);
     assert!(!steps.contains(&"pass_hv"), "{steps:?}");
     assert!(g.pixels.iter().zip(&cpu.pixels).all(|(p, q)| (0..4).all(|c| p[c].is_nan() == q[c].is_nan())));
-    // The same plan on a clean image fuses.
-    assert!(run(&plan, &input).2.iter().all(|s| *s == "pass_hv"));
+    // The same plan on a clean image fuses (after the upload's copy into a
+    // texture, where the row barriers are on).
+    let steps = run(&plan, &input).2;
+    let kernels = &steps[usize::from(steps[0] == "copy")..];
+    assert!(!kernels.is_empty() && kernels.iter().all(|s| *s == "pass_hv"), "{steps:?}");
 }

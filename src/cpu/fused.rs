@@ -9,7 +9,9 @@
 //! block's span (its taps in any block, with zero weights outside its
 //! own); this walks each output's taps: the same nonzero products in the
 //! same order. The shader runs it only on
-//! images without NaN or infinity, so there is no policy here.
+//! images without NaN or infinity, so there is no policy here. Its barrier
+//! per step (`ROW_SYNC`) changes only the order in which invocations run,
+//! not what any of them computes, so it has no counterpart here.
 
 use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
 use crate::image::Image;

@@ -9,10 +9,11 @@
 //! horizontal first, blocks and outputs in flight within the shader's
 //! limits), both passes run as one fused dispatch per band instead, with
 //! no intermediate image ([`crate::fused`]). On devices whose storage
-//! buffers map (CPU adapters), f32 uploads are read in place too and the
-//! output is mapped where it was written. Why images for sources and
-//! buffers for results: see the
-//! shader's header (on lavapipe, a divergent buffer load or store runs lane
+//! buffers map (CPU adapters), the output is mapped where it was written,
+//! and f32 uploads are read in place too, except by the fused kernel with
+//! its row barriers, which reads them faster from a texture copy. Why
+//! images for sources and buffers for results: see the shader's header
+//! (on lavapipe, a divergent buffer load or store runs lane
 //! by lane; an image load is a vector gather).
 //!
 //! It takes what fits the device's texture limits and the
@@ -119,6 +120,9 @@ struct Key {
     src_buf: bool,
     /// Slots of the fused kernel (`pass_hv`), `None` for one pass.
     fused: Option<u32>,
+    /// `ROW_SYNC`, the fused kernel's barrier per step: set only in fused
+    /// keys (`false` in the others, whose kernels have no barrier).
+    row_sync: bool,
     dst_u8: bool,
     conv: Rgba8Conv,
 }
@@ -282,6 +286,9 @@ pub struct ImagePasses {
     /// Whether block kernels skip the products outside each output's reach
     /// ([`set_reach`](Self::set_reach)).
     reach: AtomicBool,
+    /// Whether the fused kernel opens each step with a workgroup barrier
+    /// ([`set_row_sync`](Self::set_row_sync)).
+    row_sync: AtomicBool,
     /// The device binds the fused kernel's fifth storage texture (the
     /// schedule): WebGPU's default limit is four per stage, so a device
     /// made with default limits runs two passes, and the layout leaves
@@ -452,6 +459,7 @@ impl ImagePasses {
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             fuse: AtomicBool::new(true),
             reach: AtomicBool::new(true),
+            row_sync: AtomicBool::new(ctx.info.device_type == wgpu::DeviceType::Cpu),
             fusable,
             last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
@@ -460,8 +468,9 @@ impl ImagePasses {
 
     /// The steps of the last job [`run`](Self::run) ran, as
     /// [`ImageJob::step_names`] names them, with a leading `"copy"` where the
-    /// upload went through a texture (RGBA8 sources, or devices whose
-    /// storage buffers do not map).
+    /// upload went through a texture (RGBA8 sources, devices whose storage
+    /// buffers do not map, and f32 jobs the fused kernel runs with its row
+    /// barriers).
     pub fn last_steps(&self) -> Vec<&'static str> {
         self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
     }
@@ -482,6 +491,18 @@ impl ImagePasses {
     /// `examples/fused_vs_two_pass.rs` use to compare the two.
     pub fn set_reach(&self, on: bool) {
         self.reach.store(on, Ordering::Relaxed);
+    }
+
+    /// Whether the fused kernel opens each step with a workgroup barrier
+    /// (`ROW_SYNC`; on by default on CPU adapters, off elsewhere). On
+    /// llvmpipe it makes the workgroup read each source row in order
+    /// instead of one strip of it at a time, which the CPU's prefetchers
+    /// follow: the 4096² → 2048² mitchell kernel takes about 26% less time
+    /// (79 → 58 ms; README "Performance"). A GPU already interleaves a workgroup's
+    /// warps, and the barrier is unmeasured there, so it stays off. The
+    /// results are the same bits either way; tests use this to check that.
+    pub fn set_row_sync(&self, on: bool) {
+        self.row_sync.store(on, Ordering::Relaxed);
     }
 
     /// The block kernels' shape for table `t`, whose [`block_span`] is
@@ -535,7 +556,11 @@ impl ImagePasses {
                     ]);
                 }
                 if let Some(slots) = key.fused {
-                    constants.extend([("SLOTS", f64::from(slots)), ("SEGMENT", SEGMENT_ROWS as f64)]);
+                    constants.extend([
+                        ("SLOTS", f64::from(slots)),
+                        ("SEGMENT", SEGMENT_ROWS as f64),
+                        ("ROW_SYNC", b(key.row_sync)),
+                    ]);
                 }
                 let entry = match (key.vertical, key.block.is_some(), key.fused.is_some()) {
                     (_, _, true) => "pass_hv",
@@ -825,6 +850,7 @@ impl ImagePasses {
                 src_u8: in_u8,
                 src_buf: src_buf.is_some(),
                 fused: None,
+                row_sync: false,
                 dst_u8: out_u8,
                 conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
             };
@@ -888,25 +914,8 @@ impl ImagePasses {
         limits: &TileLimits,
     ) -> Option<ImageJob> {
         let in_u8 = matches!(src, Input::Texture(t) if t.format() == wgpu::TextureFormat::Rgba8Unorm);
+        let schedule = self.fused_schedule(plan, in_u8, nonfinite)?;
         let span = block_span(&plan.h);
-        let eligible = self.fusable
-            && self.fuse.load(Ordering::Relaxed)
-            && plan.run_h
-            && plan.run_v
-            && plan.order == PassOrder::HorizontalFirst
-            && (in_u8 || nonfinite == 2)
-            && span <= MAX_SPAN;
-        if !eligible {
-            return None;
-        }
-        let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
-        let dim = self.ctx.device.limits().max_texture_dimension_2d as usize;
-        // The table's height, and each invocation's loop trips (steps and
-        // the stores between them) within llvmpipe's loop limit.
-        let trips = schedule.segments.iter().map(|g| g.steps + g.rows).max().unwrap_or(0);
-        if schedule.segments.len() + schedule.rows.len() > dim || trips as u64 > super::LOOP_BUDGET {
-            return None;
-        }
         let (dw, dh) = plan.spec.dst;
         let bpp: u64 = if dst_rgba8 { 4 } else { 16 };
         let stride_bytes = dw as u64 * bpp;
@@ -930,6 +939,7 @@ impl ImagePasses {
             src_u8: in_u8,
             src_buf: matches!(src, Input::Buffer(..)),
             fused: Some(schedule.slots as u32),
+            row_sync: self.row_sync.load(Ordering::Relaxed),
             dst_u8: dst_rgba8,
             conv: if in_u8 || dst_rgba8 { conv } else { Rgba8Conv::default() },
         };
@@ -971,6 +981,33 @@ impl ImagePasses {
         Some(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures: Vec::new() })
     }
 
+    /// The fused kernel's schedule where fusing is on and the plan allows
+    /// it from a source of 8-bit values (`in_u8`) or working values under
+    /// `nonfinite`: both passes, horizontal first, no NaN or infinity to
+    /// honour, blocks, slots, table and loop trips within the shader's and
+    /// the device's limits. `None` where the plan runs as two passes.
+    fn fused_schedule(&self, plan: &Plan, in_u8: bool, nonfinite: u32) -> Option<Schedule> {
+        let eligible = self.fusable
+            && self.fuse.load(Ordering::Relaxed)
+            && plan.run_h
+            && plan.run_v
+            && plan.order == PassOrder::HorizontalFirst
+            && (in_u8 || nonfinite == 2)
+            && block_span(&plan.h) <= MAX_SPAN;
+        if !eligible {
+            return None;
+        }
+        let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
+        let dim = self.ctx.device.limits().max_texture_dimension_2d as usize;
+        // The table's height, and each invocation's loop trips (steps and
+        // the stores between them) within llvmpipe's loop limit.
+        let trips = schedule.segments.iter().map(|g| g.steps + g.rows).max().unwrap_or(0);
+        if schedule.segments.len() + schedule.rows.len() > dim || trips as u64 > super::LOOP_BUDGET {
+            return None;
+        }
+        Some(schedule)
+    }
+
     /// Uploads `src` (the plan's source size), runs the plan and reads the
     /// result back.
     ///
@@ -1006,19 +1043,17 @@ impl ImagePasses {
         };
         // Upload through a kept staging buffer, rows padded to the copy
         // alignment. Where storage buffers map (a CPU adapter), the first
-        // pass reads f32 pixels from it in place: no copy into a texture.
-        let in_place = self.mappable && matches!(src, Source::F32(_));
+        // pass may read f32 pixels from it in place, with no copy into a
+        // texture (decided after the scan below).
+        let storage_upload = self.mappable && matches!(src, Source::F32(_));
         let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
         let upload = take_buffer(
             "resample_image upload",
             (padded * sh).max(16) as u64,
             wgpu::BufferUsages::MAP_WRITE
                 | wgpu::BufferUsages::COPY_SRC
-                | if in_place { wgpu::BufferUsages::STORAGE } else { wgpu::BufferUsages::empty() },
+                | if storage_upload { wgpu::BufferUsages::STORAGE } else { wgpu::BufferUsages::empty() },
         );
-        let tex = (!in_place).then(|| {
-            self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format)
-        });
         self.ctx.map_and_wait(&upload, wgpu::MapMode::Write)?;
         let scanned = {
             let mut view = upload
@@ -1043,14 +1078,25 @@ impl ImagePasses {
             (Source::F32(px), true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
                 let (x, y) = crate::image::Image::first_nonfinite_in(px, sw).unwrap_or((0, 0));
                 // Refused: the pool takes back what this job took from it.
-                let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-                pool.buffers.push(upload);
-                pool.textures.extend(tex);
+                self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffers.push(upload);
                 return Err(GpuError::NonFinite(x, y));
             }
             (Source::F32(_), has) => plan.spec.nonfinite.shader_code(has),
             (Source::Rgba8(_), _) => 2,
         };
+        // The fused kernel with its row barriers reads a texture faster than
+        // the buffer in place, by more than the copy costs (on lavapipe,
+        // 4096² → 2048² mitchell f32, host to host: 105 ms through the copy,
+        // 142 ms reading in place with the barriers, 125 ms without them;
+        // README "Performance"),
+        // so it gets the copy. (prepare_fused reads the setting again: a
+        // set_row_sync in between only picks the slower route.)
+        let copy_for_row_sync = storage_upload
+            && self.row_sync.load(Ordering::Relaxed)
+            && self.fused_schedule(plan, false, nonfinite).is_some();
+        let tex = (!storage_upload || copy_for_row_sync).then(|| {
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format)
+        });
         let opaque = scanned.opaque && plan.spec.edge != crate::weights::EdgeMode::Zero;
         let input = match &tex {
             Some(t) => Input::Texture(t),
