@@ -498,9 +498,10 @@ impl ImagePasses {
     /// llvmpipe it makes the workgroup read each source row in order
     /// instead of one strip of it at a time, which the CPU's prefetchers
     /// follow: the 4096² → 2048² mitchell kernel takes about 26% less time
-    /// (79 → 58 ms; README "Performance"). A GPU already interleaves a workgroup's
-    /// warps, and the barrier is unmeasured there, so it stays off. The
-    /// results are the same bits either way; tests use this to check that.
+    /// (79 → 58 ms; README "Performance"). A GPU already interleaves a
+    /// workgroup's warps, and the barrier is unmeasured there, so it stays
+    /// off. The results are the same bits either way; tests use this to
+    /// check that.
     pub fn set_row_sync(&self, on: bool) {
         self.row_sync.store(on, Ordering::Relaxed);
     }
@@ -1088,9 +1089,9 @@ impl ImagePasses {
         // the buffer in place, by more than the copy costs (on lavapipe,
         // 4096² → 2048² mitchell f32, host to host: 105 ms through the copy,
         // 142 ms reading in place with the barriers, 125 ms without them;
-        // README "Performance"),
-        // so it gets the copy. (prepare_fused reads the setting again: a
-        // set_row_sync in between only picks the slower route.)
+        // README "Performance"), so it gets the copy. (prepare_fused reads
+        // the setting again: a set_row_sync in between only picks the
+        // slower route.)
         let copy_for_row_sync = storage_upload
             && self.row_sync.load(Ordering::Relaxed)
             && self.fused_schedule(plan, false, nonfinite).is_some();
