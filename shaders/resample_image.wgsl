@@ -80,8 +80,10 @@
 //     256 x 1: the linear value of each 8-bit sRGB code (read when DECODE)
 //   @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>
 //     written when DST_U8 is false
-//   @group(0) @binding(6) var<storage, read_write> dst_u8: array<u32>
-//     written when DST_U8 is true: RGBA8 packed little-endian (R lowest)
+//   @group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>
+//     written when DST_U8 is true: RGBA8 packed little-endian (R lowest),
+//     pixel i in word i % 4 of element i / 4 (bind a size that is a
+//     multiple of 16 bytes, or the last pixels of an odd tail are dropped)
 //   @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>
 //     read instead of src_f32 when SRC_BUF is true: a window of the source's
 //     rows, source row src_row0 + i at index i * src_stride (working values)
@@ -134,6 +136,10 @@
 //     on lavapipe (2 cores), within 3 ms of the same kernel reading only
 //     32 source rows (2 MiB, which stay in cache). The results are the
 //     same bits either way.
+//   override WHOLE_BLOCKS: bool = false   range false..=true: every block of
+//     pass_h4 and pass_hv lies inside its row (dst_width and dst_stride are
+//     multiples of 4): their stores skip the per-output width tests, and
+//     8-bit outputs go out four pixels per store. The same bits either way.
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -180,6 +186,7 @@ override SEGMENT: u32 = 64u;
 override REACH_LO: u32 = 0u;
 override REACH_HI: u32 = 404232216u;
 override ROW_SYNC: bool = false;
+override WHOLE_BLOCKS: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -187,7 +194,7 @@ override ROW_SYNC: bool = false;
 @group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>;
 @group(0) @binding(4) var lut: texture_storage_2d<r32float, read>;
 @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> dst_u8: array<u32>;
+@group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>;
 @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>;
 @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>;
 
@@ -282,20 +289,25 @@ fn quantise(v: f32) -> u32 {
     return u32(f) + select(0u, 1u, x - f >= 0.5);
 }
 
+// A working value as a stored 8-bit pixel, packed (R lowest).
+fn pack_u8(v: vec4<f32>) -> u32 {
+    var c = v;
+    if (PREMULTIPLY) {
+        if (c.a < 0.5 / 255.0) {
+            c = vec4<f32>(0.0, 0.0, 0.0, c.a);
+        } else {
+            c = vec4<f32>(c.rgb / c.a, c.a);
+        }
+    }
+    if (DECODE) {
+        c = vec4<f32>(encode(c.r), encode(c.g), encode(c.b), c.a);
+    }
+    return quantise(c.r) | (quantise(c.g) << 8u) | (quantise(c.b) << 16u) | (quantise(c.a) << 24u);
+}
+
 fn store(i: u32, v: vec4<f32>) {
     if (DST_U8) {
-        var c = v;
-        if (PREMULTIPLY) {
-            if (c.a < 0.5 / 255.0) {
-                c = vec4<f32>(0.0, 0.0, 0.0, c.a);
-            } else {
-                c = vec4<f32>(c.rgb / c.a, c.a);
-            }
-        }
-        if (DECODE) {
-            c = vec4<f32>(encode(c.r), encode(c.g), encode(c.b), c.a);
-        }
-        dst_u8[i] = quantise(c.r) | (quantise(c.g) << 8u) | (quantise(c.b) << 16u) | (quantise(c.a) << 24u);
+        dst_u8[i / 4u][i % 4u] = pack_u8(v);
     } else {
         dst_f32[i] = v;
     }
@@ -524,6 +536,29 @@ fn block_sums(k: Block, fixed: i32, vertical: bool) -> Acc {
     return a;
 }
 
+// Writes the outputs of block a (columns x .. x + 3, at dst index o ..
+// o + 3) that lie inside the row. Under WHOLE_BLOCKS every block lies
+// inside and o is a multiple of 4: no test per output, and 8-bit pixels
+// go out as one four-word store (on llvmpipe, one lane loop instead of
+// four).
+fn store_block(o: u32, x: u32, a: Acc) {
+    if (WHOLE_BLOCKS) {
+        if (DST_U8) {
+            dst_u8[o / 4u] = vec4<u32>(pack_u8(a.a0), pack_u8(a.a1), pack_u8(a.a2), pack_u8(a.a3));
+        } else {
+            store(o, a.a0);
+            store(o + 1u, a.a1);
+            store(o + 2u, a.a2);
+            store(o + 3u, a.a3);
+        }
+        return;
+    }
+    store(o, a.a0);
+    if (x + 1u < params.dst_width) { store(o + 1u, a.a1); }
+    if (x + 2u < params.dst_width) { store(o + 2u, a.a2); }
+    if (x + 3u < params.dst_width) { store(o + 3u, a.a3); }
+}
+
 @compute @workgroup_size(64, 1, 1)
 fn pass_h4(@builtin(global_invocation_id) gid: vec3<u32>) {
     let b = gid.x;
@@ -537,11 +572,7 @@ fn pass_h4(@builtin(global_invocation_id) gid: vec3<u32>) {
             break;
         }
         let a = block_sums(k, i32(params.row0 + y), false);
-        let o = y * params.dst_stride + 4u * b;
-        store(o, a.a0);
-        if (4u * b + 1u < params.dst_width) { store(o + 1u, a.a1); }
-        if (4u * b + 2u < params.dst_width) { store(o + 2u, a.a2); }
-        if (4u * b + 3u < params.dst_width) { store(o + 3u, a.a3); }
+        store_block(y * params.dst_stride + 4u * b, 4u * b, a);
     }
 }
 
@@ -642,11 +673,7 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
         if (SLOTS > 14u) { s.s14 = add(s.s14, w3.z, h); }
         if (SLOTS > 15u) { s.s15 = add(s.s15, w3.w, h); }
         for (var f = 0u; f < step.y; f = f + 1u) {
-            let o = r * params.dst_stride + 4u * b;
-            if (in_row) { store(o, s.s0.a0); }
-            if (4u * b + 1u < params.dst_width) { store(o + 1u, s.s0.a1); }
-            if (4u * b + 2u < params.dst_width) { store(o + 2u, s.s0.a2); }
-            if (4u * b + 3u < params.dst_width) { store(o + 3u, s.s0.a3); }
+            if (in_row) { store_block(r * params.dst_stride + 4u * b, 4u * b, s.s0); }
             if (SLOTS > 1u) { s.s0 = s.s1; } else if (SLOTS == 1u) { s.s0 = zero; }
             if (SLOTS > 2u) { s.s1 = s.s2; } else if (SLOTS == 2u) { s.s1 = zero; }
             if (SLOTS > 3u) { s.s2 = s.s3; } else if (SLOTS == 3u) { s.s2 = zero; }

@@ -123,6 +123,9 @@ struct Key {
     /// `ROW_SYNC`, the fused kernel's barrier per step: set only in fused
     /// keys (`false` in the others, whose kernels have no barrier).
     row_sync: bool,
+    /// `WHOLE_BLOCKS`: every block of a row-block kernel (`pass_h4`,
+    /// `pass_hv`) lies inside its row; `false` in the others.
+    whole_blocks: bool,
     dst_u8: bool,
     conv: Rgba8Conv,
 }
@@ -548,12 +551,13 @@ impl ImagePasses {
                     ("PREMULTIPLY", b(key.conv.premultiply)),
                     ("SRC_BUF", b(key.src_buf)),
                 ];
-                if let Some(b) = key.block {
+                if let Some(shape) = key.block {
                     constants.extend([
-                        ("BLOCK_SPAN", f64::from(b.span)),
-                        ("REPEAT", f64::from(b.repeat)),
-                        ("REACH_LO", f64::from(b.reach.0)),
-                        ("REACH_HI", f64::from(b.reach.1)),
+                        ("BLOCK_SPAN", f64::from(shape.span)),
+                        ("REPEAT", f64::from(shape.repeat)),
+                        ("REACH_LO", f64::from(shape.reach.0)),
+                        ("REACH_HI", f64::from(shape.reach.1)),
+                        ("WHOLE_BLOCKS", b(key.whole_blocks)),
                     ]);
                 }
                 if let Some(slots) = key.fused {
@@ -852,6 +856,7 @@ impl ImagePasses {
                 src_buf: src_buf.is_some(),
                 fused: None,
                 row_sync: false,
+                whole_blocks: !vertical && block.is_some() && whole_blocks(nw, stride),
                 dst_u8: out_u8,
                 conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
             };
@@ -941,6 +946,7 @@ impl ImagePasses {
             src_buf: matches!(src, Input::Buffer(..)),
             fused: Some(schedule.slots as u32),
             row_sync: self.row_sync.load(Ordering::Relaxed),
+            whole_blocks: whole_blocks(dw, dw),
             dst_u8: dst_rgba8,
             conv: if in_u8 || dst_rgba8 { conv } else { Rgba8Conv::default() },
         };
@@ -1193,11 +1199,23 @@ fn shrink_band(
 /// Rows `r0 .. r0 + rows` of a buffer of rows `stride_bytes` apart, as a
 /// binding (at least 16 bytes).
 fn window(buffer: &wgpu::Buffer, r0: usize, rows: usize, stride_bytes: u64) -> wgpu::BufferBinding<'_> {
+    // Whole 16-byte elements (the shader's arrays are of vec4s): an 8-bit
+    // band's tail word would be out of bounds otherwise. Bindings start
+    // aligned and buffers are whole elements long, so the rounded window
+    // stays inside; any extra words are the next band's, which this
+    // dispatch does not write.
     wgpu::BufferBinding {
         buffer,
         offset: r0 as u64 * stride_bytes,
-        size: wgpu::BufferSize::new((rows as u64 * stride_bytes).max(16)),
+        size: wgpu::BufferSize::new((rows as u64 * stride_bytes).max(16).next_multiple_of(16)),
     }
+}
+
+/// Whether every block of four outputs of rows `width` wide, `stride`
+/// apart, lies inside its row and starts on a four-pixel boundary (the
+/// shader's `WHOLE_BLOCKS`).
+fn whole_blocks(width: usize, stride: usize) -> bool {
+    width % 4 == 0 && stride % 4 == 0
 }
 
 /// The input rows `[lo, hi)` that output rows `r0 .. r0 + rows` of a pass
