@@ -140,6 +140,15 @@
 //     pass_h4 and pass_hv lies inside its row (dst_width and dst_stride are
 //     multiples of 4): their stores skip the per-output width tests, and
 //     8-bit outputs go out four pixels per store. The same bits either way.
+//   override ONE_FINISH: bool = false   range false..=true: at most one
+//     output row finishes after each step of the schedule (nyquist splits
+//     a downscale's few double finishes into zero-weight steps,
+//     crate::fused::Schedule::split_finishes): pass_hv writes it under an
+//     if instead of looping over the finished rows. On llvmpipe the loop
+//     with its stores (or a second if) costs more than the steps the split
+//     adds: the if took the 4096^2 -> 2048^2 mitchell pass_hv from about
+//     47 to 42 ms (RGBA8) and 58 to 52 ms (RGBA32F). The same bits either
+//     way.
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -187,6 +196,7 @@ override REACH_LO: u32 = 0u;
 override REACH_HI: u32 = 404232216u;
 override ROW_SYNC: bool = false;
 override WHOLE_BLOCKS: bool = false;
+override ONE_FINISH: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -628,6 +638,30 @@ fn slot_weights(q: u32, i: u32) -> vec4<f32> {
     return bitcast<vec4<f32>>(textureLoad(schedule, vec2<u32>(q + 1u, i)));
 }
 
+// Writes output row r of block b from slot 0 (where the block is in the
+// row) and shifts the slots down, the last one zeroed: one output row
+// finished after a step.
+fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
+    let zero = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if (in_row) { store_block(r * params.dst_stride + 4u * b, 4u * b, (*s).s0); }
+    if (SLOTS > 1u) { (*s).s0 = (*s).s1; } else if (SLOTS == 1u) { (*s).s0 = zero; }
+    if (SLOTS > 2u) { (*s).s1 = (*s).s2; } else if (SLOTS == 2u) { (*s).s1 = zero; }
+    if (SLOTS > 3u) { (*s).s2 = (*s).s3; } else if (SLOTS == 3u) { (*s).s2 = zero; }
+    if (SLOTS > 4u) { (*s).s3 = (*s).s4; } else if (SLOTS == 4u) { (*s).s3 = zero; }
+    if (SLOTS > 5u) { (*s).s4 = (*s).s5; } else if (SLOTS == 5u) { (*s).s4 = zero; }
+    if (SLOTS > 6u) { (*s).s5 = (*s).s6; } else if (SLOTS == 6u) { (*s).s5 = zero; }
+    if (SLOTS > 7u) { (*s).s6 = (*s).s7; } else if (SLOTS == 7u) { (*s).s6 = zero; }
+    if (SLOTS > 8u) { (*s).s7 = (*s).s8; } else if (SLOTS == 8u) { (*s).s7 = zero; }
+    if (SLOTS > 9u) { (*s).s8 = (*s).s9; } else if (SLOTS == 9u) { (*s).s8 = zero; }
+    if (SLOTS > 10u) { (*s).s9 = (*s).s10; } else if (SLOTS == 10u) { (*s).s9 = zero; }
+    if (SLOTS > 11u) { (*s).s10 = (*s).s11; } else if (SLOTS == 11u) { (*s).s10 = zero; }
+    if (SLOTS > 12u) { (*s).s11 = (*s).s12; } else if (SLOTS == 12u) { (*s).s11 = zero; }
+    if (SLOTS > 13u) { (*s).s12 = (*s).s13; } else if (SLOTS == 13u) { (*s).s12 = zero; }
+    if (SLOTS > 14u) { (*s).s13 = (*s).s14; } else if (SLOTS == 14u) { (*s).s13 = zero; }
+    if (SLOTS > 15u) { (*s).s14 = (*s).s15; } else if (SLOTS == 15u) { (*s).s14 = zero; }
+    if (SLOTS == 16u) { (*s).s15 = zero; }
+}
+
 @compute @workgroup_size(64, 1, 1)
 fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     // The workgroup's segment (uniform across it, so that the steps and
@@ -640,7 +674,6 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
     let in_row = 4u * b < params.dst_width;
     let k = block(min(b, (params.dst_width - 1u) / 4u), src_size().x);
     let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
-    let zero = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     var s: Slots;
     var r = seg.z - params.row0;
     for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
@@ -672,25 +705,18 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
         if (SLOTS > 13u) { s.s13 = add(s.s13, w3.y, h); }
         if (SLOTS > 14u) { s.s14 = add(s.s14, w3.z, h); }
         if (SLOTS > 15u) { s.s15 = add(s.s15, w3.w, h); }
-        for (var f = 0u; f < step.y; f = f + 1u) {
-            if (in_row) { store_block(r * params.dst_stride + 4u * b, 4u * b, s.s0); }
-            if (SLOTS > 1u) { s.s0 = s.s1; } else if (SLOTS == 1u) { s.s0 = zero; }
-            if (SLOTS > 2u) { s.s1 = s.s2; } else if (SLOTS == 2u) { s.s1 = zero; }
-            if (SLOTS > 3u) { s.s2 = s.s3; } else if (SLOTS == 3u) { s.s2 = zero; }
-            if (SLOTS > 4u) { s.s3 = s.s4; } else if (SLOTS == 4u) { s.s3 = zero; }
-            if (SLOTS > 5u) { s.s4 = s.s5; } else if (SLOTS == 5u) { s.s4 = zero; }
-            if (SLOTS > 6u) { s.s5 = s.s6; } else if (SLOTS == 6u) { s.s5 = zero; }
-            if (SLOTS > 7u) { s.s6 = s.s7; } else if (SLOTS == 7u) { s.s6 = zero; }
-            if (SLOTS > 8u) { s.s7 = s.s8; } else if (SLOTS == 8u) { s.s7 = zero; }
-            if (SLOTS > 9u) { s.s8 = s.s9; } else if (SLOTS == 9u) { s.s8 = zero; }
-            if (SLOTS > 10u) { s.s9 = s.s10; } else if (SLOTS == 10u) { s.s9 = zero; }
-            if (SLOTS > 11u) { s.s10 = s.s11; } else if (SLOTS == 11u) { s.s10 = zero; }
-            if (SLOTS > 12u) { s.s11 = s.s12; } else if (SLOTS == 12u) { s.s11 = zero; }
-            if (SLOTS > 13u) { s.s12 = s.s13; } else if (SLOTS == 13u) { s.s12 = zero; }
-            if (SLOTS > 14u) { s.s13 = s.s14; } else if (SLOTS == 14u) { s.s13 = zero; }
-            if (SLOTS > 15u) { s.s14 = s.s15; } else if (SLOTS == 15u) { s.s14 = zero; }
-            if (SLOTS == 16u) { s.s15 = zero; }
-            r = r + 1u;
+        // Under ONE_FINISH (at most one output row finishes per step) an
+        // if, not a loop: on llvmpipe that took 10-14% off pass_hv.
+        if (ONE_FINISH) {
+            if (step.y > 0u) {
+                finish_row(&s, r, b, in_row);
+                r = r + 1u;
+            }
+        } else {
+            for (var f = 0u; f < step.y; f = f + 1u) {
+                finish_row(&s, r, b, in_row);
+                r = r + 1u;
+            }
         }
     }
 }

@@ -127,6 +127,48 @@ impl Schedule {
         })
     }
 
+    /// The schedule `pass_hv` runs (and its CPU twin replays): in
+    /// segments of [`SEGMENT_ROWS`] with up to [`MAX_SLOTS`] in flight, its
+    /// finishes [split](Self::split_finishes) where that adds at most one
+    /// step in 32 (a downscale's segment edges, not an upscale, which
+    /// finishes two or more rows at most steps).
+    pub fn for_pass_hv(t: &WeightTable) -> Option<Schedule> {
+        let s = Schedule::new(t, SEGMENT_ROWS, MAX_SLOTS)?;
+        Some(if s.extra_finishes() * 32 <= s.rows.len() { s.split_finishes() } else { s })
+    }
+
+    /// The same outputs with at most one finishing per step: after a step
+    /// that finishes `k > 1`, `k - 1` steps that read its row again with
+    /// zero weights and finish one each. The fused kernel then writes a
+    /// finished row under an if instead of a loop (its `ONE_FINISH`),
+    /// which llvmpipe compiles to faster code; on a 2x downscale only a
+    /// segment's clamped bottom edge finishes two rows at once. A zero
+    /// weight adds nothing but can turn an output of -0 into +0.
+    pub fn split_finishes(&self) -> Schedule {
+        let (mut rows, mut finish, mut weights, mut segments) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for seg in &self.segments {
+            let first_step = rows.len();
+            for i in seg.first_step..seg.first_step + seg.steps {
+                for k in 0..self.finish[i].max(1) {
+                    rows.push(self.rows[i]);
+                    finish.push(self.finish[i].min(1));
+                    if k == 0 {
+                        weights.extend_from_slice(self.step_weights(i));
+                    } else {
+                        weights.extend(std::iter::repeat_n(0.0, self.slots));
+                    }
+                }
+            }
+            segments.push(Segment { first_step, steps: rows.len() - first_step, ..*seg });
+        }
+        Schedule { slots: self.slots, segments, rows, finish, weights }
+    }
+
+    /// Steps that [`split_finishes`](Self::split_finishes) would add.
+    pub fn extra_finishes(&self) -> usize {
+        self.finish.iter().map(|&f| f.saturating_sub(1) as usize).sum()
+    }
+
     /// Slot weights of step `i`.
     pub fn step_weights(&self, i: usize) -> &[f64] {
         &self.weights[i * self.slots..(i + 1) * self.slots]
@@ -178,31 +220,36 @@ mod tests {
                     assert!(schedule.is_none(), "{what}: outputs without taps do not stream");
                     continue;
                 }
-                let Some(s) = schedule else {
+                let Some(whole) = schedule else {
                     panic!("{what}: expected a schedule");
                 };
-                // Replay: (output, input row) -> summed weight.
-                let mut got = vec![vec![0.0f64; src]; dst];
-                for seg in &s.segments {
-                    let mut r0 = seg.row0;
-                    for i in seg.first_step..seg.first_step + seg.steps {
-                        for (m, &w) in s.step_weights(i).iter().enumerate() {
-                            if w != 0.0 {
-                                assert!(r0 + m < seg.row0 + seg.rows, "{what}: slot past the segment");
-                                got[r0 + m][s.rows[i]] += w;
+                let split = whole.split_finishes();
+                assert!(split.finish.iter().all(|&f| f <= 1), "{what}: split");
+                assert_eq!(split.rows.len(), whole.rows.len() + whole.extra_finishes(), "{what}: split");
+                for s in [whole, split] {
+                    // Replay: (output, input row) -> summed weight.
+                    let mut got = vec![vec![0.0f64; src]; dst];
+                    for seg in &s.segments {
+                        let mut r0 = seg.row0;
+                        for i in seg.first_step..seg.first_step + seg.steps {
+                            for (m, &w) in s.step_weights(i).iter().enumerate() {
+                                if w != 0.0 {
+                                    assert!(r0 + m < seg.row0 + seg.rows, "{what}: slot past the segment");
+                                    got[r0 + m][s.rows[i]] += w;
+                                }
                             }
+                            r0 += s.finish[i] as usize;
                         }
-                        r0 += s.finish[i] as usize;
+                        assert_eq!(r0, seg.row0 + seg.rows, "{what}: outputs left unfinished");
                     }
-                    assert_eq!(r0, seg.row0 + seg.rows, "{what}: outputs left unfinished");
-                }
-                for (r, row) in got.iter().enumerate() {
-                    let mut want = vec![0.0f64; src];
-                    let first = t.rows[r].first;
-                    for (k, &w) in t.row_weights(r).iter().enumerate() {
-                        want[edge.map(first + k as i64, src as i64) as usize] += w;
+                    for (r, row) in got.iter().enumerate() {
+                        let mut want = vec![0.0f64; src];
+                        let first = t.rows[r].first;
+                        for (k, &w) in t.row_weights(r).iter().enumerate() {
+                            want[edge.map(first + k as i64, src as i64) as usize] += w;
+                        }
+                        assert_eq!(row, &want, "{what}: output {r}");
                     }
-                    assert_eq!(row, &want, "{what}: output {r}");
                 }
             }
         }

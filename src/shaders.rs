@@ -138,6 +138,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("REACH_HI", "u32", 404232216.0, 0.0, 4294967295.0),
             ov("ROW_SYNC", "bool", 0.0, 0.0, 1.0),
             ov("WHOLE_BLOCKS", "bool", 0.0, 0.0, 1.0),
+            ov("ONE_FINISH", "bool", 0.0, 0.0, 1.0),
         ],
         params_size: 32,
     },

@@ -11,16 +11,19 @@
 //! same order. The shader runs it only on
 //! images without NaN or infinity, so there is no policy here. Its barrier
 //! per step (`ROW_SYNC`) changes only the order in which invocations run,
-//! not what any of them computes, so it has no counterpart here.
+//! not what any of them computes, so it has no counterpart here; nor
+//! have `WHOLE_BLOCKS` and `ONE_FINISH`, which change only how the shader
+//! tests for what it writes. The zero-weight steps of a split schedule
+//! ([`Schedule::split_finishes`]) are replayed here as there.
 
-use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
+use crate::fused::Schedule;
 use crate::image::Image;
 use crate::plan::Plan;
 
 /// The plan's two passes fused, or `None` where its vertical table does
 /// not stream (see [`Schedule::new`]).
 pub fn resample_fused(plan: &Plan, src: &Image<f64>) -> Option<Image<f64>> {
-    let s = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
+    let s = Schedule::for_pass_hv(&plan.v)?;
     let h = &plan.h;
     let (dw, dh) = plan.spec.dst;
     let n = src.width as i64;

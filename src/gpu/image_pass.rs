@@ -30,7 +30,7 @@ use super::context::{buffer_entry, compute_pipeline, storage_entry};
 use super::host_copy::{par_copy, upload_rows, PixelOp, Scanned};
 use super::resample::TileLimits;
 use super::{GpuContext, GpuError};
-use crate::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
+use crate::fused::{Schedule, SEGMENT_ROWS};
 use crate::plan::{PassOrder, Plan};
 use crate::weights::WeightTable;
 
@@ -120,6 +120,9 @@ struct Key {
     src_buf: bool,
     /// Slots of the fused kernel (`pass_hv`), `None` for one pass.
     fused: Option<u32>,
+    /// `ONE_FINISH`: at most one output row finishes per step of the
+    /// fused kernel's schedule; `false` in the other kernels.
+    one_finish: bool,
     /// `ROW_SYNC`, the fused kernel's barrier per step: set only in fused
     /// keys (`false` in the others, whose kernels have no barrier).
     row_sync: bool,
@@ -565,6 +568,7 @@ impl ImagePasses {
                         ("SLOTS", f64::from(slots)),
                         ("SEGMENT", SEGMENT_ROWS as f64),
                         ("ROW_SYNC", b(key.row_sync)),
+                        ("ONE_FINISH", b(key.one_finish)),
                     ]);
                 }
                 let entry = match (key.vertical, key.block.is_some(), key.fused.is_some()) {
@@ -855,6 +859,7 @@ impl ImagePasses {
                 src_u8: in_u8,
                 src_buf: src_buf.is_some(),
                 fused: None,
+                one_finish: false,
                 row_sync: false,
                 whole_blocks: !vertical && block.is_some() && whole_blocks(nw, stride),
                 dst_u8: out_u8,
@@ -945,6 +950,7 @@ impl ImagePasses {
             src_u8: in_u8,
             src_buf: matches!(src, Input::Buffer(..)),
             fused: Some(schedule.slots as u32),
+            one_finish: schedule.finish.iter().all(|&f| f <= 1),
             row_sync: self.row_sync.load(Ordering::Relaxed),
             whole_blocks: whole_blocks(dw, dw),
             dst_u8: dst_rgba8,
@@ -1004,7 +1010,7 @@ impl ImagePasses {
         if !eligible {
             return None;
         }
-        let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS)?;
+        let schedule = Schedule::for_pass_hv(&plan.v)?;
         let dim = self.ctx.device.limits().max_texture_dimension_2d as usize;
         // The table's height, and each invocation's loop trips (steps and
         // the stores between them) within llvmpipe's loop limit.
@@ -1382,14 +1388,14 @@ mod tests {
         // segments SEGMENT rows long: the host schedule must agree.
         let info = crate::shaders::find("resample_image").expect("in the table");
         let ov = |name: &str| info.overrides.iter().find(|o| o.name == name).expect(name);
-        assert_eq!(ov("SLOTS").max as usize, super::MAX_SLOTS);
+        assert_eq!(ov("SLOTS").max as usize, crate::fused::MAX_SLOTS);
         assert_eq!(ov("SEGMENT").default as usize, super::SEGMENT_ROWS);
         let slot = |l: &&str| {
             let t = l.trim();
             t.strip_prefix('s').and_then(|t| t.strip_suffix(": Acc,")).is_some_and(|n| n.parse::<u32>().is_ok())
         };
         let fields = info.source.lines().filter(slot).count();
-        assert_eq!(fields, super::MAX_SLOTS, "Slots fields in the shader");
+        assert_eq!(fields, crate::fused::MAX_SLOTS, "Slots fields in the shader");
     }
 
     #[test]
