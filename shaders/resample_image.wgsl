@@ -10,8 +10,7 @@
 // whose address differs across lanes runs lane by lane with a branch per
 // 32-bit word, while a storage-image load is one vector gather per texel.
 // So the weight tables are images, a source texture is a storage image,
-// and the one write per output pixel goes to a buffer (cheaper there than
-// an image store). A pass whose input is already a buffer (the previous
+// and the outputs go to a buffer (cheaper there than an image store). A pass whose input is already a buffer (the previous
 // pass's result, or an f32 upload on a CPU adapter) reads it in place
 // (SRC_BUF): its lane-by-lane loads cost less than copying it into an
 // image (on a 2x mitchell downscale of 4096^2, about 6 ms more for the
@@ -83,7 +82,8 @@
 //   @group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>
 //     written when DST_U8 is true: RGBA8 packed little-endian (R lowest),
 //     pixel i in word i % 4 of element i / 4 (bind a size that is a
-//     multiple of 16 bytes, or the last pixels of an odd tail are dropped)
+//     multiple of 16 bytes: the last pixels of an odd tail are out of
+//     bounds otherwise)
 //   @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>
 //     read instead of src_f32 when SRC_BUF is true: a window of the source's
 //     rows, source row src_row0 + i at index i * src_stride (working values)
@@ -142,13 +142,14 @@
 //     8-bit outputs go out four pixels per store. The same bits either way.
 //   override ONE_FINISH: bool = false   range false..=true: at most one
 //     output row finishes after each step of the schedule (nyquist splits
-//     a downscale's few double finishes into zero-weight steps,
-//     crate::fused::Schedule::split_finishes): pass_hv writes it under an
-//     if instead of looping over the finished rows. On llvmpipe the loop
-//     with its stores (or a second if) costs more than the steps the split
-//     adds: the if took the 4096^2 -> 2048^2 mitchell pass_hv from about
-//     47 to 42 ms (RGBA8) and 58 to 52 ms (RGBA32F). The same bits either
-//     way.
+//     the few double finishes of a downscale's trimmed bottom edge into
+//     zero-weight steps, crate::fused::Schedule::split_finishes): pass_hv
+//     writes it under an if instead of looping over the finished rows. On
+//     llvmpipe the loop with its stores (or a second if) costs more than
+//     the steps the split adds: the if took the 4096^2 -> 2048^2 mitchell
+//     pass_hv from about 48 to 42 ms (RGBA8) and 56-60 to 51-52 ms
+//     (RGBA32F). The same bits either way where the intermediate is
+//     finite (see Accuracy for one that is not).
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -168,7 +169,9 @@
 // 0, up to SLOTS rows away); the f64 reference stays finite there. So the
 // reach leaves every output bit as the whole span gives it only where the
 // intermediate is finite, and up to the sign of zero on a device that
-// flushes subnormal results.
+// flushes subnormal results. A split schedule's zero-weight steps (see
+// ONE_FINISH) add 0 x inf = NaN to the slots in flight where the
+// intermediate overflowed.
 
 struct Params {
     dst_width: u32,
@@ -638,9 +641,9 @@ fn slot_weights(q: u32, i: u32) -> vec4<f32> {
     return bitcast<vec4<f32>>(textureLoad(schedule, vec2<u32>(q + 1u, i)));
 }
 
-// Writes output row r of block b from slot 0 (where the block is in the
-// row) and shifts the slots down, the last one zeroed: one output row
-// finished after a step.
+// Finishes one output row: writes row r of block b from slot 0 (where
+// the block is in the row) and shifts the slots down, the last one
+// zeroed.
 fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
     let zero = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     if (in_row) { store_block(r * params.dst_stride + 4u * b, 4u * b, (*s).s0); }
@@ -706,7 +709,7 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
         if (SLOTS > 14u) { s.s14 = add(s.s14, w3.z, h); }
         if (SLOTS > 15u) { s.s15 = add(s.s15, w3.w, h); }
         // Under ONE_FINISH (at most one output row finishes per step) an
-        // if, not a loop: on llvmpipe that took 10-14% off pass_hv.
+        // if, not a loop: on llvmpipe that took about 10% off pass_hv.
         if (ONE_FINISH) {
             if (step.y > 0u) {
                 finish_row(&s, r, b, in_row);

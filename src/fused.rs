@@ -130,20 +130,24 @@ impl Schedule {
     /// The schedule `pass_hv` runs (and its CPU twin replays): in
     /// segments of [`SEGMENT_ROWS`] with up to [`MAX_SLOTS`] in flight, its
     /// finishes [split](Self::split_finishes) where that adds at most one
-    /// step in 32 (a downscale's segment edges, not an upscale, which
+    /// step in 32 (a downscale's bottom edge; not an upscale, which
     /// finishes two or more rows at most steps).
     pub fn for_pass_hv(t: &WeightTable) -> Option<Schedule> {
         let s = Schedule::new(t, SEGMENT_ROWS, MAX_SLOTS)?;
-        Some(if s.extra_finishes() * 32 <= s.rows.len() { s.split_finishes() } else { s })
+        Some(if s.split_steps_added() * 32 <= s.rows.len() { s.split_finishes() } else { s })
     }
 
     /// The same outputs with at most one finishing per step: after a step
     /// that finishes `k > 1`, `k - 1` steps that read its row again with
     /// zero weights and finish one each. The fused kernel then writes a
     /// finished row under an if instead of a loop (its `ONE_FINISH`),
-    /// which llvmpipe compiles to faster code; on a 2x downscale only a
-    /// segment's clamped bottom edge finishes two rows at once. A zero
-    /// weight adds nothing but can turn an output of -0 into +0.
+    /// which llvmpipe compiles to faster code. On a 2x downscale with
+    /// renormalised or zero edges only the bottom edge finishes two rows
+    /// at once (its trimmed taps end the last two outputs on one row);
+    /// with clamped edges none does. A zero weight adds nothing to a
+    /// finite sum (slots start at +0, so no -0 turns into +0); an
+    /// intermediate that overflowed to infinity gives 0 x inf = NaN in
+    /// every slot in flight, where the unsplit schedule kept infinity.
     pub fn split_finishes(&self) -> Schedule {
         let (mut rows, mut finish, mut weights, mut segments) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for seg in &self.segments {
@@ -164,8 +168,8 @@ impl Schedule {
         Schedule { slots: self.slots, segments, rows, finish, weights }
     }
 
-    /// Steps that [`split_finishes`](Self::split_finishes) would add.
-    pub fn extra_finishes(&self) -> usize {
+    /// The steps that [`split_finishes`](Self::split_finishes) adds.
+    pub fn split_steps_added(&self) -> usize {
         self.finish.iter().map(|&f| f.saturating_sub(1) as usize).sum()
     }
 
@@ -225,7 +229,7 @@ mod tests {
                 };
                 let split = whole.split_finishes();
                 assert!(split.finish.iter().all(|&f| f <= 1), "{what}: split");
-                assert_eq!(split.rows.len(), whole.rows.len() + whole.extra_finishes(), "{what}: split");
+                assert_eq!(split.rows.len(), whole.rows.len() + whole.split_steps_added(), "{what}: split");
                 for s in [whole, split] {
                     // Replay: (output, input row) -> summed weight.
                     let mut got = vec![vec![0.0f64; src]; dst];
@@ -253,6 +257,23 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn downscales_run_one_finish_per_step_and_upscales_keep_their_loop() {
+        // The bench's 2x downscale (renormalised edges) finishes two rows
+        // once, at its bottom edge: split. A 2x upscale finishes two at
+        // most steps: left as it is.
+        let down = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (10, 4096), (10, 2048))).unwrap().v;
+        let whole = Schedule::new(&down, SEGMENT_ROWS, MAX_SLOTS).unwrap();
+        assert!(whole.finish.iter().any(|&f| f > 1));
+        let run = Schedule::for_pass_hv(&down).unwrap();
+        assert!(run.finish.iter().all(|&f| f <= 1));
+        assert_eq!(run.rows.len(), whole.rows.len() + whole.split_steps_added());
+        let up = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (10, 4096), (10, 8192))).unwrap().v;
+        let run = Schedule::for_pass_hv(&up).unwrap();
+        assert_eq!(run, Schedule::new(&up, SEGMENT_ROWS, MAX_SLOTS).unwrap());
+        assert!(run.finish.iter().any(|&f| f > 1));
     }
 
     #[test]

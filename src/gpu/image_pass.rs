@@ -712,7 +712,8 @@ impl ImagePasses {
     /// Output rows per band for rows of `stride_bytes`: a multiple of
     /// [`BAND_ALIGN`] whose window fits one binding.
     fn band_rows(limits: &TileLimits, stride_bytes: u64, rows: usize) -> Option<usize> {
-        let max = (limits.max_binding_bytes / stride_bytes.max(1)) as usize;
+        // Whole 16-byte elements: windows are rounded up to them.
+        let max = (limits.max_binding_bytes / 16 * 16 / stride_bytes.max(1)) as usize;
         if max >= rows {
             return Some(rows);
         }
@@ -952,7 +953,7 @@ impl ImagePasses {
             fused: Some(schedule.slots as u32),
             one_finish: schedule.finish.iter().all(|&f| f <= 1),
             row_sync: self.row_sync.load(Ordering::Relaxed),
-            whole_blocks: whole_blocks(dw, dw),
+            whole_blocks: whole_blocks(dw, dw), // the stride is dw (Params::band below)
             dst_u8: dst_rgba8,
             conv: if in_u8 || dst_rgba8 { conv } else { Rgba8Conv::default() },
         };
@@ -1206,10 +1207,9 @@ fn shrink_band(
 /// binding (at least 16 bytes).
 fn window(buffer: &wgpu::Buffer, r0: usize, rows: usize, stride_bytes: u64) -> wgpu::BufferBinding<'_> {
     // Whole 16-byte elements (the shader's arrays are of vec4s): an 8-bit
-    // band's tail word would be out of bounds otherwise. Bindings start
-    // aligned and buffers are whole elements long, so the rounded window
-    // stays inside; any extra words are the next band's, which this
-    // dispatch does not write.
+    // image's last pixels would be out of bounds otherwise. Bindings start
+    // 256-byte aligned, so only a last band can be rounded, into the
+    // padding of its buffer (whole elements long); band_rows leaves room.
     wgpu::BufferBinding {
         buffer,
         offset: r0 as u64 * stride_bytes,
