@@ -10,11 +10,12 @@
 // whose address differs across lanes runs lane by lane with a branch per
 // 32-bit word, while a storage-image load is one vector gather per texel.
 // So the weight tables are images, a source texture is a storage image,
-// and the outputs go to a buffer (cheaper there than an image store). A pass whose input is already a buffer (the previous
-// pass's result, or an f32 upload on a CPU adapter) reads it in place
-// (SRC_BUF): its lane-by-lane loads cost less than copying it into an
-// image (on a 2x mitchell downscale of 4096^2, about 6 ms more for the
-// vertical pass's loads against a 21 ms copy of the intermediate). Not
+// and the outputs go to a buffer (cheaper there than an image store). A
+// pass whose input is already a buffer (the previous pass's result, or
+// an f32 upload on a CPU adapter) reads it in place (SRC_BUF): its
+// lane-by-lane loads cost less than copying it into an image (on a 2x
+// mitchell downscale of 4096^2, about 6 ms more for the vertical pass's
+// loads against a 21 ms copy of the intermediate). Not
 // pass_hv under ROW_SYNC: with a barrier llvmpipe keeps each lane loop's
 // counter in memory, and the copy into an image costs less than that.
 // Where a job allows it, pass_hv runs both axes at once and keeps the
