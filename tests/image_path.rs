@@ -37,12 +37,20 @@ fn two_pass(r: GpuResampler) -> GpuResampler {
     r
 }
 
-/// A resampler whose fused kernel runs without its row barriers, so that on
-/// a CPU adapter its f32 jobs read the upload buffer in place (in windows
-/// of source rows), for tests of that route.
+/// A resampler whose uploads go through the staging buffer, as on a GPU,
+/// never into a texture the host writes in place (the default on CPU
+/// adapters), for tests of the staging routes.
+fn staged(r: GpuResampler) -> GpuResampler {
+    r.image_passes().set_host_write(false);
+    r
+}
+
+/// A staged resampler whose fused kernel runs without its row barriers, so
+/// that on a CPU adapter its f32 jobs read the upload buffer in place (in
+/// windows of source rows), for tests of that route.
 fn without_row_sync(r: GpuResampler) -> GpuResampler {
     r.image_passes().set_row_sync(false);
-    r
+    staged(r)
 }
 
 /// A bit-identity test's job: a premultiplied f32 image and stored RGBA8
@@ -335,8 +343,8 @@ fn f32_uploads_are_read_in_place_unless_a_window_does_not_fit() {
     let input = premultiplied(&random_image(12, 2000, 33));
     // Resamplers of its own: last_steps is per resampler, and tests run
     // side by side.
-    let whole = GpuResampler::new(gpu().context());
-    let tight = banded();
+    let whole = staged(GpuResampler::new(gpu().context()));
+    let tight = staged(banded());
     for edge in [EdgeMode::Clamp, EdgeMode::Wrap] {
         let mut spec = ResizeSpec::new(Filter::MITCHELL, (12, 2000), (8, 1000));
         spec.edge = edge;
@@ -374,8 +382,8 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
     // The row barriers are on by default on CPU adapters only.
     let synced = gpu().context().info.device_type == wgpu::DeviceType::Cpu;
-    let whole = GpuResampler::new(gpu().context());
-    let small = narrow(GpuResampler::new(gpu().context()));
+    let whole = staged(GpuResampler::new(gpu().context()));
+    let small = staged(narrow(GpuResampler::new(gpu().context())));
     let small_in_place = without_row_sync(narrow(GpuResampler::new(gpu().context())));
     let (whole2, small2) =
         (two_pass(GpuResampler::new(gpu().context())), two_pass(narrow(GpuResampler::new(gpu().context()))));
@@ -490,7 +498,7 @@ fn row_sync_changes_no_output_bit() {
     // invocations past the row's end (the last job in a second
     // workgroup): those must store nothing.
     let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
-    let on = GpuResampler::new(gpu().context());
+    let on = staged(GpuResampler::new(gpu().context()));
     on.image_passes().set_row_sync(true);
     let off = without_row_sync(GpuResampler::new(gpu().context()));
     for job in [
@@ -529,6 +537,71 @@ fn row_sync_changes_no_output_bit() {
         let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
         assert!(off.image_passes().last_steps().contains(&"pass_hv"), "{what}");
         assert!(a8 == b8, "{what}: rgba8 outputs differ");
+    }
+}
+
+#[test]
+fn host_written_sources_give_the_bits_of_staged_uploads() {
+    // On a CPU adapter under Vulkan, run() writes each source straight into
+    // a linear image the host maps; a fresh image's first job still fills it
+    // through the staging copy (out of Vulkan's undefined layout), and the
+    // next job of that size writes it in place. Every output must be the
+    // same bits as through the staging buffer: fused and two-pass jobs,
+    // widths whose rows do not fill the image's row pitch, an f32 source
+    // with a NaN (the per-output kernels), RGBA8.
+    let ctx = gpu().context();
+    let in_place = ctx.info.device_type == wgpu::DeviceType::Cpu && ctx.info.backend == wgpu::Backend::Vulkan;
+    let host = GpuResampler::new(ctx);
+    host.image_passes().set_host_write(true);
+    let staged = staged(GpuResampler::new(ctx));
+    let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    for (job, order, nan) in [
+        ((EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)), PassOrder::HorizontalFirst, false),
+        ((EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)), PassOrder::HorizontalFirst, false),
+        ((EdgeMode::Wrap, Filter::Gaussian { sigma: 0.8 }, (300, 90), (150, 200)), PassOrder::HorizontalFirst, false),
+        ((EdgeMode::Reflect, Filter::MITCHELL, (61, 40), (30, 90)), PassOrder::VerticalFirst, false),
+        ((EdgeMode::Clamp, Filter::LANCZOS3, (45, 60), (20, 30)), PassOrder::HorizontalFirst, true),
+    ] {
+        let (edge, filter, (sw, _), dst) = job;
+        // Each job of a size gets other pixels, so that a write that never
+        // reached the image would show.
+        let inputs = [59, 60].map(|seed| {
+            let (mut input, raw, spec) = job_inputs(job, seed);
+            if nan {
+                input.pixels[7 * sw + 11][2] = f32::NAN;
+            }
+            (input, raw, spec)
+        });
+        let mut plan = Plan::new(&inputs[0].2).unwrap();
+        plan.order = order;
+        let what = format!("{edge:?} {filter} {dst:?} {order:?}");
+        for (round, (input, _, _)) in inputs.iter().enumerate() {
+            let a = host.run(&plan, input).unwrap();
+            let steps = host.image_passes().last_steps();
+            if in_place {
+                assert_eq!(steps[0] == "copy", round == 0, "{what}, f32 job {round}: {steps:?}");
+            }
+            let b = staged.run(&plan, input).unwrap();
+            assert!(bits(&a.pixels) == bits(&b.pixels), "{what}, f32 job {round}: outputs differ");
+        }
+        let input = &inputs[0].0;
+        let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
+        let g = host.run(&plan, input).unwrap().convert::<f64>();
+        let (pa, pc) = (g.pixels.iter().flatten(), cpu.pixels.iter().flatten());
+        assert!(
+            pa.zip(pc).all(|(a, c)| (a - c).abs() <= 1e-5 || (a.is_nan() && c.is_nan())),
+            "{what}: not the reference"
+        );
+        let conv = Rgba8Conv { decode: true, premultiply: true };
+        for (round, (_, raw, _)) in inputs.iter().enumerate() {
+            let a8 = host.run_rgba8(&plan, raw, conv).unwrap().unwrap();
+            let steps = host.image_passes().last_steps();
+            if in_place {
+                assert_eq!(steps[0] == "copy", round == 0, "{what}, rgba8 job {round}: {steps:?}");
+            }
+            let b8 = staged.run_rgba8(&plan, raw, conv).unwrap().unwrap();
+            assert!(a8 == b8, "{what}, rgba8 job {round}: outputs differ");
+        }
     }
 }
 

@@ -28,6 +28,7 @@ use wgpu::util::DeviceExt;
 
 use super::context::{buffer_entry, compute_pipeline, storage_entry};
 use super::host_copy::{par_copy, upload_rows, PixelOp, Scanned};
+use super::host_image::HostImage;
 use super::resample::TileLimits;
 use super::{GpuContext, GpuError};
 use crate::fused::{Schedule, SEGMENT_ROWS};
@@ -300,6 +301,9 @@ pub struct ImagePasses {
     /// made with default limits runs two passes, and the layout leaves
     /// binding 8 out (only `pass_hv` uses it).
     fusable: bool,
+    /// Whether [`run`](Self::run) writes sources into a texture the host
+    /// maps ([`set_host_write`](Self::set_host_write)).
+    host_write: AtomicBool,
     /// The steps of the last [`run`](Self::run), upload copy included.
     last_steps: Mutex<Vec<&'static str>>,
     /// The last job's buffers and textures, kept for a next job of the same
@@ -313,6 +317,7 @@ pub struct ImagePasses {
 struct Pool {
     buffers: Vec<wgpu::Buffer>,
     textures: Vec<wgpu::Texture>,
+    host_images: Vec<HostImage>,
 }
 
 impl Pool {
@@ -336,6 +341,21 @@ impl Pool {
             return self.textures.swap_remove(i);
         }
         texture(device, label, size, format)
+    }
+
+    /// A kept host-written source texture of this size and format, or a
+    /// new one; `None` where the device cannot make one.
+    fn host_image(
+        &mut self,
+        device: &wgpu::Device,
+        size: (usize, usize),
+        format: wgpu::TextureFormat,
+    ) -> Option<HostImage> {
+        let t = |h: &HostImage| (h.texture().width() as usize, h.texture().height() as usize, h.texture().format());
+        if let Some(i) = self.host_images.iter().position(|h| t(h) == (size.0, size.1, format)) {
+            return Some(self.host_images.swap_remove(i));
+        }
+        HostImage::new(device, size, format)
     }
 }
 
@@ -467,6 +487,9 @@ impl ImagePasses {
             reach: AtomicBool::new(true),
             row_sync: AtomicBool::new(ctx.info.device_type == wgpu::DeviceType::Cpu),
             fusable,
+            host_write: AtomicBool::new(
+                ctx.info.device_type == wgpu::DeviceType::Cpu && ctx.info.backend == wgpu::Backend::Vulkan,
+            ),
             last_steps: Mutex::new(Vec::new()),
             pool: Mutex::new(Pool::default()),
         }
@@ -512,6 +535,21 @@ impl ImagePasses {
         self.row_sync.store(on, Ordering::Relaxed);
     }
 
+    /// Whether [`run`](Self::run) writes each source straight into a
+    /// texture whose memory the host maps, a linear Vulkan image (on by
+    /// default on CPU adapters under Vulkan, off elsewhere). On lavapipe it
+    /// spares the driver's one-thread copy of the upload into the source
+    /// texture: for a 4096² f32 source, 256 MiB read and written (README
+    /// "Performance"). A texture's first job still goes through that copy,
+    /// which takes the image out of Vulkan's undefined layout; devices that
+    /// offer no such image keep the copy always. On a GPU with memory of its
+    /// own a linear host-visible image would be slow to read, so it stays
+    /// off. The results are the same bits either way; tests use this to
+    /// check that.
+    pub fn set_host_write(&self, on: bool) {
+        self.host_write.store(on, Ordering::Relaxed);
+    }
+
     /// The block kernels' shape for table `t`, whose [`block_span`] is
     /// `span`, with or without reaches.
     fn block_shape(&self, t: &WeightTable, span: usize) -> BlockShape {
@@ -534,9 +572,9 @@ impl ImagePasses {
 
     /// Gives a finished job's resources back to the pool, which then holds
     /// exactly those (a job of another shape does not pile memory up).
-    fn release(&self, buffers: Vec<wgpu::Buffer>, textures: Vec<wgpu::Texture>) {
+    fn release(&self, buffers: Vec<wgpu::Buffer>, textures: Vec<wgpu::Texture>, host_images: Vec<HostImage>) {
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-        *pool = Pool { buffers, textures };
+        *pool = Pool { buffers, textures, host_images };
     }
 
     fn pipeline(&self, key: Key) -> wgpu::ComputePipeline {
@@ -1055,44 +1093,74 @@ impl ImagePasses {
         let take_buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(device, label, size, usage)
         };
-        // Upload through a kept staging buffer, rows padded to the copy
-        // alignment. Where storage buffers map (a CPU adapter), the first
-        // pass may read f32 pixels from it in place, with no copy into a
+        // On a CPU adapter the source goes straight into a texture the host
+        // maps (host_image.rs), once that texture has had its first job;
+        // elsewhere, and for that first job, it goes up through a kept
+        // staging buffer, rows padded to the copy alignment. Where storage
+        // buffers map and no such texture exists, the first pass may read
+        // f32 pixels from the staging buffer in place, with no copy into a
         // texture (decided after the scan below).
-        let storage_upload = self.mappable && matches!(src, Source::F32(_));
-        let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
-        let upload = take_buffer(
-            "resample_image upload",
-            (padded * sh).max(16) as u64,
-            wgpu::BufferUsages::MAP_WRITE
-                | wgpu::BufferUsages::COPY_SRC
-                | if storage_upload { wgpu::BufferUsages::STORAGE } else { wgpu::BufferUsages::empty() },
-        );
-        self.ctx.map_and_wait(&upload, wgpu::MapMode::Write)?;
-        let scanned = {
-            let mut view = upload
-                .get_mapped_range_mut(..)
-                .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
-            let (bytes, row, op): (&[u8], usize, _) = match src {
-                Source::F32(p) => (bytemuck::cast_slice(p), sw * 16, PixelOp::Scan),
-                Source::Rgba8(b) => (b, sw * 4, PixelOp::Copy),
-            };
-            let mut whole = view.slice(..);
-            assert!(bytes.len() / row.max(1) * padded <= whole.len(), "the upload buffer holds the padded rows");
-            // wgpu's write-only view is not `Send`: its raw pointer is.
-            let dst = whole.as_raw_ptr().cast::<u8>().as_ptr();
-            // SAFETY: the mapped range holds every padded row (asserted here;
-            // upload_rows asserts row <= padded), and nothing else touches it
-            // until the view drops.
-            let seen = unsafe { upload_rows(dst, bytes, row, padded, op) };
-            Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen }
+        let mut host = if self.host_write.load(Ordering::Relaxed) {
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).host_image(device, (sw, sh), format)
+        } else {
+            None
         };
-        upload.unmap();
+        let direct = host.as_ref().is_some_and(HostImage::writable);
+        let storage_upload = self.mappable && matches!(src, Source::F32(_)) && host.is_none();
+        let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
+        let upload = (!direct).then(|| {
+            take_buffer(
+                "resample_image upload",
+                (padded * sh).max(16) as u64,
+                wgpu::BufferUsages::MAP_WRITE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | if storage_upload { wgpu::BufferUsages::STORAGE } else { wgpu::BufferUsages::empty() },
+            )
+        });
+        let (bytes, row, op): (&[u8], usize, _) = match src {
+            Source::F32(p) => (bytemuck::cast_slice(p), sw * 16, PixelOp::Scan),
+            Source::Rgba8(b) => (b, sw * 4, PixelOp::Copy),
+        };
+        let seen = match (&upload, &host) {
+            (None, Some(h)) => {
+                // SAFETY: the mapped image holds `sh` rows `row_pitch` apart
+                // (HostImage::new checked), of at least `row` bytes; the image
+                // has left the undefined layout (`direct`), and no submitted
+                // work reads it: it came from the pool, which takes it back
+                // only after its job's result was read.
+                unsafe { upload_rows(h.mapped(), bytes, row, h.row_pitch(), op) }
+            }
+            _ => {
+                let upload = upload.as_ref().expect("a staging buffer unless the host writes the texture");
+                self.ctx.map_and_wait(upload, wgpu::MapMode::Write)?;
+                let seen = {
+                    let mut view = upload
+                        .get_mapped_range_mut(..)
+                        .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
+                    let mut whole = view.slice(..);
+                    assert!(
+                        bytes.len() / row.max(1) * padded <= whole.len(),
+                        "the upload buffer holds the padded rows"
+                    );
+                    // wgpu's write-only view is not `Send`: its raw pointer is.
+                    let dst = whole.as_raw_ptr().cast::<u8>().as_ptr();
+                    // SAFETY: the mapped range holds every padded row (asserted
+                    // here; upload_rows asserts row <= padded), and nothing else
+                    // touches it until the view drops.
+                    unsafe { upload_rows(dst, bytes, row, padded, op) }
+                };
+                upload.unmap();
+                seen
+            }
+        };
+        let scanned = Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen };
         let nonfinite = match (src, scanned.nonfinite) {
             (Source::F32(px), true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
                 let (x, y) = crate::image::Image::first_nonfinite_in(px, sw).unwrap_or((0, 0));
                 // Refused: the pool takes back what this job took from it.
-                self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffers.push(upload);
+                let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+                pool.buffers.extend(upload);
+                pool.host_images.extend(host);
                 return Err(GpuError::NonFinite(x, y));
             }
             (Source::F32(_), has) => plan.spec.nonfinite.shader_code(has),
@@ -1108,24 +1176,30 @@ impl ImagePasses {
         let copy_for_row_sync = storage_upload
             && self.row_sync.load(Ordering::Relaxed)
             && self.fused_schedule(plan, false, nonfinite).is_some();
-        let tex = (!storage_upload || copy_for_row_sync).then(|| {
-            self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(device, "resample_image src", (sw, sh), format)
-        });
+        let tex = match &host {
+            Some(h) => Some(h.texture().clone()),
+            None => (!storage_upload || copy_for_row_sync).then(|| {
+                self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(
+                    device,
+                    "resample_image src",
+                    (sw, sh),
+                    format,
+                )
+            }),
+        };
         let opaque = scanned.opaque && plan.spec.edge != crate::weights::EdgeMode::Zero;
-        let input = match &tex {
-            Some(t) => Input::Texture(t),
-            None => Input::Buffer(&upload, padded / bpp as usize),
+        let input = match (&tex, &upload) {
+            (Some(t), _) => Input::Texture(t),
+            (None, Some(u)) => Input::Buffer(u, padded / bpp as usize),
+            (None, None) => unreachable!("a source without a texture is the staging buffer"),
         };
         let job = self.prepare_input(plan, input, dst_rgba8, conv, nonfinite, limits)?;
         let new_encoder =
             || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
         let mut encoder = new_encoder();
         let mut names = job.step_names();
-        if let Some(t) = &tex {
-            record(
-                &Step::Copy { buffer: upload.clone(), stride_bytes: padded as u32, texture: t.clone() },
-                &mut encoder,
-            );
+        if let (Some(t), Some(u)) = (&tex, &upload) {
+            record(&Step::Copy { buffer: u.clone(), stride_bytes: padded as u32, texture: t.clone() }, &mut encoder);
             names.insert(0, "copy");
         }
         *self.last_steps.lock().unwrap_or_else(|p| p.into_inner()) = names;
@@ -1169,11 +1243,25 @@ impl ImagePasses {
             }
         }
         mapped.unmap();
-        let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
-        keep.extend([out_buf, upload]);
+        let ImageJob { steps, out: out_buf, mut keep, mut textures, .. } = job;
+        keep.push(out_buf);
         keep.extend(readback);
-        textures.extend(tex);
-        self.release(keep, textures);
+        match host.as_mut() {
+            // The copy, then the first pass's storage binding, have left the
+            // image in the general layout, where the host may write it.
+            Some(h) => {
+                if steps.iter().any(|s| matches!(s, Step::Dispatch { .. })) {
+                    h.mark_adopted();
+                }
+                // Its staging buffer served its first job only.
+                drop(upload);
+            }
+            None => {
+                keep.extend(upload);
+                textures.extend(tex);
+            }
+        }
+        self.release(keep, textures, host.into_iter().collect());
         Ok(())
     }
 }

@@ -7,6 +7,7 @@
 pub mod context;
 pub mod error;
 mod host_copy;
+mod host_image;
 pub mod image_pass;
 pub mod resample;
 pub mod texture;
