@@ -497,9 +497,11 @@ impl ImagePasses {
 
     /// The steps of the last job [`run`](Self::run) ran, as
     /// [`ImageJob::step_names`] names them, with a leading `"copy"` where the
-    /// upload went through a texture (RGBA8 sources, devices whose storage
+    /// upload went through a staging buffer into a texture: the first job of
+    /// a texture the host writes ([`set_host_write`](Self::set_host_write)),
+    /// and, without such textures, RGBA8 sources, devices whose storage
     /// buffers do not map, and f32 jobs the fused kernel runs with its row
-    /// barriers).
+    /// barriers.
     pub fn last_steps(&self) -> Vec<&'static str> {
         self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
     }
