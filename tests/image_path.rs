@@ -39,7 +39,7 @@ fn two_pass(r: GpuResampler) -> GpuResampler {
 
 /// A resampler whose uploads go through the staging buffer, as on a GPU,
 /// never into a texture the host writes in place (the default on CPU
-/// adapters), for tests of the staging routes.
+/// adapters under Vulkan), for tests of the staging routes.
 fn staged(r: GpuResampler) -> GpuResampler {
     r.image_passes().set_host_write(false);
     r
@@ -543,16 +543,14 @@ fn row_sync_changes_no_output_bit() {
 #[test]
 fn host_written_sources_give_the_bits_of_staged_uploads() {
     // On a CPU adapter under Vulkan, run() writes each source straight into
-    // a linear image the host maps; a fresh image's first job still fills it
-    // through the staging copy (out of Vulkan's undefined layout), and the
-    // next job of that size writes it in place. Every output must be the
-    // same bits as through the staging buffer: fused and two-pass jobs,
-    // widths whose rows do not fill the image's row pitch, an f32 source
-    // with a NaN (the per-output kernels), RGBA8.
+    // a linear image the host maps (the default there), a fresh one or the
+    // last job's, with no staging copy. Every output must be the same bits
+    // as through the staging buffer: fused and two-pass jobs, widths of 37
+    // to 300 pixels, an f32 source with a NaN (the per-output kernels),
+    // RGBA8.
     let ctx = gpu().context();
     let in_place = ctx.info.device_type == wgpu::DeviceType::Cpu && ctx.info.backend == wgpu::Backend::Vulkan;
     let host = GpuResampler::new(ctx);
-    host.image_passes().set_host_write(true);
     let staged = staged(GpuResampler::new(ctx));
     let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
     for (job, order, nan) in [
@@ -579,7 +577,7 @@ fn host_written_sources_give_the_bits_of_staged_uploads() {
             let a = host.run(&plan, input).unwrap();
             let steps = host.image_passes().last_steps();
             if in_place {
-                assert_eq!(steps[0] == "copy", round == 0, "{what}, f32 job {round}: {steps:?}");
+                assert!(!steps.contains(&"copy"), "{what}, f32 job {round}: {steps:?}");
             }
             let b = staged.run(&plan, input).unwrap();
             assert!(bits(&a.pixels) == bits(&b.pixels), "{what}, f32 job {round}: outputs differ");
@@ -597,7 +595,7 @@ fn host_written_sources_give_the_bits_of_staged_uploads() {
             let a8 = host.run_rgba8(&plan, raw, conv).unwrap().unwrap();
             let steps = host.image_passes().last_steps();
             if in_place {
-                assert_eq!(steps[0] == "copy", round == 0, "{what}, rgba8 job {round}: {steps:?}");
+                assert!(!steps.contains(&"copy"), "{what}, rgba8 job {round}: {steps:?}");
             }
             let b8 = staged.run_rgba8(&plan, raw, conv).unwrap().unwrap();
             assert!(a8 == b8, "{what}, rgba8 job {round}: outputs differ");
@@ -608,7 +606,8 @@ fn host_written_sources_give_the_bits_of_staged_uploads() {
 #[test]
 fn fused_jobs_read_f32_source_textures_too() {
     // pass_hv reading an rgba32float storage texture, as an engine's
-    // texture is bound (run() also copies f32 uploads into one, on devices
+    // texture is bound (run() also reads f32 sources from one: host-written
+    // on CPU adapters under Vulkan, else a copy of the upload on devices
     // whose buffers do not map and for the row barriers).
     let input = premultiplied(&random_image(61, 90, 47));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (61, 90), (30, 170))).unwrap();

@@ -14,32 +14,34 @@
 //! and the caller keeps the staging copy.
 //!
 //! The image starts in Vulkan's undefined layout, which the host may not
-//! write: its first job fills it through the staging copy as before (wgpu
-//! moves it to the transfer layout, then to the general layout for the
-//! kernels' storage reads), and from then on it rests in the general layout,
-//! where host writes are allowed. The caller writes only while no
-//! submitted work reads it: the jobs here wait for their results before the
-//! next one starts.
+//! write: before it is handed out, one submission moves it to the general
+//! layout (the layout of the kernels' storage reads, where host writes are
+//! allowed), and it stays there. The caller writes only while no submitted
+//! work reads it: the jobs here wait for their results before the next one
+//! starts. The image and its memory are nyquist's, freed when both the
+//! `HostImage` and wgpu's texture are gone, so that the mapping outlives
+//! anything wgpu does to the texture (a lost or destroyed device releases
+//! its textures at once).
 
 /// A source texture whose memory the host writes directly.
 pub(crate) struct HostImage {
     texture: wgpu::Texture,
-    /// The mapped first texel, valid while `texture` lives.
+    /// The mapped first texel, valid while `_memory` lives.
     ptr: *mut u8,
     /// Bytes from one row to the next in the mapped memory.
     row_pitch: usize,
-    /// Whether the image has left the undefined layout (its first job
-    /// filled it by a copy).
-    adopted: bool,
+    /// The image and the memory behind `ptr`, shared with the texture's
+    /// drop callback.
+    _memory: std::sync::Arc<dyn Send + Sync>,
 }
 
-// SAFETY: the pointer is into memory that `texture` owns; the image moves
+// SAFETY: the pointer is into memory that `_memory` keeps; the image moves
 // between threads with its owner and is written by one job at a time.
 unsafe impl Send for HostImage {}
 
 impl std::fmt::Debug for HostImage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("HostImage").field("row_pitch", &self.row_pitch).field("adopted", &self.adopted).finish()
+        f.debug_struct("HostImage").field("row_pitch", &self.row_pitch).finish_non_exhaustive()
     }
 }
 
@@ -54,39 +56,47 @@ impl HostImage {
         self.row_pitch
     }
 
-    /// Whether the host may write the memory now; until the image's first
-    /// job has moved it out of the undefined layout, it may not.
-    pub(crate) fn writable(&self) -> bool {
-        self.adopted
-    }
-
-    /// Records that a job has filled the image by a copy and read it as a
-    /// storage texture, which leaves it in the general layout.
-    pub(crate) fn mark_adopted(&mut self) {
-        self.adopted = true;
-    }
-
     /// The mapped memory: `row_pitch() * height` bytes.
     ///
     /// # Safety
-    /// No submitted work that reads the texture is still running, and
-    /// [`writable`](Self::writable) is true.
+    /// No submitted work that reads the texture is still running.
     pub(crate) unsafe fn mapped(&self) -> *mut u8 {
         self.ptr
     }
 
     /// Makes a host-written `width × height` texture of `format`
-    /// (`Rgba32Float` or `Rgba8Unorm`), or `None` where the device cannot.
-    pub(crate) fn new(device: &wgpu::Device, (w, h): (usize, usize), format: wgpu::TextureFormat) -> Option<HostImage> {
+    /// (`Rgba32Float` or `Rgba8Unorm`) in the general layout, or `None`
+    /// where the device cannot.
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        (w, h): (usize, usize),
+        format: wgpu::TextureFormat,
+    ) -> Option<HostImage> {
         #[cfg(any(windows, target_os = "linux", target_os = "android", target_os = "freebsd"))]
-        {
-            vulkan::new(device, (w, h), format)
-        }
+        let image = vulkan::new(device, (w, h), format)?;
         #[cfg(not(any(windows, target_os = "linux", target_os = "android", target_os = "freebsd")))]
-        {
+        let image: HostImage = {
             let _ = (device, w, h, format);
-            None
-        }
+            return None;
+        };
+        // Out of the undefined layout, in a submission of its own; a
+        // refusal (an error scope) or a lost device gives `None`.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut encoder =
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("host src layout") });
+        encoder.transition_resources(
+            std::iter::empty(),
+            std::iter::once(wgpu::TextureTransition {
+                texture: image.texture(),
+                selector: None,
+                state: wgpu::TextureUses::STORAGE_READ_ONLY,
+            }),
+        );
+        queue.submit([encoder.finish()]);
+        let refused = pollster::block_on(scope.pop()).is_some();
+        let waited = device.poll(wgpu::PollType::wait_indefinitely()).is_ok();
+        (!refused && waited).then_some(image)
     }
 }
 
@@ -103,13 +113,15 @@ mod vulkan {
             _ => return None,
         };
         let (width, height) = (u32::try_from(w).ok()?, u32::try_from(h).ok()?);
+        let bytes = u64::from(width) * u64::from(format.block_copy_size(None)?);
         if width == 0 || height == 0 {
             return None;
         }
+        let desc = crate::gpu::image_pass::texture_descriptor("resample_image host src", (w, h), format);
         // SAFETY: the raw handles are used only as the Vulkan spec allows,
         // on the device wgpu made; what is created is handed to wgpu-hal,
         // which owns it from then on, or destroyed here on failure.
-        let (hal_texture, ptr, row_pitch) = unsafe {
+        let (hal_texture, owned, ptr, row_pitch) = unsafe {
             let hal = device.as_hal::<Vulkan>()?;
             let raw = hal.raw_device();
             let instance = hal.shared_instance().raw_instance();
@@ -160,7 +172,6 @@ mod vulkan {
                 image,
                 vk::ImageSubresource { aspect_mask: vk::ImageAspectFlags::COLOR, mip_level: 0, array_layer: 0 },
             );
-            let bytes = u64::from(width) * format.block_copy_size(None)? as u64;
             let mapped = raw
                 .bind_image_memory(image, memory, 0)
                 .and_then(|()| raw.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()));
@@ -177,42 +188,59 @@ mod vulkan {
                     return None;
                 }
             };
-            let desc = wgpu::hal::TextureDescriptor {
-                label: Some("resample_image host src"),
-                size: extent(width, height),
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
+            // The descriptor every image-path texture has; wgpu-hal's form
+            // names the same usage as wgpu's internal uses.
+            let hal_desc = wgpu::hal::TextureDescriptor {
+                label: desc.label,
+                size: desc.size,
+                mip_level_count: desc.mip_level_count,
+                sample_count: desc.sample_count,
+                dimension: desc.dimension,
                 format,
                 usage: wgpu::TextureUses::STORAGE_READ_ONLY | wgpu::TextureUses::COPY_DST,
                 memory_flags: wgpu::hal::MemoryFlags::empty(),
                 view_formats: Vec::new(),
             };
-            // wgpu-hal takes the image and the memory (freeing the memory
-            // unmaps it).
-            let hal_texture =
-                hal.texture_from_raw(image, &desc, None, wgpu::hal::vulkan::TextureMemory::Dedicated(memory));
-            (hal_texture, mapped.cast::<u8>().add(layout.offset as usize), layout.row_pitch as usize)
-        };
-        let desc = wgpu::TextureDescriptor {
-            label: Some("resample_image host src"),
-            size: extent(width, height),
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
+            // The image and the memory stay nyquist's: freed when both the
+            // HostImage and wgpu's texture are gone (the callback runs when
+            // wgpu destroys the texture). The wgpu::Device keeps the VkDevice.
+            let owned = std::sync::Arc::new(Owned { raw: raw.clone(), image, memory, _device: device.clone() });
+            let keep = owned.clone();
+            let hal_texture = hal.texture_from_raw(
+                image,
+                &hal_desc,
+                Some(Box::new(move || drop(keep))),
+                wgpu::hal::vulkan::TextureMemory::External,
+            );
+            (hal_texture, owned, mapped.cast::<u8>().add(layout.offset as usize), layout.row_pitch as usize)
         };
         // SAFETY: made on this device, as `desc` says, and initialised in the
         // sense wgpu asks (it never clears it); its layout is undefined, as
-        // `UNINITIALIZED` tells wgpu.
+        // `UNINITIALIZED` tells wgpu. The drop callback keeps the image valid
+        // until wgpu is done with it.
         let texture =
             unsafe { device.create_texture_from_hal::<Vulkan>(hal_texture, &desc, wgpu::TextureUses::UNINITIALIZED) };
-        Some(HostImage { texture, ptr, row_pitch, adopted: false })
+        Some(HostImage { texture, ptr, row_pitch, _memory: owned })
     }
 
-    fn extent(width: u32, height: u32) -> wgpu::Extent3d {
-        wgpu::Extent3d { width, height, depth_or_array_layers: 1 }
+    /// A linear image and its memory (mapped), destroyed and freed when
+    /// the last holder drops.
+    struct Owned {
+        raw: ash::Device,
+        image: vk::Image,
+        memory: vk::DeviceMemory,
+        _device: wgpu::Device,
+    }
+
+    impl Drop for Owned {
+        fn drop(&mut self) {
+            // SAFETY: the last holder: neither wgpu (its texture is gone) nor
+            // a HostImage uses them, and the VkDevice lives while `_device`
+            // does. Freeing the memory unmaps it.
+            unsafe {
+                self.raw.destroy_image(self.image, None);
+                self.raw.free_memory(self.memory, None);
+            }
+        }
     }
 }

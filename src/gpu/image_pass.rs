@@ -9,9 +9,11 @@
 //! horizontal first, blocks and outputs in flight within the shader's
 //! limits), both passes run as one fused dispatch per band instead, with
 //! no intermediate image ([`crate::fused`]). On devices whose storage
-//! buffers map (CPU adapters), the output is mapped where it was written,
-//! and f32 uploads are read in place too, except by the fused kernel with
-//! its row barriers, which reads them faster from a texture copy. Why
+//! buffers map (CPU adapters), the output is mapped where it was written;
+//! under Vulkan there the host writes the source into a mapped texture
+//! ([`ImagePasses::set_host_write`]), and otherwise f32 uploads are read in
+//! place, except by the fused kernel with its row barriers, which reads
+//! them faster from a texture copy. Why
 //! images for sources and buffers for results: see the shader's header
 //! (on lavapipe, a divergent buffer load or store runs lane
 //! by lane; an image load is a vector gather).
@@ -348,6 +350,7 @@ impl Pool {
     fn host_image(
         &mut self,
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         size: (usize, usize),
         format: wgpu::TextureFormat,
     ) -> Option<HostImage> {
@@ -355,7 +358,7 @@ impl Pool {
         if let Some(i) = self.host_images.iter().position(|h| t(h) == (size.0, size.1, format)) {
             return Some(self.host_images.swap_remove(i));
         }
-        HostImage::new(device, size, format)
+        HostImage::new(device, queue, size, format)
     }
 }
 
@@ -392,8 +395,14 @@ fn image_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayo
     }
 }
 
-fn texture(device: &wgpu::Device, label: &str, (w, h): (usize, usize), format: wgpu::TextureFormat) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
+/// The image path's textures: 2D, one level, bound as read-only storage
+/// images and filled by copies.
+pub(crate) fn texture_descriptor(
+    label: &str,
+    (w, h): (usize, usize),
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureDescriptor<'_> {
+    wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: w as u32, height: h as u32, depth_or_array_layers: 1 },
         mip_level_count: 1,
@@ -402,7 +411,11 @@ fn texture(device: &wgpu::Device, label: &str, (w, h): (usize, usize), format: w
         format,
         usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
-    })
+    }
+}
+
+fn texture(device: &wgpu::Device, label: &str, size: (usize, usize), format: wgpu::TextureFormat) -> wgpu::Texture {
+    device.create_texture(&texture_descriptor(label, size, format))
 }
 
 /// Writes tightly packed rows into all of `t`.
@@ -497,11 +510,11 @@ impl ImagePasses {
 
     /// The steps of the last job [`run`](Self::run) ran, as
     /// [`ImageJob::step_names`] names them, with a leading `"copy"` where the
-    /// upload went through a staging buffer into a texture: the first job of
-    /// a texture the host writes ([`set_host_write`](Self::set_host_write)),
-    /// and, without such textures, RGBA8 sources, devices whose storage
-    /// buffers do not map, and f32 jobs the fused kernel runs with its row
-    /// barriers.
+    /// upload went through a staging buffer into a texture: where the host
+    /// does not write the source texture itself
+    /// ([`set_host_write`](Self::set_host_write)), RGBA8 sources, devices
+    /// whose storage buffers do not map, and f32 jobs the fused kernel runs
+    /// with its row barriers.
     pub fn last_steps(&self) -> Vec<&'static str> {
         self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
     }
@@ -542,12 +555,10 @@ impl ImagePasses {
     /// default on CPU adapters under Vulkan, off elsewhere). On lavapipe it
     /// spares the driver's one-thread copy of the upload into the source
     /// texture: for a 4096² f32 source, 256 MiB read and written (README
-    /// "Performance"). A texture's first job still goes through that copy,
-    /// which takes the image out of Vulkan's undefined layout; devices that
-    /// offer no such image keep the copy always. On a GPU with memory of its
-    /// own a linear host-visible image would be slow to read, so it stays
-    /// off. The results are the same bits either way; tests use this to
-    /// check that.
+    /// "Performance"). Devices that offer no such image take the staging
+    /// route. On other adapters (a GPU reading a linear image in host
+    /// memory) it is unmeasured, so it stays off. The results are the same
+    /// bits either way; tests use this to check that.
     pub fn set_host_write(&self, on: bool) {
         self.host_write.store(on, Ordering::Relaxed);
     }
@@ -1096,18 +1107,17 @@ impl ImagePasses {
             self.pool.lock().unwrap_or_else(|p| p.into_inner()).buffer(device, label, size, usage)
         };
         // On a CPU adapter the source goes straight into a texture the host
-        // maps (host_image.rs), once that texture has had its first job;
-        // elsewhere, and for that first job, it goes up through a kept
-        // staging buffer, rows padded to the copy alignment. Where storage
-        // buffers map and no such texture exists, the first pass may read
-        // f32 pixels from the staging buffer in place, with no copy into a
-        // texture (decided after the scan below).
-        let mut host = if self.host_write.load(Ordering::Relaxed) {
-            self.pool.lock().unwrap_or_else(|p| p.into_inner()).host_image(device, (sw, sh), format)
+        // maps (host_image.rs); elsewhere it goes up through a kept staging
+        // buffer, rows padded to the copy alignment. Where storage buffers
+        // map and no such texture exists, the first pass may read f32 pixels
+        // from the staging buffer in place, with no copy into a texture
+        // (decided after the scan below).
+        let host = if self.host_write.load(Ordering::Relaxed) {
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).host_image(device, queue, (sw, sh), format)
         } else {
             None
         };
-        let direct = host.as_ref().is_some_and(HostImage::writable);
+        let direct = host.is_some();
         let storage_upload = self.mappable && matches!(src, Source::F32(_)) && host.is_none();
         let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
         let upload = (!direct).then(|| {
@@ -1126,10 +1136,9 @@ impl ImagePasses {
         let seen = match (&upload, &host) {
             (None, Some(h)) => {
                 // SAFETY: the mapped image holds `sh` rows `row_pitch` apart
-                // (HostImage::new checked), of at least `row` bytes; the image
-                // has left the undefined layout (`direct`), and no submitted
-                // work reads it: it came from the pool, which takes it back
-                // only after its job's result was read.
+                // (HostImage::new checked), of at least `row` bytes, and no
+                // submitted work reads it: it is new, or came from the pool,
+                // which takes it back only after its job's result was read.
                 unsafe { upload_rows(h.mapped(), bytes, row, h.row_pitch(), op) }
             }
             _ => {
@@ -1245,23 +1254,14 @@ impl ImagePasses {
             }
         }
         mapped.unmap();
-        let ImageJob { steps, out: out_buf, mut keep, mut textures, .. } = job;
+        let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
         keep.push(out_buf);
         keep.extend(readback);
-        match host.as_mut() {
-            // The copy, then the first pass's storage binding, have left the
-            // image in the general layout, where the host may write it.
-            Some(h) => {
-                if steps.iter().any(|s| matches!(s, Step::Dispatch { .. })) {
-                    h.mark_adopted();
-                }
-                // Its staging buffer served its first job only.
-                drop(upload);
-            }
-            None => {
-                keep.extend(upload);
-                textures.extend(tex);
-            }
+        // A host-written texture goes back to the pool as such, not among
+        // the textures a copy fills.
+        keep.extend(upload);
+        if host.is_none() {
+            textures.extend(tex);
         }
         self.release(keep, textures, host.into_iter().collect());
         Ok(())
