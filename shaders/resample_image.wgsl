@@ -50,6 +50,11 @@
 //     why: src/fused.rs). Every invocation of a workgroup runs its
 //     segment's steps, those past the row's end on the last block and
 //     storing nothing, so that under ROW_SYNC a barrier can open each step.
+//     Under INTERIOR 1 it stores only the interior blocks (the same
+//     dispatch); under INTERIOR 2 invocation i < 8 of workgroup w runs, for
+//     p = 8w + i, edge block p % e (of the e edge blocks, see INTERIOR) of
+//     segment row0 / SEGMENT + p / e, dispatch (ceil(e * ceil(rows /
+//     SEGMENT) / 8), 1, 1).
 //   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
 //   outputs share once, with the block's weights held in registers: on a
@@ -151,6 +156,52 @@
 //     pass_hv from about 48 to 42 ms (RGBA8) and 56-60 to 51-52 ms
 //     (RGBA32F). The same bits either way where the intermediate is
 //     finite (see Accuracy for one that is not).
+//   override INTERIOR: u32 = 0u   range 0..=2: which blocks pass_hv runs,
+//     and how. 0: every block, weights from the table. 1: every block, but
+//     the loads and multiply-adds of the interior blocks INTERIOR_LO ..
+//     INTERIOR_HI - 1, which share one set of weights (IW*), whose pixels
+//     start at INTERIOR_BASE + b * INTERIOR_STRIDE and lie inside the row,
+//     and it stores only those. 2: the other blocks, the edges (blocks 0
+//     .. INTERIOR_LO - 1, then INTERIOR_HI .. the last), weights from the
+//     table; ROW_SYNC must be false, since invocations past the edges
+//     return. The two dispatches together write every block, with the
+//     sums of INTERIOR 0 (nyquist's host code: interior_blocks in
+//     src/gpu/image_pass.rs). REACH_LO / REACH_HI under 1 are the
+//     interior's own, which on a renormalised edge are narrower.
+//   override INTERIOR_LO: u32 = 0u   range 0..=4294967295: the first
+//     interior block (INTERIOR 1 and 2)
+//   override INTERIOR_HI: u32 = 0u   range 0..=4294967295: one past the
+//     last interior block (INTERIOR 1 and 2)
+//   override INTERIOR_BASE: i32 = 0   range -2147483648..=2147483647:
+//     interior block b's first pixel is INTERIOR_BASE + b * INTERIOR_STRIDE
+//     (INTERIOR 1)
+//   override INTERIOR_STRIDE: i32 = 0   range -2147483648..=2147483647
+//   The weight of block pixel i for output k in every interior block
+//   (INTERIOR 1), i in 0..=23 and k in 0..=3, range any finite f32:
+//   override IW0_0, IW0_1, IW0_2, IW0_3: f32 = 0.0
+//   override IW1_0, IW1_1, IW1_2, IW1_3: f32 = 0.0
+//   override IW2_0, IW2_1, IW2_2, IW2_3: f32 = 0.0
+//   override IW3_0, IW3_1, IW3_2, IW3_3: f32 = 0.0
+//   override IW4_0, IW4_1, IW4_2, IW4_3: f32 = 0.0
+//   override IW5_0, IW5_1, IW5_2, IW5_3: f32 = 0.0
+//   override IW6_0, IW6_1, IW6_2, IW6_3: f32 = 0.0
+//   override IW7_0, IW7_1, IW7_2, IW7_3: f32 = 0.0
+//   override IW8_0, IW8_1, IW8_2, IW8_3: f32 = 0.0
+//   override IW9_0, IW9_1, IW9_2, IW9_3: f32 = 0.0
+//   override IW10_0, IW10_1, IW10_2, IW10_3: f32 = 0.0
+//   override IW11_0, IW11_1, IW11_2, IW11_3: f32 = 0.0
+//   override IW12_0, IW12_1, IW12_2, IW12_3: f32 = 0.0
+//   override IW13_0, IW13_1, IW13_2, IW13_3: f32 = 0.0
+//   override IW14_0, IW14_1, IW14_2, IW14_3: f32 = 0.0
+//   override IW15_0, IW15_1, IW15_2, IW15_3: f32 = 0.0
+//   override IW16_0, IW16_1, IW16_2, IW16_3: f32 = 0.0
+//   override IW17_0, IW17_1, IW17_2, IW17_3: f32 = 0.0
+//   override IW18_0, IW18_1, IW18_2, IW18_3: f32 = 0.0
+//   override IW19_0, IW19_1, IW19_2, IW19_3: f32 = 0.0
+//   override IW20_0, IW20_1, IW20_2, IW20_3: f32 = 0.0
+//   override IW21_0, IW21_1, IW21_2, IW21_3: f32 = 0.0
+//   override IW22_0, IW22_1, IW22_2, IW22_3: f32 = 0.0
+//   override IW23_0, IW23_1, IW23_2, IW23_3: f32 = 0.0
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -201,6 +252,35 @@ override REACH_HI: u32 = 404232216u;
 override ROW_SYNC: bool = false;
 override WHOLE_BLOCKS: bool = false;
 override ONE_FINISH: bool = false;
+override INTERIOR: u32 = 0u;
+override INTERIOR_LO: u32 = 0u;
+override INTERIOR_HI: u32 = 0u;
+override INTERIOR_BASE: i32 = 0;
+override INTERIOR_STRIDE: i32 = 0;
+override IW0_0: f32 = 0.0; override IW0_1: f32 = 0.0; override IW0_2: f32 = 0.0; override IW0_3: f32 = 0.0;
+override IW1_0: f32 = 0.0; override IW1_1: f32 = 0.0; override IW1_2: f32 = 0.0; override IW1_3: f32 = 0.0;
+override IW2_0: f32 = 0.0; override IW2_1: f32 = 0.0; override IW2_2: f32 = 0.0; override IW2_3: f32 = 0.0;
+override IW3_0: f32 = 0.0; override IW3_1: f32 = 0.0; override IW3_2: f32 = 0.0; override IW3_3: f32 = 0.0;
+override IW4_0: f32 = 0.0; override IW4_1: f32 = 0.0; override IW4_2: f32 = 0.0; override IW4_3: f32 = 0.0;
+override IW5_0: f32 = 0.0; override IW5_1: f32 = 0.0; override IW5_2: f32 = 0.0; override IW5_3: f32 = 0.0;
+override IW6_0: f32 = 0.0; override IW6_1: f32 = 0.0; override IW6_2: f32 = 0.0; override IW6_3: f32 = 0.0;
+override IW7_0: f32 = 0.0; override IW7_1: f32 = 0.0; override IW7_2: f32 = 0.0; override IW7_3: f32 = 0.0;
+override IW8_0: f32 = 0.0; override IW8_1: f32 = 0.0; override IW8_2: f32 = 0.0; override IW8_3: f32 = 0.0;
+override IW9_0: f32 = 0.0; override IW9_1: f32 = 0.0; override IW9_2: f32 = 0.0; override IW9_3: f32 = 0.0;
+override IW10_0: f32 = 0.0; override IW10_1: f32 = 0.0; override IW10_2: f32 = 0.0; override IW10_3: f32 = 0.0;
+override IW11_0: f32 = 0.0; override IW11_1: f32 = 0.0; override IW11_2: f32 = 0.0; override IW11_3: f32 = 0.0;
+override IW12_0: f32 = 0.0; override IW12_1: f32 = 0.0; override IW12_2: f32 = 0.0; override IW12_3: f32 = 0.0;
+override IW13_0: f32 = 0.0; override IW13_1: f32 = 0.0; override IW13_2: f32 = 0.0; override IW13_3: f32 = 0.0;
+override IW14_0: f32 = 0.0; override IW14_1: f32 = 0.0; override IW14_2: f32 = 0.0; override IW14_3: f32 = 0.0;
+override IW15_0: f32 = 0.0; override IW15_1: f32 = 0.0; override IW15_2: f32 = 0.0; override IW15_3: f32 = 0.0;
+override IW16_0: f32 = 0.0; override IW16_1: f32 = 0.0; override IW16_2: f32 = 0.0; override IW16_3: f32 = 0.0;
+override IW17_0: f32 = 0.0; override IW17_1: f32 = 0.0; override IW17_2: f32 = 0.0; override IW17_3: f32 = 0.0;
+override IW18_0: f32 = 0.0; override IW18_1: f32 = 0.0; override IW18_2: f32 = 0.0; override IW18_3: f32 = 0.0;
+override IW19_0: f32 = 0.0; override IW19_1: f32 = 0.0; override IW19_2: f32 = 0.0; override IW19_3: f32 = 0.0;
+override IW20_0: f32 = 0.0; override IW20_1: f32 = 0.0; override IW20_2: f32 = 0.0; override IW20_3: f32 = 0.0;
+override IW21_0: f32 = 0.0; override IW21_1: f32 = 0.0; override IW21_2: f32 = 0.0; override IW21_3: f32 = 0.0;
+override IW22_0: f32 = 0.0; override IW22_1: f32 = 0.0; override IW22_2: f32 = 0.0; override IW22_3: f32 = 0.0;
+override IW23_0: f32 = 0.0; override IW23_1: f32 = 0.0; override IW23_2: f32 = 0.0; override IW23_3: f32 = 0.0;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -611,6 +691,42 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
+// The four sums of an interior block (INTERIOR 1) whose pixels start at
+// `base`, on row y: block_sums with the weights as constants (the IW
+// overrides) and indices that need no edge mapping. On llvmpipe the
+// weights then take no registers and the indices are one add each: 9-13%
+// off pass_hv on the 4096^2 -> 2048^2 mitchell job. The clamp keeps the
+// loads of invocations that store nothing (blocks outside the interior)
+// inside the row.
+fn interior_sums(base: i32, len: i32, y: i32) -> Acc {
+    var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if (live(0u)) { mac(&a, 0u, vec4<f32>(IW0_0, IW0_1, IW0_2, IW0_3), load(clamp(base + 0, 0, len - 1), y)); }
+    if (live(1u)) { mac(&a, 1u, vec4<f32>(IW1_0, IW1_1, IW1_2, IW1_3), load(clamp(base + 1, 0, len - 1), y)); }
+    if (live(2u)) { mac(&a, 2u, vec4<f32>(IW2_0, IW2_1, IW2_2, IW2_3), load(clamp(base + 2, 0, len - 1), y)); }
+    if (live(3u)) { mac(&a, 3u, vec4<f32>(IW3_0, IW3_1, IW3_2, IW3_3), load(clamp(base + 3, 0, len - 1), y)); }
+    if (live(4u)) { mac(&a, 4u, vec4<f32>(IW4_0, IW4_1, IW4_2, IW4_3), load(clamp(base + 4, 0, len - 1), y)); }
+    if (live(5u)) { mac(&a, 5u, vec4<f32>(IW5_0, IW5_1, IW5_2, IW5_3), load(clamp(base + 5, 0, len - 1), y)); }
+    if (live(6u)) { mac(&a, 6u, vec4<f32>(IW6_0, IW6_1, IW6_2, IW6_3), load(clamp(base + 6, 0, len - 1), y)); }
+    if (live(7u)) { mac(&a, 7u, vec4<f32>(IW7_0, IW7_1, IW7_2, IW7_3), load(clamp(base + 7, 0, len - 1), y)); }
+    if (live(8u)) { mac(&a, 8u, vec4<f32>(IW8_0, IW8_1, IW8_2, IW8_3), load(clamp(base + 8, 0, len - 1), y)); }
+    if (live(9u)) { mac(&a, 9u, vec4<f32>(IW9_0, IW9_1, IW9_2, IW9_3), load(clamp(base + 9, 0, len - 1), y)); }
+    if (live(10u)) { mac(&a, 10u, vec4<f32>(IW10_0, IW10_1, IW10_2, IW10_3), load(clamp(base + 10, 0, len - 1), y)); }
+    if (live(11u)) { mac(&a, 11u, vec4<f32>(IW11_0, IW11_1, IW11_2, IW11_3), load(clamp(base + 11, 0, len - 1), y)); }
+    if (live(12u)) { mac(&a, 12u, vec4<f32>(IW12_0, IW12_1, IW12_2, IW12_3), load(clamp(base + 12, 0, len - 1), y)); }
+    if (live(13u)) { mac(&a, 13u, vec4<f32>(IW13_0, IW13_1, IW13_2, IW13_3), load(clamp(base + 13, 0, len - 1), y)); }
+    if (live(14u)) { mac(&a, 14u, vec4<f32>(IW14_0, IW14_1, IW14_2, IW14_3), load(clamp(base + 14, 0, len - 1), y)); }
+    if (live(15u)) { mac(&a, 15u, vec4<f32>(IW15_0, IW15_1, IW15_2, IW15_3), load(clamp(base + 15, 0, len - 1), y)); }
+    if (live(16u)) { mac(&a, 16u, vec4<f32>(IW16_0, IW16_1, IW16_2, IW16_3), load(clamp(base + 16, 0, len - 1), y)); }
+    if (live(17u)) { mac(&a, 17u, vec4<f32>(IW17_0, IW17_1, IW17_2, IW17_3), load(clamp(base + 17, 0, len - 1), y)); }
+    if (live(18u)) { mac(&a, 18u, vec4<f32>(IW18_0, IW18_1, IW18_2, IW18_3), load(clamp(base + 18, 0, len - 1), y)); }
+    if (live(19u)) { mac(&a, 19u, vec4<f32>(IW19_0, IW19_1, IW19_2, IW19_3), load(clamp(base + 19, 0, len - 1), y)); }
+    if (live(20u)) { mac(&a, 20u, vec4<f32>(IW20_0, IW20_1, IW20_2, IW20_3), load(clamp(base + 20, 0, len - 1), y)); }
+    if (live(21u)) { mac(&a, 21u, vec4<f32>(IW21_0, IW21_1, IW21_2, IW21_3), load(clamp(base + 21, 0, len - 1), y)); }
+    if (live(22u)) { mac(&a, 22u, vec4<f32>(IW22_0, IW22_1, IW22_2, IW22_3), load(clamp(base + 22, 0, len - 1), y)); }
+    if (live(23u)) { mac(&a, 23u, vec4<f32>(IW23_0, IW23_1, IW23_2, IW23_3), load(clamp(base + 23, 0, len - 1), y)); }
+    return a;
+}
+
 // The outputs in flight in pass_hv: slot m is output row r + m (four
 // columns each). Fields, not an array, for the reason Block gives.
 struct Slots {
@@ -674,10 +790,36 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
     if (wid.y * SEGMENT >= params.rows) {
         return;
     }
-    let b = gid.x;
-    let in_row = 4u * b < params.dst_width;
-    let k = block(min(b, (params.dst_width - 1u) / 4u), src_size().x);
-    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
+    var b = gid.x;
+    var segment = params.row0 / SEGMENT + wid.y;
+    if (INTERIOR == 2u) {
+        // The first 8 invocations of each workgroup each run one edge
+        // block of one segment (no ROW_SYNC: the others return), so that
+        // the few blocks of every segment share SIMD groups, spread over
+        // workgroups (on llvmpipe, 8 invocations make a SIMD group and a
+        // workgroup runs on one thread).
+        let edges = INTERIOR_LO + (params.dst_width + 3u) / 4u - INTERIOR_HI;
+        let pair = gid.x / 64u * 8u + gid.x % 64u;
+        if (gid.x % 64u >= 8u || pair >= edges * ((params.rows + SEGMENT - 1u) / SEGMENT)) {
+            return;
+        }
+        b = pair % edges;
+        segment = params.row0 / SEGMENT + pair / edges;
+        if (b >= INTERIOR_LO) {
+            b = INTERIOR_HI + (b - INTERIOR_LO);
+        }
+    }
+    var in_row = 4u * b < params.dst_width;
+    if (INTERIOR == 1u) {
+        in_row = in_row && INTERIOR_LO <= b && b < INTERIOR_HI;
+    }
+    let len = src_size().x;
+    var k: Block;
+    if (INTERIOR != 1u) {
+        k = block(min(b, (params.dst_width - 1u) / 4u), len);
+    }
+    let base = INTERIOR_BASE + i32(b) * INTERIOR_STRIDE;
+    let seg = textureLoad(schedule, vec2<u32>(0u, segment));
     var s: Slots;
     var r = seg.z - params.row0;
     for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
@@ -685,7 +827,12 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
             workgroupBarrier();
         }
         let step = textureLoad(schedule, vec2<u32>(0u, i));
-        let h = block_sums(k, bitcast<i32>(step.x), false);
+        var h: Acc;
+        if (INTERIOR == 1u) {
+            h = interior_sums(base, len, bitcast<i32>(step.x));
+        } else {
+            h = block_sums(k, bitcast<i32>(step.x), false);
+        }
         let w0 = slot_weights(0u, i);
         var w1 = vec4<f32>(0.0);
         if (SLOTS > 4u) { w1 = slot_weights(1u, i); }

@@ -118,13 +118,16 @@ fn time<R>(runs: usize, f: impl FnMut() -> Result<R, BenchError>) -> Result<f64,
     Ok(crate::timing::wall_median(runs, f)?.1)
 }
 
-/// Runs each of `fs` once to warm up, then `runs` rounds of one run each
-/// in turn; the median of each in ms.
+/// Runs each of `fs` twice to warm up, then `runs` rounds of one run each
+/// in turn; the median of each in ms. Twice, because nyquist builds the
+/// fused kernel's interior pipelines at a job's second run with the same
+/// weights (`ImagePasses::set_interior`): steady state starts after it.
 fn interleaved<const N: usize>(
     runs: usize,
     mut fs: [&mut dyn FnMut() -> Result<(), BenchError>; N],
 ) -> Result<[f64; N], BenchError> {
     for f in fs.iter_mut() {
+        f()?;
         f()?;
     }
     let mut times = [(); N].map(|()| Vec::with_capacity(runs.max(1)));
@@ -337,12 +340,12 @@ fn breakdown(
         let mut totals: Vec<(&str, f64, usize)> = Vec::new();
         for (t, name) in per.iter().zip(&names) {
             let ms = crate::timing::median(&t[1..]);
-            match totals.last_mut() {
-                Some((last, total, bands)) if last == name => {
+            match totals.iter_mut().find(|(n, ..)| n == name) {
+                Some((_, total, bands)) => {
                     *total += ms;
                     *bands += 1;
                 }
-                _ => totals.push((name, ms, 1)),
+                None => totals.push((name, ms, 1)),
             }
         }
         let mut seen_pass = false;
@@ -352,7 +355,10 @@ fn breakdown(
                 if name == "copy" {
                     return format!("copy of the intermediate {ms:.1} ms");
                 }
-                let outputs = if seen_pass || name == "pass_hv" { dst * dst } else { dst * n };
+                if name == "pass_hv edges" {
+                    return format!("{name} (the blocks outside the interior) {ms:.1} ms in {bands} band(s)");
+                }
+                let outputs = if seen_pass || name.starts_with("pass_hv") { dst * dst } else { dst * n };
                 seen_pass = true;
                 format!("{name} {ms:.1} ms in {bands} band(s) ({:.1} ns per output pixel)", ms * 1e6 / outputs as f64)
             })

@@ -32,7 +32,7 @@ pub struct Binding {
 pub struct Override {
     /// Name.
     pub name: &'static str,
-    /// WGSL type: `u32` or `bool`.
+    /// WGSL type: `u32`, `i32`, `f32` or `bool`.
     pub ty: &'static str,
     /// Default value.
     pub default: f64,
@@ -73,6 +73,26 @@ const fn b(binding: u32, decl: &'static str) -> Binding {
 
 const fn ov(name: &'static str, ty: &'static str, default: f64, min: f64, max: f64) -> Override {
     Override { name, ty, default, min, max }
+}
+
+/// The largest finite f32, the range of an f32 override.
+const F32_MAX: f64 = f32::MAX as f64;
+
+/// `resample_image`'s overrides: those listed, then its interior weights
+/// `IW{i}_{k}` (block pixel i, output k; f32, default 0) for each pixel
+/// given, four per pixel.
+macro_rules! with_interior_weights {
+    ($($fixed:expr),* ; $($i:literal)*) => {
+        &[
+            $($fixed,)*
+            $(
+                ov(concat!("IW", $i, "_0"), "f32", 0.0, -F32_MAX, F32_MAX),
+                ov(concat!("IW", $i, "_1"), "f32", 0.0, -F32_MAX, F32_MAX),
+                ov(concat!("IW", $i, "_2"), "f32", 0.0, -F32_MAX, F32_MAX),
+                ov(concat!("IW", $i, "_3"), "f32", 0.0, -F32_MAX, F32_MAX),
+            )*
+        ]
+    };
 }
 
 /// Every shipped shader.
@@ -122,7 +142,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             b(7, "var<storage, read> src_buf: array<vec4<f32>>"),
             b(8, "var schedule: texture_storage_2d<rgba32uint, read>"),
         ],
-        overrides: &[
+        overrides: with_interior_weights!(
             ov("EDGE", "u32", 0.0, 0.0, 3.0),
             ov("NONFINITE", "u32", 0.0, 0.0, 2.0),
             ov("SRC_U8", "bool", 0.0, 0.0, 1.0),
@@ -139,7 +159,13 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("ROW_SYNC", "bool", 0.0, 0.0, 1.0),
             ov("WHOLE_BLOCKS", "bool", 0.0, 0.0, 1.0),
             ov("ONE_FINISH", "bool", 0.0, 0.0, 1.0),
-        ],
+            ov("INTERIOR", "u32", 0.0, 0.0, 2.0),
+            ov("INTERIOR_LO", "u32", 0.0, 0.0, 4294967295.0),
+            ov("INTERIOR_HI", "u32", 0.0, 0.0, 4294967295.0),
+            ov("INTERIOR_BASE", "i32", 0.0, -2147483648.0, 2147483647.0),
+            ov("INTERIOR_STRIDE", "i32", 0.0, -2147483648.0, 2147483647.0)
+            ; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23
+        ),
         params_size: 32,
     },
     ShaderInfo {
@@ -317,14 +343,15 @@ impl ShaderInfo {
                 name: name.clone(),
                 known: self.overrides.iter().map(|o| o.name).collect::<Vec<_>>().join(", "),
             })?;
-            if value.fract() != 0.0 || !(o.min..=o.max).contains(value) {
+            let whole = o.ty == "f32" || value.fract() == 0.0;
+            if !whole || !(o.min..=o.max).contains(value) {
                 return Err(ShaderError::OutOfRange {
                     name: o.name,
                     value: *value,
-                    expected: if o.ty == "bool" {
-                        "true or false (1 or 0)".to_string()
-                    } else {
-                        format!("an integer in {}..={}", o.min, o.max)
+                    expected: match o.ty {
+                        "bool" => "true or false (1 or 0)".to_string(),
+                        "f32" => "a finite f32".to_string(),
+                        _ => format!("an integer in {}..={}", o.min, o.max),
                     },
                 });
             }

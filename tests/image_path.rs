@@ -53,6 +53,12 @@ fn without_row_sync(r: GpuResampler) -> GpuResampler {
     staged(r)
 }
 
+/// Whether `steps` ran the fused kernel (`pass_hv`, or its interior and
+/// edge dispatches).
+fn fused(steps: &[&str]) -> bool {
+    steps.iter().any(|s| s.starts_with("pass_hv"))
+}
+
 /// A bit-identity test's job: a premultiplied f32 image and stored RGBA8
 /// bytes of `src` pixels (both from `seed`), and the spec to `dst` under
 /// `edge`.
@@ -414,11 +420,14 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
                 let steps = r.image_passes().last_steps();
                 let copied = steps[0] == "copy";
                 let kernels = &steps[usize::from(copied)..];
-                assert!(kernels.iter().all(|s| *s == "pass_hv"), "{what} {edge:?} {filter} {dst:?}: {steps:?}");
+                assert!(
+                    kernels.iter().all(|s| s.starts_with("pass_hv")),
+                    "{what} {edge:?} {filter} {dst:?}: {steps:?}"
+                );
                 assert_eq!(copied, !mappable || (synced && what != "banded in place"), "{what}: {steps:?}");
                 most_bands = most_bands.max(kernels.len());
                 let g2 = r2.run(&plan, &input.convert::<f32>()).unwrap();
-                assert!(!r2.image_passes().last_steps().contains(&"pass_hv"));
+                assert!(!fused(&r2.image_passes().last_steps()));
                 let err = max_abs_diff(&cpu, &g.convert::<f64>());
                 let between = max_abs_diff(&g.convert::<f64>(), &g2.convert::<f64>());
                 assert!(err <= 1e-5, "{what} {edge:?} {filter} {dst:?}: error {err:e}");
@@ -426,7 +435,7 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
                 worst = (worst.0.max(err), worst.1.max(between));
                 let conv = Rgba8Conv { decode: true, premultiply: true };
                 let fused8 = r.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-                assert!(r.image_passes().last_steps().contains(&"pass_hv"));
+                assert!(fused(&r.image_passes().last_steps()));
                 let two8 = r2.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
                 let off = fused8.iter().zip(&two8).filter(|(a, b)| a != b).count();
                 assert!(
@@ -474,7 +483,7 @@ fn reach_changes_no_output_bit() {
             let mut plan = Plan::new(&spec).unwrap();
             plan.order = order;
             let (ga, gb) = (a.run(&plan, &input).unwrap(), b.run(&plan, &input).unwrap());
-            let fused = a.image_passes().last_steps().contains(&"pass_hv");
+            let fused = fused(&a.image_passes().last_steps());
             assert_eq!(fused, what == "fused", "{what} {edge:?} {filter}: {:?}", a.image_passes().last_steps());
             let bits = |g: &Image<f32>| g.pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
             assert!(bits(&ga) == bits(&gb), "{what} {order:?} {edge:?} {filter} {dst:?}: f32 outputs differ");
@@ -483,6 +492,89 @@ fn reach_changes_no_output_bit() {
                 (a.run_rgba8(&plan, &raw, conv).unwrap().unwrap(), b.run_rgba8(&plan, &raw, conv).unwrap().unwrap());
             assert!(a8 == b8, "{what} {order:?} {edge:?} {filter} {dst:?}: rgba8 outputs differ");
         }
+    }
+}
+
+#[test]
+fn interior_blocks_give_the_bits_of_the_table_kernel() {
+    // Where the weights repeat block by block (2x and 4x down, 2x up), the
+    // fused kernel runs the interior blocks with their weights as shader
+    // constants, and the edge blocks in a second dispatch per band. A job
+    // run once takes that route only for weights an earlier job had; a
+    // prepared job takes it at once. Every output must agree to the bit
+    // with the table kernel (set_interior(false)), f32 and RGBA8, in every
+    // edge mode, whole and in bands, and match the reference. Rows of 38
+    // blocks (the last one partial, twice), 60, 64 and 17.
+    let narrow = |mut r: GpuResampler| {
+        r.limits.max_binding_bytes = 262_144;
+        r
+    };
+    let off = narrow(GpuResampler::new(gpu().context()));
+    off.image_passes().set_interior(false);
+    let mut most_bands = 0;
+    for edge in EdgeMode::ALL {
+        // A fresh resampler per edge mode: the interiors of two edge modes
+        // can be the same (their edge blocks differ), and each job's first
+        // run must be the first with its weights.
+        let on = narrow(GpuResampler::new(gpu().context()));
+        // The box's blocks are all interior: no edge dispatch.
+        for (seed, (filter, src, dst, edged)) in [
+            (Filter::MITCHELL, (300, 90), (150, 45), true),
+            (Filter::LANCZOS3, (300, 400), (150, 200), true),
+            (Filter::LANCZOS3, (120, 40), (240, 80), true),
+            (Filter::Gaussian { sigma: 0.8 }, (512, 33), (256, 70), true),
+            (Filter::Box, (272, 24), (68, 12), false),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let what = format!("{edge:?} {filter} {src:?}->{dst:?}");
+            let (first, raw, spec) = job_inputs((edge, filter, src, dst), 90 + seed as u64);
+            let (input, _, _) = job_inputs((edge, filter, src, dst), 190 + seed as u64);
+            let mut plan = Plan::new(&spec).unwrap();
+            plan.order = PassOrder::HorizontalFirst;
+            let interior = |r: &GpuResampler| r.image_passes().last_steps().contains(&"pass_hv interior");
+            assert!(on.takes_image_path(&plan), "{what}");
+            on.run(&plan, &first).unwrap();
+            assert!(!interior(&on), "{what}: a first job built the interior pipelines");
+            let a = on.run(&plan, &input).unwrap();
+            let steps = on.image_passes().last_steps();
+            assert!(interior(&on), "{what}: {steps:?}");
+            assert_eq!(steps.contains(&"pass_hv edges"), edged, "{what}: {steps:?}");
+            most_bands = most_bands.max(steps.iter().filter(|s| **s == "pass_hv edges").count());
+            let b = off.run(&plan, &input).unwrap();
+            let steps = off.image_passes().last_steps();
+            assert!(!interior(&off) && fused(&steps), "{what}: {steps:?}");
+            let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+            assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: f32 outputs differ");
+            let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
+            let err = max_abs_diff(&cpu, &a.convert::<f64>());
+            assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
+            let conv = Rgba8Conv { decode: true, premultiply: true };
+            let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+            assert!(interior(&on), "{what}: rgba8 {:?}", on.image_passes().last_steps());
+            let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+            assert!(a8 == b8, "{what}: rgba8 outputs differ");
+            // A prepared job, on a resampler that has seen none: at once.
+            let fresh = GpuResampler::new(gpu().context());
+            let job = f32_job(&fresh, &plan, &input.convert::<f64>(), 2);
+            assert!(job.step_names().contains(&"pass_hv interior"), "{what}: {:?}", job.step_names());
+            let ctx = gpu().context();
+            let mut e = ctx.device.create_command_encoder(&Default::default());
+            job.encode(&mut e);
+            let resident = ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap();
+            assert!(bits(&resident) == bits(&b.pixels), "{what}: device-resident f32 outputs differ");
+        }
+    }
+    assert!(most_bands >= 2, "some job ran in bands, each with its edge dispatch");
+    // Weights that do not repeat block by block keep the table kernel.
+    let (input, _, spec) = job_inputs((EdgeMode::Clamp, Filter::MITCHELL, (300, 90), (113, 45)), 5);
+    let plan = Plan::new(&spec).unwrap();
+    let on = GpuResampler::new(gpu().context());
+    for _ in 0..2 {
+        on.run(&plan, &input).unwrap();
+        let steps = on.image_passes().last_steps();
+        assert!(fused(&steps) && !steps.contains(&"pass_hv interior"), "{steps:?}");
     }
 }
 
@@ -515,7 +607,8 @@ fn row_sync_changes_no_output_bit() {
         let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
         let resident = |r: &GpuResampler| {
             let job = f32_job(r, &plan, &input.convert::<f64>(), 2);
-            assert!(job.step_names().iter().all(|s| *s == "pass_hv"), "{what}: {:?}", job.step_names());
+            let kernels = job.step_names();
+            assert!(kernels.iter().all(|s| s.starts_with("pass_hv")), "{what}: {kernels:?}");
             let ctx = gpu().context();
             let mut e = ctx.device.create_command_encoder(&Default::default());
             job.encode(&mut e);
@@ -524,18 +617,18 @@ fn row_sync_changes_no_output_bit() {
         assert!(bits(&resident(&on)) == bits(&resident(&off)), "{what}: device-resident f32 outputs differ");
         let (a, b) = (on.run(&plan, &input).unwrap(), off.run(&plan, &input).unwrap());
         let (sa, sb) = (on.image_passes().last_steps(), off.image_passes().last_steps());
-        assert!(sa[0] == "copy" && sa.contains(&"pass_hv"), "{what}: {sa:?}");
+        assert!(sa[0] == "copy" && fused(&sa), "{what}: {sa:?}");
         let copied = sb[0] == "copy";
-        assert!(copied != mappable && sb.contains(&"pass_hv"), "{what}: {sb:?}");
+        assert!(copied != mappable && fused(&sb), "{what}: {sb:?}");
         assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: host-to-host f32 outputs differ");
         let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
         let err = max_abs_diff(&cpu, &a.convert::<f64>());
         assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
         let conv = Rgba8Conv { decode: true, premultiply: true };
         let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-        assert!(on.image_passes().last_steps().contains(&"pass_hv"), "{what}");
+        assert!(fused(&on.image_passes().last_steps()), "{what}");
         let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-        assert!(off.image_passes().last_steps().contains(&"pass_hv"), "{what}");
+        assert!(fused(&off.image_passes().last_steps()), "{what}");
         assert!(a8 == b8, "{what}: rgba8 outputs differ");
     }
 }
@@ -641,7 +734,7 @@ fn devices_with_default_limits_run_two_passes() {
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30))).unwrap();
     let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
     let steps = r.image_passes().last_steps();
-    assert!(steps.contains(&"pass_v") && !steps.contains(&"pass_hv"), "{steps:?}");
+    assert!(steps.contains(&"pass_v") && !fused(&steps), "{steps:?}");
     let cpu = nyquist::cpu::resample(&plan, &input);
     assert!(max_abs_diff(&cpu, &g) <= 1e-5);
 }
@@ -666,7 +759,7 @@ fn fused_bands_shrink_until_their_source_windows_fit() {
         let g = tight.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
         let steps = tight.image_passes().last_steps();
         if edge == EdgeMode::Wrap {
-            assert!(!steps.contains(&"pass_hv"), "{edge:?}: {steps:?}");
+            assert!(!fused(&steps), "{edge:?}: {steps:?}");
         } else {
             assert_eq!(steps, vec!["pass_hv"; 8], "{edge:?}");
         }
@@ -699,7 +792,7 @@ fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
     assert!(Schedule::new(&many.v, SEGMENT_ROWS, MAX_SLOTS).is_none());
     for (what, plan) in [("vertical first", &vfirst), ("many in flight", &many), ("no taps", &empty)] {
         let (g, cpu, steps) = run(plan, &input);
-        assert!(!steps.contains(&"pass_hv") && steps.contains(&"pass_v"), "{what}: {steps:?}");
+        assert!(!fused(&steps) && steps.contains(&"pass_v"), "{what}: {steps:?}");
         assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{what}");
     }
     // A NaN under the propagating policy needs the one-output kernels.
@@ -707,11 +800,11 @@ fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
     bad.pixels[100][1] = f64::NAN;
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 60), (20, 30))).unwrap();
     let (g, cpu, steps) = run(&plan, &bad);
-    assert!(!steps.contains(&"pass_hv"), "{steps:?}");
+    assert!(!fused(&steps), "{steps:?}");
     assert!(g.pixels.iter().zip(&cpu.pixels).all(|(p, q)| (0..4).all(|c| p[c].is_nan() == q[c].is_nan())));
     // The same plan on a clean image fuses (after the upload's copy into a
     // texture, where the row barriers are on).
     let steps = run(&plan, &input).2;
     let kernels = &steps[usize::from(steps[0] == "copy")..];
-    assert!(!kernels.is_empty() && kernels.iter().all(|s| *s == "pass_hv"), "{steps:?}");
+    assert!(!kernels.is_empty() && kernels.iter().all(|s| s.starts_with("pass_hv")), "{steps:?}");
 }

@@ -133,12 +133,14 @@ fn headers_match_the_module_and_the_table() {
             })
             .collect();
         assert_eq!(mb, names, "{}: module bindings vs table", s.file);
-        // Overrides: header == table == module (name, type, default).
+        // Overrides: header == table == module (name, type, default). A
+        // header line may name several of one type and default (`A, B: f32
+        // = 0.0`).
         let ho: Vec<(String, String, f64)> = h
             .iter()
             .filter_map(|l| l.strip_prefix("override "))
-            .map(|l| {
-                let (name, rest) = l.split_once(": ").unwrap();
+            .flat_map(|l| {
+                let (names, rest) = l.split_once(": ").unwrap();
                 let (ty, rest) = rest.split_once(" = ").unwrap();
                 let v = rest.split_whitespace().next().unwrap().trim_end_matches('u');
                 let v = match v {
@@ -146,7 +148,7 @@ fn headers_match_the_module_and_the_table() {
                     "false" => 0.0,
                     n => n.parse().unwrap(),
                 };
-                (name.to_string(), ty.to_string(), v)
+                names.split(", ").map(move |name| (name.to_string(), ty.to_string(), v)).collect::<Vec<_>>()
             })
             .collect();
         let to: Vec<(String, String, f64)> =
@@ -158,6 +160,8 @@ fn headers_match_the_module_and_the_table() {
             .map(|(_, o)| {
                 let v = match o.init.map(|e| &module.global_expressions[e]) {
                     Some(naga::Expression::Literal(naga::Literal::U32(v))) => f64::from(*v),
+                    Some(naga::Expression::Literal(naga::Literal::I32(v))) => f64::from(*v),
+                    Some(naga::Expression::Literal(naga::Literal::F32(v))) => f64::from(*v),
                     Some(naga::Expression::Literal(naga::Literal::Bool(v))) => f64::from(u8::from(*v)),
                     other => panic!("{}: unexpected override default {other:?}", s.file),
                 };

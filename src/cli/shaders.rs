@@ -66,7 +66,7 @@ pub(super) fn run(args: &ShadersArgs) -> Result<(), CliError> {
                     (x, _) => x.parse::<f64>().map_err(|_| {
                         CliError::Usage(format!(
                             "--set {s}: VALUE must be {}",
-                            if is_bool { "true or false" } else { "an integer" }
+                            if is_bool { "true or false" } else { "a number" }
                         ))
                     })?,
                 };
@@ -131,10 +131,10 @@ fn list(compile: bool) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Builds the pipeline variants the host uses and reports how long each
-/// took: every value of every override except the workgroup width (the
-/// host keeps the default) and the tap count (any value compiles the same
-/// code shape). Times are module creation plus pipeline creation; llvmpipe
+/// Builds pipeline variants and reports how long each took: the defaults,
+/// then each override at each end of its range, one at a time (the
+/// cross product of the ranges would be far too many, and some ranges are
+/// all of u32). Times are module creation plus pipeline creation; llvmpipe
 /// compiles part of the work at the first dispatch, which is not included.
 fn compile_times() -> Result<(), CliError> {
     let ctx = crate::gpu::GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
@@ -147,18 +147,13 @@ fn compile_times() -> Result<(), CliError> {
             source: wgpu::ShaderSource::Wgsl(s.source.into()),
         });
         let module_ms = t.elapsed().as_secs_f64() * 1e3;
-        // The cross product of the overrides' ranges (WG and TAPS at default).
         let mut variants: Vec<Vec<(&str, f64)>> = vec![vec![]];
         for o in s.overrides {
-            let values: Vec<f64> = if o.name == "WG" || o.name == "TAPS" {
-                vec![o.default]
-            } else {
-                (o.min as i64..=o.max as i64).map(|v| v as f64).collect()
-            };
-            variants = variants
-                .into_iter()
-                .flat_map(|v| values.iter().map(move |&x| [v.clone(), vec![(o.name, x)]].concat()))
-                .collect();
+            for x in [o.min, o.max] {
+                if x != o.default {
+                    variants.push(vec![(o.name, x)]);
+                }
+            }
         }
         for e in s.entry_points {
             let mut times = Vec::new();

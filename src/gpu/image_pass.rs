@@ -132,8 +132,41 @@ struct Key {
     /// `WHOLE_BLOCKS`: every block of a row-block kernel (`pass_h4`,
     /// `pass_hv`) lies inside its row; `false` in the others.
     whole_blocks: bool,
+    /// `INTERIOR`: which blocks a fused dispatch runs; `All` in the other
+    /// kernels.
+    blocks: Blocks,
     dst_u8: bool,
     conv: Rgba8Conv,
+}
+
+/// Which blocks a fused dispatch runs (the shader's `INTERIOR`). The
+/// interior's weights make it large, but it is part of a `Copy` pipeline
+/// key that lives only in the pipeline cache, so it is not boxed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[allow(clippy::large_enum_variant)]
+enum Blocks {
+    /// Every block, its weights from the table (`INTERIOR 0`).
+    All,
+    /// The interior blocks, with their shared weights as constants
+    /// (`INTERIOR 1`).
+    Interior(Interior),
+    /// The blocks outside the interior blocks `lo .. hi` (`INTERIOR 2`).
+    Edges { lo: u32, hi: u32 },
+}
+
+/// A run of blocks of four outputs that share one set of weights, with
+/// every pixel inside the axis: [`interior_blocks`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Interior {
+    /// The blocks `lo .. hi`.
+    lo: u32,
+    hi: u32,
+    /// Block b's first pixel is `base + b * stride`.
+    base: i32,
+    stride: i32,
+    /// Block pixel i's weights for the four outputs, as f32 bits (zero past
+    /// the blocks' span).
+    weights: [[u32; 4]; MAX_SPAN],
 }
 
 /// A block kernel's overrides.
@@ -295,6 +328,12 @@ pub struct ImagePasses {
     /// Whether block kernels skip the products outside each output's reach
     /// ([`set_reach`](Self::set_reach)).
     reach: AtomicBool,
+    /// Whether the fused kernel runs its interior blocks with constant
+    /// weights ([`set_interior`](Self::set_interior)).
+    interior: AtomicBool,
+    /// The interiors of the last jobs' fused kernels, newest last: a job
+    /// run once takes the interior route only for one of these.
+    interiors: Mutex<Vec<Interior>>,
     /// Whether the fused kernel opens each step with a workgroup barrier
     /// ([`set_row_sync`](Self::set_row_sync)).
     row_sync: AtomicBool,
@@ -498,6 +537,8 @@ impl ImagePasses {
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
             fuse: AtomicBool::new(true),
             reach: AtomicBool::new(true),
+            interior: AtomicBool::new(true),
+            interiors: Mutex::new(Vec::new()),
             row_sync: AtomicBool::new(ctx.info.device_type == wgpu::DeviceType::Cpu),
             fusable,
             host_write: AtomicBool::new(
@@ -537,6 +578,27 @@ impl ImagePasses {
         self.reach.store(on, Ordering::Relaxed);
     }
 
+    /// Whether the fused kernel runs the blocks that share one set of
+    /// weights (the interior of a row, at a ratio whose weights repeat
+    /// every block, such as 2× either way) with those weights as shader
+    /// constants, and the few other blocks in a second, small dispatch (on
+    /// by default). On llvmpipe the constants take no registers: about 5%
+    /// off the 4096² → 2048² mitchell kernel (README "Performance"). The sums
+    /// are the same to the bit where the values they add are finite, as
+    /// for [`set_reach`](Self::set_reach) (the interior's reach is its own,
+    /// narrower on a renormalised edge); tests use this to compare the two.
+    ///
+    /// Each set of weights is a pipeline of its own, plus one for the
+    /// edges: on lavapipe about 200 ms for the two, far more than a 4096²
+    /// job saves. So [`run`](Self::run), a job that runs once, takes this route
+    /// only for weights one of the last 16 jobs had (the second image of a
+    /// batch of one size, a loop), and a first job costs no more than
+    /// before; [`prepare`](Self::prepare), whose job may be encoded many
+    /// times, takes it at once.
+    pub fn set_interior(&self, on: bool) {
+        self.interior.store(on, Ordering::Relaxed);
+    }
+
     /// Whether the fused kernel opens each step with a workgroup barrier
     /// (`ROW_SYNC`; on by default on CPU adapters, off elsewhere). On
     /// llvmpipe it makes the workgroup read each source row in order
@@ -563,10 +625,23 @@ impl ImagePasses {
         self.host_write.store(on, Ordering::Relaxed);
     }
 
+    /// Whether an earlier job had interior `i`, which is then recorded (the
+    /// last [`SEEN_INTERIORS`]).
+    fn seen_interior(&self, i: &Interior) -> bool {
+        let mut seen = self.interiors.lock().unwrap_or_else(|p| p.into_inner());
+        let found = seen.iter().position(|s| s == i).map(|at| seen.remove(at));
+        if seen.len() >= SEEN_INTERIORS {
+            seen.remove(0);
+        }
+        seen.push(*i);
+        found.is_some()
+    }
+
     /// The block kernels' shape for table `t`, whose [`block_span`] is
     /// `span`, with or without reaches.
     fn block_shape(&self, t: &WeightTable, span: usize) -> BlockShape {
-        let reach = if self.reach.load(Ordering::Relaxed) { block_reach(t) } else { FULL_REACH };
+        let reach =
+            if self.reach.load(Ordering::Relaxed) { block_reach(t, 0..t.rows.len().div_ceil(4)) } else { FULL_REACH };
         BlockShape { span: span as u32, repeat: REPEAT, reach }
     }
 
@@ -592,6 +667,16 @@ impl ImagePasses {
 
     fn pipeline(&self, key: Key) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        if matches!(key.blocks, Blocks::Interior(_)) && !cache.contains_key(&key) {
+            // One pipeline per set of interior weights: keep only those of
+            // the interiors remembered, so that a long run over many sizes
+            // does not pile them up.
+            let seen = self.interiors.lock().unwrap_or_else(|p| p.into_inner());
+            cache.retain(|k, _| match &k.blocks {
+                Blocks::Interior(i) => seen.contains(i),
+                _ => true,
+            });
+        }
         cache
             .entry(key)
             .or_insert_with(|| {
@@ -621,6 +706,31 @@ impl ImagePasses {
                         ("ROW_SYNC", b(key.row_sync)),
                         ("ONE_FINISH", b(key.one_finish)),
                     ]);
+                }
+                match key.blocks {
+                    Blocks::All => {}
+                    Blocks::Interior(i) => {
+                        constants.extend([
+                            ("INTERIOR", 1.0),
+                            ("INTERIOR_LO", f64::from(i.lo)),
+                            ("INTERIOR_HI", f64::from(i.hi)),
+                            ("INTERIOR_BASE", f64::from(i.base)),
+                            ("INTERIOR_STRIDE", f64::from(i.stride)),
+                        ]);
+                        let names = interior_weight_names();
+                        for (px, w) in i.weights.iter().enumerate() {
+                            for (k, &bits) in w.iter().enumerate().filter(|(_, &bits)| bits != 0) {
+                                constants.push((names[4 * px + k].name, f64::from(f32::from_bits(bits))));
+                            }
+                        }
+                    }
+                    Blocks::Edges { lo, hi } => {
+                        constants.extend([
+                            ("INTERIOR", 2.0),
+                            ("INTERIOR_LO", f64::from(lo)),
+                            ("INTERIOR_HI", f64::from(hi)),
+                        ]);
+                    }
                 }
                 let entry = match (key.vertical, key.block.is_some(), key.fused.is_some()) {
                     (_, _, true) => "pass_hv",
@@ -823,9 +933,14 @@ impl ImagePasses {
         nonfinite: u32,
         limits: &TileLimits,
     ) -> Result<ImageJob, GpuError> {
-        self.prepare_input(plan, Input::Texture(src), dst_rgba8, conv, nonfinite, limits)
+        self.prepare_input(plan, Input::Texture(src), dst_rgba8, conv, nonfinite, limits, false)
     }
 
+    /// [`prepare`](Self::prepare) from `src`; `once` for a job that runs
+    /// once ([`run`](Self::run)), which takes the fused kernel's interior
+    /// route only for weights an earlier job had (see
+    /// [`set_interior`](Self::set_interior)).
+    #[allow(clippy::too_many_arguments)]
     fn prepare_input(
         &self,
         plan: &Plan,
@@ -834,12 +949,13 @@ impl ImagePasses {
         conv: Rgba8Conv,
         nonfinite: u32,
         limits: &TileLimits,
+        once: bool,
     ) -> Result<ImageJob, GpuError> {
         let passes = Self::passes(plan);
         if passes.is_empty() {
             return Err(GpuError::Unsupported("an identity plan has no passes".into()));
         }
-        if let Some(job) = self.prepare_fused(plan, src, dst_rgba8, conv, nonfinite, limits) {
+        if let Some(job) = self.prepare_fused(plan, src, dst_rgba8, conv, nonfinite, limits, once) {
             return Ok(job);
         }
         let (dw, dh) = plan.spec.dst;
@@ -914,6 +1030,7 @@ impl ImagePasses {
                 one_finish: false,
                 row_sync: false,
                 whole_blocks: !vertical && block.is_some() && whole_blocks(nw, stride),
+                blocks: Blocks::All,
                 dst_u8: out_u8,
                 conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
             };
@@ -967,6 +1084,7 @@ impl ImagePasses {
     /// infinity to honour (the block kernels' promise), a horizontal block
     /// span and a vertical schedule within the shader's limits, and source
     /// windows that fit one binding. `None` runs it as two passes.
+    #[allow(clippy::too_many_arguments)]
     fn prepare_fused(
         &self,
         plan: &Plan,
@@ -975,6 +1093,7 @@ impl ImagePasses {
         conv: Rgba8Conv,
         nonfinite: u32,
         limits: &TileLimits,
+        once: bool,
     ) -> Option<ImageJob> {
         let in_u8 = matches!(src, Input::Texture(t) if t.format() == wgpu::TextureFormat::Rgba8Unorm);
         let schedule = self.fused_schedule(plan, in_u8, nonfinite)?;
@@ -994,9 +1113,10 @@ impl ImagePasses {
             band = shrink_band(band, dh, in_stride as u64 * 16, limits, rows_read)?;
         }
         let out = self.out_buffer("resample_image dst", stride_bytes * dh as u64, true);
+        let shape = self.block_shape(&plan.h, span);
         let key = Key {
             vertical: false,
-            block: Some(self.block_shape(&plan.h, span)),
+            block: Some(shape),
             edge: plan.spec.edge.shader_code(),
             nonfinite: 2,
             src_u8: in_u8,
@@ -1005,10 +1125,30 @@ impl ImagePasses {
             one_finish: schedule.finish.iter().all(|&f| f <= 1),
             row_sync: self.row_sync.load(Ordering::Relaxed),
             whole_blocks: whole_blocks(dw, dw), // the stride is dw (Params::band below)
+            blocks: Blocks::All,
             dst_u8: dst_rgba8,
             conv: if in_u8 || dst_rgba8 { conv } else { Rgba8Conv::default() },
         };
-        let pipeline = self.pipeline(key);
+        // Where the row's interior blocks share their weights, they run with
+        // those as constants, the edges in a dispatch of their own, without
+        // row barriers (those past the edges return early).
+        let interior =
+            if self.interior.load(Ordering::Relaxed) { interior_blocks(&plan.h, plan.spec.src.0) } else { None };
+        let interior = interior.filter(|i| self.seen_interior(i) || !once);
+        let (pipeline, edges) = match interior {
+            Some(i) => {
+                let reach = if shape.reach == FULL_REACH {
+                    FULL_REACH
+                } else {
+                    block_reach(&plan.h, i.lo as usize..i.lo as usize + 1)
+                };
+                let inner = Key { block: Some(BlockShape { reach, ..shape }), blocks: Blocks::Interior(i), ..key };
+                let outer = Key { blocks: Blocks::Edges { lo: i.lo, hi: i.hi }, row_sync: false, ..key };
+                let count = i.lo + dw.div_ceil(4) as u32 - i.hi;
+                (self.pipeline(inner), (count > 0).then(|| (self.pipeline(outer), count)))
+            }
+            None => (self.pipeline(key), None),
+        };
         let h_view = self.table(&plan.h, TableKind::Block).create_view(&Default::default());
         let s_view = self
             .table_with(&plan.v, TableKind::Schedule, || schedule_table(&schedule))
@@ -1019,29 +1159,53 @@ impl ImagePasses {
         });
         let mut steps = Vec::new();
         let mut keep = Vec::new();
-        for r0 in (0..dh).step_by(band) {
-            let rows = band.min(dh - r0);
-            let src_window = match src {
-                Input::Buffer(b, in_stride) => Some((b, in_stride, schedule.input_rows(segs(r0, rows)))),
-                Input::Texture(_) => None,
-            };
-            let (bind, ub) = self.bind_group(
-                Params::band(dw, rows, r0, dw, plan.spec.src),
-                [&h_view, &s_view],
-                &src_views,
-                window(&out, r0, rows, stride_bytes),
-                dst_rgba8,
-                src_window,
-            );
-            let groups = ((dw as u32).div_ceil(4).div_ceil(WG), (rows as u32).div_ceil(SEGMENT_ROWS as u32));
-            steps.push(Step::Dispatch {
-                pipeline: pipeline.clone(),
-                bind,
-                groups,
-                work: (rows * per_row) as u64,
-                name: "pass_hv",
-            });
-            keep.push(ub);
+        let blocks = (dw as u32).div_ceil(4);
+        let mut bands = |band: usize, pipeline: &wgpu::ComputePipeline, edges: Option<u32>| {
+            for r0 in (0..dh).step_by(band) {
+                let rows = band.min(dh - r0);
+                let src_window = match src {
+                    Input::Buffer(b, in_stride) => Some((b, in_stride, schedule.input_rows(segs(r0, rows)))),
+                    Input::Texture(_) => None,
+                };
+                let (bind, ub) = self.bind_group(
+                    Params::band(dw, rows, r0, dw, plan.spec.src),
+                    [&h_view, &s_view],
+                    &src_views,
+                    window(&out, r0, rows, stride_bytes),
+                    dst_rgba8,
+                    src_window,
+                );
+                let segments = (rows as u32).div_ceil(SEGMENT_ROWS as u32);
+                let work = (rows * per_row) as u64;
+                steps.push(match edges {
+                    None => Step::Dispatch {
+                        pipeline: pipeline.clone(),
+                        bind,
+                        groups: (blocks.div_ceil(WG), segments),
+                        work,
+                        name: if interior.is_some() { "pass_hv interior" } else { "pass_hv" },
+                    },
+                    Some(count) => Step::Dispatch {
+                        pipeline: pipeline.clone(),
+                        bind,
+                        groups: ((count * segments).div_ceil(EDGE_LANES), 1),
+                        work: work * u64::from(count) / u64::from(blocks),
+                        name: "pass_hv edges",
+                    },
+                });
+                keep.push(ub);
+            }
+        };
+        bands(band, &pipeline, None);
+        // The edges take little work: one dispatch for every row where the
+        // output fits one binding (each dispatch costs more than its few
+        // SIMD groups here).
+        if let Some((edge_pipeline, count)) = &edges {
+            let whole = matches!(src, Input::Texture(_))
+                && stride_bytes * dh as u64 <= limits.max_binding_bytes
+                && (u64::from(*count) * dh.div_ceil(SEGMENT_ROWS) as u64).div_ceil(u64::from(EDGE_LANES))
+                    <= u64::from(limits.max_groups);
+            bands(if whole { dh } else { band }, edge_pipeline, Some(*count));
         }
         Some(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures: Vec::new() })
     }
@@ -1204,7 +1368,7 @@ impl ImagePasses {
             (None, Some(u)) => Input::Buffer(u, padded / bpp as usize),
             (None, None) => unreachable!("a source without a texture is the staging buffer"),
         };
-        let job = self.prepare_input(plan, input, dst_rgba8, conv, nonfinite, limits)?;
+        let job = self.prepare_input(plan, input, dst_rgba8, conv, nonfinite, limits, true)?;
         let new_encoder =
             || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
         let mut encoder = new_encoder();
@@ -1405,9 +1569,10 @@ fn block_span(t: &WeightTable) -> usize {
 /// only inside it: a product of a zero weight and a finite value adds
 /// nothing, and the host checked the source for NaN and infinity (a
 /// first pass can still overflow; see the shader's accuracy note).
-fn block_reach(t: &WeightTable) -> (u32, u32) {
+/// Over the blocks `blocks` of the table.
+fn block_reach(t: &WeightTable, blocks: std::ops::Range<usize>) -> (u32, u32) {
     let (mut lo, mut hi) = ([u32::MAX; 4], [0u32; 4]);
-    for b in 0..t.rows.len().div_ceil(4) {
+    for b in blocks {
         let (base, _) = block_range(t, b);
         for (k, r) in block_rows(t, b).iter().enumerate() {
             let w = &t.weights[r.offset as usize..][..r.count as usize];
@@ -1423,6 +1588,78 @@ fn block_reach(t: &WeightTable) -> (u32, u32) {
         let (a, z) = if lo[k] < hi[k] { (lo[k], hi[k]) } else { (0, 0) };
         (l | a << (8 * k), h | z << (8 * k))
     })
+}
+
+/// The most blocks outside the interior that [`interior_blocks`] leaves
+/// to the edge dispatch (which runs every segment's edge blocks side by
+/// side, without row barriers): a workgroup's worth per segment.
+const MAX_EDGE_BLOCKS: usize = WG as usize;
+
+/// Invocations of each workgroup of the fused kernel's edge dispatch that
+/// run a block (the shader's `INTERIOR 2`): one SIMD group on llvmpipe, so
+/// that the few blocks spread over workgroups, which run on all threads.
+const EDGE_LANES: u32 = 8;
+
+/// How many interiors [`ImagePasses`] remembers.
+const SEEN_INTERIORS: usize = 16;
+
+/// The fewest interior blocks worth a pipeline of their own: two SIMD
+/// groups of 8 on llvmpipe.
+const MIN_INTERIOR_BLOCKS: usize = 16;
+
+/// The interior of table `t` along an axis of `len` pixels: the longest
+/// run of blocks around the middle one that have its weights (to the bit)
+/// and its span, start a fixed stride apart and lie inside the axis, so
+/// that the fused kernel can run them with constant weights and no edge
+/// mapping. `None` where the weights do not repeat block by block (most
+/// ratios but 2^k to 1 and 1 to 2^k: the phase of four outputs must come
+/// round again), or the run is short, or it leaves more than
+/// [`MAX_EDGE_BLOCKS`] outside.
+fn interior_blocks(t: &WeightTable, len: usize) -> Option<Interior> {
+    let blocks = t.rows.len().div_ceil(4);
+    if blocks < MIN_INTERIOR_BLOCKS || block_span(t) > MAX_SPAN {
+        return None;
+    }
+    let (width, data) = block_table(t);
+    let row = |b: usize| &data[b * width..(b + 1) * width];
+    let m = blocks / 2;
+    let (base_m, span_m) = block_range(t, m);
+    let stride = block_range(t, m + 1).0 - base_m;
+    let same = |b: usize| {
+        let (base, span) = block_range(t, b);
+        block_rows(t, b).len() == 4
+            && span == span_m
+            && base == base_m + (b as i64 - m as i64) * stride
+            && base >= 0
+            && base + span as i64 <= len as i64
+            && row(b)[1..] == row(m)[1..]
+    };
+    if !same(m) {
+        return None;
+    }
+    let lo = (0..m).rev().take_while(|&b| same(b)).last().unwrap_or(m);
+    let hi = (m + 1..blocks).take_while(|&b| same(b)).last().map_or(m + 1, |b| b + 1);
+    if hi - lo < MIN_INTERIOR_BLOCKS || lo + blocks - hi > MAX_EDGE_BLOCKS {
+        return None;
+    }
+    let mut weights = [[0u32; 4]; MAX_SPAN];
+    for (w, texel) in weights.iter_mut().zip(&row(m)[1..]) {
+        *w = *texel;
+    }
+    Some(Interior {
+        lo: lo as u32,
+        hi: hi as u32,
+        base: i32::try_from(base_m - m as i64 * stride).ok()?,
+        stride: i32::try_from(stride).ok()?,
+        weights,
+    })
+}
+
+/// The names of the shader's `IW{i}_{k}` overrides, pixel by pixel (the
+/// last of its table).
+fn interior_weight_names() -> &'static [crate::shaders::Override] {
+    let all = crate::shaders::find("resample_image").expect("resample_image is in the shader table").overrides;
+    &all[all.len() - 4 * MAX_SPAN..]
 }
 
 /// The block table: `(width, texels)`, one row per block of four outputs.
@@ -1486,6 +1723,62 @@ mod tests {
         };
         let fields = info.source.lines().filter(slot).count();
         assert_eq!(fields, crate::fused::MAX_SLOTS, "Slots fields in the shader");
+    }
+
+    #[test]
+    fn interior_blocks_share_the_tables_weights_and_no_more_blocks_do() {
+        // Every interior block must have the middle block's weights to the
+        // bit, its span, a first pixel on the stride and every pixel
+        // inside the axis; the blocks just outside must fail one of those.
+        // Ratios whose weights do not repeat block by block have none.
+        use crate::filter::Filter;
+        use crate::plan::{Plan, ResizeSpec};
+        use crate::weights::EdgeMode;
+        let table = |filter, src: usize, dst: usize, edge| {
+            let mut spec = ResizeSpec::new(filter, (src, 8), (dst, 8));
+            spec.edge = edge;
+            Plan::new(&spec).unwrap().h
+        };
+        for edge in EdgeMode::ALL {
+            for (filter, src, dst, stride) in [
+                (Filter::MITCHELL, 4096, 2048, 8),
+                (Filter::MITCHELL, 300, 150, 8),
+                (Filter::LANCZOS3, 130, 260, 2),
+                (Filter::Box, 256, 64, 16),
+                (Filter::Gaussian { sigma: 0.8 }, 100, 200, 2),
+            ] {
+                let t = table(filter, src, dst, edge);
+                let what = format!("{edge:?} {filter} {src}->{dst}");
+                let i = super::interior_blocks(&t, src).unwrap_or_else(|| panic!("{what}: no interior"));
+                assert_eq!(i.stride, stride, "{what}");
+                let (width, data) = super::block_table(&t);
+                let fits = |b: usize| {
+                    let (base, span) = super::block_range(&t, b);
+                    super::block_rows(&t, b).len() == 4
+                        && base == i64::from(i.base) + b as i64 * i64::from(i.stride)
+                        && base >= 0
+                        && base + span as i64 <= src as i64
+                        && data[b * width + 1..(b + 1) * width].iter().zip(&i.weights).all(|(a, w)| a == w)
+                        && span == super::block_range(&t, i.lo as usize).1
+                };
+                let blocks = t.rows.len().div_ceil(4);
+                assert!((i.lo..i.hi).all(|b| fits(b as usize)), "{what}");
+                assert!(i.lo == 0 || !fits(i.lo as usize - 1), "{what}: block {} left out", i.lo - 1);
+                assert!(i.hi as usize == blocks || !fits(i.hi as usize), "{what}: block {} left out", i.hi);
+                assert!(i.hi - i.lo >= super::MIN_INTERIOR_BLOCKS as u32, "{what}");
+            }
+        }
+        // 2x down with renormalised edges: the first and last blocks have
+        // trimmed taps; clamped ones keep their weights, but read outside.
+        let i = super::interior_blocks(&table(Filter::MITCHELL, 4096, 2048, EdgeMode::Renormalise), 4096).unwrap();
+        assert_eq!((i.lo, i.hi, i.base), (1, 511, -3));
+        let i = super::interior_blocks(&table(Filter::MITCHELL, 4096, 2048, EdgeMode::Clamp), 4096).unwrap();
+        assert_eq!((i.lo, i.hi, i.base), (1, 511, -3));
+        // Weights that come round only every few blocks, or too few blocks.
+        for (src, dst) in [(4096, 2000), (300, 113), (1000, 1500), (40, 20)] {
+            let t = table(Filter::MITCHELL, src, dst, EdgeMode::Renormalise);
+            assert!(super::interior_blocks(&t, src).is_none(), "{src}->{dst}");
+        }
     }
 
     #[test]
@@ -1580,7 +1873,7 @@ mod tests {
                 spec.edge = edge;
                 spec.crop = crop;
                 let t = &Plan::new(&spec).unwrap().v;
-                let reach = unpack(super::block_reach(t));
+                let reach = unpack(super::block_reach(t, 0..t.rows.len().div_ceil(4)));
                 let (width, data) = super::block_table(t);
                 let mut ends = [(false, false); 4];
                 for b in 0..t.rows.len().div_ceil(4) {
@@ -1612,7 +1905,10 @@ mod tests {
         let reach_of = |src, dst, edge| {
             let mut spec = ResizeSpec::new(Filter::MITCHELL, (8, src), (8, dst));
             spec.edge = edge;
-            unpack(super::block_reach(&Plan::new(&spec).unwrap().v))
+            unpack({
+                let t = &Plan::new(&spec).unwrap().v;
+                super::block_reach(t, 0..t.rows.len().div_ceil(4))
+            })
         };
         assert_eq!(reach_of(64, 32, EdgeMode::Clamp), [(0, 8), (2, 10), (4, 12), (6, 14)]);
         assert_eq!(reach_of(64, 128, EdgeMode::Clamp), [(0, 4), (1, 5), (1, 5), (2, 6)]);
