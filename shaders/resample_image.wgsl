@@ -48,12 +48,14 @@
 //     in flight with the schedule's weights, then writes the `finish`
 //     oldest and shifts the others down: no intermediate image (layout and
 //     why: src/fused.rs). Every invocation of a workgroup runs its
-//     segment's steps, those past the row's end on the last block and
-//     storing nothing, so that under ROW_SYNC a barrier can open each step.
-//     Under INTERIOR 1 it stores only the interior blocks (the same
-//     dispatch); under INTERIOR 2 invocation i < 8 of workgroup w runs, for
-//     p = 8w + i, edge block p % e (of the e edge blocks, see INTERIOR) of
-//     segment row0 / SEGMENT + p / e, dispatch (ceil(e * ceil(rows /
+//     segment's steps, those past the row's end (or, under INTERIOR,
+//     outside the interior) storing nothing, so that under ROW_SYNC a
+//     barrier can open each step.
+//   entry pass_hv_edges @workgroup_size(64, 1, 1)
+//     pass_hv's blocks outside the interior (see INTERIOR), with no
+//     barrier: invocation i < 8 of workgroup w runs, for p = 8w + i, edge
+//     block p % e (of the e edge blocks) of segment row0 / SEGMENT + p / e;
+//     the other invocations return. Dispatch (ceil(e * ceil(rows /
 //     SEGMENT) / 8), 1, 1).
 //   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
@@ -156,28 +158,29 @@
 //     pass_hv from about 48 to 42 ms (RGBA8) and 56-60 to 51-52 ms
 //     (RGBA32F). The same bits either way where the intermediate is
 //     finite (see Accuracy for one that is not).
-//   override INTERIOR: u32 = 0u   range 0..=2: which blocks pass_hv runs,
-//     and how. 0: every block, weights from the table. 1: every block, but
-//     the loads and multiply-adds of the interior blocks INTERIOR_LO ..
-//     INTERIOR_HI - 1, which share one set of weights (IW*), whose pixels
-//     start at INTERIOR_BASE + b * INTERIOR_STRIDE and lie inside the row,
-//     and it stores only those. 2: the other blocks, the edges (blocks 0
-//     .. INTERIOR_LO - 1, then INTERIOR_HI .. the last), weights from the
-//     table; ROW_SYNC must be false, since invocations past the edges
-//     return. The two dispatches together write every block, with the
-//     sums of INTERIOR 0 (nyquist's host code: interior_blocks in
-//     src/gpu/image_pass.rs). REACH_LO / REACH_HI under 1 are the
-//     interior's own, which on a renormalised edge are narrower.
+//   override INTERIOR: bool = false   range false..=true: pass_hv runs
+//     with the weights of the interior blocks INTERIOR_LO .. INTERIOR_HI
+//     - 1, which are the same in each of them, as constants (IW*) instead
+//     of the table's: every invocation loads and multiply-adds as an
+//     interior block whose pixels start at INTERIOR_BASE + b *
+//     INTERIOR_STRIDE (clamped into the row; an interior block's lie
+//     inside it), and only the interior blocks store. pass_hv_edges then
+//     runs the other blocks (0 .. INTERIOR_LO - 1 and INTERIOR_HI .. the
+//     last) from the table. Together they write every block, with the
+//     products and order of pass_hv without INTERIOR for every nonzero
+//     weight (nyquist's host code: interior_blocks in
+//     src/gpu/image_pass.rs; REACH_LO / REACH_HI are the interior's own,
+//     narrower on a renormalised edge, so zero products differ).
 //   override INTERIOR_LO: u32 = 0u   range 0..=4294967295: the first
-//     interior block (INTERIOR 1 and 2)
+//     interior block (pass_hv under INTERIOR, and pass_hv_edges)
 //   override INTERIOR_HI: u32 = 0u   range 0..=4294967295: one past the
-//     last interior block (INTERIOR 1 and 2)
+//     last interior block (the same)
 //   override INTERIOR_BASE: i32 = 0   range -2147483648..=2147483647:
 //     interior block b's first pixel is INTERIOR_BASE + b * INTERIOR_STRIDE
-//     (INTERIOR 1)
+//     (under INTERIOR)
 //   override INTERIOR_STRIDE: i32 = 0   range -2147483648..=2147483647
 //   The weight of block pixel i for output k in every interior block
-//   (INTERIOR 1), i in 0..=23 and k in 0..=3, range any finite f32:
+//   (under INTERIOR), i in 0..=23 and k in 0..=3, range any finite f32:
 //   override IW0_0, IW0_1, IW0_2, IW0_3: f32 = 0.0
 //   override IW1_0, IW1_1, IW1_2, IW1_3: f32 = 0.0
 //   override IW2_0, IW2_1, IW2_2, IW2_3: f32 = 0.0
@@ -252,7 +255,7 @@ override REACH_HI: u32 = 404232216u;
 override ROW_SYNC: bool = false;
 override WHOLE_BLOCKS: bool = false;
 override ONE_FINISH: bool = false;
-override INTERIOR: u32 = 0u;
+override INTERIOR: bool = false;
 override INTERIOR_LO: u32 = 0u;
 override INTERIOR_HI: u32 = 0u;
 override INTERIOR_BASE: i32 = 0;
@@ -691,7 +694,7 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-// The four sums of an interior block (INTERIOR 1) whose pixels start at
+// The four sums of an interior block (under INTERIOR) whose pixels start at
 // `base`, on row y: block_sums with the weights as constants (the IW
 // overrides) and indices that need no edge mapping. On llvmpipe the
 // weights then take no registers and the indices are one add each: 9-13%
@@ -782,44 +785,69 @@ fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
     if (SLOTS == 16u) { (*s).s15 = zero; }
 }
 
+// One step i of pass_hv (and pass_hv_edges) after its horizontal sums h:
+// adds them into the slots with the step's weights, then writes the
+// outputs that finish (rows r, r + 1, ...; block b, where in_row) and
+// shifts the slots down.
+fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, y: u32, h: Acc, b: u32, in_row: bool) {
+    let w0 = slot_weights(0u, i);
+    var w1 = vec4<f32>(0.0);
+    if (SLOTS > 4u) { w1 = slot_weights(1u, i); }
+    var w2 = vec4<f32>(0.0);
+    if (SLOTS > 8u) { w2 = slot_weights(2u, i); }
+    var w3 = vec4<f32>(0.0);
+    if (SLOTS > 12u) { w3 = slot_weights(3u, i); }
+    if (SLOTS > 0u) { (*s).s0 = add((*s).s0, w0.x, h); }
+    if (SLOTS > 1u) { (*s).s1 = add((*s).s1, w0.y, h); }
+    if (SLOTS > 2u) { (*s).s2 = add((*s).s2, w0.z, h); }
+    if (SLOTS > 3u) { (*s).s3 = add((*s).s3, w0.w, h); }
+    if (SLOTS > 4u) { (*s).s4 = add((*s).s4, w1.x, h); }
+    if (SLOTS > 5u) { (*s).s5 = add((*s).s5, w1.y, h); }
+    if (SLOTS > 6u) { (*s).s6 = add((*s).s6, w1.z, h); }
+    if (SLOTS > 7u) { (*s).s7 = add((*s).s7, w1.w, h); }
+    if (SLOTS > 8u) { (*s).s8 = add((*s).s8, w2.x, h); }
+    if (SLOTS > 9u) { (*s).s9 = add((*s).s9, w2.y, h); }
+    if (SLOTS > 10u) { (*s).s10 = add((*s).s10, w2.z, h); }
+    if (SLOTS > 11u) { (*s).s11 = add((*s).s11, w2.w, h); }
+    if (SLOTS > 12u) { (*s).s12 = add((*s).s12, w3.x, h); }
+    if (SLOTS > 13u) { (*s).s13 = add((*s).s13, w3.y, h); }
+    if (SLOTS > 14u) { (*s).s14 = add((*s).s14, w3.z, h); }
+    if (SLOTS > 15u) { (*s).s15 = add((*s).s15, w3.w, h); }
+    // Under ONE_FINISH (at most one output row finishes per step) an
+    // if, not a loop: on llvmpipe that took about 10% off pass_hv.
+    if (ONE_FINISH) {
+        if (y > 0u) {
+            finish_row(s, *r, b, in_row);
+            *r = *r + 1u;
+        }
+    } else {
+        for (var f = 0u; f < y; f = f + 1u) {
+            finish_row(s, *r, b, in_row);
+            *r = *r + 1u;
+        }
+    }
+}
+
 @compute @workgroup_size(64, 1, 1)
 fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     // The workgroup's segment (uniform across it, so that the steps and
-    // their barriers are too); invocations past the row's end repeat the
-    // last block and store nothing.
+    // their barriers are too); invocations past the row's end (and, under
+    // INTERIOR, outside the interior) run the steps and store nothing.
     if (wid.y * SEGMENT >= params.rows) {
         return;
     }
-    var b = gid.x;
-    var segment = params.row0 / SEGMENT + wid.y;
-    if (INTERIOR == 2u) {
-        // The first 8 invocations of each workgroup each run one edge
-        // block of one segment (no ROW_SYNC: the others return), so that
-        // the few blocks of every segment share SIMD groups, spread over
-        // workgroups (on llvmpipe, 8 invocations make a SIMD group and a
-        // workgroup runs on one thread).
-        let edges = INTERIOR_LO + (params.dst_width + 3u) / 4u - INTERIOR_HI;
-        let pair = gid.x / 64u * 8u + gid.x % 64u;
-        if (gid.x % 64u >= 8u || pair >= edges * ((params.rows + SEGMENT - 1u) / SEGMENT)) {
-            return;
-        }
-        b = pair % edges;
-        segment = params.row0 / SEGMENT + pair / edges;
-        if (b >= INTERIOR_LO) {
-            b = INTERIOR_HI + (b - INTERIOR_LO);
-        }
-    }
+    let b = gid.x;
     var in_row = 4u * b < params.dst_width;
-    if (INTERIOR == 1u) {
+    if (INTERIOR) {
         in_row = in_row && INTERIOR_LO <= b && b < INTERIOR_HI;
     }
     let len = src_size().x;
     var k: Block;
-    if (INTERIOR != 1u) {
+    if (!INTERIOR) {
         k = block(min(b, (params.dst_width - 1u) / 4u), len);
     }
     let base = INTERIOR_BASE + i32(b) * INTERIOR_STRIDE;
-    let seg = textureLoad(schedule, vec2<u32>(0u, segment));
+    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
     var s: Slots;
     var r = seg.z - params.row0;
     for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
@@ -828,46 +856,37 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
         }
         let step = textureLoad(schedule, vec2<u32>(0u, i));
         var h: Acc;
-        if (INTERIOR == 1u) {
+        if (INTERIOR) {
             h = interior_sums(base, len, bitcast<i32>(step.x));
         } else {
             h = block_sums(k, bitcast<i32>(step.x), false);
         }
-        let w0 = slot_weights(0u, i);
-        var w1 = vec4<f32>(0.0);
-        if (SLOTS > 4u) { w1 = slot_weights(1u, i); }
-        var w2 = vec4<f32>(0.0);
-        if (SLOTS > 8u) { w2 = slot_weights(2u, i); }
-        var w3 = vec4<f32>(0.0);
-        if (SLOTS > 12u) { w3 = slot_weights(3u, i); }
-        if (SLOTS > 0u) { s.s0 = add(s.s0, w0.x, h); }
-        if (SLOTS > 1u) { s.s1 = add(s.s1, w0.y, h); }
-        if (SLOTS > 2u) { s.s2 = add(s.s2, w0.z, h); }
-        if (SLOTS > 3u) { s.s3 = add(s.s3, w0.w, h); }
-        if (SLOTS > 4u) { s.s4 = add(s.s4, w1.x, h); }
-        if (SLOTS > 5u) { s.s5 = add(s.s5, w1.y, h); }
-        if (SLOTS > 6u) { s.s6 = add(s.s6, w1.z, h); }
-        if (SLOTS > 7u) { s.s7 = add(s.s7, w1.w, h); }
-        if (SLOTS > 8u) { s.s8 = add(s.s8, w2.x, h); }
-        if (SLOTS > 9u) { s.s9 = add(s.s9, w2.y, h); }
-        if (SLOTS > 10u) { s.s10 = add(s.s10, w2.z, h); }
-        if (SLOTS > 11u) { s.s11 = add(s.s11, w2.w, h); }
-        if (SLOTS > 12u) { s.s12 = add(s.s12, w3.x, h); }
-        if (SLOTS > 13u) { s.s13 = add(s.s13, w3.y, h); }
-        if (SLOTS > 14u) { s.s14 = add(s.s14, w3.z, h); }
-        if (SLOTS > 15u) { s.s15 = add(s.s15, w3.w, h); }
-        // Under ONE_FINISH (at most one output row finishes per step) an
-        // if, not a loop: on llvmpipe that took about 10% off pass_hv.
-        if (ONE_FINISH) {
-            if (step.y > 0u) {
-                finish_row(&s, r, b, in_row);
-                r = r + 1u;
-            }
-        } else {
-            for (var f = 0u; f < step.y; f = f + 1u) {
-                finish_row(&s, r, b, in_row);
-                r = r + 1u;
-            }
-        }
+        fused_step(&s, &r, i, step.y, h, b, in_row);
+    }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_hv_edges(@builtin(global_invocation_id) gid: vec3<u32>) {
+    // The first 8 invocations of each workgroup each run one edge block
+    // of one segment, so that the few blocks of every segment share SIMD
+    // groups, spread over workgroups (on llvmpipe, 8 invocations make a
+    // SIMD group and a workgroup runs on one thread). No barrier: the
+    // others return.
+    let edges = INTERIOR_LO + (params.dst_width + 3u) / 4u - INTERIOR_HI;
+    let pair = gid.x / 64u * 8u + gid.x % 64u;
+    if (gid.x % 64u >= 8u || pair >= edges * ((params.rows + SEGMENT - 1u) / SEGMENT)) {
+        return;
+    }
+    var b = pair % edges;
+    if (b >= INTERIOR_LO) {
+        b = INTERIOR_HI + (b - INTERIOR_LO);
+    }
+    let k = block(b, src_size().x);
+    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + pair / edges));
+    var s: Slots;
+    var r = seg.z - params.row0;
+    for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
+        let step = textureLoad(schedule, vec2<u32>(0u, i));
+        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false), b, true);
     }
 }

@@ -130,6 +130,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             ep("pass_h4", "64", "1", "1"),
             ep("pass_v4", "64", "1", "1"),
             ep("pass_hv", "64", "1", "1"),
+            ep("pass_hv_edges", "64", "1", "1"),
         ],
         bindings: &[
             b(0, "var<uniform> params: Params"),
@@ -159,7 +160,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("ROW_SYNC", "bool", 0.0, 0.0, 1.0),
             ov("WHOLE_BLOCKS", "bool", 0.0, 0.0, 1.0),
             ov("ONE_FINISH", "bool", 0.0, 0.0, 1.0),
-            ov("INTERIOR", "u32", 0.0, 0.0, 2.0),
+            ov("INTERIOR", "bool", 0.0, 0.0, 1.0),
             ov("INTERIOR_LO", "u32", 0.0, 0.0, 4294967295.0),
             ov("INTERIOR_HI", "u32", 0.0, 0.0, 4294967295.0),
             ov("INTERIOR_BASE", "i32", 0.0, -2147483648.0, 2147483647.0),

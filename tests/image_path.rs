@@ -541,7 +541,7 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
             let steps = on.image_passes().last_steps();
             assert!(interior(&on), "{what}: {steps:?}");
             assert_eq!(steps.contains(&"pass_hv edges"), edged, "{what}: {steps:?}");
-            most_bands = most_bands.max(steps.iter().filter(|s| **s == "pass_hv edges").count());
+            most_bands = most_bands.max(steps.iter().filter(|s| **s == "pass_hv interior").count());
             let b = off.run(&plan, &input).unwrap();
             let steps = off.image_passes().last_steps();
             assert!(!interior(&off) && fused(&steps), "{what}: {steps:?}");
@@ -551,6 +551,10 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
             let err = max_abs_diff(&cpu, &a.convert::<f64>());
             assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
             let conv = Rgba8Conv { decode: true, premultiply: true };
+            // RGBA8 is a pipeline of its own: its first job takes the table
+            // kernel too.
+            on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+            assert!(!interior(&on), "{what}: rgba8 {:?}", on.image_passes().last_steps());
             let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
             assert!(interior(&on), "{what}: rgba8 {:?}", on.image_passes().last_steps());
             let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
@@ -566,7 +570,7 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
             assert!(bits(&resident) == bits(&b.pixels), "{what}: device-resident f32 outputs differ");
         }
     }
-    assert!(most_bands >= 2, "some job ran in bands, each with its edge dispatch");
+    assert!(most_bands >= 2, "some job ran in bands");
     // Weights that do not repeat block by block keep the table kernel.
     let (input, _, spec) = job_inputs((EdgeMode::Clamp, Filter::MITCHELL, (300, 90), (113, 45)), 5);
     let plan = Plan::new(&spec).unwrap();
@@ -575,6 +579,69 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
         on.run(&plan, &input).unwrap();
         let steps = on.image_passes().last_steps();
         assert!(fused(&steps) && !steps.contains(&"pass_hv interior"), "{steps:?}");
+    }
+    // The interior with the other routes: the source read from the upload
+    // buffer in place (no row barriers), the reach off, a shifted grid.
+    let in_place = without_row_sync(GpuResampler::new(gpu().context()));
+    let reach_off = GpuResampler::new(gpu().context());
+    reach_off.image_passes().set_reach(false);
+    let (input, _, mut spec) = job_inputs((EdgeMode::Reflect, Filter::MITCHELL, (300, 400), (150, 200)), 8);
+    spec.shift = (0.25, -0.5);
+    let mut plan = Plan::new(&spec).unwrap();
+    plan.order = PassOrder::HorizontalFirst;
+    let reference = off.run(&plan, &input).unwrap();
+    for (what, r) in [("in place", &in_place), ("reach off", &reach_off)] {
+        r.run(&plan, &input).unwrap();
+        let g = r.run(&plan, &input).unwrap();
+        let steps = r.image_passes().last_steps();
+        assert!(steps.contains(&"pass_hv interior"), "{what}: {steps:?}");
+        if what == "in place" {
+            let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+            assert_eq!(steps[0] == "copy", !mappable, "{what}: {steps:?}");
+        }
+        let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+        assert!(bits(&g.pixels) == bits(&reference.pixels), "{what}: f32 outputs differ");
+    }
+}
+
+#[test]
+fn interior_and_edge_dispatches_each_write_only_their_blocks() {
+    // The two dispatches of the interior route split the blocks between
+    // them: each run alone on a fresh (zeroed) output must write exactly
+    // its own blocks, and those with the bits of the whole job. Rows of 38
+    // blocks (the first and the last, partial, outside the interior) and
+    // 17 (all inside: no edge dispatch), in bands.
+    let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    for (edge, filter, src, dst, edge_blocks) in [
+        (EdgeMode::Renormalise, Filter::MITCHELL, (300, 400), (150, 200), vec![0, 37]),
+        (EdgeMode::Clamp, Filter::Box, (272, 24), (68, 12), vec![]),
+    ] {
+        let what = format!("{edge:?} {filter}");
+        let (input, _, spec) = job_inputs((edge, filter, src, dst), 3);
+        let mut plan = Plan::new(&spec).unwrap();
+        plan.order = PassOrder::HorizontalFirst;
+        let whole = bits(&GpuResampler::new(gpu().context()).run(&plan, &input).unwrap().pixels);
+        let ctx = gpu().context();
+        for only in ["pass_hv interior", "pass_hv edges"] {
+            let mut r = GpuResampler::new(gpu().context());
+            r.limits.max_binding_bytes = 262_144;
+            let job = f32_job(&r, &plan, &input.convert::<f64>(), 2);
+            let names = job.step_names();
+            let bands = names.iter().filter(|n| **n == "pass_hv interior").count();
+            assert!(bands > usize::from(!edge_blocks.is_empty()), "{what}: {names:?}");
+            assert_eq!(names.contains(&"pass_hv edges"), !edge_blocks.is_empty(), "{what}: {names:?}");
+            let mut e = ctx.device.create_command_encoder(&Default::default());
+            for (i, _) in names.iter().enumerate().filter(|(_, n)| **n == only) {
+                job.encode_step(i, &mut e);
+            }
+            let got = bits(&ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap());
+            for (i, (g, w)) in got.chunks(4).zip(whole.chunks(4)).enumerate() {
+                let block = i % dst.0 / 4;
+                let mine = edge_blocks.contains(&block) == (only == "pass_hv edges");
+                let want = if mine { w } else { &[0; 4][..] };
+                assert_eq!(g, want, "{what} {only}: pixel {i} (block {block})");
+            }
+        }
     }
 }
 

@@ -139,18 +139,18 @@ struct Key {
     conv: Rgba8Conv,
 }
 
-/// Which blocks a fused dispatch runs (the shader's `INTERIOR`). The
+/// Which blocks a fused dispatch runs. The
 /// interior's weights make it large, but it is part of a `Copy` pipeline
 /// key that lives only in the pipeline cache, so it is not boxed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[allow(clippy::large_enum_variant)]
 enum Blocks {
-    /// Every block, its weights from the table (`INTERIOR 0`).
+    /// Every block, its weights from the table.
     All,
     /// The interior blocks, with their shared weights as constants
-    /// (`INTERIOR 1`).
+    /// (`pass_hv` under `INTERIOR`).
     Interior(Interior),
-    /// The blocks outside the interior blocks `lo .. hi` (`INTERIOR 2`).
+    /// The blocks outside the interior blocks `lo .. hi` (`pass_hv_edges`).
     Edges { lo: u32, hi: u32 },
 }
 
@@ -331,9 +331,9 @@ pub struct ImagePasses {
     /// Whether the fused kernel runs its interior blocks with constant
     /// weights ([`set_interior`](Self::set_interior)).
     interior: AtomicBool,
-    /// The interiors of the last jobs' fused kernels, newest last: a job
+    /// The interior pipelines' keys of the last jobs, newest last: a job
     /// run once takes the interior route only for one of these.
-    interiors: Mutex<Vec<Interior>>,
+    interiors: Mutex<Vec<Key>>,
     /// Whether the fused kernel opens each step with a workgroup barrier
     /// ([`set_row_sync`](Self::set_row_sync)).
     row_sync: AtomicBool,
@@ -625,15 +625,16 @@ impl ImagePasses {
         self.host_write.store(on, Ordering::Relaxed);
     }
 
-    /// Whether an earlier job had interior `i`, which is then recorded (the
-    /// last [`SEEN_INTERIORS`]).
-    fn seen_interior(&self, i: &Interior) -> bool {
+    /// Whether an earlier job had the interior pipeline `key` (its
+    /// weights, format and every other setting), which is then recorded
+    /// (the last [`SEEN_INTERIORS`]).
+    fn seen_interior(&self, key: &Key) -> bool {
         let mut seen = self.interiors.lock().unwrap_or_else(|p| p.into_inner());
-        let found = seen.iter().position(|s| s == i).map(|at| seen.remove(at));
+        let found = seen.iter().position(|s| s == key).map(|at| seen.remove(at));
         if seen.len() >= SEEN_INTERIORS {
             seen.remove(0);
         }
-        seen.push(*i);
+        seen.push(*key);
         found.is_some()
     }
 
@@ -668,13 +669,17 @@ impl ImagePasses {
     fn pipeline(&self, key: Key) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         if matches!(key.blocks, Blocks::Interior(_)) && !cache.contains_key(&key) {
-            // One pipeline per set of interior weights: keep only those of
-            // the interiors remembered, so that a long run over many sizes
-            // does not pile them up.
+            // One pipeline per set of interior weights, and one for its
+            // edges: keep only those of the interiors remembered, so that a
+            // long run over many sizes does not pile them up.
             let seen = self.interiors.lock().unwrap_or_else(|p| p.into_inner());
-            cache.retain(|k, _| match &k.blocks {
-                Blocks::Interior(i) => seen.contains(i),
-                _ => true,
+            let remembered = |lo: u32, hi: u32| {
+                seen.iter().any(|s| matches!(s.blocks, Blocks::Interior(i) if (i.lo, i.hi) == (lo, hi)))
+            };
+            cache.retain(|k, _| match k.blocks {
+                Blocks::Interior(_) => seen.contains(k),
+                Blocks::Edges { lo, hi } => remembered(lo, hi),
+                Blocks::All => true,
             });
         }
         cache
@@ -725,14 +730,11 @@ impl ImagePasses {
                         }
                     }
                     Blocks::Edges { lo, hi } => {
-                        constants.extend([
-                            ("INTERIOR", 2.0),
-                            ("INTERIOR_LO", f64::from(lo)),
-                            ("INTERIOR_HI", f64::from(hi)),
-                        ]);
+                        constants.extend([("INTERIOR_LO", f64::from(lo)), ("INTERIOR_HI", f64::from(hi))]);
                     }
                 }
                 let entry = match (key.vertical, key.block.is_some(), key.fused.is_some()) {
+                    (_, _, true) if matches!(key.blocks, Blocks::Edges { .. }) => "pass_hv_edges",
                     (_, _, true) => "pass_hv",
                     (false, false, _) => "pass_h",
                     (true, false, _) => "pass_v",
@@ -1134,15 +1136,18 @@ impl ImagePasses {
         // row barriers (those past the edges return early).
         let interior =
             if self.interior.load(Ordering::Relaxed) { interior_blocks(&plan.h, plan.spec.src.0) } else { None };
-        let interior = interior.filter(|i| self.seen_interior(i) || !once);
-        let (pipeline, edges) = match interior {
-            Some(i) => {
+        let interior = interior
+            .map(|i| {
                 let reach = if shape.reach == FULL_REACH {
                     FULL_REACH
                 } else {
                     block_reach(&plan.h, i.lo as usize..i.lo as usize + 1)
                 };
-                let inner = Key { block: Some(BlockShape { reach, ..shape }), blocks: Blocks::Interior(i), ..key };
+                (i, Key { block: Some(BlockShape { reach, ..shape }), blocks: Blocks::Interior(i), ..key })
+            })
+            .filter(|(_, inner)| self.seen_interior(inner) || !once);
+        let (pipeline, edges) = match interior {
+            Some((i, inner)) => {
                 let outer = Key { blocks: Blocks::Edges { lo: i.lo, hi: i.hi }, row_sync: false, ..key };
                 let count = i.lo + dw.div_ceil(4) as u32 - i.hi;
                 (self.pipeline(inner), (count > 0).then(|| (self.pipeline(outer), count)))
@@ -1203,6 +1208,7 @@ impl ImagePasses {
         if let Some((edge_pipeline, count)) = &edges {
             let whole = matches!(src, Input::Texture(_))
                 && stride_bytes * dh as u64 <= limits.max_binding_bytes
+                && (dh * per_row) as u64 * u64::from(*count) / u64::from(blocks) <= limits.max_work
                 && (u64::from(*count) * dh.div_ceil(SEGMENT_ROWS) as u64).div_ceil(u64::from(EDGE_LANES))
                     <= u64::from(limits.max_groups);
             bands(if whole { dh } else { band }, edge_pipeline, Some(*count));
@@ -1751,16 +1757,27 @@ mod tests {
                 let what = format!("{edge:?} {filter} {src}->{dst}");
                 let i = super::interior_blocks(&t, src).unwrap_or_else(|| panic!("{what}: no interior"));
                 assert_eq!(i.stride, stride, "{what}");
-                let (width, data) = super::block_table(&t);
+                // Independently of the block table: each of block b's rows
+                // is block lo's row shifted by the stride, with the same
+                // weights to the bit, and inside the axis.
+                let lo = i.lo as usize;
                 let fits = |b: usize| {
-                    let (base, span) = super::block_range(&t, b);
-                    super::block_rows(&t, b).len() == 4
-                        && base == i64::from(i.base) + b as i64 * i64::from(i.stride)
-                        && base >= 0
-                        && base + span as i64 <= src as i64
-                        && data[b * width + 1..(b + 1) * width].iter().zip(&i.weights).all(|(a, w)| a == w)
-                        && span == super::block_range(&t, i.lo as usize).1
+                    let shift = (b as i64 - lo as i64) * i64::from(i.stride);
+                    (0..4).all(|k| {
+                        let (x, x0) = (4 * b + k, 4 * lo + k);
+                        let bits =
+                            |x: usize| t.row_weights(x).iter().map(|w| (*w as f32).to_bits()).collect::<Vec<_>>();
+                        x < t.rows.len()
+                            && t.rows[x].first == t.rows[x0].first + shift
+                            && t.rows[x].first >= 0
+                            && t.rows[x].first + i64::from(t.rows[x].count) <= src as i64
+                            && bits(x) == bits(x0)
+                    })
                 };
+                let (width, data) = super::block_table(&t);
+                let texels = |b: usize| &data[b * width + 1..(b + 1) * width];
+                assert!(texels(lo).iter().zip(&i.weights).all(|(a, w)| a == w), "{what}: the weights are block lo's");
+                assert!(i.weights[width - 1..].iter().all(|w| *w == [0; 4]), "{what}: no weights past the span");
                 let blocks = t.rows.len().div_ceil(4);
                 assert!((i.lo..i.hi).all(|b| fits(b as usize)), "{what}");
                 assert!(i.lo == 0 || !fits(i.lo as usize - 1), "{what}: block {} left out", i.lo - 1);
