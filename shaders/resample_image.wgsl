@@ -697,8 +697,8 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
 // The four sums of an interior block (under INTERIOR) whose pixels start at
 // `base`, on row y: block_sums with the weights as constants (the IW
 // overrides) and indices that need no edge mapping. On llvmpipe the
-// weights then take no registers and the indices are one add each: 9-13%
-// off pass_hv on the 4096^2 -> 2048^2 mitchell job. The clamp keeps the
+// weights then take no registers and the indices are one add each: 3-7%
+// off pass_hv on the 4096^2 -> 2048^2 mitchell job, edges included. The clamp keeps the
 // loads of invocations that store nothing (blocks outside the interior)
 // inside the row.
 fn interior_sums(base: i32, len: i32, y: i32) -> Acc {

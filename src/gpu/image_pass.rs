@@ -582,8 +582,9 @@ impl ImagePasses {
     /// weights (the interior of a row, at a ratio whose weights repeat
     /// every block, such as 2× either way) with those weights as shader
     /// constants, and the few other blocks in a second, small dispatch (on
-    /// by default). On llvmpipe the constants take no registers: about 5%
-    /// off the 4096² → 2048² mitchell kernel (README "Performance"). The sums
+    /// by default). On llvmpipe the constants take no registers: 3-7% off
+    /// the 4096² → 2048² mitchell kernel, edges included (README
+    /// "Performance"), nothing measurable on the 2× upscale. The sums
     /// are the same to the bit where the values they add are finite, as
     /// for [`set_reach`](Self::set_reach) (the interior's reach is its own,
     /// narrower on a renormalised edge); tests use this to compare the two.
