@@ -65,8 +65,8 @@
 //   REACH_HI: those some block gives it a nonzero weight): on a 2x
 //   mitchell downscale 32 products of the 56 with clamped edges, 40 with
 //   renormalised ones (the first block's trimmed taps widen every
-//   block's reach), which took 5-9% off pass_hv. They and pass_hv run
-//   only under NONFINITE 2 (a pixel weighted 0 for one output of the
+//   block's reach), which took 5-9% off pass_hv. They, pass_hv and
+//   pass_hv_edges run only under NONFINITE 2 (a pixel weighted 0 for one output of the
 //   block is still read for it).
 //
 // Bindings (all group 0):
@@ -697,10 +697,11 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
 // The four sums of an interior block (under INTERIOR) whose pixels start at
 // `base`, on row y: block_sums with the weights as constants (the IW
 // overrides) and indices that need no edge mapping. On llvmpipe the
-// weights then take no registers and the indices are one add each: 3-7%
-// off pass_hv on the 4096^2 -> 2048^2 mitchell job, edges included. The clamp keeps the
-// loads of invocations that store nothing (blocks outside the interior)
-// inside the row.
+// weights then take no registers and the indices are one add each: a
+// few per cent off pass_hv on the 4096^2 -> 2048^2 mitchell job, edges
+// included (README "Performance"). The clamp keeps the loads of
+// invocations that store nothing (blocks outside the interior) inside
+// the row.
 fn interior_sums(base: i32, len: i32, y: i32) -> Acc {
     var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     if (live(0u)) { mac(&a, 0u, vec4<f32>(IW0_0, IW0_1, IW0_2, IW0_3), load(clamp(base + 0, 0, len - 1), y)); }
@@ -787,9 +788,9 @@ fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
 
 // One step i of pass_hv (and pass_hv_edges) after its horizontal sums h:
 // adds them into the slots with the step's weights, then writes the
-// outputs that finish (rows r, r + 1, ...; block b, where in_row) and
-// shifts the slots down.
-fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, y: u32, h: Acc, b: u32, in_row: bool) {
+// `finished` outputs that finish after it (rows r, r + 1, ...; block b,
+// where in_row) and shifts the slots down.
+fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: u32, h: Acc, b: u32, in_row: bool) {
     let w0 = slot_weights(0u, i);
     var w1 = vec4<f32>(0.0);
     if (SLOTS > 4u) { w1 = slot_weights(1u, i); }
@@ -816,12 +817,12 @@ fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, y: u32, h:
     // Under ONE_FINISH (at most one output row finishes per step) an
     // if, not a loop: on llvmpipe that took about 10% off pass_hv.
     if (ONE_FINISH) {
-        if (y > 0u) {
+        if (finished > 0u) {
             finish_row(s, *r, b, in_row);
             *r = *r + 1u;
         }
     } else {
-        for (var f = 0u; f < y; f = f + 1u) {
+        for (var f = 0u; f < finished; f = f + 1u) {
             finish_row(s, *r, b, in_row);
             *r = *r + 1u;
         }

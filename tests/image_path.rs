@@ -499,8 +499,9 @@ fn reach_changes_no_output_bit() {
 fn interior_blocks_give_the_bits_of_the_table_kernel() {
     // Where the weights repeat block by block (2x and 4x down, 2x up), the
     // fused kernel runs the interior blocks with their weights as shader
-    // constants, and the edge blocks in a second dispatch per band. A job
-    // run once takes that route only for weights an earlier job had; a
+    // constants, and the edge blocks in a second, small dispatch. A job run
+    // once takes that route only for a pipeline key an earlier job had (so
+    // an RGBA8 job after an f32 one of the same size still builds); a
     // prepared job takes it at once. Every output must agree to the bit
     // with the table kernel (set_interior(false)), f32 and RGBA8, in every
     // edge mode, whole and in bands, and match the reference. Rows of 38
@@ -513,9 +514,8 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
     off.image_passes().set_interior(false);
     let mut most_bands = 0;
     for edge in EdgeMode::ALL {
-        // A fresh resampler per edge mode: the interiors of two edge modes
-        // can be the same (their edge blocks differ), and each job's first
-        // run must be the first with its weights.
+        // A fresh resampler per edge mode, so that no job's first run can
+        // find its key remembered from another loop.
         let on = narrow(GpuResampler::new(gpu().context()));
         // The box's blocks are all interior: no edge dispatch.
         for (seed, (filter, src, dst, edged)) in [
@@ -609,8 +609,8 @@ fn interior_and_edge_dispatches_each_write_only_their_blocks() {
     // The two dispatches of the interior route split the blocks between
     // them: each run alone on a fresh (zeroed) output must write exactly
     // its own blocks, and those with the bits of the whole job. Rows of 38
-    // blocks (the first and the last, partial, outside the interior) and
-    // 17 (all inside: no edge dispatch), in bands.
+    // blocks (the first and the last, partial, outside the interior), in
+    // bands, and 17 (all inside: no edge dispatch).
     let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
     for (edge, filter, src, dst, edge_blocks) in [
         (EdgeMode::Renormalise, Filter::MITCHELL, (300, 400), (150, 200), vec![0, 37]),

@@ -582,18 +582,20 @@ impl ImagePasses {
     /// weights (the interior of a row, at a ratio whose weights repeat
     /// every block, such as 2× either way) with those weights as shader
     /// constants, and the few other blocks in a second, small dispatch (on
-    /// by default). On llvmpipe the constants take no registers: 3-7% off
-    /// the 4096² → 2048² mitchell kernel, edges included (README
-    /// "Performance"), nothing measurable on the 2× upscale. The sums
+    /// by default). On llvmpipe the constants take no registers: a few
+    /// per cent off the 4096² → 2048² mitchell kernel, edges included
+    /// (1.5–12% in noisy runs; README "Performance"), nothing measurable on
+    /// the 2× upscale. The sums
     /// are the same to the bit where the values they add are finite, as
     /// for [`set_reach`](Self::set_reach) (the interior's reach is its own,
     /// narrower on a renormalised edge); tests use this to compare the two.
     ///
     /// Each set of weights is a pipeline of its own, plus one for the
-    /// edges: on lavapipe about 200 ms for the two, far more than a 4096²
-    /// job saves. So [`run`](Self::run), a job that runs once, takes this route
-    /// only for weights one of the last 16 jobs had (the second image of a
-    /// batch of one size, a loop), and a first job costs no more than
+    /// edges: on lavapipe about 170 and 125 ms to build, far more than a
+    /// 4096² job saves. So [`run`](Self::run), a job that runs once, takes
+    /// this route only for a pipeline key (weights, format, edge mode and
+    /// the rest) one of the last 16 jobs had (the second image of a batch
+    /// of one size, a loop), and a first job costs no more than
     /// before; [`prepare`](Self::prepare), whose job may be encoded many
     /// times, takes it at once.
     pub fn set_interior(&self, on: bool) {
@@ -941,7 +943,7 @@ impl ImagePasses {
 
     /// [`prepare`](Self::prepare) from `src`; `once` for a job that runs
     /// once ([`run`](Self::run)), which takes the fused kernel's interior
-    /// route only for weights an earlier job had (see
+    /// route only for a pipeline key an earlier job had (see
     /// [`set_interior`](Self::set_interior)).
     #[allow(clippy::too_many_arguments)]
     fn prepare_input(
@@ -1603,7 +1605,7 @@ fn block_reach(t: &WeightTable, blocks: std::ops::Range<usize>) -> (u32, u32) {
 const MAX_EDGE_BLOCKS: usize = WG as usize;
 
 /// Invocations of each workgroup of the fused kernel's edge dispatch that
-/// run a block (the shader's `INTERIOR 2`): one SIMD group on llvmpipe, so
+/// run a block (the shader's `pass_hv_edges`): one SIMD group on llvmpipe, so
 /// that the few blocks spread over workgroups, which run on all threads.
 const EDGE_LANES: u32 = 8;
 
