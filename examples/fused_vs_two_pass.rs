@@ -1,11 +1,12 @@
 //! The fused kernel (`pass_hv`) against the two passes it replaces, and
-//! against itself walking each block's whole span (reach off) and without
+//! against itself walking each block's whole span (reach off), without
 //! its barrier per step (row sync off: host to host on a CPU adapter, that
-//! also reads the upload buffer in place instead of a texture copy), on the
-//! issue's job (4096² → 2048² mitchell RGBA32F, or `lanczos` and another
-//! output size): device-resident (source texture to output buffer) and
-//! host to host, the eight taking turns run by run so that a drifting
-//! machine hits them alike. Not part of the library: a record of how the
+//! also reads the upload buffer in place instead of a texture copy) and
+//! with its interior blocks' weights from the table instead of constants
+//! (interior off), on the job (4096² → 2048² mitchell RGBA32F, or
+//! `lanczos` and another output size): device-resident (source texture to
+//! output buffer) and host to host, the ten taking turns run by run so
+//! that a drifting machine hits them alike. Not part of the library: a record of how the
 //! README's fused-against-two-pass figures were measured.
 //!
 //! `cargo run --release --example fused_vs_two_pass [mitchell|lanczos] [dst]`
@@ -22,10 +23,7 @@ use nyquist::plan::{Plan, ResizeSpec};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::new()?;
     let n = 4096;
-    let src = Image::from_fn(n, n, |x, y| {
-        let v = ((x * 7 + y * 13) % 251) as f32 / 251.0;
-        [v * 0.75, (1.0 - v) * 0.75, 0.375, 0.75]
-    });
+    let src = nyquist::bench::input(n);
     let mut args = std::env::args().skip(1);
     let filter = if args.next().as_deref() == Some("lanczos") { Filter::LANCZOS3 } else { Filter::MITCHELL };
     let dst = args.next().map_or(Ok(n / 2), |s| s.parse())?;
@@ -39,13 +37,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     full.image_passes().set_reach(false);
     let nosync = GpuResampler::new(&ctx);
     nosync.image_passes().set_row_sync(false);
+    let table = GpuResampler::new(&ctx);
+    table.image_passes().set_interior(false);
     let tex = fused.image_passes().source_texture(
         (n, n),
         wgpu::TextureFormat::Rgba32Float,
         bytemuck::cast_slice(&src.pixels),
     );
     let job = |r: &GpuResampler| r.image_passes().prepare(&plan, &tex, false, Rgba8Conv::default(), 2, &r.limits);
-    let (jf, jt, jw, jn) = (job(&fused)?, job(&two)?, job(&full)?, job(&nosync)?);
+    let (jf, jt, jw, jn, ji) = (job(&fused)?, job(&two)?, job(&full)?, job(&nosync)?, job(&table)?);
     println!(
         "{} on {}: fused {:?}, two passes {:?}",
         plan.spec.filter,
@@ -63,9 +63,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ctx.queue.submit([e.finish()]);
         ctx.wait().map_err(Into::into)
     };
-    let (mut out_f, mut out_t, mut out_w, mut out_n) =
-        (Image::new(0, 0), Image::new(0, 0), Image::new(0, 0), Image::new(0, 0));
-    let mut ms = vec![Vec::new(); 8];
+    let (mut out_f, mut out_t, mut out_w, mut out_n, mut out_i) =
+        (Image::new(0, 0), Image::new(0, 0), Image::new(0, 0), Image::new(0, 0), Image::new(0, 0));
+    let mut ms = vec![Vec::new(); 10];
     for i in 0..=runs {
         let t = [
             time(&mut || resident(&jf))?,
@@ -76,6 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             time(&mut || full.run_into(&plan, &src, &mut out_w).map_err(Into::into))?,
             time(&mut || resident(&jn))?,
             time(&mut || nosync.run_into(&plan, &src, &mut out_n).map_err(Into::into))?,
+            time(&mut || resident(&ji))?,
+            time(&mut || table.run_into(&plan, &src, &mut out_i).map_err(Into::into))?,
         ];
         if i > 0 {
             ms.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
@@ -96,6 +98,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "host-to-host fused, reach off",
         "device-resident fused, row sync off",
         "host-to-host fused, row sync off",
+        "device-resident fused, interior off",
+        "host-to-host fused, interior off",
     ];
     for (name, v) in names.iter().zip(&mut ms) {
         v.sort_by(f64::total_cmp);

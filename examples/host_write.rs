@@ -21,10 +21,7 @@ use nyquist::plan::{Plan, ResizeSpec};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::new()?;
     let n = 4096;
-    let src = Image::from_fn(n, n, |x, y| {
-        let v = ((x * 7 + y * 13) % 251) as f32 / 251.0;
-        [v * 0.75, (1.0 - v) * 0.75, 0.375, 0.75]
-    });
+    let src = nyquist::bench::input(n);
     let raw: Vec<u8> = (0..n * n * 4).map(|i| (i * 31 % 251) as u8).collect();
     let runs: usize = std::env::var("RUNS").map_or(Ok(8), |s| s.parse())?;
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (n, n), (n / 2, n / 2)))?;

@@ -88,9 +88,10 @@ pub fn copy_bandwidth() -> f64 {
     2.0 * n as f64 / best
 }
 
-/// The benchmark's input: a deterministic photo-like image (gradients and
-/// noise) with varying alpha, so that every competitor filters 4 channels.
-fn input(n: usize) -> Image<f32> {
+/// The benchmark's input, `n` × `n`: a deterministic photo-like image
+/// (gradients and noise) with varying alpha, so that every competitor
+/// filters 4 channels. The examples that time routes use it too.
+pub fn input(n: usize) -> Image<f32> {
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     Image::from_fn(n, n, |x, y| {
         state ^= state << 13;

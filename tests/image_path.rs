@@ -53,6 +53,11 @@ fn without_row_sync(r: GpuResampler) -> GpuResampler {
     staged(r)
 }
 
+/// The bits of every channel of `pixels`, for comparisons to the bit.
+fn bits(pixels: &[[f32; 4]]) -> Vec<u32> {
+    pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect()
+}
+
 /// Whether `steps` ran the fused kernel (`pass_hv`, or its interior and
 /// edge dispatches).
 fn fused(steps: &[&str]) -> bool {
@@ -485,8 +490,10 @@ fn reach_changes_no_output_bit() {
             let (ga, gb) = (a.run(&plan, &input).unwrap(), b.run(&plan, &input).unwrap());
             let fused = fused(&a.image_passes().last_steps());
             assert_eq!(fused, what == "fused", "{what} {edge:?} {filter}: {:?}", a.image_passes().last_steps());
-            let bits = |g: &Image<f32>| g.pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
-            assert!(bits(&ga) == bits(&gb), "{what} {order:?} {edge:?} {filter} {dst:?}: f32 outputs differ");
+            assert!(
+                bits(&ga.pixels) == bits(&gb.pixels),
+                "{what} {order:?} {edge:?} {filter} {dst:?}: f32 outputs differ"
+            );
             let conv = Rgba8Conv { decode: true, premultiply: true };
             let (a8, b8) =
                 (a.run_rgba8(&plan, &raw, conv).unwrap().unwrap(), b.run_rgba8(&plan, &raw, conv).unwrap().unwrap());
@@ -545,7 +552,6 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
             let b = off.run(&plan, &input).unwrap();
             let steps = off.image_passes().last_steps();
             assert!(!interior(&off) && fused(&steps), "{what}: {steps:?}");
-            let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
             assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: f32 outputs differ");
             let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
             let err = max_abs_diff(&cpu, &a.convert::<f64>());
@@ -599,7 +605,6 @@ fn interior_blocks_give_the_bits_of_the_table_kernel() {
             let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
             assert_eq!(steps[0] == "copy", !mappable, "{what}: {steps:?}");
         }
-        let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
         assert!(bits(&g.pixels) == bits(&reference.pixels), "{what}: f32 outputs differ");
     }
 }
@@ -611,7 +616,6 @@ fn interior_and_edge_dispatches_each_write_only_their_blocks() {
     // its own blocks, and those with the bits of the whole job. Rows of 38
     // blocks (the first and the last, partial, outside the interior), in
     // bands, and 17 (all inside: no edge dispatch).
-    let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
     for (edge, filter, src, dst, edge_blocks) in [
         (EdgeMode::Renormalise, Filter::MITCHELL, (300, 400), (150, 200), vec![0, 37]),
         (EdgeMode::Clamp, Filter::Box, (272, 24), (68, 12), vec![]),
@@ -671,7 +675,6 @@ fn row_sync_changes_no_output_bit() {
         let mut plan = Plan::new(&spec).unwrap();
         plan.order = PassOrder::HorizontalFirst;
         let what = format!("{edge:?} {filter} {dst:?}");
-        let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
         let resident = |r: &GpuResampler| {
             let job = f32_job(r, &plan, &input.convert::<f64>(), 2);
             let kernels = job.step_names();
@@ -712,7 +715,6 @@ fn host_written_sources_give_the_bits_of_staged_uploads() {
     let in_place = ctx.info.device_type == wgpu::DeviceType::Cpu && ctx.info.backend == wgpu::Backend::Vulkan;
     let host = GpuResampler::new(ctx);
     let staged = staged(GpuResampler::new(ctx));
-    let bits = |g: &[[f32; 4]]| g.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
     for (job, order, nan) in [
         ((EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)), PassOrder::HorizontalFirst, false),
         ((EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)), PassOrder::HorizontalFirst, false),
