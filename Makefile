@@ -6,7 +6,7 @@ CARGO ?= cargo
 # wgpu/Mesa warn when this is unset; any private directory will do.
 export XDG_RUNTIME_DIR ?= /tmp/nyquist-xdg-$(shell id -u)
 
-.PHONY: demo test build vulkan deps fmt clippy unit clean-out
+.PHONY: demo test build vulkan deps fmt clippy unit shaders clean-out
 
 demo: vulkan build
 	@bash scripts/demo.sh
@@ -20,7 +20,8 @@ vulkan:
 	@bash scripts/ensure-vulkan.sh
 
 # Everything the tests need: a Vulkan driver, ImageMagick and Pillow (the
-# peers the convention tests compare against).
+# peers the convention tests compare against), the SPIR-V and GLSL
+# validators, Xvfb, and Dawn (the `webgpu` npm package) for the WebGPU check.
 deps:
 	@bash scripts/install-test-deps.sh
 
@@ -35,6 +36,11 @@ unit:
 	$(CARGO) test
 
 test: deps fmt clippy unit
+
+# Regenerates shaders/*.wgsl from shaders/src/ (tests/shader_sources.rs is
+# the generator; `make test` fails while a generated file is stale).
+shaders:
+	NYQUIST_WRITE_SHADERS=1 $(CARGO) test --test shader_sources
 
 clean-out:
 	rm -rf out

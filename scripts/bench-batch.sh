@@ -5,7 +5,8 @@
 # Usage: scripts/bench-batch.sh [N]
 set -euo pipefail
 n=${1:-300}
-bin=${NYQUIST:-target/debug/nyquist}
+# shellcheck source=nyquist-bin.sh
+source "$(dirname "$0")/nyquist-bin.sh"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 mkdir -p "$dir/in"

@@ -2,7 +2,10 @@
 # Resizes the bundled photos with several filters into out/ and says what
 # it wrote and how long each took (nyquist prints one line per job).
 set -euo pipefail
-bin=target/debug/nyquist
+# Run from the repository root (assets/ in, out/ out), wherever it is called from.
+cd "$(dirname "$0")/.."
+# shellcheck source=nyquist-bin.sh
+source scripts/nyquist-bin.sh
 mkdir -p out
 "$bin" info | head -3
 echo

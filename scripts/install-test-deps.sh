@@ -35,3 +35,5 @@ if ! python3 -c "import PIL" 2>/dev/null; then
 fi
 python3 -c "import PIL; print('Pillow', PIL.__version__)" >&2
 convert -version | head -1 >&2
+# The Dawn (Tint) check of the shaders: node, Mesa EGL/GL ES and the webgpu npm package.
+bash "$here/ensure-dawn.sh"

@@ -4,7 +4,8 @@
 set -euo pipefail
 size=${1:-512x512}
 filter=${2:-box}
-bin=${NYQUIST:-target/debug/nyquist}
+# shellcheck source=nyquist-bin.sh
+source "$(dirname "$0")/nyquist-bin.sh"
 out=$(mktemp -d)
 printf '| pattern | spp | RMSE | inside Nyquist | outside | render ms (incl. readback, excl. pipeline build) |\n|---|---|---|---|---|---|\n'
 for pattern in grid jitter sobol; do

@@ -1,5 +1,6 @@
 // resample.wgsl: one separable resampling pass over linear RGBA f32.
 // SPDX-License-Identifier: MIT OR Apache-2.0
+// Generated from shaders/src/resample.wgsl by `make shaders`: edit that file, not this one.
 // Part of nyquist. CPU twin: src/cpu/resample.rs (same loop order).
 //
 // Entry points (one invocation per output pixel; dispatch
@@ -69,9 +70,17 @@ override CHANNELS: u32 = 4u;
 override TAPS: u32 = 0u;
 override NONFINITE: u32 = 0u;
 
-// Channels of v that are NaN or infinite, as a mask (exponent bits all set).
+// Channels of v that are NaN or infinite (exponent bits all set), found
+// from the bits: a compiler may assume floats are finite.
 fn nonfinite(v: vec4<f32>) -> vec4<bool> {
     return (bitcast<vec4<u32>>(v) & vec4<u32>(0x7f800000u)) == vec4<u32>(0x7f800000u);
+}
+
+// A quiet NaN in every channel, built at run time: a const-expression that
+// evaluates to NaN is a shader-creation error in WGSL.
+fn nan4() -> vec4<f32> {
+    var bits = 0x7fc00000u;
+    return vec4<f32>(bitcast<f32>(bits));
 }
 
 // One tap's contribution under the NONFINITE policy; `bad` collects the
@@ -89,7 +98,7 @@ fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
 // propagating.
 fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
     if (NONFINITE == 0u) {
-        return select(acc, vec4<f32>(bitcast<f32>(0x7fc00000u)), bad);
+        return select(acc, nan4(), bad);
     }
     return acc;
 }
@@ -126,9 +135,10 @@ fn store(i: u32, v: vec4<f32>) {
     if (CHANNELS >= 4u) { dst[b + 3u] = v.w; }
 }
 
-// Maps a tap index to the index it reads, as EdgeMode::map does on the CPU.
-fn map_edge(j: i32) -> i32 {
-    let n = i32(params.axis_len);
+// Maps a tap index to the index it reads on an axis of length n, as
+// EdgeMode::map does on the CPU (EDGE: 0 in range, 1 clamp, 2 reflect
+// half-sample symmetric, 3 wrap).
+fn map_edge(j: i32, n: i32) -> i32 {
     if (EDGE == 1u) {
         return clamp(j, 0, n - 1);
     } else if (EDGE == 2u) {
@@ -158,7 +168,7 @@ fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     var acc = vec4<f32>(0.0);
     var bad = vec4<bool>(false);
     for (var t = 0u; t < tap_count(row); t = t + 1u) {
-        let j = u32(map_edge(first + i32(t)) - params.tap_base);
+        let j = u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
         acc = acc + tap(weights[row.z + t], load(row_start + j), &bad);
     }
     store(y * params.dst_width + x, finish(acc, bad));
@@ -176,7 +186,7 @@ fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
     var acc = vec4<f32>(0.0);
     var bad = vec4<bool>(false);
     for (var t = 0u; t < tap_count(row); t = t + 1u) {
-        let j = u32(map_edge(first + i32(t)) - params.tap_base);
+        let j = u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
         acc = acc + tap(weights[row.z + t], load(j * params.src_width + x), &bad);
     }
     store(y * params.dst_width + x, finish(acc, bad));

@@ -2,26 +2,21 @@
 // reads a read-only storage texture (or the previous pass's buffer) and
 // writes a storage buffer: nyquist's fast host path.
 // SPDX-License-Identifier: MIT OR Apache-2.0
+// Generated from shaders/src/resample_image.wgsl by `make shaders`: edit that file, not this one.
 // Part of nyquist. CPU twins: src/cpu/resample.rs (same per-pixel loop)
 // and src/cpu/fused.rs (pass_hv's loop); the 8-bit conversions mirror
 // crate::image_io::{to_working, from_working}.
 //
 // Why this shape: on llvmpipe (lavapipe) a storage-buffer load or store
-// whose address differs across lanes runs lane by lane with a branch per
-// 32-bit word, while a storage-image load is one vector gather per texel.
-// So the weight tables are images, a source texture is a storage image,
-// and the outputs go to a buffer (cheaper there than an image store). A
-// pass whose input is already a buffer (the previous pass's result, or
-// an f32 upload on a CPU adapter) reads it in place (SRC_BUF): its
-// lane-by-lane loads cost less than copying it into an image (on a 2x
-// mitchell downscale of 4096^2, about 6 ms more for the vertical pass's
-// loads against a 21 ms copy of the intermediate). Not
-// pass_hv under ROW_SYNC: with a barrier llvmpipe keeps each lane loop's
-// counter in memory, and the copy into an image costs less than that.
-// Where a job allows it, pass_hv runs both axes at once and keeps the
-// intermediate in registers: no store and reload of it, which on lavapipe
-// took 12-14% off the 4096^2 -> 2048^2 mitchell job's time against pass_h4
-// then pass_v4 before ROW_SYNC, and 32% with it.
+// whose address differs across lanes runs lane by lane, while a
+// storage-image load is one vector gather per texel. So the weight tables
+// are images, a source texture is a storage image, and the outputs go to
+// a buffer (cheaper there than an image store). A pass whose input is
+// already a buffer (the previous pass's result, or an f32 upload on a CPU
+// adapter) reads it in place (SRC_BUF) where that costs less than a copy
+// into an image. Where a job allows it, pass_hv runs both axes at once
+// and keeps the intermediate in registers: no store and reload of it.
+// Measurements: docs/performance.md.
 //
 // Entry points (pass_h and pass_v: one invocation per output pixel, dispatch
 // (ceil(dst_width / 64), rows, 1); the others as given):
@@ -48,26 +43,20 @@
 //     in flight with the schedule's weights, then writes the `finish`
 //     oldest and shifts the others down: no intermediate image (layout and
 //     why: src/fused.rs). Every invocation of a workgroup runs its
-//     segment's steps, those past the row's end (or, under INTERIOR,
-//     outside the interior) storing nothing, so that under ROW_SYNC a
-//     barrier can open each step.
-//   entry pass_hv_edges @workgroup_size(64, 1, 1)
-//     pass_hv's blocks outside the interior (see INTERIOR), with no
-//     barrier: invocation i < 8 of workgroup w runs, for p = 8w + i, edge
-//     block p % e (of the e edge blocks) of segment row0 / SEGMENT + p / e;
-//     the other invocations return. Dispatch (ceil(e * ceil(rows /
-//     SEGMENT) / 8), 1, 1).
+//     segment's steps, those past the row's end storing nothing, so that
+//     under ROW_SYNC a barrier can open each step.
+//     limit maxStorageTexturesPerShaderStage >= 5: it binds the schedule
+//     as a fifth storage texture, one past WebGPU's default of 4. A host on
+//     a device with fewer runs pass_h4 then pass_v4 instead (nyquist's host
+//     code leaves binding 8 out of the layout there).
 //   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
 //   The block kernels read the BLOCK_SPAN pixels that four neighbouring
-//   outputs share once, with the block's weights held in registers: on a
-//   2x mitchell downscale that is 3.5 loads per output instead of 11.
-//   Each output multiply-adds only the pixels of its reach (REACH_LO,
-//   REACH_HI: those some block gives it a nonzero weight): on a 2x
-//   mitchell downscale 32 products of the 56 with clamped edges, 40 with
-//   renormalised ones (the first block's trimmed taps widen every
-//   block's reach), which took 5-9% off pass_hv. They, pass_hv and
-//   pass_hv_edges run only under NONFINITE 2 (a pixel weighted 0 for one output of the
-//   block is still read for it).
+//   outputs share once, with the block's weights held in registers (on a
+//   2x downscale, 3.5 loads per output instead of 11 for mitchell). Each
+//   output multiply-adds only the pixels of its reach (REACH_LO, REACH_HI:
+//   those some block gives it a nonzero weight). The block kernels and
+//   pass_hv run only under NONFINITE 2 (a pixel weighted 0 for one output
+//   of the block is still read for it).
 //
 // Bindings (all group 0):
 //   @group(0) @binding(0) var<uniform> params: Params
@@ -136,14 +125,9 @@
 //   override ROW_SYNC: bool = false   range false..=true: pass_hv opens
 //     each step with a workgroup barrier. For CPU adapters: llvmpipe runs
 //     a workgroup's SIMD groups one after another up to a barrier, so
-//     without one each group of 8 invocations walks its segment's source
-//     rows alone, 1 KiB of each row 64 KiB apart (on the 4096^2 job),
-//     which the hardware prefetchers do not follow; with one, the
-//     workgroup's 8 groups read each row in turn, 8 KiB in order. That
-//     took the 4096^2 -> 2048^2 mitchell pass_hv from about 79 to 58 ms
-//     on lavapipe (2 cores), within 3 ms of the same kernel reading only
-//     32 source rows (2 MiB, which stay in cache). The results are the
-//     same bits either way.
+//     without one each group walks its segment's source rows alone, in
+//     strips too far apart for the hardware prefetchers; with one, the
+//     workgroup reads each row in turn, in order. The same bits either way.
 //   override WHOLE_BLOCKS: bool = false   range false..=true: every block of
 //     pass_h4 and pass_hv lies inside its row (dst_width and dst_stride are
 //     multiples of 4): their stores skip the per-output width tests, and
@@ -152,59 +136,10 @@
 //     output row finishes after each step of the schedule (nyquist splits
 //     the few double finishes of a downscale's trimmed bottom edge into
 //     zero-weight steps, crate::fused::Schedule::split_finishes): pass_hv
-//     writes it under an if instead of looping over the finished rows. On
-//     llvmpipe the loop with its stores (or a second if) costs more than
-//     the steps the split adds: the if took the 4096^2 -> 2048^2 mitchell
-//     pass_hv from about 48 to 42 ms (RGBA8) and 56-60 to 51-52 ms
-//     (RGBA32F). The same bits either way where the intermediate is
-//     finite (see Accuracy for one that is not).
-//   override INTERIOR: bool = false   range false..=true: pass_hv runs
-//     with the weights of the interior blocks INTERIOR_LO .. INTERIOR_HI
-//     - 1, which are the same in each of them, as constants (IW*) instead
-//     of the table's: every invocation loads and multiply-adds as an
-//     interior block whose pixels start at INTERIOR_BASE + b *
-//     INTERIOR_STRIDE (clamped into the row; an interior block's lie
-//     inside it), and only the interior blocks store. pass_hv_edges then
-//     runs the other blocks (0 .. INTERIOR_LO - 1 and INTERIOR_HI .. the
-//     last) from the table. Together they write every block, with the
-//     products and order of pass_hv without INTERIOR for every nonzero
-//     weight (nyquist's host code: interior_blocks in
-//     src/gpu/image_pass.rs; REACH_LO / REACH_HI are the interior's own,
-//     narrower on a renormalised edge, so zero products differ).
-//   override INTERIOR_LO: u32 = 0u   range 0..=4294967295: the first
-//     interior block (pass_hv under INTERIOR, and pass_hv_edges)
-//   override INTERIOR_HI: u32 = 0u   range 0..=4294967295: one past the
-//     last interior block (the same)
-//   override INTERIOR_BASE: i32 = 0   range -2147483648..=2147483647:
-//     interior block b's first pixel is INTERIOR_BASE + b * INTERIOR_STRIDE
-//     (under INTERIOR)
-//   override INTERIOR_STRIDE: i32 = 0   range -2147483648..=2147483647
-//   The weight of block pixel i for output k in every interior block
-//   (under INTERIOR), i in 0..=23 and k in 0..=3, range any finite f32:
-//   override IW0_0, IW0_1, IW0_2, IW0_3: f32 = 0.0
-//   override IW1_0, IW1_1, IW1_2, IW1_3: f32 = 0.0
-//   override IW2_0, IW2_1, IW2_2, IW2_3: f32 = 0.0
-//   override IW3_0, IW3_1, IW3_2, IW3_3: f32 = 0.0
-//   override IW4_0, IW4_1, IW4_2, IW4_3: f32 = 0.0
-//   override IW5_0, IW5_1, IW5_2, IW5_3: f32 = 0.0
-//   override IW6_0, IW6_1, IW6_2, IW6_3: f32 = 0.0
-//   override IW7_0, IW7_1, IW7_2, IW7_3: f32 = 0.0
-//   override IW8_0, IW8_1, IW8_2, IW8_3: f32 = 0.0
-//   override IW9_0, IW9_1, IW9_2, IW9_3: f32 = 0.0
-//   override IW10_0, IW10_1, IW10_2, IW10_3: f32 = 0.0
-//   override IW11_0, IW11_1, IW11_2, IW11_3: f32 = 0.0
-//   override IW12_0, IW12_1, IW12_2, IW12_3: f32 = 0.0
-//   override IW13_0, IW13_1, IW13_2, IW13_3: f32 = 0.0
-//   override IW14_0, IW14_1, IW14_2, IW14_3: f32 = 0.0
-//   override IW15_0, IW15_1, IW15_2, IW15_3: f32 = 0.0
-//   override IW16_0, IW16_1, IW16_2, IW16_3: f32 = 0.0
-//   override IW17_0, IW17_1, IW17_2, IW17_3: f32 = 0.0
-//   override IW18_0, IW18_1, IW18_2, IW18_3: f32 = 0.0
-//   override IW19_0, IW19_1, IW19_2, IW19_3: f32 = 0.0
-//   override IW20_0, IW20_1, IW20_2, IW20_3: f32 = 0.0
-//   override IW21_0, IW21_1, IW21_2, IW21_3: f32 = 0.0
-//   override IW22_0, IW22_1, IW22_2, IW22_3: f32 = 0.0
-//   override IW23_0, IW23_1, IW23_2, IW23_3: f32 = 0.0
+//     writes it under an if instead of looping over the finished rows,
+//     which costs llvmpipe more than the steps the split adds. The same
+//     bits either way where the intermediate is finite (see Accuracy for
+//     one that is not).
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -255,35 +190,6 @@ override REACH_HI: u32 = 404232216u;
 override ROW_SYNC: bool = false;
 override WHOLE_BLOCKS: bool = false;
 override ONE_FINISH: bool = false;
-override INTERIOR: bool = false;
-override INTERIOR_LO: u32 = 0u;
-override INTERIOR_HI: u32 = 0u;
-override INTERIOR_BASE: i32 = 0;
-override INTERIOR_STRIDE: i32 = 0;
-override IW0_0: f32 = 0.0; override IW0_1: f32 = 0.0; override IW0_2: f32 = 0.0; override IW0_3: f32 = 0.0;
-override IW1_0: f32 = 0.0; override IW1_1: f32 = 0.0; override IW1_2: f32 = 0.0; override IW1_3: f32 = 0.0;
-override IW2_0: f32 = 0.0; override IW2_1: f32 = 0.0; override IW2_2: f32 = 0.0; override IW2_3: f32 = 0.0;
-override IW3_0: f32 = 0.0; override IW3_1: f32 = 0.0; override IW3_2: f32 = 0.0; override IW3_3: f32 = 0.0;
-override IW4_0: f32 = 0.0; override IW4_1: f32 = 0.0; override IW4_2: f32 = 0.0; override IW4_3: f32 = 0.0;
-override IW5_0: f32 = 0.0; override IW5_1: f32 = 0.0; override IW5_2: f32 = 0.0; override IW5_3: f32 = 0.0;
-override IW6_0: f32 = 0.0; override IW6_1: f32 = 0.0; override IW6_2: f32 = 0.0; override IW6_3: f32 = 0.0;
-override IW7_0: f32 = 0.0; override IW7_1: f32 = 0.0; override IW7_2: f32 = 0.0; override IW7_3: f32 = 0.0;
-override IW8_0: f32 = 0.0; override IW8_1: f32 = 0.0; override IW8_2: f32 = 0.0; override IW8_3: f32 = 0.0;
-override IW9_0: f32 = 0.0; override IW9_1: f32 = 0.0; override IW9_2: f32 = 0.0; override IW9_3: f32 = 0.0;
-override IW10_0: f32 = 0.0; override IW10_1: f32 = 0.0; override IW10_2: f32 = 0.0; override IW10_3: f32 = 0.0;
-override IW11_0: f32 = 0.0; override IW11_1: f32 = 0.0; override IW11_2: f32 = 0.0; override IW11_3: f32 = 0.0;
-override IW12_0: f32 = 0.0; override IW12_1: f32 = 0.0; override IW12_2: f32 = 0.0; override IW12_3: f32 = 0.0;
-override IW13_0: f32 = 0.0; override IW13_1: f32 = 0.0; override IW13_2: f32 = 0.0; override IW13_3: f32 = 0.0;
-override IW14_0: f32 = 0.0; override IW14_1: f32 = 0.0; override IW14_2: f32 = 0.0; override IW14_3: f32 = 0.0;
-override IW15_0: f32 = 0.0; override IW15_1: f32 = 0.0; override IW15_2: f32 = 0.0; override IW15_3: f32 = 0.0;
-override IW16_0: f32 = 0.0; override IW16_1: f32 = 0.0; override IW16_2: f32 = 0.0; override IW16_3: f32 = 0.0;
-override IW17_0: f32 = 0.0; override IW17_1: f32 = 0.0; override IW17_2: f32 = 0.0; override IW17_3: f32 = 0.0;
-override IW18_0: f32 = 0.0; override IW18_1: f32 = 0.0; override IW18_2: f32 = 0.0; override IW18_3: f32 = 0.0;
-override IW19_0: f32 = 0.0; override IW19_1: f32 = 0.0; override IW19_2: f32 = 0.0; override IW19_3: f32 = 0.0;
-override IW20_0: f32 = 0.0; override IW20_1: f32 = 0.0; override IW20_2: f32 = 0.0; override IW20_3: f32 = 0.0;
-override IW21_0: f32 = 0.0; override IW21_1: f32 = 0.0; override IW21_2: f32 = 0.0; override IW21_3: f32 = 0.0;
-override IW22_0: f32 = 0.0; override IW22_1: f32 = 0.0; override IW22_2: f32 = 0.0; override IW22_3: f32 = 0.0;
-override IW23_0: f32 = 0.0; override IW23_1: f32 = 0.0; override IW23_2: f32 = 0.0; override IW23_3: f32 = 0.0;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -295,9 +201,17 @@ override IW23_0: f32 = 0.0; override IW23_1: f32 = 0.0; override IW23_2: f32 = 0
 @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>;
 @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>;
 
-// Channels of v that are NaN or infinite (exponent bits all set).
+// Channels of v that are NaN or infinite (exponent bits all set), found
+// from the bits: a compiler may assume floats are finite.
 fn nonfinite(v: vec4<f32>) -> vec4<bool> {
     return (bitcast<vec4<u32>>(v) & vec4<u32>(0x7f800000u)) == vec4<u32>(0x7f800000u);
+}
+
+// A quiet NaN in every channel, built at run time: a const-expression that
+// evaluates to NaN is a shader-creation error in WGSL.
+fn nan4() -> vec4<f32> {
+    var bits = 0x7fc00000u;
+    return vec4<f32>(bitcast<f32>(bits));
 }
 
 // A value as a tap reads it: under NONFINITE 1, NaN and infinity read as 0.
@@ -321,13 +235,14 @@ fn seen(bad: vec4<bool>, v: vec4<f32>) -> vec4<bool> {
 // The output value: NaN in the channels that saw a non-finite tap.
 fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
     if (NONFINITE == 0u) {
-        return select(acc, vec4<f32>(bitcast<f32>(0x7fc00000u)), bad);
+        return select(acc, nan4(), bad);
     }
     return acc;
 }
 
 // Maps a tap index to the index it reads on an axis of length n, as
-// EdgeMode::map does on the CPU.
+// EdgeMode::map does on the CPU (EDGE: 0 in range, 1 clamp, 2 reflect
+// half-sample symmetric, 3 wrap).
 fn map_edge(j: i32, n: i32) -> i32 {
     if (EDGE == 1u) {
         return clamp(j, 0, n - 1);
@@ -367,6 +282,7 @@ fn load(x: i32, y: i32) -> vec4<f32> {
     return textureLoad(src_f32, vec2<i32>(x, y));
 }
 
+// The sRGB encoding of a linear value, odd about 0 (as crate::color).
 fn encode(v: f32) -> f32 {
     let a = abs(v);
     var e = a * 12.92;
@@ -376,9 +292,9 @@ fn encode(v: f32) -> f32 {
     return select(e, -e, v < 0.0);
 }
 
-// Clamps to [0, 1] and rounds to a code, ties away from zero; NaN gives 0
-// (found from the bits). The fraction test is exact where adding 0.5
-// could round a value just under a tie up.
+// Clamps to [0, 1] and rounds to an 8-bit code, ties away from zero; NaN
+// gives 0 (found from the bits). The fraction test is exact where adding
+// 0.5 could round a value just under a tie up.
 fn quantise(v: f32) -> u32 {
     let is_nan = (bitcast<u32>(v) & 0x7fffffffu) > 0x7f800000u;
     let x = select(clamp(v, 0.0, 1.0), 0.0, is_nan) * 255.0;
@@ -473,7 +389,7 @@ fn pass_v(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 // A block's weights and mapped indices, one field per pixel (not an
 // array: a loop over an array indexed by its counter would not stay in
-// registers on every compiler; these are unrolled by hand and the
+// registers on every compiler; these are unrolled (shaders/src) and the
 // live() guards fold away).
 struct Block {
     w0: vec4<f32>,
@@ -694,43 +610,6 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-// The four sums of an interior block (under INTERIOR) whose pixels start at
-// `base`, on row y: block_sums with the weights as constants (the IW
-// overrides) and indices that need no edge mapping. On llvmpipe the
-// weights then take no registers and the indices are one add each: a
-// few per cent off pass_hv on the 4096^2 -> 2048^2 mitchell job, edges
-// included (README "Performance"). The clamp keeps the loads of
-// invocations that store nothing (blocks outside the interior) inside
-// the row.
-fn interior_sums(base: i32, len: i32, y: i32) -> Acc {
-    var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-    if (live(0u)) { mac(&a, 0u, vec4<f32>(IW0_0, IW0_1, IW0_2, IW0_3), load(clamp(base + 0, 0, len - 1), y)); }
-    if (live(1u)) { mac(&a, 1u, vec4<f32>(IW1_0, IW1_1, IW1_2, IW1_3), load(clamp(base + 1, 0, len - 1), y)); }
-    if (live(2u)) { mac(&a, 2u, vec4<f32>(IW2_0, IW2_1, IW2_2, IW2_3), load(clamp(base + 2, 0, len - 1), y)); }
-    if (live(3u)) { mac(&a, 3u, vec4<f32>(IW3_0, IW3_1, IW3_2, IW3_3), load(clamp(base + 3, 0, len - 1), y)); }
-    if (live(4u)) { mac(&a, 4u, vec4<f32>(IW4_0, IW4_1, IW4_2, IW4_3), load(clamp(base + 4, 0, len - 1), y)); }
-    if (live(5u)) { mac(&a, 5u, vec4<f32>(IW5_0, IW5_1, IW5_2, IW5_3), load(clamp(base + 5, 0, len - 1), y)); }
-    if (live(6u)) { mac(&a, 6u, vec4<f32>(IW6_0, IW6_1, IW6_2, IW6_3), load(clamp(base + 6, 0, len - 1), y)); }
-    if (live(7u)) { mac(&a, 7u, vec4<f32>(IW7_0, IW7_1, IW7_2, IW7_3), load(clamp(base + 7, 0, len - 1), y)); }
-    if (live(8u)) { mac(&a, 8u, vec4<f32>(IW8_0, IW8_1, IW8_2, IW8_3), load(clamp(base + 8, 0, len - 1), y)); }
-    if (live(9u)) { mac(&a, 9u, vec4<f32>(IW9_0, IW9_1, IW9_2, IW9_3), load(clamp(base + 9, 0, len - 1), y)); }
-    if (live(10u)) { mac(&a, 10u, vec4<f32>(IW10_0, IW10_1, IW10_2, IW10_3), load(clamp(base + 10, 0, len - 1), y)); }
-    if (live(11u)) { mac(&a, 11u, vec4<f32>(IW11_0, IW11_1, IW11_2, IW11_3), load(clamp(base + 11, 0, len - 1), y)); }
-    if (live(12u)) { mac(&a, 12u, vec4<f32>(IW12_0, IW12_1, IW12_2, IW12_3), load(clamp(base + 12, 0, len - 1), y)); }
-    if (live(13u)) { mac(&a, 13u, vec4<f32>(IW13_0, IW13_1, IW13_2, IW13_3), load(clamp(base + 13, 0, len - 1), y)); }
-    if (live(14u)) { mac(&a, 14u, vec4<f32>(IW14_0, IW14_1, IW14_2, IW14_3), load(clamp(base + 14, 0, len - 1), y)); }
-    if (live(15u)) { mac(&a, 15u, vec4<f32>(IW15_0, IW15_1, IW15_2, IW15_3), load(clamp(base + 15, 0, len - 1), y)); }
-    if (live(16u)) { mac(&a, 16u, vec4<f32>(IW16_0, IW16_1, IW16_2, IW16_3), load(clamp(base + 16, 0, len - 1), y)); }
-    if (live(17u)) { mac(&a, 17u, vec4<f32>(IW17_0, IW17_1, IW17_2, IW17_3), load(clamp(base + 17, 0, len - 1), y)); }
-    if (live(18u)) { mac(&a, 18u, vec4<f32>(IW18_0, IW18_1, IW18_2, IW18_3), load(clamp(base + 18, 0, len - 1), y)); }
-    if (live(19u)) { mac(&a, 19u, vec4<f32>(IW19_0, IW19_1, IW19_2, IW19_3), load(clamp(base + 19, 0, len - 1), y)); }
-    if (live(20u)) { mac(&a, 20u, vec4<f32>(IW20_0, IW20_1, IW20_2, IW20_3), load(clamp(base + 20, 0, len - 1), y)); }
-    if (live(21u)) { mac(&a, 21u, vec4<f32>(IW21_0, IW21_1, IW21_2, IW21_3), load(clamp(base + 21, 0, len - 1), y)); }
-    if (live(22u)) { mac(&a, 22u, vec4<f32>(IW22_0, IW22_1, IW22_2, IW22_3), load(clamp(base + 22, 0, len - 1), y)); }
-    if (live(23u)) { mac(&a, 23u, vec4<f32>(IW23_0, IW23_1, IW23_2, IW23_3), load(clamp(base + 23, 0, len - 1), y)); }
-    return a;
-}
-
 // The outputs in flight in pass_hv: slot m is output row r + m (four
 // columns each). Fields, not an array, for the reason Block gives.
 struct Slots {
@@ -786,7 +665,7 @@ fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
     if (SLOTS == 16u) { (*s).s15 = zero; }
 }
 
-// One step i of pass_hv (and pass_hv_edges) after its horizontal sums h:
+// One step i of pass_hv after its horizontal sums h:
 // adds them into the slots with the step's weights, then writes the
 // `finished` outputs that finish after it (rows r, r + 1, ...; block b,
 // where in_row) and shifts the slots down.
@@ -798,24 +677,24 @@ fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: 
     if (SLOTS > 8u) { w2 = slot_weights(2u, i); }
     var w3 = vec4<f32>(0.0);
     if (SLOTS > 12u) { w3 = slot_weights(3u, i); }
-    if (SLOTS > 0u) { (*s).s0 = add((*s).s0, w0.x, h); }
-    if (SLOTS > 1u) { (*s).s1 = add((*s).s1, w0.y, h); }
-    if (SLOTS > 2u) { (*s).s2 = add((*s).s2, w0.z, h); }
-    if (SLOTS > 3u) { (*s).s3 = add((*s).s3, w0.w, h); }
-    if (SLOTS > 4u) { (*s).s4 = add((*s).s4, w1.x, h); }
-    if (SLOTS > 5u) { (*s).s5 = add((*s).s5, w1.y, h); }
-    if (SLOTS > 6u) { (*s).s6 = add((*s).s6, w1.z, h); }
-    if (SLOTS > 7u) { (*s).s7 = add((*s).s7, w1.w, h); }
-    if (SLOTS > 8u) { (*s).s8 = add((*s).s8, w2.x, h); }
-    if (SLOTS > 9u) { (*s).s9 = add((*s).s9, w2.y, h); }
-    if (SLOTS > 10u) { (*s).s10 = add((*s).s10, w2.z, h); }
-    if (SLOTS > 11u) { (*s).s11 = add((*s).s11, w2.w, h); }
-    if (SLOTS > 12u) { (*s).s12 = add((*s).s12, w3.x, h); }
-    if (SLOTS > 13u) { (*s).s13 = add((*s).s13, w3.y, h); }
-    if (SLOTS > 14u) { (*s).s14 = add((*s).s14, w3.z, h); }
-    if (SLOTS > 15u) { (*s).s15 = add((*s).s15, w3.w, h); }
+    if (SLOTS > 0u) { (*s).s0 = add((*s).s0, w0[0], h); }
+    if (SLOTS > 1u) { (*s).s1 = add((*s).s1, w0[1], h); }
+    if (SLOTS > 2u) { (*s).s2 = add((*s).s2, w0[2], h); }
+    if (SLOTS > 3u) { (*s).s3 = add((*s).s3, w0[3], h); }
+    if (SLOTS > 4u) { (*s).s4 = add((*s).s4, w1[0], h); }
+    if (SLOTS > 5u) { (*s).s5 = add((*s).s5, w1[1], h); }
+    if (SLOTS > 6u) { (*s).s6 = add((*s).s6, w1[2], h); }
+    if (SLOTS > 7u) { (*s).s7 = add((*s).s7, w1[3], h); }
+    if (SLOTS > 8u) { (*s).s8 = add((*s).s8, w2[0], h); }
+    if (SLOTS > 9u) { (*s).s9 = add((*s).s9, w2[1], h); }
+    if (SLOTS > 10u) { (*s).s10 = add((*s).s10, w2[2], h); }
+    if (SLOTS > 11u) { (*s).s11 = add((*s).s11, w2[3], h); }
+    if (SLOTS > 12u) { (*s).s12 = add((*s).s12, w3[0], h); }
+    if (SLOTS > 13u) { (*s).s13 = add((*s).s13, w3[1], h); }
+    if (SLOTS > 14u) { (*s).s14 = add((*s).s14, w3[2], h); }
+    if (SLOTS > 15u) { (*s).s15 = add((*s).s15, w3[3], h); }
     // Under ONE_FINISH (at most one output row finishes per step) an
-    // if, not a loop: on llvmpipe that took about 10% off pass_hv.
+    // if, not a loop, which llvmpipe runs faster.
     if (ONE_FINISH) {
         if (finished > 0u) {
             finish_row(s, *r, b, in_row);
@@ -832,22 +711,14 @@ fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: 
 @compute @workgroup_size(64, 1, 1)
 fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     // The workgroup's segment (uniform across it, so that the steps and
-    // their barriers are too); invocations past the row's end (and, under
-    // INTERIOR, outside the interior) run the steps and store nothing.
+    // their barriers are too); invocations past the row's end repeat the
+    // last block and store nothing.
     if (wid.y * SEGMENT >= params.rows) {
         return;
     }
     let b = gid.x;
-    var in_row = 4u * b < params.dst_width;
-    if (INTERIOR) {
-        in_row = in_row && INTERIOR_LO <= b && b < INTERIOR_HI;
-    }
-    let len = src_size().x;
-    var k: Block;
-    if (!INTERIOR) {
-        k = block(min(b, (params.dst_width - 1u) / 4u), len);
-    }
-    let base = INTERIOR_BASE + i32(b) * INTERIOR_STRIDE;
+    let in_row = 4u * b < params.dst_width;
+    let k = block(min(b, (params.dst_width - 1u) / 4u), src_size().x);
     let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
     var s: Slots;
     var r = seg.z - params.row0;
@@ -856,38 +727,6 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
             workgroupBarrier();
         }
         let step = textureLoad(schedule, vec2<u32>(0u, i));
-        var h: Acc;
-        if (INTERIOR) {
-            h = interior_sums(base, len, bitcast<i32>(step.x));
-        } else {
-            h = block_sums(k, bitcast<i32>(step.x), false);
-        }
-        fused_step(&s, &r, i, step.y, h, b, in_row);
-    }
-}
-
-@compute @workgroup_size(64, 1, 1)
-fn pass_hv_edges(@builtin(global_invocation_id) gid: vec3<u32>) {
-    // The first 8 invocations of each workgroup each run one edge block
-    // of one segment, so that the few blocks of every segment share SIMD
-    // groups, spread over workgroups (on llvmpipe, 8 invocations make a
-    // SIMD group and a workgroup runs on one thread). No barrier: the
-    // others return.
-    let edges = INTERIOR_LO + (params.dst_width + 3u) / 4u - INTERIOR_HI;
-    let pair = gid.x / 64u * 8u + gid.x % 64u;
-    if (gid.x % 64u >= 8u || pair >= edges * ((params.rows + SEGMENT - 1u) / SEGMENT)) {
-        return;
-    }
-    var b = pair % edges;
-    if (b >= INTERIOR_LO) {
-        b = INTERIOR_HI + (b - INTERIOR_LO);
-    }
-    let k = block(b, src_size().x);
-    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + pair / edges));
-    var s: Slots;
-    var r = seg.z - params.row0;
-    for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
-        let step = textureLoad(schedule, vec2<u32>(0u, i));
-        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false), b, true);
+        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false), b, in_row);
     }
 }

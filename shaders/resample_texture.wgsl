@@ -1,6 +1,7 @@
 // resample_texture.wgsl: separable resampling from a texture into a storage
 // texture, for engines that hold images as textures.
 // SPDX-License-Identifier: MIT OR Apache-2.0
+// Generated from shaders/src/resample_texture.wgsl by `make shaders`: edit that file, not this one.
 // Part of nyquist. CPU twin: src/cpu/resample.rs (same per-pixel loop; the
 // horizontal pass here also applies the vertical edge mapping, so that the
 // intermediate band holds exactly the rows the vertical taps read).
@@ -80,7 +81,9 @@ override PREMULTIPLY: bool = false;
 @group(0) @binding(8) var dst_rgba16float: texture_storage_2d<rgba16float, write>;
 @group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>;
 
-// Maps an index to the one it reads on an axis of length n.
+// Maps a tap index to the index it reads on an axis of length n, as
+// EdgeMode::map does on the CPU (EDGE: 0 in range, 1 clamp, 2 reflect
+// half-sample symmetric, 3 wrap).
 fn map_edge(j: i32, n: i32) -> i32 {
     if (EDGE == 1u) {
         return clamp(j, 0, n - 1);

@@ -1,5 +1,6 @@
 // sq_error.wgsl: the sum of squared differences of two f32 arrays, per workgroup.
 // SPDX-License-Identifier: MIT OR Apache-2.0
+// Generated from shaders/src/sq_error.wgsl by `make shaders`: edit that file, not this one.
 // Part of nyquist. CPU twin: src/cpu/error.rs (same loop order).
 //
 // Entry points (dispatch (groups, 1, 1); the host adds the `groups` partial

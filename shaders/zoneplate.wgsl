@@ -2,6 +2,7 @@
 // separable pixel filter K, gathering every sample inside K's support
 // (samples of neighbouring cells and outside the image count too).
 // SPDX-License-Identifier: MIT OR Apache-2.0
+// Generated from shaders/src/zoneplate.wgsl by `make shaders`: edit that file, not this one.
 // Part of nyquist. CPU twin: src/cpu/zoneplate.rs (same samples, same loop order).
 //
 // Entry points (one invocation per pixel of the rows [row0, row0 + rows);

@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use crate::filter::{Filter, Window};
 use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
-use crate::gpu::{GpuContext, GpuError, GpuResampler};
+use crate::gpu::{GpuContext, GpuError, GpuResampler, Tuning};
 use crate::image::Image;
-use crate::plan::{Plan, ResizeSpec};
+use crate::plan::{Plan, ResizeSpec, TapGuard};
 
 /// One measured line.
 #[derive(Debug, Clone)]
@@ -119,10 +119,9 @@ fn time<R>(runs: usize, f: impl FnMut() -> Result<R, BenchError>) -> Result<f64,
     Ok(crate::timing::wall_median(runs, f)?.1)
 }
 
-/// Runs each of `fs` twice to warm up, then `runs` rounds of one run each
-/// in turn; the median of each in ms. Twice, because nyquist builds the
-/// fused kernel's interior pipelines at a job's second run with the same
-/// weights (`ImagePasses::set_interior`): steady state starts after it.
+/// Runs each of `fs` twice to warm up (pipelines, tables and the kept
+/// resources), then `runs` rounds of one run each in turn; the median of
+/// each in ms.
 fn interleaved<const N: usize>(
     runs: usize,
     mut fs: [&mut dyn FnMut() -> Result<(), BenchError>; N],
@@ -291,7 +290,7 @@ fn resident_job(
     };
     // The bench made the data and knows it finite: the promise of
     // NONFINITE 2, as the host path gives after its scan.
-    Ok(passes.prepare(plan, &tex, rgba8, conv, 2, &gpu.limits)?)
+    Ok(passes.prepare(plan, &tex, rgba8, conv, TapGuard::Unneeded, &gpu.limits)?)
 }
 
 /// Where the time goes: each step of the device-resident 4096² → 2048²
@@ -313,11 +312,10 @@ fn breakdown(
         .map_err(|e| BenchError::Job(e.to_string()))?;
     let mut notes = Vec::new();
     // The fused kernel the jobs run, then the two passes it replaces.
+    let two_pass = GpuResampler::with_tuning(ctx, Tuning { fuse: false, ..Tuning::for_adapter(&ctx.info) });
     for (format, fuse) in [Format::Rgba32f, Format::Rgba8].into_iter().flat_map(|f| [(f, true), (f, false)]) {
-        gpu.image_passes().set_fuse(fuse);
-        let job = resident_job(gpu, &plan, src, src8, format);
-        gpu.image_passes().set_fuse(true);
-        let job = job?;
+        let r = if fuse { gpu } else { &two_pass };
+        let job = resident_job(r, &plan, src, src8, format)?;
         let names = job.step_names();
         // Each step in a submission of its own, bracketed by timestamp
         // markers (on lavapipe, timestamps inside one submission do not
@@ -355,9 +353,6 @@ fn breakdown(
             .map(|(name, ms, bands)| {
                 if name == "copy" {
                     return format!("copy of the intermediate {ms:.1} ms");
-                }
-                if name == "pass_hv edges" {
-                    return format!("{name} (the blocks outside the interior) {ms:.1} ms in {bands} band(s)");
                 }
                 let outputs = if seen_pass || name.starts_with("pass_hv") { dst * dst } else { dst * n };
                 seen_pass = true;

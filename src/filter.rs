@@ -437,7 +437,7 @@ impl fmt::Display for Filter {
     }
 }
 
-/// The Mitchell–Netravali cubic, in the Horner form of DESIGN §2.
+/// The Mitchell–Netravali cubic, in Horner form (docs/theory.md, "The cubic family").
 pub fn cubic(b: f64, c: f64, x: f64) -> f64 {
     let x = x.abs();
     if x < 1.0 {

@@ -177,18 +177,6 @@ impl Schedule {
     pub fn step_weights(&self, i: usize) -> &[f64] {
         &self.weights[i * self.slots..(i + 1) * self.slots]
     }
-
-    /// The input rows `[lo, hi)` that segments `segs` read.
-    pub fn input_rows(&self, segs: std::ops::Range<usize>) -> (usize, usize) {
-        let steps = |s: &Segment| s.first_step..s.first_step + s.steps;
-        let read = self.segments[segs].iter().flat_map(steps).map(|i| self.rows[i]);
-        let (lo, hi) = read.fold((usize::MAX, 0), |(lo, hi), r| (lo.min(r), hi.max(r)));
-        if lo > hi {
-            (0, 1)
-        } else {
-            (lo, hi + 1)
-        }
-    }
 }
 
 #[cfg(test)]
@@ -282,21 +270,5 @@ mod tests {
         assert!(Schedule::new(&t, SEGMENT_ROWS, 4).is_none());
         let s = Schedule::new(&t, SEGMENT_ROWS, MAX_SLOTS).unwrap();
         assert!(s.slots > 4 && s.slots <= MAX_SLOTS);
-    }
-
-    #[test]
-    fn segment_windows_cover_their_steps() {
-        let mut spec = ResizeSpec::new(Filter::MITCHELL, (10, 1000), (10, 500));
-        spec.edge = EdgeMode::Reflect;
-        let t = Plan::new(&spec).unwrap().v;
-        let s = Schedule::new(&t, SEGMENT_ROWS, MAX_SLOTS).unwrap();
-        assert_eq!(s.slots, 4, "a 2x mitchell downscale keeps four outputs in flight");
-        // The first taps reflect back into the image; the segment ends at
-        // its last output's last tap.
-        let last = &t.rows[SEGMENT_ROWS - 1];
-        assert!(t.rows[0].first < 0);
-        assert_eq!(s.input_rows(0..1), (0, (last.first + i64::from(last.count)) as usize));
-        let n = s.segments.len();
-        assert_eq!(s.input_rows(n - 1..n).1, 1000);
     }
 }

@@ -99,7 +99,7 @@ impl<T: Sample> Image<T> {
     }
 
     /// Divides colour by alpha. Where `α < 0.5/255` (below one 8-bit code)
-    /// the colour is meaningless and is set to 0 (DESIGN §2).
+    /// the colour is meaningless and is set to 0 (docs/theory.md, "Light, alpha and files").
     pub fn unpremultiply(&mut self) {
         for p in &mut self.pixels {
             let a = p[3].to_f64();

@@ -1,5 +1,5 @@
 //! Reading and writing files, and converting between stored values and the
-//! working image (DESIGN §2: 8/16-bit PNG and JPEG hold sRGB-encoded
+//! working image (docs/theory.md, "Light, alpha and files": 8/16-bit PNG and JPEG hold sRGB-encoded
 //! values, f32 TIFF and EXR hold linear values).
 
 use std::io::BufWriter;

@@ -5,7 +5,18 @@
 //! and Gaussian kernels, in WGSL compute shaders on wgpu, with an f64 CPU
 //! reference for every GPU path.
 //!
-//! The pieces, in the order data flows through them:
+//! Five lines resize a photo, on the GPU where there is one:
+//!
+//! ```no_run
+//! use nyquist::{ResizeOptions, Resizer};
+//! let resizer = Resizer::new(); // the GPU, or the f64 CPU reference when there is no adapter
+//! let photo = image::open("photo.jpg")?;
+//! let small = resizer.resize(&photo, &ResizeOptions::width(640))?;
+//! small.save("photo-640.png")?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! The pieces below [`Resizer`], in the order data flows through them:
 //! * [`filter`]: kernels as small value types;
 //! * [`weights`]: per-axis f64 weight tables in the layout the shader reads;
 //! * [`plan`]: which passes a job needs and in which order;
@@ -13,12 +24,10 @@
 //! * [`cpu`] and [`gpu`]: the two backends that execute a plan;
 //! * [`image`], [`color`], [`image_io`]: the working image, the sRGB
 //!   transfer, and files;
-//! * [`resize`]: a whole job on a stored image;
+//! * [`geometry`] and [`resize`]: output sizes, and a whole job on a
+//!   stored image;
 //! * [`stream`]: jobs too large to hold, tile by tile in bounded memory;
-//! * [`report`]: error against run time, scene by scene;
-//! * [`bench`]: speed against fast_image_resize;
-//! * `viewer` (feature `viewer`, on by default): `nyquist view`;
-//! * [`cli`]: the `nyquist` command.
+//! * [`shaders`]: the WGSL nyquist ships, for engines that embed it.
 //!
 //! ```
 //! use nyquist::{cpu, image::Image, Filter, Plan, ResizeSpec};
@@ -36,26 +45,36 @@
 
 pub mod analysis;
 pub mod batch;
+#[doc(hidden)]
 pub mod bench;
+#[doc(hidden)]
 pub mod cli;
 pub mod color;
 pub mod cpu;
 pub mod filter;
 pub mod fused;
+pub mod geometry;
 pub mod gpu;
 pub mod image;
 pub mod image_io;
 pub mod plan;
+#[doc(hidden)]
 pub mod report;
 pub mod resize;
+mod resizer;
 pub mod shaders;
 pub mod stream;
+#[doc(hidden)]
 pub mod timing;
 #[cfg(feature = "viewer")]
+#[doc(hidden)]
 pub mod viewer;
 pub mod weights;
 pub mod zoneplate;
 
 pub use filter::{Filter, Window};
+pub use geometry::SizeRequest;
+pub use image_io::Light;
 pub use plan::{Plan, ResizeSpec};
+pub use resizer::{ResizeError, ResizeOptions, Resizer};
 pub use weights::EdgeMode;

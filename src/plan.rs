@@ -1,6 +1,6 @@
 //! What a resampling job needs: its two weight tables, which passes run and
 //! in which order. Both backends execute the same plan, so the GPU and the
-//! reference do the same work (DESIGN §5: leave out what is not needed).
+//! reference do the same work (docs/theory.md, "Leave out what a job does not need").
 
 use crate::filter::Filter;
 use crate::weights::{AxisSpec, EdgeMode, WeightTable, WeightsError};
@@ -48,12 +48,37 @@ pub enum NonFinite {
 }
 
 impl NonFinite {
-    /// The shader's `NONFINITE` override for an input that `has` such values.
-    pub fn shader_code(self, has: bool) -> u32 {
+    /// What the kernels do about NaN and infinity, for an input that `has`
+    /// such values (found by the host's scan).
+    pub fn guard(self, has: bool) -> TapGuard {
         match (self, has) {
-            (_, false) => 2,
-            (NonFinite::Zero, true) => 1,
-            _ => 0,
+            (_, false) => TapGuard::Unneeded,
+            (NonFinite::Zero, true) => TapGuard::Zero,
+            _ => TapGuard::Propagate,
+        }
+    }
+}
+
+/// What a kernel does about NaN and infinity in the values its taps read:
+/// the [`NonFinite`] policy once the host knows whether any exist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TapGuard {
+    /// An output channel whose taps saw one is NaN.
+    Propagate,
+    /// They read as 0.
+    Zero,
+    /// The host checked that none exist: no checks, and the block and
+    /// fused kernels may run (they read pixels an output weighs by 0).
+    Unneeded,
+}
+
+impl TapGuard {
+    /// The shaders' `NONFINITE` override.
+    pub fn shader_code(self) -> u32 {
+        match self {
+            TapGuard::Propagate => 0,
+            TapGuard::Zero => 1,
+            TapGuard::Unneeded => 2,
         }
     }
 }

@@ -14,6 +14,10 @@ pub struct EntryPoint {
     pub name: &'static str,
     /// `@workgroup_size(x, y, z)` as written.
     pub workgroup_size: [&'static str; 3],
+    /// WebGPU limits it needs above their defaults, as its header's
+    /// `limit NAME >= N` lines state: the host has a fallback for devices
+    /// that lack them.
+    pub limits: &'static [(&'static str, u32)],
 }
 
 /// A resource binding, as declared.
@@ -64,7 +68,7 @@ pub struct ShaderInfo {
 }
 
 const fn ep(name: &'static str, x: &'static str, y: &'static str, z: &'static str) -> EntryPoint {
-    EntryPoint { name, workgroup_size: [x, y, z] }
+    EntryPoint { name, workgroup_size: [x, y, z], limits: &[] }
 }
 
 const fn b(binding: u32, decl: &'static str) -> Binding {
@@ -73,26 +77,6 @@ const fn b(binding: u32, decl: &'static str) -> Binding {
 
 const fn ov(name: &'static str, ty: &'static str, default: f64, min: f64, max: f64) -> Override {
     Override { name, ty, default, min, max }
-}
-
-/// The largest finite f32, the range of an f32 override.
-const F32_MAX: f64 = f32::MAX as f64;
-
-/// `resample_image`'s overrides: those listed, then its interior weights
-/// `IW{i}_{k}` (block pixel i, output k; f32, default 0) for each pixel
-/// given, four per pixel.
-macro_rules! with_interior_weights {
-    ($($fixed:expr),* ; $($i:literal)*) => {
-        &[
-            $($fixed,)*
-            $(
-                ov(concat!("IW", $i, "_0"), "f32", 0.0, -F32_MAX, F32_MAX),
-                ov(concat!("IW", $i, "_1"), "f32", 0.0, -F32_MAX, F32_MAX),
-                ov(concat!("IW", $i, "_2"), "f32", 0.0, -F32_MAX, F32_MAX),
-                ov(concat!("IW", $i, "_3"), "f32", 0.0, -F32_MAX, F32_MAX),
-            )*
-        ]
-    };
 }
 
 /// Every shipped shader.
@@ -129,8 +113,10 @@ pub const SHADERS: &[ShaderInfo] = &[
             ep("pass_v", "64", "1", "1"),
             ep("pass_h4", "64", "1", "1"),
             ep("pass_v4", "64", "1", "1"),
-            ep("pass_hv", "64", "1", "1"),
-            ep("pass_hv_edges", "64", "1", "1"),
+            EntryPoint {
+                limits: &[("maxStorageTexturesPerShaderStage", 5)],
+                ..ep("pass_hv", "64", "1", "1")
+            },
         ],
         bindings: &[
             b(0, "var<uniform> params: Params"),
@@ -143,7 +129,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             b(7, "var<storage, read> src_buf: array<vec4<f32>>"),
             b(8, "var schedule: texture_storage_2d<rgba32uint, read>"),
         ],
-        overrides: with_interior_weights!(
+        overrides: &[
             ov("EDGE", "u32", 0.0, 0.0, 3.0),
             ov("NONFINITE", "u32", 0.0, 0.0, 2.0),
             ov("SRC_U8", "bool", 0.0, 0.0, 1.0),
@@ -160,13 +146,7 @@ pub const SHADERS: &[ShaderInfo] = &[
             ov("ROW_SYNC", "bool", 0.0, 0.0, 1.0),
             ov("WHOLE_BLOCKS", "bool", 0.0, 0.0, 1.0),
             ov("ONE_FINISH", "bool", 0.0, 0.0, 1.0),
-            ov("INTERIOR", "bool", 0.0, 0.0, 1.0),
-            ov("INTERIOR_LO", "u32", 0.0, 0.0, 4294967295.0),
-            ov("INTERIOR_HI", "u32", 0.0, 0.0, 4294967295.0),
-            ov("INTERIOR_BASE", "i32", 0.0, -2147483648.0, 2147483647.0),
-            ov("INTERIOR_STRIDE", "i32", 0.0, -2147483648.0, 2147483647.0)
-            ; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23
-        ),
+        ],
         params_size: 32,
     },
     ShaderInfo {
@@ -438,7 +418,7 @@ pub fn export(
     let (module, info) = shader.specialise(set, baseline_capabilities())?;
     let fail = |message: String| ShaderError::Backend { file: shader.file, target: target.name(), message };
     // Every resource keeps its WGSL binding number as its GL binding, Metal
-    // buffer or texture index and D3D register (see the README).
+    // buffer or texture index and D3D register (docs/embedding.md, "Other APIs: shader export").
     let resources: Vec<(naga::ResourceBinding, bool, bool)> = module
         .global_variables
         .iter()

@@ -1,6 +1,6 @@
 //! Weight tables for one axis, computed in f64 in the layout the shader reads.
 //!
-//! Axis convention (DESIGN §2, shared by Pillow, zimg, stb and ImageMagick):
+//! Axis convention (docs/theory.md, "The axis convention"; shared by Pillow, zimg, stb and ImageMagick):
 //! output pixel `i` has centre `c = crop_start + (i + ½)·crop_len/n_out + shift`
 //! in input coordinates, input pixel `j` sits at `j + ½`, the kernel is widened
 //! by `s = max(crop_len/n_out, 1)`, and the weight of `j` is

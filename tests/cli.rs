@@ -73,8 +73,8 @@ fn bad_input_gets_a_clear_error_the_right_exit_code_and_no_output() {
     let no_dir = d.path().join("no-such-dir").join("out.png");
     expect_failure(&["resize", g, "-o", s(&no_dir), "--width", "10"], &no_dir, 1, "cannot write");
     // Usage errors (exit 2).
-    expect_failure(&["resize", g, "-o", o, "--size", "0x10"], &out, 2, "at least 1x1");
-    expect_failure(&["resize", g, "-o", o, "--width", "0"], &out, 2, "at least 1x1");
+    expect_failure(&["resize", g, "-o", o, "--size", "0x10"], &out, 2, "must be at least 1");
+    expect_failure(&["resize", g, "-o", o, "--width", "0"], &out, 2, "must be at least 1");
     expect_failure(&["resize", g, "-o", o, "--size", "2000000x10"], &out, 2, "too large");
     expect_failure(&["resize", g, "-o", o, "--size", "100000x100000"], &out, 2, "too large");
     expect_failure(&["resize", g, "-o", o, "--scale", "-1"], &out, 2, "--scale");
@@ -103,7 +103,7 @@ fn bad_input_gets_a_clear_error_the_right_exit_code_and_no_output() {
     expect_failure(&["resize", g, "-o", o, "--width", "10", "--size", "5x5"], &out, 2, "cannot be used");
     expect_failure(&["frobnicate"], &out, 2, "unrecognized");
     // Usage errors are found before the input is even opened.
-    expect_failure(&["resize", s(&missing), "-o", o, "--size", "0x5"], &out, 2, "at least 1x1");
+    expect_failure(&["resize", s(&missing), "-o", o, "--size", "0x5"], &out, 2, "must be at least 1");
     expect_failure(&["resize", s(&missing), "-o", o, "--shift", "abc"], &out, 2, "--shift");
     expect_failure(&["resize", s(&missing), "-o", o, "--size", "3000000x2"], &out, 2, "too large");
     // clap's errors are one line too.
@@ -413,7 +413,7 @@ fn decompression_bombs_are_refused_before_decoding() {
 #[test]
 fn bench_quick_writes_every_competitor_with_the_csv_columns() {
     // Speed is never asserted here: this checks that the benchmark runs
-    // and reports every line the issue asks for.
+    // and reports every competitor and CSV column it documents.
     let dir = tmpdir();
     let csv = dir.path().join("bench.csv");
     let o = run(&["bench", "--quick", "--no-cpu", "--csv", csv.to_str().unwrap()]);

@@ -1,4 +1,5 @@
-//! Properties of the kernels and weight tables (DESIGN §2).
+//! Properties of the kernels and weight tables (docs/theory.md, "Kernels"
+//! and "The axis convention").
 
 use nyquist::filter::{cubic, robidoux_bc, robidoux_sharp_bc, sinc, Filter, FilterError, FilterParams, Window};
 use nyquist::weights::{AxisSpec, WeightTable};

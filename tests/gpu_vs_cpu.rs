@@ -162,8 +162,8 @@ fn interpolating_filters_are_the_identity_at_scale_one_with_both_passes_forced()
 #[test]
 fn tiled_path_matches_cpu_for_every_edge_mode_shift_and_crop() {
     let ctx = gpu().context().clone();
-    let mut small = nyquist::gpu::GpuResampler::new(&ctx);
-    small.image_path = false;
+    let tuning = nyquist::gpu::Tuning { image_path: false, ..nyquist::gpu::Tuning::for_adapter(&ctx.info) };
+    let mut small = nyquist::gpu::GpuResampler::with_tuning(&ctx, tuning);
     // 2 KiB bindings, tiny submissions and at most 3 workgroups per
     // dimension force many tiles on a small image.
     small.limits.max_binding_bytes = 2048;
@@ -312,8 +312,8 @@ fn opaque_input_made_transparent_by_zero_edges_is_unpremultiplied() {
 fn grey_and_opaque_images_run_with_fewer_channels_and_the_same_result() {
     use nyquist::gpu::resample::channels_needed;
     let ctx = gpu().context().clone();
-    let mut small = nyquist::gpu::GpuResampler::new(&ctx);
-    small.image_path = false;
+    let tuning = nyquist::gpu::Tuning { image_path: false, ..nyquist::gpu::Tuning::for_adapter(&ctx.info) };
+    let mut small = nyquist::gpu::GpuResampler::with_tuning(&ctx, tuning);
     small.limits.max_binding_bytes = 2048;
     small.limits.max_work = 4096;
     let base = random_image(41, 29, 23);

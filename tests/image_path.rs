@@ -7,10 +7,10 @@ use common::{buffer_gpu, dump_failure, gpu, max_abs_diff, random_image};
 use nyquist::filter::Filter;
 use nyquist::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
 use nyquist::gpu::image_pass::{ImageJob, Rgba8Conv};
-use nyquist::gpu::GpuResampler;
+use nyquist::gpu::{GpuResampler, RowSync, Tuning};
 use nyquist::image::Image;
 use nyquist::image_io::{Channels, Depth, Layout, Light};
-use nyquist::plan::{PassOrder, Plan, ResizeSpec};
+use nyquist::plan::{PassOrder, Plan, ResizeSpec, TapGuard};
 use nyquist::resize::{resize_stored, Engine};
 use nyquist::EdgeMode;
 
@@ -20,37 +20,41 @@ fn premultiplied(img: &Image<f64>) -> Image<f64> {
     p.convert::<f32>().convert::<f64>()
 }
 
-/// A resampler whose bindings hold 64 KiB, so that buffers of more than a
-/// few hundred small rows run in several 64-row bands (and submissions
-/// split after 20000 tap evaluations).
-fn banded() -> GpuResampler {
-    let mut r = GpuResampler::new(gpu().context());
+/// The default routes on the test adapter.
+fn defaults() -> Tuning {
+    Tuning::for_adapter(&gpu().context().info)
+}
+
+/// A resampler on the test device taking the routes `tuning` chooses.
+fn make(tuning: Tuning) -> GpuResampler {
+    GpuResampler::with_tuning(gpu().context(), tuning)
+}
+
+/// `r` with bindings of 64 KiB, so that buffers of more than a few
+/// hundred small rows run in several 64-row bands (and submissions split
+/// after 20000 tap evaluations).
+fn banded(mut r: GpuResampler) -> GpuResampler {
     r.limits.max_binding_bytes = 65_536;
     r.limits.max_work = 20_000;
     r
 }
 
-/// A resampler that always runs two passes (never the fused kernel), for
-/// tests of the two-pass routes.
-fn two_pass(r: GpuResampler) -> GpuResampler {
-    r.image_passes().set_fuse(false);
-    r
+/// Routes that always run two passes (never the fused kernel), for tests
+/// of the two-pass routes.
+fn two_pass() -> Tuning {
+    Tuning { fuse: false, ..defaults() }
 }
 
-/// A resampler whose uploads go through the staging buffer, as on a GPU,
-/// never into a texture the host writes in place (the default on CPU
-/// adapters under Vulkan), for tests of the staging routes.
-fn staged(r: GpuResampler) -> GpuResampler {
-    r.image_passes().set_host_write(false);
-    r
+/// Routes whose uploads go through the staging buffer, as on a GPU, never
+/// into a texture the host writes in place (the default on CPU adapters
+/// under Vulkan), for tests of the staging routes.
+fn staged() -> Tuning {
+    Tuning { host_write: false, ..defaults() }
 }
 
-/// A staged resampler whose fused kernel runs without its row barriers, so
-/// that on a CPU adapter its f32 jobs read the upload buffer in place (in
-/// windows of source rows), for tests of that route.
-fn without_row_sync(r: GpuResampler) -> GpuResampler {
-    r.image_passes().set_row_sync(false);
-    staged(r)
+/// Staged routes whose fused kernel never runs with its row barriers.
+fn without_row_sync() -> Tuning {
+    Tuning { row_sync: RowSync::Never, ..staged() }
 }
 
 /// The bits of every channel of `pixels`, for comparisons to the bit.
@@ -58,8 +62,7 @@ fn bits(pixels: &[[f32; 4]]) -> Vec<u32> {
     pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect()
 }
 
-/// Whether `steps` ran the fused kernel (`pass_hv`, or its interior and
-/// edge dispatches).
+/// Whether `steps` ran the fused kernel (`pass_hv`).
 fn fused(steps: &[&str]) -> bool {
     steps.iter().any(|s| s.starts_with("pass_hv"))
 }
@@ -79,7 +82,7 @@ fn job_inputs(
 }
 
 /// `plan` bound to `input` in a source texture of its own.
-fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: u32) -> ImageJob {
+fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: TapGuard) -> ImageJob {
     let src = r.image_passes().source_texture(
         plan.spec.src,
         wgpu::TextureFormat::Rgba32Float,
@@ -90,9 +93,9 @@ fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: u32) ->
 
 #[test]
 fn image_path_matches_cpu_for_every_edge_mode_shift_crop_and_band() {
-    let small = banded();
+    let small = banded(make(defaults()));
     // The same jobs as two passes: the fused kernel takes most of them.
-    let (two, two_small) = (two_pass(GpuResampler::new(gpu().context())), two_pass(banded()));
+    let (two, two_small) = (make(two_pass()), banded(make(two_pass())));
     let input = premultiplied(&random_image(53, 141, 5));
     let mut worst = 0.0f64;
     for edge in EdgeMode::ALL {
@@ -125,7 +128,7 @@ fn image_path_matches_cpu_for_every_edge_mode_shift_crop_and_band() {
     eprintln!("MEASURED image path vs f64, every edge mode, banded and whole: worst {worst:e}");
     // The banded resampler really splits: 23 x 267 f32 outputs are 98 KB.
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (53, 141), (23, 267))).unwrap();
-    let job = f32_job(&small, &plan, &input, 0);
+    let job = f32_job(&small, &plan, &input, TapGuard::Propagate);
     let bands = job.step_names().iter().filter(|n| n.starts_with("pass")).count();
     assert!(bands >= 4, "expected several bands, got {:?}", job.step_names());
 }
@@ -140,7 +143,7 @@ fn single_pass_jobs_write_the_output_directly() {
         let cpu = nyquist::cpu::resample(&plan, &input);
         let g = gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
         assert!(max_abs_diff(&cpu, &g) <= 1e-5);
-        let job = f32_job(gpu(), &plan, &input, 0);
+        let job = f32_job(gpu(), &plan, &input, TapGuard::Propagate);
         assert_eq!(job.step_names(), [if v { "pass_v" } else { "pass_h" }]);
     }
 }
@@ -148,11 +151,11 @@ fn single_pass_jobs_write_the_output_directly() {
 #[test]
 fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     // An RGBA8 job: the vertical pass reads the horizontal pass's buffer.
-    let whole = two_pass(GpuResampler::new(gpu().context()));
+    let whole = make(two_pass());
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
     let src = whole.image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
     let conv = Rgba8Conv { decode: true, premultiply: true };
-    let job = whole.image_passes().prepare(&plan, &src, true, conv, 2, &whole.limits).unwrap();
+    let job = whole.image_passes().prepare(&plan, &src, true, conv, TapGuard::Unneeded, &whole.limits).unwrap();
     assert_eq!(job.step_names(), ["pass_h", "pass_v"]);
     assert!(job.rgba8 && job.size == (20, 60));
     // A 20x vertical downscale reads all 600 intermediate rows (300 KiB) for
@@ -162,9 +165,9 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     let mut plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 600), (20, 30))).unwrap();
     plan.order = PassOrder::HorizontalFirst;
     let cpu = nyquist::cpu::resample(&plan, &input);
-    let tight = two_pass(banded());
+    let tight = banded(make(two_pass()));
     for (r, copies) in [(&whole, 0), (&tight, 1)] {
-        let job = f32_job(r, &plan, &input, 0);
+        let job = f32_job(r, &plan, &input, TapGuard::Propagate);
         let names = job.step_names();
         assert_eq!(names.iter().filter(|n| **n == "copy").count(), copies, "{names:?}");
         let g = r.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
@@ -180,7 +183,7 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
         spec.shift = (0.0, 0.7);
         let mut plan = Plan::new(&spec).unwrap();
         plan.order = PassOrder::HorizontalFirst;
-        let job = f32_job(&tight, &plan, &input, 0);
+        let job = f32_job(&tight, &plan, &input, TapGuard::Propagate);
         let names = job.step_names();
         let count = |n: &str| names.iter().filter(|s| **s == n).count();
         if edge == EdgeMode::Wrap {
@@ -218,7 +221,7 @@ fn rgba8_jobs_convert_on_the_device_as_the_host_does() {
         })
         .collect();
     let img = image::DynamicImage::ImageRgba8(image::RgbaImage::from_raw(w as u32, h as u32, raw).unwrap());
-    let small = banded();
+    let small = banded(make(defaults()));
     for (filter, dst) in [(Filter::MITCHELL, (20, 180)), (Filter::LANCZOS3, (75, 41))] {
         let plan = Plan::new(&ResizeSpec::new(filter, (w, h), dst)).unwrap();
         for light in [Light::Linear, Light::Srgb] {
@@ -291,11 +294,11 @@ fn opaque_images_stay_exactly_opaque() {
 
 #[test]
 fn one_band_never_exceeds_the_work_budget() {
-    let mut r = two_pass(GpuResampler::new(gpu().context()));
+    let mut r = make(two_pass());
     r.limits.max_work = 64 * 40 * 12; // 64 rows of a 40-wide, 12-tap pass
     let input = premultiplied(&random_image(80, 300, 14));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (80, 300), (40, 600))).unwrap();
-    let job = f32_job(&r, &plan, &input, 2);
+    let job = f32_job(&r, &plan, &input, TapGuard::Unneeded);
     // Horizontal: 480 tap evaluations a row, so 64-row bands over 300 rows.
     // Vertical (6 taps): 240 a row, so 128-row bands over 600 rows.
     let names = job.step_names();
@@ -340,7 +343,10 @@ fn cpu_adapters_read_the_output_buffer_in_place() {
     }
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
     let src = gpu().image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![9u8; 40 * 30 * 4]);
-    let job = gpu().image_passes().prepare(&plan, &src, true, Rgba8Conv::default(), 2, &gpu().limits).unwrap();
+    let job = gpu()
+        .image_passes()
+        .prepare(&plan, &src, true, Rgba8Conv::default(), TapGuard::Unneeded, &gpu().limits)
+        .unwrap();
     assert_eq!(job.out.usage().contains(wgpu::BufferUsages::MAP_READ), mappable);
 }
 
@@ -354,8 +360,8 @@ fn f32_uploads_are_read_in_place_unless_a_window_does_not_fit() {
     let input = premultiplied(&random_image(12, 2000, 33));
     // Resamplers of its own: last_steps is per resampler, and tests run
     // side by side.
-    let whole = staged(GpuResampler::new(gpu().context()));
-    let tight = staged(banded());
+    let whole = make(staged());
+    let tight = banded(make(staged()));
     for edge in [EdgeMode::Clamp, EdgeMode::Wrap] {
         let mut spec = ResizeSpec::new(Filter::MITCHELL, (12, 2000), (8, 1000));
         spec.edge = edge;
@@ -382,22 +388,17 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     // Both axes in one dispatch (pass_hv): every edge mode, down- and
     // upscales (up to 14 outputs in flight), trimmed lanczos rows (an
     // output on an input pixel keeps one tap), f32 and RGBA8, whole and in
-    // bands of 128 rows (bindings of 256 KiB), from a source texture and,
-    // without the row barriers, from the upload buffer in place on a CPU
-    // adapter. The two-pass block kernels add the same nonzero products in
-    // the same order.
+    // bands of 128 rows (bindings of 256 KiB), from a source texture (a
+    // staged f32 upload is copied into one: the fused kernel never reads a
+    // buffer in place). The two-pass block kernels add the same nonzero
+    // products in the same order.
     let narrow = |mut r: GpuResampler| {
         r.limits.max_binding_bytes = 262_144;
         r
     };
-    let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
-    // The row barriers are on by default on CPU adapters only.
-    let synced = gpu().context().info.device_type == wgpu::DeviceType::Cpu;
-    let whole = staged(GpuResampler::new(gpu().context()));
-    let small = staged(narrow(GpuResampler::new(gpu().context())));
-    let small_in_place = without_row_sync(narrow(GpuResampler::new(gpu().context())));
-    let (whole2, small2) =
-        (two_pass(GpuResampler::new(gpu().context())), two_pass(narrow(GpuResampler::new(gpu().context()))));
+    let whole = make(staged());
+    let small = narrow(make(staged()));
+    let (whole2, small2) = (make(two_pass()), narrow(make(two_pass())));
     let mut most_bands = 0;
     let mut most_slots = 0;
     let mut worst = (0.0f64, 0.0f64);
@@ -419,8 +420,8 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
             let schedule = Schedule::new(&plan.v, SEGMENT_ROWS, MAX_SLOTS).expect("streams");
             most_slots = most_slots.max(schedule.slots);
             let cpu = nyquist::cpu::resample(&plan, &input);
-            let routes = [("whole", &whole), ("banded", &small), ("banded in place", &small_in_place)];
-            for ((what, r), r2) in routes.into_iter().zip([&whole2, &small2, &small2]) {
+            let routes = [("whole", &whole), ("banded", &small)];
+            for ((what, r), r2) in routes.into_iter().zip([&whole2, &small2]) {
                 let g = r.run(&plan, &input.convert::<f32>()).unwrap();
                 let steps = r.image_passes().last_steps();
                 let copied = steps[0] == "copy";
@@ -429,7 +430,7 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
                     kernels.iter().all(|s| s.starts_with("pass_hv")),
                     "{what} {edge:?} {filter} {dst:?}: {steps:?}"
                 );
-                assert_eq!(copied, !mappable || (synced && what != "banded in place"), "{what}: {steps:?}");
+                assert!(copied, "{what}: {steps:?}");
                 most_bands = most_bands.max(kernels.len());
                 let g2 = r2.run(&plan, &input.convert::<f32>()).unwrap();
                 assert!(!fused(&r2.image_passes().last_steps()));
@@ -467,10 +468,8 @@ fn reach_changes_no_output_bit() {
     // one's buffer), f32 and RGBA8. The images are finite and every span
     // is at most 24, so the two-pass jobs run the block kernels.
     let on = GpuResampler::new(gpu().context());
-    let off = GpuResampler::new(gpu().context());
-    off.image_passes().set_reach(false);
-    let (on2, off2) = (two_pass(GpuResampler::new(gpu().context())), two_pass(GpuResampler::new(gpu().context())));
-    off2.image_passes().set_reach(false);
+    let off = make(Tuning { reach: false, ..defaults() });
+    let (on2, off2) = (make(two_pass()), make(Tuning { reach: false, ..two_pass() }));
     for job in [
         (EdgeMode::Renormalise, Filter::MITCHELL, (64, 96), (32, 48)),
         (EdgeMode::Clamp, Filter::MITCHELL, (40, 30), (80, 60)),
@@ -503,167 +502,17 @@ fn reach_changes_no_output_bit() {
 }
 
 #[test]
-fn interior_blocks_give_the_bits_of_the_table_kernel() {
-    // Where the weights repeat block by block (2x and 4x down, 2x up), the
-    // fused kernel runs the interior blocks with their weights as shader
-    // constants, and the edge blocks in a second, small dispatch. A job run
-    // once takes that route only for a pipeline key an earlier job had (so
-    // an RGBA8 job after an f32 one of the same size still builds); a
-    // prepared job takes it at once. Every output must agree to the bit
-    // with the table kernel (set_interior(false)), f32 and RGBA8, in every
-    // edge mode, whole and in bands, and match the reference. Rows of 38
-    // blocks (the last one partial, twice), 60, 64 and 17.
-    let narrow = |mut r: GpuResampler| {
-        r.limits.max_binding_bytes = 262_144;
-        r
-    };
-    let off = narrow(GpuResampler::new(gpu().context()));
-    off.image_passes().set_interior(false);
-    let mut most_bands = 0;
-    for edge in EdgeMode::ALL {
-        // A fresh resampler per edge mode, so that no job's first run can
-        // find its key remembered from another loop.
-        let on = narrow(GpuResampler::new(gpu().context()));
-        // The box's blocks are all interior: no edge dispatch.
-        for (seed, (filter, src, dst, edged)) in [
-            (Filter::MITCHELL, (300, 90), (150, 45), true),
-            (Filter::LANCZOS3, (300, 400), (150, 200), true),
-            (Filter::LANCZOS3, (120, 40), (240, 80), true),
-            (Filter::Gaussian { sigma: 0.8 }, (512, 33), (256, 70), true),
-            (Filter::Box, (272, 24), (68, 12), false),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let what = format!("{edge:?} {filter} {src:?}->{dst:?}");
-            let (first, raw, spec) = job_inputs((edge, filter, src, dst), 90 + seed as u64);
-            let (input, _, _) = job_inputs((edge, filter, src, dst), 190 + seed as u64);
-            let mut plan = Plan::new(&spec).unwrap();
-            plan.order = PassOrder::HorizontalFirst;
-            let interior = |r: &GpuResampler| r.image_passes().last_steps().contains(&"pass_hv interior");
-            assert!(on.takes_image_path(&plan), "{what}");
-            on.run(&plan, &first).unwrap();
-            assert!(!interior(&on), "{what}: a first job built the interior pipelines");
-            let a = on.run(&plan, &input).unwrap();
-            let steps = on.image_passes().last_steps();
-            assert!(interior(&on), "{what}: {steps:?}");
-            assert_eq!(steps.contains(&"pass_hv edges"), edged, "{what}: {steps:?}");
-            most_bands = most_bands.max(steps.iter().filter(|s| **s == "pass_hv interior").count());
-            let b = off.run(&plan, &input).unwrap();
-            let steps = off.image_passes().last_steps();
-            assert!(!interior(&off) && fused(&steps), "{what}: {steps:?}");
-            assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: f32 outputs differ");
-            let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
-            let err = max_abs_diff(&cpu, &a.convert::<f64>());
-            assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
-            let conv = Rgba8Conv { decode: true, premultiply: true };
-            // RGBA8 is a pipeline of its own: its first job takes the table
-            // kernel too.
-            on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-            assert!(!interior(&on), "{what}: rgba8 {:?}", on.image_passes().last_steps());
-            let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-            assert!(interior(&on), "{what}: rgba8 {:?}", on.image_passes().last_steps());
-            let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-            assert!(a8 == b8, "{what}: rgba8 outputs differ");
-            // A prepared job, on a resampler that has seen none: at once.
-            let fresh = GpuResampler::new(gpu().context());
-            let job = f32_job(&fresh, &plan, &input.convert::<f64>(), 2);
-            assert!(job.step_names().contains(&"pass_hv interior"), "{what}: {:?}", job.step_names());
-            let ctx = gpu().context();
-            let mut e = ctx.device.create_command_encoder(&Default::default());
-            job.encode(&mut e);
-            let resident = ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap();
-            assert!(bits(&resident) == bits(&b.pixels), "{what}: device-resident f32 outputs differ");
-        }
-    }
-    assert!(most_bands >= 2, "some job ran in bands");
-    // Weights that do not repeat block by block keep the table kernel.
-    let (input, _, spec) = job_inputs((EdgeMode::Clamp, Filter::MITCHELL, (300, 90), (113, 45)), 5);
-    let plan = Plan::new(&spec).unwrap();
-    let on = GpuResampler::new(gpu().context());
-    for _ in 0..2 {
-        on.run(&plan, &input).unwrap();
-        let steps = on.image_passes().last_steps();
-        assert!(fused(&steps) && !steps.contains(&"pass_hv interior"), "{steps:?}");
-    }
-    // The interior with the other routes: the source read from the upload
-    // buffer in place (no row barriers), the reach off, a shifted grid.
-    let in_place = without_row_sync(GpuResampler::new(gpu().context()));
-    let reach_off = GpuResampler::new(gpu().context());
-    reach_off.image_passes().set_reach(false);
-    let (input, _, mut spec) = job_inputs((EdgeMode::Reflect, Filter::MITCHELL, (300, 400), (150, 200)), 8);
-    spec.shift = (0.25, -0.5);
-    let mut plan = Plan::new(&spec).unwrap();
-    plan.order = PassOrder::HorizontalFirst;
-    let reference = off.run(&plan, &input).unwrap();
-    for (what, r) in [("in place", &in_place), ("reach off", &reach_off)] {
-        r.run(&plan, &input).unwrap();
-        let g = r.run(&plan, &input).unwrap();
-        let steps = r.image_passes().last_steps();
-        assert!(steps.contains(&"pass_hv interior"), "{what}: {steps:?}");
-        if what == "in place" {
-            let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
-            assert_eq!(steps[0] == "copy", !mappable, "{what}: {steps:?}");
-        }
-        assert!(bits(&g.pixels) == bits(&reference.pixels), "{what}: f32 outputs differ");
-    }
-}
-
-#[test]
-fn interior_and_edge_dispatches_each_write_only_their_blocks() {
-    // The two dispatches of the interior route split the blocks between
-    // them: each run alone on a fresh (zeroed) output must write exactly
-    // its own blocks, and those with the bits of the whole job. Rows of 38
-    // blocks (the first and the last, partial, outside the interior), in
-    // bands, and 17 (all inside: no edge dispatch).
-    for (edge, filter, src, dst, edge_blocks) in [
-        (EdgeMode::Renormalise, Filter::MITCHELL, (300, 400), (150, 200), vec![0, 37]),
-        (EdgeMode::Clamp, Filter::Box, (272, 24), (68, 12), vec![]),
-    ] {
-        let what = format!("{edge:?} {filter}");
-        let (input, _, spec) = job_inputs((edge, filter, src, dst), 3);
-        let mut plan = Plan::new(&spec).unwrap();
-        plan.order = PassOrder::HorizontalFirst;
-        let whole = bits(&GpuResampler::new(gpu().context()).run(&plan, &input).unwrap().pixels);
-        let ctx = gpu().context();
-        for only in ["pass_hv interior", "pass_hv edges"] {
-            let mut r = GpuResampler::new(gpu().context());
-            r.limits.max_binding_bytes = 262_144;
-            let job = f32_job(&r, &plan, &input.convert::<f64>(), 2);
-            let names = job.step_names();
-            let bands = names.iter().filter(|n| **n == "pass_hv interior").count();
-            assert!(bands > usize::from(!edge_blocks.is_empty()), "{what}: {names:?}");
-            assert_eq!(names.contains(&"pass_hv edges"), !edge_blocks.is_empty(), "{what}: {names:?}");
-            let mut e = ctx.device.create_command_encoder(&Default::default());
-            for (i, _) in names.iter().enumerate().filter(|(_, n)| **n == only) {
-                job.encode_step(i, &mut e);
-            }
-            let got = bits(&ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap());
-            for (i, (g, w)) in got.chunks(4).zip(whole.chunks(4)).enumerate() {
-                let block = i % dst.0 / 4;
-                let mine = edge_blocks.contains(&block) == (only == "pass_hv edges");
-                let want = if mine { w } else { &[0; 4][..] };
-                assert_eq!(g, want, "{what} {only}: pixel {i} (block {block})");
-            }
-        }
-    }
-}
-
-#[test]
 fn row_sync_changes_no_output_bit() {
     // The fused kernel's barrier per step (on by default on CPU adapters)
     // changes only the order in which invocations run. Every output must
     // agree to the bit with and without it: from a source texture (as an
-    // engine binds one), and host to host (with it, through a texture copy;
-    // without, from the upload buffer in place where buffers map), f32 and
-    // RGBA8; and both must match the reference. Rows of 7, 10, 38 and 68
+    // engine binds one), and host to host (through a texture copy, staged),
+    // f32 and RGBA8; and both must match the reference. Rows of 7, 10, 38 and 68
     // blocks leave 57, 54, 26 and 60 of their last workgroup's 64
     // invocations past the row's end (the last job in a second
     // workgroup): those must store nothing.
-    let mappable = gpu().context().device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
-    let on = staged(GpuResampler::new(gpu().context()));
-    on.image_passes().set_row_sync(true);
-    let off = without_row_sync(GpuResampler::new(gpu().context()));
+    let on = make(Tuning { row_sync: RowSync::Always, ..staged() });
+    let off = make(without_row_sync());
     for job in [
         (EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)),
         (EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)),
@@ -676,7 +525,7 @@ fn row_sync_changes_no_output_bit() {
         plan.order = PassOrder::HorizontalFirst;
         let what = format!("{edge:?} {filter} {dst:?}");
         let resident = |r: &GpuResampler| {
-            let job = f32_job(r, &plan, &input.convert::<f64>(), 2);
+            let job = f32_job(r, &plan, &input.convert::<f64>(), TapGuard::Unneeded);
             let kernels = job.step_names();
             assert!(kernels.iter().all(|s| s.starts_with("pass_hv")), "{what}: {kernels:?}");
             let ctx = gpu().context();
@@ -688,8 +537,7 @@ fn row_sync_changes_no_output_bit() {
         let (a, b) = (on.run(&plan, &input).unwrap(), off.run(&plan, &input).unwrap());
         let (sa, sb) = (on.image_passes().last_steps(), off.image_passes().last_steps());
         assert!(sa[0] == "copy" && fused(&sa), "{what}: {sa:?}");
-        let copied = sb[0] == "copy";
-        assert!(copied != mappable && fused(&sb), "{what}: {sb:?}");
+        assert!(sb[0] == "copy" && fused(&sb), "{what}: {sb:?}");
         assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: host-to-host f32 outputs differ");
         let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
         let err = max_abs_diff(&cpu, &a.convert::<f64>());
@@ -714,7 +562,7 @@ fn host_written_sources_give_the_bits_of_staged_uploads() {
     let ctx = gpu().context();
     let in_place = ctx.info.device_type == wgpu::DeviceType::Cpu && ctx.info.backend == wgpu::Backend::Vulkan;
     let host = GpuResampler::new(ctx);
-    let staged = staged(GpuResampler::new(ctx));
+    let staged = make(staged());
     for (job, order, nan) in [
         ((EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)), PassOrder::HorizontalFirst, false),
         ((EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)), PassOrder::HorizontalFirst, false),
@@ -773,7 +621,7 @@ fn fused_jobs_read_f32_source_textures_too() {
     // whose buffers do not map and for the row barriers).
     let input = premultiplied(&random_image(61, 90, 47));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (61, 90), (30, 170))).unwrap();
-    let job = f32_job(gpu(), &plan, &input, 2);
+    let job = f32_job(gpu(), &plan, &input, TapGuard::Unneeded);
     assert!(job.step_names().iter().all(|s| *s == "pass_hv"), "{:?}", job.step_names());
     let ctx = gpu().context();
     let mut e = ctx.device.create_command_encoder(&Default::default());
@@ -806,35 +654,6 @@ fn devices_with_default_limits_run_two_passes() {
     assert!(steps.contains(&"pass_v") && !fused(&steps), "{steps:?}");
     let cpu = nyquist::cpu::resample(&plan, &input);
     assert!(max_abs_diff(&cpu, &g) <= 1e-5);
-}
-
-#[test]
-fn fused_bands_shrink_until_their_source_windows_fit() {
-    // 64 output rows of a 2x downscale read about 135 source rows of 256
-    // bytes (64 KiB bindings hold 256): bands of 64, each binding the rows
-    // its segment reaches (the in-place route, without the row barriers).
-    // With wrapping edges the first band reaches the far end, no window
-    // fits, and the job runs as two passes.
-    let input = premultiplied(&random_image(16, 1000, 45));
-    let mut tight = without_row_sync(banded());
-    // No work budget: the bands come from the windows alone (500 output
-    // rows, then 192, then 64).
-    tight.limits.max_work = u64::MAX;
-    for edge in EdgeMode::ALL {
-        let mut spec = ResizeSpec::new(Filter::MITCHELL, (16, 1000), (8, 500));
-        spec.edge = edge;
-        spec.shift = (0.0, 0.7);
-        let plan = Plan::new(&spec).unwrap();
-        let g = tight.run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
-        let steps = tight.image_passes().last_steps();
-        if edge == EdgeMode::Wrap {
-            assert!(!fused(&steps), "{edge:?}: {steps:?}");
-        } else {
-            assert_eq!(steps, vec!["pass_hv"; 8], "{edge:?}");
-        }
-        let cpu = nyquist::cpu::resample(&plan, &input);
-        assert!(max_abs_diff(&cpu, &g) <= 1e-5, "{edge:?}: error {:e}", max_abs_diff(&cpu, &g));
-    }
 }
 
 #[test]

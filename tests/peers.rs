@@ -84,7 +84,8 @@ fn src_size(p: &Path) -> (u32, u32) {
 }
 
 /// Runs nyquist with `ours` (plus `--light srgb`) and a peer on one case,
-/// then checks the interior agreement against the bounds.
+/// then checks the interior agreement against the stated bounds (mean LSB
+/// and share over 1 LSB; see docs/testing.md).
 fn agree(case: &Case, name: &str, ours: &[&str], radius: f64, max_mean: f64, peer: impl Fn(&Path, &Path)) {
     let src = asset(case.src);
     let (w, h) = case.dst;

@@ -182,6 +182,26 @@ fn headers_match_the_module_and_the_table() {
         let te: Vec<(String, [String; 3])> =
             s.entry_points.iter().map(|e| (e.name.into(), e.workgroup_size.map(String::from))).collect();
         assert_eq!(he, te, "{}: header entry points vs table", s.file);
+        // The limits above WebGPU's defaults: each `limit maxNAME >= N`
+        // line belongs to the entry point it follows.
+        let mut hl: Vec<(String, String, u32)> = Vec::new();
+        let mut current = String::new();
+        for l in &h {
+            if let Some(e) = l.strip_prefix("entry ") {
+                current = e.split(' ').next().unwrap().to_string();
+            } else if let Some(rest) = l.strip_prefix("limit ").filter(|r| r.starts_with("max") || r.starts_with("min"))
+            {
+                let (name, n) = rest.split_once(" >= ").unwrap_or_else(|| panic!("{}: bad limit line {l}", s.file));
+                let n: u32 = n.split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap();
+                hl.push((current.clone(), name.to_string(), n));
+            }
+        }
+        let tl: Vec<(String, String, u32)> = s
+            .entry_points
+            .iter()
+            .flat_map(|e| e.limits.iter().map(|(n, v)| (e.name.to_string(), n.to_string(), *v)))
+            .collect();
+        assert_eq!(hl, tl, "{}: header limits vs table", s.file);
         let (special, _) = s.specialise(&[], baseline_capabilities()).unwrap();
         assert_eq!(special.entry_points.len(), s.entry_points.len(), "{}: entry point count", s.file);
         for (e, me) in s.entry_points.iter().zip(&special.entry_points) {

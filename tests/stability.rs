@@ -1,4 +1,4 @@
-//! Stiff and extreme cases (issue 5): each either agrees with the f64
+//! Stiff and extreme cases (docs/accuracy.md): each either agrees with the f64
 //! reference to a stated bound or is refused with a typed error. Random
 //! jobs are in `properties.rs`, fuzzing in `fuzz.rs`.
 

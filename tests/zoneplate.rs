@@ -50,7 +50,8 @@ fn dump(name: &str, cpu: &Plane, gpu: &Plane) -> std::path::PathBuf {
 /// (≤ 2⁻²⁶ turns, 1e-7 rad), the sine polynomial (< 1e-9), the kernel
 /// weights (relative 2⁻²⁴) and the sums, which run per cell and then over
 /// cells, so about (spp + cells)·2⁻²⁴ relative: under 4e-6 for every case
-/// here. Bound: 1e-5 (the issue's), 1e-4 far off-centre.
+/// here. Bound: 1e-5 (the project's stated GPU-vs-twin bound), 1e-4 far
+/// off-centre.
 fn twin_check(name: &str, spec: &RenderSpec<'_>, bound: f64) {
     let (c, cs) = render(spec);
     let (g, gs) = gpu_zp().render(spec).unwrap();

@@ -7,9 +7,10 @@ use clap::{Args, ValueEnum};
 
 use super::{parse_pair, CliError};
 use crate::filter::{Filter, FilterParams};
+pub use crate::geometry::SizeRequest;
 use crate::gpu::{GpuContext, GpuResampler};
 use crate::image_io::{self, Layout, Light, OutFormat};
-use crate::plan::{Plan, ResizeSpec, MAX_DIMENSION, MAX_OUTPUT_PIXELS};
+use crate::plan::{Plan, ResizeSpec};
 use crate::resize::{resize_stored, Engine};
 use crate::weights::EdgeMode;
 
@@ -203,37 +204,14 @@ impl GeometryArgs {
                 }
             }
         };
-        let zero = match size {
-            SizeRequest::Both(w, h) => w == 0 || h == 0,
-            SizeRequest::Width(w) => w == 0,
-            SizeRequest::Height(h) => h == 0,
-            SizeRequest::Scale(_) => false,
-        };
-        if zero {
-            return Err(CliError::Usage(format!("output size must be at least 1x1 (got {size:?})")));
-        }
-        if let SizeRequest::Both(w, h) = size {
-            if w > MAX_DIMENSION || h > MAX_DIMENSION || w.saturating_mul(h) > MAX_OUTPUT_PIXELS {
-                return Err(CliError::Usage(crate::plan::PlanError::TooLarge(w, h).to_string()));
-            }
-        }
+        size.check().map_err(|e| match size {
+            SizeRequest::Scale(_) => CliError::Usage(format!("--scale: {e}")),
+            _ => CliError::Usage(e),
+        })?;
         let edge =
             EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
         Ok(Geometry { size, shift, crop, edge, force_both_passes: self.no_skip })
     }
-}
-
-/// How the output size was asked for.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SizeRequest {
-    /// Both sides.
-    Both(usize, usize),
-    /// The width; the height keeps the aspect ratio.
-    Width(usize),
-    /// The height; the width keeps the aspect ratio.
-    Height(usize),
-    /// A scale factor for both sides.
-    Scale(f64),
 }
 
 /// Checked geometry options, waiting only for the input's size.
@@ -252,17 +230,12 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// The job for an input of `src` size. Sizes round as DESIGN §2 says:
-    /// `max(1, round(n·S))`, and one given side keeps the aspect ratio.
+    /// The job for an input of `src` size, sized as [`SizeRequest::resolve`]
+    /// says.
     pub fn spec(&self, filter: Filter, src: (usize, usize)) -> ResizeSpec {
-        let (cw, ch) = self.crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
-        let round = |v: f64| (v.round().min(usize::MAX as f64) as usize).max(1);
-        let dst = match self.size {
-            SizeRequest::Both(w, h) => (w, h),
-            SizeRequest::Width(w) => (w, round(w as f64 * ch / cw)),
-            SizeRequest::Height(h) => (round(h as f64 * cw / ch), h),
-            SizeRequest::Scale(s) => (round(cw * s), round(ch * s)),
-        };
+        let window = self.crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
+        // parse() checked the request, the only way resolve fails.
+        let dst = self.size.resolve(window).unwrap_or((1, 1));
         ResizeSpec {
             filter,
             src,

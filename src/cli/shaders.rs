@@ -134,8 +134,7 @@ fn list(compile: bool) -> Result<(), CliError> {
 /// Builds pipeline variants and reports how long each took: the defaults,
 /// then each override at each end of its range, one at a time (the
 /// cross product of the ranges would be far too many, and some ranges are
-/// all of u32), but for the interior weights `IW*` (under their default
-/// `INTERIOR = false` they change nothing). Times are module creation plus pipeline creation; llvmpipe
+/// all of u32). Times are module creation plus pipeline creation; llvmpipe
 /// compiles part of the work at the first dispatch, which is not included.
 fn compile_times() -> Result<(), CliError> {
     let ctx = crate::gpu::GpuContext::new().map_err(|e| CliError::Runtime(e.to_string()))?;
@@ -149,8 +148,7 @@ fn compile_times() -> Result<(), CliError> {
         });
         let module_ms = t.elapsed().as_secs_f64() * 1e3;
         let mut variants: Vec<Vec<(&str, f64)>> = vec![vec![]];
-        // The interior weights alone compile the code of the defaults.
-        for o in s.overrides.iter().filter(|o| !o.name.starts_with("IW")) {
+        for o in s.overrides {
             for x in [o.min, o.max] {
                 if x != o.default {
                     variants.push(vec![(o.name, x)]);

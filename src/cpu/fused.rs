@@ -14,11 +14,7 @@
 //! not what any of them computes, so it has no counterpart here; nor
 //! have `WHOLE_BLOCKS` and `ONE_FINISH`, which change only how the shader
 //! tests for what it writes. The zero-weight steps of a split schedule
-//! ([`Schedule::split_finishes`]) are replayed here as there. Nor has
-//! `INTERIOR`, which runs the blocks whose weights repeat with those
-//! weights as constants and the other blocks in a dispatch of their own:
-//! it changes where the weights come from and which dispatch runs a block,
-//! not the products or their order (each block's loop is the one above).
+//! ([`Schedule::split_finishes`]) are replayed here as there.
 
 use crate::fused::Schedule;
 use crate::image::Image;

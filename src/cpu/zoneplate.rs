@@ -6,18 +6,19 @@
 //! cell), is added to the pixel's once the cell is done. The estimate is
 //! `p̂ = Σ K·z/n / Σ K/n`; where negative lobes cancel so that `Σ K/n`
 //! is at most half of `Σ |K|/n`, it falls back to the unbiased
-//! `Σ K·z/n / (∫K)²` (DESIGN §3, with ρ folded into the 1/n). The GPU splits
+//! `Σ K·z/n / (∫K)²` (docs/theory.md, "The zone plate", with ρ folded into the 1/n). The GPU splits
 //! the same loops into chunks across dispatches; the sums are the same.
 
 use crate::filter::Filter;
 use crate::zoneplate::adaptive::SppMap;
+use crate::zoneplate::cell_reach;
 use crate::zoneplate::exact::kernel_integral;
 use crate::zoneplate::pattern::Pattern;
 use crate::zoneplate::{Plane, ZonePlate, SUB, SUB_BITS};
 
 /// When negative lobes cancel so that `Σ K/n ≤ GUARD_FRACTION·Σ |K|/n`,
 /// the ratio `Σ K·z / Σ K` is unstable and the unbiased estimate is used
-/// instead (DESIGN §3). Positive kernels never trip it.
+/// instead (docs/theory.md, "The zone plate"). Positive kernels never trip it.
 pub const GUARD_FRACTION: f32 = 0.5;
 
 /// How many samples each cell gets.
@@ -61,12 +62,6 @@ pub struct RenderStats {
     pub samples: u64,
     /// Pixels whose Σ K was near zero and used the unbiased fallback.
     pub guarded: u64,
-}
-
-/// The cells a pixel's filter of radius `r` reaches, as offsets `lo..=hi`
-/// from the pixel: cells `[c, c + 1)` meeting `(i + ½ − r, i + ½ + r)`.
-pub fn cell_reach(r: f64) -> (i64, i64) {
-    ((0.5 - r).floor() as i64, (0.5 + r).ceil() as i64 - 1)
 }
 
 /// Renders the plate by supersampling, in f64.

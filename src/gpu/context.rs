@@ -249,3 +249,22 @@ pub(crate) fn compute_pipeline(
         cache: None,
     })
 }
+
+/// The image path's textures: 2D, one level, bound as read-only storage
+/// images and filled by copies.
+pub(crate) fn texture_descriptor(
+    label: &str,
+    (w, h): (usize, usize),
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureDescriptor<'_> {
+    wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: w as u32, height: h as u32, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    }
+}

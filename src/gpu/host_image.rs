@@ -3,8 +3,8 @@
 //! Why: on a CPU adapter (lavapipe) a host-to-host job otherwise writes the
 //! upload into a staging buffer and lets the driver copy it into the source
 //! texture, on one thread: for a 4096² f32 source that copy moves another
-//! 256 MiB each way and took about as long as the upload itself (README
-//! "Performance"). A texture whose memory the host maps needs neither.
+//! 256 MiB each way and took about as long as the upload itself
+//! (docs/performance.md). A texture whose memory the host maps needs neither.
 //!
 //! wgpu cannot map a texture, so this goes one level down, through
 //! `wgpu::hal`: a Vulkan image with linear tiling in host-visible, coherent
@@ -117,7 +117,7 @@ mod vulkan {
         if width == 0 || height == 0 {
             return None;
         }
-        let desc = crate::gpu::image_pass::texture_descriptor("resample_image host src", (w, h), format);
+        let desc = crate::gpu::context::texture_descriptor("resample_image host src", (w, h), format);
         // SAFETY: the raw handles are used only as the Vulkan spec allows,
         // on the device wgpu made; what is created is handed to wgpu-hal,
         // which owns it from then on, or destroyed here on failure.

@@ -4,18 +4,22 @@
 //! Everything takes an existing [`wgpu::Device`] and [`wgpu::Queue`] through
 //! [`GpuContext::from_device`], so an engine or the viewer shares its device.
 
+mod cache;
 pub mod context;
 pub mod error;
 mod host_copy;
 mod host_image;
 pub mod image_pass;
+mod limits;
 pub mod resample;
 pub mod texture;
+mod tuning;
 pub mod zoneplate;
 
 pub use context::GpuContext;
 pub use resample::{DeviceJob, GpuResampler, TileLimits};
 pub use texture::{TextureParams, TextureResampler};
+pub use tuning::{RowSync, Tuning};
 pub use zoneplate::GpuZonePlate;
 
 /// Most loop iterations one invocation may run. llvmpipe (lavapipe) stops

@@ -9,16 +9,15 @@
 //! * **tiled**: otherwise each pass runs on its own over output tiles. For a
 //!   tile the host gathers exactly the input lines the tile's taps read, with
 //!   edge mapping already applied, so every binding stays under the limit and
-//!   every submission stays short (DESIGN §4: watchdogs, and lavapipe is slow).
-
-use std::collections::HashMap;
-use std::sync::Mutex;
+//!   every submission stays short (docs/theory.md, "Numerics": watchdogs, and lavapipe is slow).
 
 use wgpu::util::DeviceExt;
 
+use super::cache::{Pipelines, Tables};
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::image_pass::{Dest, Rgba8Conv, Source};
-use super::{GpuContext, GpuError};
+pub use super::limits::TileLimits;
+use super::{GpuContext, GpuError, Tuning};
 use crate::image::Image;
 use crate::plan::{PassOrder, Plan};
 use crate::weights::{EdgeMode, WeightTable};
@@ -31,38 +30,6 @@ pub const WORKGROUP_X: u32 = 64;
 
 /// Bytes per RGBA f32 pixel.
 const PIXEL_BYTES: u64 = 16;
-
-/// Limits that shape tiles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TileLimits {
-    /// Largest buffer bound as one storage binding, in bytes.
-    pub max_binding_bytes: u64,
-    /// Largest number of workgroups per dispatch dimension.
-    pub max_groups: u32,
-    /// Most tap evaluations (output pixels × taps) in one submission: about
-    /// 0.1 s on lavapipe, far less on a GPU, so no watchdog ever fires.
-    pub max_work: u64,
-}
-
-impl TileLimits {
-    /// Work budget per submission on a CPU adapter (lavapipe), in tap
-    /// evaluations: about 0.1 s there.
-    pub const CPU_MAX_WORK: u64 = 1 << 25;
-    /// Work budget per submission on a real GPU: still well under a second
-    /// on a slow one.
-    pub const GPU_MAX_WORK: u64 = 1 << 30;
-
-    /// The limits of a device.
-    pub fn for_device(device: &wgpu::Device) -> TileLimits {
-        let l = device.limits();
-        let cpu = device.adapter_info().device_type == wgpu::DeviceType::Cpu;
-        TileLimits {
-            max_binding_bytes: l.max_storage_buffer_binding_size.min(l.max_buffer_size),
-            max_groups: l.max_compute_workgroups_per_dimension,
-            max_work: if cpu { Self::CPU_MAX_WORK } else { Self::GPU_MAX_WORK },
-        }
-    }
-}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Axis {
@@ -146,7 +113,7 @@ struct Variant {
     /// `CHANNELS`.
     channels: u32,
     /// `NONFINITE`.
-    nonfinite: u32,
+    nonfinite: crate::plan::TapGuard,
 }
 
 #[derive(Clone)]
@@ -155,9 +122,6 @@ struct GpuTable {
     weights: wgpu::Buffer,
 }
 
-/// Whole tables kept on the device, most recent last.
-const TABLE_CACHE: usize = 16;
-
 /// Resampling pipelines on one device. Pipelines are built once per
 /// (entry point, edge mode) and cached.
 pub struct GpuResampler {
@@ -165,18 +129,15 @@ pub struct GpuResampler {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(Axis, u32, Variant, u32), wgpu::ComputePipeline>>,
-    /// Device copies of recently used tables, by table identity: a batch of
-    /// same-sized images uploads its tables once.
-    tables: Mutex<Vec<(u64, GpuTable)>>,
+    pipelines: Pipelines<(Axis, EdgeMode, Variant, u32)>,
+    /// Device copies of recently used tables, by table identity.
+    tables: Tables<u64, GpuTable>,
     /// Tile shaping limits; lower them to force tiling in tests.
     pub limits: TileLimits,
     /// The image path (`shaders/resample_image.wgsl`).
     image: super::image_pass::ImagePasses,
-    /// Whether [`run`](Self::run) may take the image path (the default);
-    /// off, every job runs on storage buffers, as [`prepare`](Self::prepare)
-    /// jobs do.
-    pub image_path: bool,
+    /// Whether [`run`](Self::run) may take the image path ([`Tuning`]).
+    image_path: bool,
 }
 
 impl std::fmt::Debug for GpuResampler {
@@ -188,6 +149,13 @@ impl std::fmt::Debug for GpuResampler {
 impl GpuResampler {
     /// Compiles the shader on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> GpuResampler {
+        GpuResampler::with_tuning(ctx, Tuning::for_adapter(&ctx.info))
+    }
+
+    /// [`new`](Self::new) with the routes `tuning` chooses: for tests and
+    /// benchmarks that compare a route with the simpler code.
+    #[doc(hidden)]
+    pub fn with_tuning(ctx: &GpuContext, tuning: Tuning) -> GpuResampler {
         let device = &ctx.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("resample.wgsl"),
@@ -217,17 +185,17 @@ impl GpuResampler {
             module,
             layout,
             pipeline_layout,
-            pipelines: Mutex::new(HashMap::new()),
-            tables: Mutex::new(Vec::new()),
+            pipelines: Pipelines::new(),
+            tables: Tables::new(),
             limits: TileLimits::for_device(device),
-            image: super::image_pass::ImagePasses::new(ctx),
-            image_path: true,
+            image: super::image_pass::ImagePasses::new(ctx, tuning),
+            image_path: tuning.image_path,
         }
     }
 
     /// How many whole tables are cached on the device (both paths).
     pub fn cached_tables(&self) -> usize {
-        self.tables.lock().map_or(0, |c| c.len()) + self.image.cached_tables()
+        self.tables.len() + self.image.cached_tables()
     }
 
     /// The context this resampler runs on.
@@ -235,39 +203,21 @@ impl GpuResampler {
         &self.ctx
     }
 
-    fn pipeline(&self, axis: Axis, edge: u32, v: Variant, taps: u32) -> wgpu::ComputePipeline {
-        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
-        cache
-            .entry((axis, edge, v, taps))
-            .or_insert_with(|| {
-                let constants = [
-                    ("EDGE", f64::from(edge)),
-                    ("CHANNELS", f64::from(v.channels)),
-                    ("TAPS", f64::from(taps)),
-                    ("NONFINITE", f64::from(v.nonfinite)),
-                ];
-                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
-            })
-            .clone()
+    fn pipeline(&self, axis: Axis, edge: EdgeMode, v: Variant, taps: u32) -> wgpu::ComputePipeline {
+        self.pipelines.get((axis, edge, v, taps), || {
+            let constants = [
+                ("EDGE", f64::from(edge.shader_code())),
+                ("CHANNELS", f64::from(v.channels)),
+                ("TAPS", f64::from(taps)),
+                ("NONFINITE", f64::from(v.nonfinite.shader_code())),
+            ];
+            compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
+        })
     }
 
     /// The device copy of a whole table, uploaded on first use.
     fn upload_table(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
-        if table.id() == 0 {
-            return self.upload_table_uncached(table);
-        }
-        let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(i) = cache.iter().position(|(id, _)| *id == table.id()) {
-            let hit = cache.remove(i);
-            cache.push(hit.clone());
-            return Ok(hit.1);
-        }
-        let t = self.upload_table_uncached(table)?;
-        if cache.len() >= TABLE_CACHE {
-            cache.remove(0);
-        }
-        cache.push((table.id(), t.clone()));
-        Ok(t)
+        self.tables.get((table.id() != 0).then_some(table.id()), || self.upload_table_uncached(table))
     }
 
     fn upload_table_uncached(&self, table: &WeightTable) -> Result<GpuTable, GpuError> {
@@ -338,7 +288,7 @@ impl GpuResampler {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         axis: Axis,
-        edge: u32,
+        edge: EdgeMode,
         v: Variant,
         taps: u32,
         p: &Params,
@@ -384,7 +334,7 @@ impl GpuResampler {
             return Ok(dst);
         }
         // Leave out the channels the image does not need, and the
-        // non-finite checks when it holds no NaN or infinity (DESIGN §5).
+        // non-finite checks when it holds no NaN or infinity (docs/theory.md, "Leave out what a job does not need").
         let bad = src.first_nonfinite();
         if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
             return Err(GpuError::NonFinite(x, y));
@@ -393,7 +343,7 @@ impl GpuResampler {
         // channel scan happens only where it is used.
         let variant = || Variant {
             channels: channels_needed(src, plan.spec.edge),
-            nonfinite: plan.spec.nonfinite.shader_code(bad.is_some()),
+            nonfinite: plan.spec.nonfinite.guard(bad.is_some()),
         };
         let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > super::LOOP_BUDGET);
         self.with_scopes("resampling", || {
@@ -523,7 +473,7 @@ impl GpuResampler {
             return Err(GpuError::Unsupported(format!("channels must be 1 to 4, got {channels}")));
         }
         // Device data cannot be scanned: check every tap (Error acts as Propagate).
-        let v = Variant { channels, nonfinite: plan.spec.nonfinite.shader_code(true) };
+        let v = Variant { channels, nonfinite: plan.spec.nonfinite.guard(true) };
         self.prepare_variant(plan, v, src, dst)
     }
 
@@ -544,7 +494,7 @@ impl GpuResampler {
         }
         let (sw, sh) = plan.spec.src;
         let (dw, dh) = plan.spec.dst;
-        let edge = plan.spec.edge.shader_code();
+        let edge = plan.spec.edge;
         let axes = match plan.order {
             PassOrder::HorizontalFirst => [Axis::H, Axis::V],
             PassOrder::VerticalFirst => [Axis::V, Axis::H],
@@ -770,7 +720,9 @@ impl GpuResampler {
                     .ctx
                     .device
                     .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
-                self.record(&mut encoder, axis, 0, v, taps_override(table), &p, &bind);
+                // The gathered tile holds every index in range: no mapping,
+                // the shader code of zero (and renormalised) edges.
+                self.record(&mut encoder, axis, EdgeMode::Zero, v, taps_override(table), &p, &bind);
                 let px = self.read_back(encoder, &out_buf, tile_w * tile_h, c)?;
                 let (ox, oy) = match axis {
                     Axis::H => (a0, c0),

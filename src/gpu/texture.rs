@@ -4,7 +4,7 @@
 //! [`TextureResampler::encode`] records the work into the caller's encoder.
 //! It never submits, never waits and never creates a device. The weight
 //! tables it uploads are built with `create_buffer_init` (no queue
-//! involved) and cached per geometry (the last [`TABLE_CACHE`] geometries);
+//! involved) and cached per geometry (the last 16 geometries);
 //! each call still creates its intermediate band buffer, one small uniform
 //! per band and two bind groups per band. All of a call's work goes into the
 //! caller's one encoder: on a slow adapter, split very large jobs (crops)
@@ -16,12 +16,13 @@
 //! a later pass.
 
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use wgpu::util::DeviceExt;
 
+use super::cache::{Pipelines, Tables};
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
-use super::resample::TileLimits;
+use super::limits::TileLimits;
 use super::GpuError;
 use crate::filter::Filter;
 use crate::plan::{Plan, ResizeSpec};
@@ -123,7 +124,7 @@ struct Params {
 }
 
 /// Weight tables of one geometry, on the device.
-struct Tables {
+struct GeometryTables {
     plan: Plan,
     taps_h: wgpu::Buffer,
     weights_h: wgpu::Buffer,
@@ -134,17 +135,14 @@ struct Tables {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 struct TableKey(String);
 
-/// Geometries whose tables stay cached.
-pub const TABLE_CACHE: usize = 32;
-
 /// Texture-to-texture resampling on a caller's device.
 pub struct TextureResampler {
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     h_layout: wgpu::BindGroupLayout,
     v_layouts: HashMap<wgpu::TextureFormat, wgpu::BindGroupLayout>,
-    pipelines: Mutex<HashMap<(&'static str, u32, bool), wgpu::ComputePipeline>>,
-    tables: Mutex<HashMap<TableKey, Arc<Tables>>>,
+    pipelines: Pipelines<(&'static str, EdgeMode, bool)>,
+    tables: Tables<TableKey, Arc<GeometryTables>>,
     /// Band shaping limits (the intermediate band must fit one binding).
     pub limits: TileLimits,
 }
@@ -228,8 +226,8 @@ impl TextureResampler {
             module,
             h_layout,
             v_layouts,
-            pipelines: Mutex::new(HashMap::new()),
-            tables: Mutex::new(HashMap::new()),
+            pipelines: Pipelines::new(),
+            tables: Tables::new(),
             limits: TileLimits {
                 max_binding_bytes: l.max_storage_buffer_binding_size.min(l.max_buffer_size),
                 max_groups: l.max_compute_workgroups_per_dimension,
@@ -242,30 +240,25 @@ impl TextureResampler {
         &self,
         entry: &'static str,
         layout: &wgpu::BindGroupLayout,
-        edge: u32,
+        edge: EdgeMode,
         premul: bool,
     ) -> wgpu::ComputePipeline {
-        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
-        cache
-            .entry((entry, edge, premul))
-            .or_insert_with(|| {
-                let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some(entry),
-                    bind_group_layouts: &[Some(layout)],
-                    immediate_size: 0,
-                });
-                let constants = [("EDGE", f64::from(edge)), ("PREMULTIPLY", f64::from(u8::from(premul)))];
-                compute_pipeline(&self.device, &pl, &self.module, entry, &constants)
-            })
-            .clone()
+        self.pipelines.get((entry, edge, premul), || {
+            let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(entry),
+                bind_group_layouts: &[Some(layout)],
+                immediate_size: 0,
+            });
+            let constants = [("EDGE", f64::from(edge.shader_code())), ("PREMULTIPLY", f64::from(u8::from(premul)))];
+            compute_pipeline(&self.device, &pl, &self.module, entry, &constants)
+        })
     }
 
-    fn tables(&self, spec: &ResizeSpec) -> Result<Arc<Tables>, GpuError> {
-        let key = TableKey(format!("{spec:?}"));
-        let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(t) = cache.get(&key) {
-            return Ok(t.clone());
-        }
+    fn tables(&self, spec: &ResizeSpec) -> Result<Arc<GeometryTables>, GpuError> {
+        self.tables.get(Some(TableKey(format!("{spec:?}"))), || self.upload_tables(spec))
+    }
+
+    fn upload_tables(&self, spec: &ResizeSpec) -> Result<Arc<GeometryTables>, GpuError> {
         let plan = Plan::new(spec).map_err(|e| GpuError::TooLarge(e.to_string()))?;
         super::resample::check_loop_budget(&plan)?;
         let up = |label: &str, t: &WeightTable| -> (wgpu::Buffer, wgpu::Buffer) {
@@ -289,12 +282,7 @@ impl TextureResampler {
         }
         let (taps_h, weights_h) = up("taps_h", &plan.h);
         let (taps_v, weights_v) = up("taps_v", &plan.v);
-        let t = Arc::new(Tables { plan, taps_h, weights_h, taps_v, weights_v });
-        if cache.len() >= TABLE_CACHE {
-            cache.clear(); // a changing geometry every call: keep memory bounded
-        }
-        cache.insert(key, t.clone());
-        Ok(t)
+        Ok(Arc::new(GeometryTables { plan, taps_h, weights_h, taps_v, weights_v }))
     }
 
     /// Records `src` resampled into all of `dst`. `dst` must be
@@ -340,7 +328,7 @@ impl TextureResampler {
         };
         let tables = self.tables(&spec)?;
         let (dw, dh) = spec.dst;
-        let edge = spec.edge.shader_code();
+        let edge = spec.edge;
         let v_layout = &self.v_layouts[&dst_format];
         let h_pipe = self.pipeline("horizontal", &self.h_layout, edge, params.premultiply);
         let v_pipe = self.pipeline(entry, v_layout, edge, params.premultiply);

@@ -9,8 +9,9 @@ use wgpu::util::DeviceExt;
 
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::{GpuContext, GpuError, LOOP_BUDGET};
-use crate::cpu::zoneplate::{cell_reach, RenderSpec, RenderStats, Spp};
+use crate::cpu::zoneplate::{RenderSpec, RenderStats, Spp};
 use crate::filter::{Filter, Window};
+use crate::zoneplate::cell_reach;
 use crate::zoneplate::exact::kernel_integral;
 use crate::zoneplate::Plane;
 

@@ -78,7 +78,7 @@ impl SppMap {
 /// cell for a plane wave of frequency `f` along x (see the module docs).
 pub fn predicted_mse(filter: &Filter, f: f64, n: u32) -> f64 {
     use std::f64::consts::PI;
-    let (lo, hi) = crate::cpu::zoneplate::cell_reach(filter.support());
+    let (lo, hi) = super::cell_reach(filter.support());
     let h = 1.0 / f64::from(n);
     // Strata boundaries relative to the pixel centre: cells start at c − ½.
     let x0 = lo as f64 - 0.5;

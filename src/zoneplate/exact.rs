@@ -1,5 +1,5 @@
 //! The exact pixel values of the zone plate under a separable pixel filter
-//! (DESIGN §3), in f64:
+//! (docs/theory.md, "The zone plate"), in f64:
 //!
 //! `p(i, j) = ½ + ½·(Sx(i)·Cy(j) + Cx(i)·Sy(j))`,
 //! `Sx(i) = ∫ sin(k u²) K(u − (i + ½ − cx)) du / ∫K`, and `Cx` with cos.

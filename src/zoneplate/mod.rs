@@ -1,4 +1,4 @@
-//! The zone plate `z(x, y) = ½ + ½·sin(k·((x − cx)² + (y − cy)²))` (DESIGN §3):
+//! The zone plate `z(x, y) = ½ + ½·sin(k·((x − cx)² + (y − cy)²))` (docs/theory.md, "The zone plate"):
 //! its definition, its exact pixel values, sample patterns, and adaptive
 //! sample counts. The renderers are `cpu::zoneplate` and `gpu::zoneplate`.
 //!
@@ -66,7 +66,7 @@ pub struct ZonePlate {
 }
 
 impl ZonePlate {
-    /// The default plate of DESIGN §3: centred, k = π/min(W, H) (Nyquist at
+    /// The default plate (docs/theory.md, "The zone plate"): centred, k = π/min(W, H) (Nyquist at
     /// the edge midpoints).
     pub fn new(width: usize, height: usize) -> Result<ZonePlate, ZonePlateError> {
         let k = PI / width.min(height).max(1) as f64;
@@ -183,6 +183,12 @@ fn phase_rate(k: f64) -> u128 {
         };
         v & mask
     }
+}
+
+/// The cells a pixel's filter of radius `r` reaches, as offsets `lo..=hi`
+/// from the pixel: cells `[c, c + 1)` meeting `(i + ½ − r, i + ½ + r)`.
+pub fn cell_reach(r: f64) -> (i64, i64) {
+    ((0.5 - r).floor() as i64, (0.5 + r).ceil() as i64 - 1)
 }
 
 #[cfg(test)]

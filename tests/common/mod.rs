@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use nyquist::gpu::{GpuContext, GpuResampler};
+use nyquist::gpu::{GpuContext, GpuResampler, Tuning};
 use nyquist::image::Image;
 
 /// The GPU every test in this binary shares. No adapter is a failure, not a
@@ -23,9 +23,8 @@ pub fn gpu() -> &'static GpuResampler {
 pub fn buffer_gpu() -> &'static GpuResampler {
     static GPU: OnceLock<GpuResampler> = OnceLock::new();
     GPU.get_or_init(|| {
-        let mut r = GpuResampler::new(gpu().context());
-        r.image_path = false;
-        r
+        let ctx = gpu().context();
+        GpuResampler::with_tuning(ctx, Tuning { image_path: false, ..Tuning::for_adapter(&ctx.info) })
     })
 }
 

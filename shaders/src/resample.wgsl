@@ -1,0 +1,164 @@
+// resample.wgsl: one separable resampling pass over linear RGBA f32.
+// SPDX-License-Identifier: MIT OR Apache-2.0
+// #generated
+// Part of nyquist. CPU twin: src/cpu/resample.rs (same loop order).
+//
+// Entry points (one invocation per output pixel; dispatch
+// (ceil(dst_width / WG), dst_rows, 1)):
+//   entry resample_h @workgroup_size(WG, 1, 1)
+//     output (x, y) = sum_t w[t] * src[y][map(first + t) - tap_base], table row x + table_offset
+//   entry resample_v @workgroup_size(WG, 1, 1)
+//     output (x, y) = sum_t w[t] * src[map(first + t) - tap_base][x], table row y + table_offset
+//
+// Bindings (all group 0):
+//   @group(0) @binding(0) var<uniform> params: Params
+//   @group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>
+//   @group(0) @binding(2) var<storage, read> weights: array<f32>
+//   @group(0) @binding(3) var<storage, read> src: array<f32>
+//   @group(0) @binding(4) var<storage, read_write> dst: array<f32>
+//   src is src_rows x src_width and dst is dst_rows x dst_width pixels,
+//   row-major, CHANNELS interleaved f32 per pixel (linear, premultiplied).
+//
+// Overrides:
+//   override EDGE: u32 = 0u   range 0..=3: 0 = indices are in range (renormalise,
+//     zero, or a tile the host gathered), 1 = clamp, 2 = reflect (half-sample
+//     symmetric), 3 = wrap
+//   override WG: u32 = 64u    range 1..=256: workgroup width
+//   override CHANNELS: u32 = 4u   range 1..=4: f32 channels per pixel (the
+//     host uses 1 for opaque grey, 2 grey + alpha, 3 opaque colour, 4 RGBA)
+//   override TAPS: u32 = 0u   range 0..=64: 0 = each row's own tap count; N = every
+//     row has exactly N taps, so the loop has a constant trip count
+//   override NONFINITE: u32 = 0u   range 0..=2: what a NaN or infinity in src does
+//     (found from the bits, since WGSL may assume floats are finite):
+//     0 = propagate: the output channels whose taps include one are NaN;
+//     1 = zero: such values read as 0; 2 = the host checked: none exist, no checks
+//
+// struct Params (uniform, 32 bytes):
+//   offset 0 src_width: u32      pixels per src row (the row stride)
+//   offset 4 src_rows: u32       rows in src
+//   offset 8 dst_width: u32      pixels per dst row (the row stride)
+//   offset 12 dst_rows: u32      rows in dst
+//   offset 16 axis_len: u32      length n of the filtered axis, for edge mapping
+//   offset 20 tap_base: i32      subtracted from each mapped tap index
+//   offset 24 table_offset: u32  added to the output index to pick a table row
+//   offset 28 pad: u32
+//
+// Tap row (vec4<u32>, 16 bytes): x = first input index (an i32, bit-cast; may
+//   be negative or >= axis_len when EDGE != 0), y = tap count, z = offset of the
+//   first weight in `weights`, w = 0. Taps are contiguous: tap t reads index
+//   first + t with weight weights[z + t]. Each row's weights sum to 1, except
+//   with zero edges, where taps outside the image are dropped (they read 0).
+//   Weights are f32, computed in f64 and rounded.
+//
+// Accuracy: an f32 sum of n taps errs by at most about n * 2^-24 * sum|w_i x_i|
+// (plus the f32 rounding of each weight, relative 2^-24).
+
+struct Params {
+    src_width: u32,
+    src_rows: u32,
+    dst_width: u32,
+    dst_rows: u32,
+    axis_len: u32,
+    tap_base: i32,
+    table_offset: u32,
+    pad: u32,
+}
+
+override EDGE: u32 = 0u;
+override WG: u32 = 64u;
+override CHANNELS: u32 = 4u;
+override TAPS: u32 = 0u;
+override NONFINITE: u32 = 0u;
+
+// #include nonfinite.wgsl
+
+// One tap's contribution under the NONFINITE policy; `bad` collects the
+// channels that saw a non-finite value.
+fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
+    if (NONFINITE == 2u) {
+        return w * v;
+    }
+    let nf = nonfinite(v);
+    *bad = *bad | nf;
+    return w * select(v, vec4<f32>(0.0), nf);
+}
+
+// The output value: NaN in the channels that saw a non-finite value, when
+// propagating.
+fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
+    if (NONFINITE == 0u) {
+        return select(acc, nan4(), bad);
+    }
+    return acc;
+}
+
+// The loop bound of a row: its count, or the specialised constant.
+fn tap_count(row: vec4<u32>) -> u32 {
+    return select(row.y, TAPS, TAPS != 0u);
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> taps: array<vec4<u32>>;
+@group(0) @binding(2) var<storage, read> weights: array<f32>;
+@group(0) @binding(3) var<storage, read> src: array<f32>;
+@group(0) @binding(4) var<storage, read_write> dst: array<f32>;
+
+// Pixel i of src, its unused channels 0.
+fn load(i: u32) -> vec4<f32> {
+    let b = i * CHANNELS;
+    if (CHANNELS == 1u) {
+        return vec4<f32>(src[b], 0.0, 0.0, 0.0);
+    } else if (CHANNELS == 2u) {
+        return vec4<f32>(src[b], src[b + 1u], 0.0, 0.0);
+    } else if (CHANNELS == 3u) {
+        return vec4<f32>(src[b], src[b + 1u], src[b + 2u], 0.0);
+    }
+    return vec4<f32>(src[b], src[b + 1u], src[b + 2u], src[b + 3u]);
+}
+
+fn store(i: u32, v: vec4<f32>) {
+    let b = i * CHANNELS;
+    dst[b] = v.x;
+    if (CHANNELS >= 2u) { dst[b + 1u] = v.y; }
+    if (CHANNELS >= 3u) { dst[b + 2u] = v.z; }
+    if (CHANNELS >= 4u) { dst[b + 3u] = v.w; }
+}
+
+// #include edge.wgsl
+
+@compute @workgroup_size(WG, 1, 1)
+fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let x = gid.x;
+    let y = gid.y;
+    if (x >= params.dst_width || y >= params.dst_rows) {
+        return;
+    }
+    let row = taps[x + params.table_offset];
+    let first = bitcast<i32>(row.x);
+    let row_start = y * params.src_width;
+    var acc = vec4<f32>(0.0);
+    var bad = vec4<bool>(false);
+    for (var t = 0u; t < tap_count(row); t = t + 1u) {
+        let j = u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
+        acc = acc + tap(weights[row.z + t], load(row_start + j), &bad);
+    }
+    store(y * params.dst_width + x, finish(acc, bad));
+}
+
+@compute @workgroup_size(WG, 1, 1)
+fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let x = gid.x;
+    let y = gid.y;
+    if (x >= params.dst_width || y >= params.dst_rows) {
+        return;
+    }
+    let row = taps[y + params.table_offset];
+    let first = bitcast<i32>(row.x);
+    var acc = vec4<f32>(0.0);
+    var bad = vec4<bool>(false);
+    for (var t = 0u; t < tap_count(row); t = t + 1u) {
+        let j = u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
+        acc = acc + tap(weights[row.z + t], load(j * params.src_width + x), &bad);
+    }
+    store(y * params.dst_width + x, finish(acc, bad));
+}

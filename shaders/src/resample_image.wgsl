@@ -1,0 +1,563 @@
+// resample_image.wgsl: one separable resampling pass (or both, fused) that
+// reads a read-only storage texture (or the previous pass's buffer) and
+// writes a storage buffer: nyquist's fast host path.
+// SPDX-License-Identifier: MIT OR Apache-2.0
+// #generated
+// Part of nyquist. CPU twins: src/cpu/resample.rs (same per-pixel loop)
+// and src/cpu/fused.rs (pass_hv's loop); the 8-bit conversions mirror
+// crate::image_io::{to_working, from_working}.
+//
+// Why this shape: on llvmpipe (lavapipe) a storage-buffer load or store
+// whose address differs across lanes runs lane by lane, while a
+// storage-image load is one vector gather per texel. So the weight tables
+// are images, a source texture is a storage image, and the outputs go to
+// a buffer (cheaper there than an image store). A pass whose input is
+// already a buffer (the previous pass's result, or an f32 upload on a CPU
+// adapter) reads it in place (SRC_BUF) where that costs less than a copy
+// into an image. Where a job allows it, pass_hv runs both axes at once
+// and keeps the intermediate in registers: no store and reload of it.
+// Measurements: docs/performance.md.
+//
+// Entry points (pass_h and pass_v: one invocation per output pixel, dispatch
+// (ceil(dst_width / 64), rows, 1); the others as given):
+//   entry pass_h @workgroup_size(64, 1, 1)
+//     out(x, y) = sum_t w[x][t] * src(map(first_x + t), row0 + y)
+//   entry pass_v @workgroup_size(64, 1, 1)
+//     out(x, y) = sum_t w[row0 + y][t] * src(x, map(first_(row0 + y) + t))
+//   entry pass_h4 @workgroup_size(64, 1, 1)
+//     block kernel: invocation (b, g) writes outputs x = 4b .. 4b + 3 of rows
+//     g * REPEAT .. g * REPEAT + REPEAT - 1; dispatch
+//     (ceil(ceil(dst_width / 4) / 64), ceil(rows / REPEAT), 1)
+//   entry pass_v4 @workgroup_size(64, 1, 1)
+//     block kernel: invocation (g, b) writes output rows row0 + 4b .. + 3 of
+//     columns g * REPEAT .. g * REPEAT + REPEAT - 1; dispatch
+//     (ceil(ceil(dst_width / REPEAT) / 64), ceil(rows / 4), 1); row0 is a
+//     multiple of 4
+//   entry pass_hv @workgroup_size(64, 1, 1)
+//     fused kernel, both axes: invocation (b, g) writes outputs x = 4b ..
+//     4b + 3 of the rows of segment row0 / SEGMENT + g (schedule texel
+//     (0, segment)); dispatch (ceil(ceil(dst_width / 4) / 64),
+//     ceil(rows / SEGMENT), 1); row0 is a multiple of SEGMENT. Each step
+//     of the segment filters one source row horizontally as pass_h4 does
+//     (table = the horizontal block table), adds it into the SLOTS outputs
+//     in flight with the schedule's weights, then writes the `finish`
+//     oldest and shifts the others down: no intermediate image (layout and
+//     why: src/fused.rs). Every invocation of a workgroup runs its
+//     segment's steps, those past the row's end storing nothing, so that
+//     under ROW_SYNC a barrier can open each step.
+//     limit maxStorageTexturesPerShaderStage >= 5: it binds the schedule
+//     as a fifth storage texture, one past WebGPU's default of 4. A host on
+//     a device with fewer runs pass_h4 then pass_v4 instead (nyquist's host
+//     code leaves binding 8 out of the layout there).
+//   out(x, y) is written at dst index y * dst_stride + x (of the bound window).
+//   The block kernels read the BLOCK_SPAN pixels that four neighbouring
+//   outputs share once, with the block's weights held in registers (on a
+//   2x downscale, 3.5 loads per output instead of 11 for mitchell). Each
+//   output multiply-adds only the pixels of its reach (REACH_LO, REACH_HI:
+//   those some block gives it a nonzero weight). The block kernels and
+//   pass_hv run only under NONFINITE 2 (a pixel weighted 0 for one output
+//   of the block is still read for it).
+//
+// Bindings (all group 0):
+//   @group(0) @binding(0) var<uniform> params: Params
+//   @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>
+//     row r is output r's taps: texel (0, r) = (first as i32 bits, count, 0, 0),
+//     texels (1 + q, r) = weights 4q .. 4q + 3 as f32 bits (zero past count);
+//     for pass_h4 / pass_v4, row b is block b (outputs 4b .. 4b + 3):
+//     texel (0, b) = (base as i32 bits, span, 0, 0), texel (1 + i, b) = the
+//     four outputs' weights for pixel base + i, i < span (zero where a pixel
+//     is outside an output's taps)
+//   @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>
+//     read when SRC_U8 and SRC_BUF are false: linear, premultiplied
+//     working values
+//   @group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>
+//     read when SRC_U8 is true: stored 8-bit values, straight alpha
+//   @group(0) @binding(4) var lut: texture_storage_2d<r32float, read>
+//     256 x 1: the linear value of each 8-bit sRGB code (read when DECODE)
+//   @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>
+//     written when DST_U8 is false
+//   @group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>
+//     written when DST_U8 is true: RGBA8 packed little-endian (R lowest),
+//     pixel i in word i % 4 of element i / 4 (bind a size that is a
+//     multiple of 16 bytes: the last pixels of an odd tail are out of
+//     bounds otherwise)
+//   @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>
+//     read instead of src_f32 when SRC_BUF is true: a window of the source's
+//     rows, source row src_row0 + i at index i * src_stride (working values)
+//   @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>
+//     read by pass_hv: texel (0, s) = segment s's (first step's texel row,
+//     steps, first output row, output rows); step texel row i: texel (0, i)
+//     = (source row, outputs finished after it, 0, 0), texels (1 + q, i) =
+//     the weights of slots 4q .. 4q + 3 as f32 bits
+//   Bindings a variant does not read or write still need a resource bound.
+//
+// Overrides:
+//   override EDGE: u32 = 0u   range 0..=3: 0 = indices are in range, 1 clamp,
+//     2 reflect (half-sample symmetric), 3 wrap
+//   override NONFINITE: u32 = 0u   range 0..=2: 0 propagate (an output channel
+//     whose taps saw NaN or infinity, found from the bits, is NaN), 1 such
+//     values read as 0, 2 the host checked that none exist
+//   override SRC_U8: bool = false   range false..=true: read src_u8 (and convert
+//     to working values) instead of src_f32
+//   override DST_U8: bool = false   range false..=true: write dst_u8 (convert
+//     back to stored 8-bit values) instead of dst_f32
+//   override DECODE: bool = false   range false..=true: 8-bit colour is sRGB:
+//     decode it through lut on load and encode it on store (alpha stays linear)
+//   override PREMULTIPLY: bool = false   range false..=true: multiply 8-bit
+//     colour by alpha on load, and divide on store (alpha < 0.5/255 gives 0)
+//   override BLOCK_SPAN: u32 = 1u   range 1..=24: pixels per block (pass_h4,
+//     pass_v4, pass_hv), the largest span of the table's blocks
+//   override REPEAT: u32 = 4u   range 1..=16: rows (pass_h4) or columns
+//     (pass_v4) each block invocation runs with the same weights
+//   override SRC_BUF: bool = false   range false..=true: read the source from
+//     src_buf (sized by params.src_width / src_height) instead of src_f32
+//   override SLOTS: u32 = 1u   range 1..=16: outputs in flight (pass_hv)
+//   override SEGMENT: u32 = 64u   range 1..=4096: output rows per segment
+//     (pass_hv); the schedule's segments must be this long (nyquist's host
+//     code: crate::fused::SEGMENT_ROWS)
+//   override REACH_LO: u32 = 0u   range 0..=4294967295: byte k (bits 8k ..
+//     8k + 7) is the first block pixel that output k of any block weighs
+//     (pass_h4, pass_v4, pass_hv)
+//   override REACH_HI: u32 = 404232216u   range 0..=4294967295: byte k is
+//     one past the last block pixel that output k of any block weighs (the
+//     default, 24 in each byte, is every pixel). The block kernels load
+//     and multiply-add only inside these reaches (the host's block_reach)
+//   override ROW_SYNC: bool = false   range false..=true: pass_hv opens
+//     each step with a workgroup barrier. For CPU adapters: llvmpipe runs
+//     a workgroup's SIMD groups one after another up to a barrier, so
+//     without one each group walks its segment's source rows alone, in
+//     strips too far apart for the hardware prefetchers; with one, the
+//     workgroup reads each row in turn, in order. The same bits either way.
+//   override WHOLE_BLOCKS: bool = false   range false..=true: every block of
+//     pass_h4 and pass_hv lies inside its row (dst_width and dst_stride are
+//     multiples of 4): their stores skip the per-output width tests, and
+//     8-bit outputs go out four pixels per store. The same bits either way.
+//   override ONE_FINISH: bool = false   range false..=true: at most one
+//     output row finishes after each step of the schedule (nyquist splits
+//     the few double finishes of a downscale's trimmed bottom edge into
+//     zero-weight steps, crate::fused::Schedule::split_finishes): pass_hv
+//     writes it under an if instead of looping over the finished rows,
+//     which costs llvmpipe more than the steps the split adds. The same
+//     bits either way where the intermediate is finite (see Accuracy for
+//     one that is not).
+//
+// struct Params (uniform, 32 bytes):
+//   offset 0 dst_width: u32    output pixels per row
+//   offset 4 rows: u32         output rows in this dispatch
+//   offset 8 row0: u32         first output row of this dispatch
+//   offset 12 dst_stride: u32  pixels between output rows in dst
+//   offset 16 src_width: u32   source size, read when SRC_BUF
+//   offset 20 src_height: u32
+//   offset 24 src_stride: u32  pixels between source rows in src_buf
+//   offset 28 src_row0: u32    the source row at src_buf index 0
+//
+// Accuracy: as resample.wgsl (f32 sums, f32 weights). 8-bit stores clamp
+// to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
+// near the f32 limit can overflow a first pass to infinity, which the
+// second pass then carries (as NaN where a block kernel weighs it by 0
+// inside the output's reach; in pass_hv, in every slot that weighs it by
+// 0, up to SLOTS rows away); the f64 reference stays finite there. So the
+// reach leaves every output bit as the whole span gives it only where the
+// intermediate is finite, and up to the sign of zero on a device that
+// flushes subnormal results. A split schedule's zero-weight steps (see
+// ONE_FINISH) add 0 x inf = NaN to the slots in flight where the
+// intermediate overflowed.
+
+struct Params {
+    dst_width: u32,
+    rows: u32,
+    row0: u32,
+    dst_stride: u32,
+    src_width: u32,
+    src_height: u32,
+    src_stride: u32,
+    src_row0: u32,
+}
+
+override EDGE: u32 = 0u;
+override NONFINITE: u32 = 0u;
+override SRC_U8: bool = false;
+override DST_U8: bool = false;
+override DECODE: bool = false;
+override PREMULTIPLY: bool = false;
+override BLOCK_SPAN: u32 = 1u;
+override REPEAT: u32 = 4u;
+override SRC_BUF: bool = false;
+override SLOTS: u32 = 1u;
+override SEGMENT: u32 = 64u;
+override REACH_LO: u32 = 0u;
+override REACH_HI: u32 = 404232216u;
+override ROW_SYNC: bool = false;
+override WHOLE_BLOCKS: bool = false;
+override ONE_FINISH: bool = false;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
+@group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>;
+@group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>;
+@group(0) @binding(4) var lut: texture_storage_2d<r32float, read>;
+@group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>;
+@group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>;
+@group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>;
+
+// #include nonfinite.wgsl
+
+// A value as a tap reads it: under NONFINITE 1, NaN and infinity read as 0.
+fn screen(v: vec4<f32>) -> vec4<f32> {
+    if (NONFINITE == 1u) {
+        return select(v, vec4<f32>(0.0), nonfinite(v));
+    }
+    return v;
+}
+
+// Channels that saw a NaN or infinite tap, under NONFINITE 0. Found from
+// the loaded bits, which no compiler may change: one that assumes finite
+// floats may fold away a NaN that arithmetic would have carried.
+fn seen(bad: vec4<bool>, v: vec4<f32>) -> vec4<bool> {
+    if (NONFINITE == 0u) {
+        return bad | nonfinite(v);
+    }
+    return bad;
+}
+
+// The output value: NaN in the channels that saw a non-finite tap.
+fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
+    if (NONFINITE == 0u) {
+        return select(acc, nan4(), bad);
+    }
+    return acc;
+}
+
+// #include edge.wgsl
+
+fn decode(c: f32) -> f32 {
+    return textureLoad(lut, vec2<i32>(i32(round(c * 255.0)), 0)).x;
+}
+
+// The working value at (x, y): linear and premultiplied.
+fn load(x: i32, y: i32) -> vec4<f32> {
+    if (SRC_U8) {
+        var p = textureLoad(src_u8, vec2<i32>(x, y));
+        if (DECODE) {
+            p = vec4<f32>(decode(p.r), decode(p.g), decode(p.b), p.a);
+        }
+        if (PREMULTIPLY) {
+            p = vec4<f32>(p.rgb * p.a, p.a);
+        }
+        return p;
+    }
+    if (SRC_BUF) {
+        return src_buf[(u32(y) - params.src_row0) * params.src_stride + u32(x)];
+    }
+    return textureLoad(src_f32, vec2<i32>(x, y));
+}
+
+// #include srgb.wgsl
+
+// A working value as a stored 8-bit pixel, packed (R lowest).
+fn pack_u8(v: vec4<f32>) -> u32 {
+    var c = v;
+    if (PREMULTIPLY) {
+        if (c.a < 0.5 / 255.0) {
+            c = vec4<f32>(0.0, 0.0, 0.0, c.a);
+        } else {
+            c = vec4<f32>(c.rgb / c.a, c.a);
+        }
+    }
+    if (DECODE) {
+        c = vec4<f32>(encode(c.r), encode(c.g), encode(c.b), c.a);
+    }
+    return quantise(c.r) | (quantise(c.g) << 8u) | (quantise(c.b) << 16u) | (quantise(c.a) << 24u);
+}
+
+fn store(i: u32, v: vec4<f32>) {
+    if (DST_U8) {
+        dst_u8[i / 4u][i % 4u] = pack_u8(v);
+    } else {
+        dst_f32[i] = v;
+    }
+}
+
+fn src_size() -> vec2<i32> {
+    if (SRC_BUF) {
+        return vec2<i32>(i32(params.src_width), i32(params.src_height));
+    }
+    if (SRC_U8) {
+        return vec2<i32>(textureDimensions(src_u8));
+    }
+    return vec2<i32>(textureDimensions(src_f32));
+}
+
+// Tap j of a row: the pixel at mapped index j along the filtered axis.
+fn fetch(j: i32, len: i32, fixed: i32, vertical: bool) -> vec4<f32> {
+    let m = map_edge(j, len);
+    if (vertical) {
+        return screen(load(fixed, m));
+    }
+    return screen(load(m, fixed));
+}
+
+// The filtered value along one axis: taps of table row `r`, reading
+// (fixed, j) for vertical passes and (j, fixed) for horizontal ones, four
+// taps per table texel. Taps past the row's count have weight 0 and read
+// the row's last pixel again: that pixel is read anyway, so a NaN or
+// infinity there changes nothing that the real tap does not.
+fn filter_axis(r: u32, fixed: i32, vertical: bool) -> vec4<f32> {
+    let hdr = textureLoad(table, vec2<u32>(0u, r));
+    let first = bitcast<i32>(hdr.x);
+    let last = first + i32(hdr.y) - 1;
+    let size = src_size();
+    let len = select(size.x, size.y, vertical);
+    var acc = vec4<f32>(0.0);
+    var bad = vec4<bool>(false);
+    for (var q = 0u; 4u * q < hdr.y; q = q + 1u) {
+        let w = bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(q + 1u, r)));
+        let j = first + i32(4u * q);
+        let v0 = fetch(j, len, fixed, vertical);
+        let v1 = fetch(min(j + 1, last), len, fixed, vertical);
+        let v2 = fetch(min(j + 2, last), len, fixed, vertical);
+        let v3 = fetch(min(j + 3, last), len, fixed, vertical);
+        bad = seen(seen(seen(seen(bad, v0), v1), v2), v3);
+        acc = acc + w.x * v0 + w.y * v1 + w.z * v2 + w.w * v3;
+    }
+    return finish(acc, bad);
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_h(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.dst_width || gid.y >= params.rows) {
+        return;
+    }
+    store(gid.y * params.dst_stride + gid.x, filter_axis(gid.x, i32(params.row0 + gid.y), false));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_v(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.dst_width || gid.y >= params.rows) {
+        return;
+    }
+    store(gid.y * params.dst_stride + gid.x, filter_axis(params.row0 + gid.y, i32(gid.x), true));
+}
+
+// A block's weights and mapped indices, one field per pixel (not an
+// array: a loop over an array indexed by its counter would not stay in
+// registers on every compiler; these are unrolled (shaders/src) and the
+// live() guards fold away).
+struct Block {
+// #for i in 0..24
+    w{{i}}: vec4<f32>,
+// #end
+// #for i in 0..24
+    j{{i}}: i32,
+// #end
+}
+
+fn weight(i: u32, b: u32) -> vec4<f32> {
+    return bitcast<vec4<f32>>(textureLoad(table, vec2<u32>(i + 1u, b)));
+}
+
+// Table row `b` as a block, along an axis of length `len`; pixels past
+// the block's span read its last pixel again (with weight 0).
+fn block(b: u32, len: i32) -> Block {
+    let hdr = textureLoad(table, vec2<u32>(0u, b));
+    let base = bitcast<i32>(hdr.x);
+    let last = base + max(i32(hdr.y), 1) - 1;
+    var k: Block;
+// #for i in 0..24
+    if (live({{i}}u)) { k.w{{i}} = weight({{i}}u, b); k.j{{i}} = map_edge(min(base + {{i}}, last), len); }
+// #end
+    return k;
+}
+
+// The four outputs of a block.
+struct Acc {
+    a0: vec4<f32>,
+    a1: vec4<f32>,
+    a2: vec4<f32>,
+    a3: vec4<f32>,
+}
+
+// Whether output k of every block may weigh block pixel i: REACH_LO and
+// REACH_HI hold, per output, the bounds of the pixels it weighs in any
+// block. With i and k constants at every call, these fold away, so the
+// multiply-adds of weights that are zero in every block are not emitted.
+fn in_reach(k: u32, i: u32) -> bool {
+    let lo = (REACH_LO >> (8u * k)) & 0xffu;
+    let hi = (REACH_HI >> (8u * k)) & 0xffu;
+    return i < BLOCK_SPAN && lo <= i && i < hi;
+}
+
+// Block pixel i is weighed by some output.
+fn live(i: u32) -> bool {
+    return in_reach(0u, i) || in_reach(1u, i) || in_reach(2u, i) || in_reach(3u, i);
+}
+
+// Adds block pixel i's value v, weighted by w, into the outputs whose
+// reach holds i.
+fn mac(a: ptr<function, Acc>, i: u32, w: vec4<f32>, v: vec4<f32>) {
+    if (in_reach(0u, i)) { (*a).a0 = (*a).a0 + w.x * v; }
+    if (in_reach(1u, i)) { (*a).a1 = (*a).a1 + w.y * v; }
+    if (in_reach(2u, i)) { (*a).a2 = (*a).a2 + w.z * v; }
+    if (in_reach(3u, i)) { (*a).a3 = (*a).a3 + w.w * v; }
+}
+
+fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {
+    if (vertical) {
+        return load(fixed, j);
+    }
+    return load(j, fixed);
+}
+
+// The block's four sums at `fixed` (a row for pass_h4, a column for pass_v4).
+fn block_sums(k: Block, fixed: i32, vertical: bool) -> Acc {
+    var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+// #for i in 0..24
+    if (live({{i}}u)) { mac(&a, {{i}}u, k.w{{i}}, pick(k.j{{i}}, fixed, vertical)); }
+// #end
+    return a;
+}
+
+// Writes the outputs of block a (columns x .. x + 3, at dst index o ..
+// o + 3) that lie inside the row. Under WHOLE_BLOCKS every block lies
+// inside and o is a multiple of 4: no test per output, and 8-bit pixels
+// go out as one four-word store (on llvmpipe, one lane loop instead of
+// four).
+fn store_block(o: u32, x: u32, a: Acc) {
+    if (WHOLE_BLOCKS) {
+        if (DST_U8) {
+            dst_u8[o / 4u] = vec4<u32>(pack_u8(a.a0), pack_u8(a.a1), pack_u8(a.a2), pack_u8(a.a3));
+        } else {
+            store(o, a.a0);
+            store(o + 1u, a.a1);
+            store(o + 2u, a.a2);
+            store(o + 3u, a.a3);
+        }
+        return;
+    }
+    store(o, a.a0);
+    if (x + 1u < params.dst_width) { store(o + 1u, a.a1); }
+    if (x + 2u < params.dst_width) { store(o + 2u, a.a2); }
+    if (x + 3u < params.dst_width) { store(o + 3u, a.a3); }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_h4(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let b = gid.x;
+    if (4u * b >= params.dst_width) {
+        return;
+    }
+    let k = block(b, src_size().x);
+    for (var rep = 0u; rep < REPEAT; rep = rep + 1u) {
+        let y = gid.y * REPEAT + rep;
+        if (y >= params.rows) {
+            break;
+        }
+        let a = block_sums(k, i32(params.row0 + y), false);
+        store_block(y * params.dst_stride + 4u * b, 4u * b, a);
+    }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let y = 4u * gid.y;
+    if (y >= params.rows) {
+        return;
+    }
+    let k = block(params.row0 / 4u + gid.y, src_size().y);
+    for (var rep = 0u; rep < REPEAT; rep = rep + 1u) {
+        let x = gid.x * REPEAT + rep;
+        if (x >= params.dst_width) {
+            break;
+        }
+        let a = block_sums(k, i32(x), true);
+        let o = y * params.dst_stride + x;
+        store(o, a.a0);
+        if (y + 1u < params.rows) { store(o + params.dst_stride, a.a1); }
+        if (y + 2u < params.rows) { store(o + 2u * params.dst_stride, a.a2); }
+        if (y + 3u < params.rows) { store(o + 3u * params.dst_stride, a.a3); }
+    }
+}
+
+// The outputs in flight in pass_hv: slot m is output row r + m (four
+// columns each). Fields, not an array, for the reason Block gives.
+struct Slots {
+// #for i in 0..16
+    s{{i}}: Acc,
+// #end
+}
+
+// A slot plus w times the four horizontal values h. (By value: naga 30's
+// SPIR-V writer fails on a pointer to a struct member passed to a function.)
+fn add(a: Acc, w: f32, h: Acc) -> Acc {
+    return Acc(a.a0 + w * h.a0, a.a1 + w * h.a1, a.a2 + w * h.a2, a.a3 + w * h.a3);
+}
+
+fn slot_weights(q: u32, i: u32) -> vec4<f32> {
+    return bitcast<vec4<f32>>(textureLoad(schedule, vec2<u32>(q + 1u, i)));
+}
+
+// Finishes one output row: writes row r of block b from slot 0 (where
+// the block is in the row) and shifts the slots down, the last one
+// zeroed.
+fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
+    let zero = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if (in_row) { store_block(r * params.dst_stride + 4u * b, 4u * b, (*s).s0); }
+// #for i in 0..15
+    if (SLOTS > {{i+1}}u) { (*s).s{{i}} = (*s).s{{i+1}}; } else if (SLOTS == {{i+1}}u) { (*s).s{{i}} = zero; }
+// #end
+    if (SLOTS == 16u) { (*s).s15 = zero; }
+}
+
+// One step i of pass_hv after its horizontal sums h:
+// adds them into the slots with the step's weights, then writes the
+// `finished` outputs that finish after it (rows r, r + 1, ...; block b,
+// where in_row) and shifts the slots down.
+fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: u32, h: Acc, b: u32, in_row: bool) {
+    let w0 = slot_weights(0u, i);
+    var w1 = vec4<f32>(0.0);
+    if (SLOTS > 4u) { w1 = slot_weights(1u, i); }
+    var w2 = vec4<f32>(0.0);
+    if (SLOTS > 8u) { w2 = slot_weights(2u, i); }
+    var w3 = vec4<f32>(0.0);
+    if (SLOTS > 12u) { w3 = slot_weights(3u, i); }
+// #for i in 0..16
+    if (SLOTS > {{i}}u) { (*s).s{{i}} = add((*s).s{{i}}, w{{i/4}}[{{i%4}}], h); }
+// #end
+    // Under ONE_FINISH (at most one output row finishes per step) an
+    // if, not a loop, which llvmpipe runs faster.
+    if (ONE_FINISH) {
+        if (finished > 0u) {
+            finish_row(s, *r, b, in_row);
+            *r = *r + 1u;
+        }
+    } else {
+        for (var f = 0u; f < finished; f = f + 1u) {
+            finish_row(s, *r, b, in_row);
+            *r = *r + 1u;
+        }
+    }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    // The workgroup's segment (uniform across it, so that the steps and
+    // their barriers are too); invocations past the row's end repeat the
+    // last block and store nothing.
+    if (wid.y * SEGMENT >= params.rows) {
+        return;
+    }
+    let b = gid.x;
+    let in_row = 4u * b < params.dst_width;
+    let k = block(min(b, (params.dst_width - 1u) / 4u), src_size().x);
+    let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
+    var s: Slots;
+    var r = seg.z - params.row0;
+    for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
+        if (ROW_SYNC) {
+            workgroupBarrier();
+        }
+        let step = textureLoad(schedule, vec2<u32>(0u, i));
+        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false), b, in_row);
+    }
+}

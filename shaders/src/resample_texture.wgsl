@@ -1,0 +1,149 @@
+// resample_texture.wgsl: separable resampling from a texture into a storage
+// texture, for engines that hold images as textures.
+// SPDX-License-Identifier: MIT OR Apache-2.0
+// #generated
+// Part of nyquist. CPU twin: src/cpu/resample.rs (same per-pixel loop; the
+// horizontal pass here also applies the vertical edge mapping, so that the
+// intermediate band holds exactly the rows the vertical taps read).
+//
+// Work is done in bands of output rows [row0, row0 + rows). For a band, the
+// vertical taps read source rows v0 .. v0 + mid_rows (before edge mapping).
+// 1. horizontal fills mid (mid_rows x dst_width) with the horizontal pass over
+//    source rows map_v(v0 + r), r = 0 .. mid_rows;
+// 2. vertical_<format> writes dst rows row0 .. row0 + rows from mid.
+//
+// Entry points (one invocation per output pixel):
+//   entry horizontal @workgroup_size(64, 1, 1)
+//     dispatch (ceil(dst_width / 64), mid_rows, 1)
+//   entry vertical_rgba8unorm @workgroup_size(64, 1, 1)
+//     dispatch (ceil(dst_width / 64), rows, 1); writes dst_rgba8unorm
+//   entry vertical_rgba16float @workgroup_size(64, 1, 1)
+//     dispatch (ceil(dst_width / 64), rows, 1); writes dst_rgba16float
+//   entry vertical_rgba32float @workgroup_size(64, 1, 1)
+//     dispatch (ceil(dst_width / 64), rows, 1); writes dst_rgba32float
+//
+// Bindings (all group 0; each entry point uses only its own subset):
+//   @group(0) @binding(0) var<uniform> params: Params
+//   @group(0) @binding(1) var<storage, read> taps_h: array<vec4<u32>>
+//   @group(0) @binding(2) var<storage, read> weights_h: array<f32>
+//   @group(0) @binding(3) var<storage, read> taps_v: array<vec4<u32>>
+//   @group(0) @binding(4) var<storage, read> weights_v: array<f32>
+//   @group(0) @binding(5) var src: texture_2d<f32>
+//     read with textureLoad, level 0; an -srgb format returns linear values
+//   @group(0) @binding(6) var<storage, read_write> mid: array<vec4<f32>>
+//   @group(0) @binding(7) var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>
+//   @group(0) @binding(8) var dst_rgba16float: texture_storage_2d<rgba16float, write>
+//   @group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>
+//   horizontal uses 0, 1, 2, 5, 6; vertical_<format> uses 0, 3, 4, 6 and its dst.
+//
+// Overrides:
+//   override EDGE: u32 = 0u          range 0..=3: 0 renormalise or zero (the
+//     tables keep indices in range), 1 clamp, 2 reflect, 3 wrap
+//   override PREMULTIPLY: bool = false   range false..=true: multiply colour
+//     by alpha on load and divide after filtering (alpha < 0.5/255 gives 0)
+//
+// struct Params (uniform, 32 bytes):
+//   offset 0 src_width: u32   source texture size
+//   offset 4 src_height: u32
+//   offset 8 dst_width: u32   destination texture size
+//   offset 12 dst_height: u32
+//   offset 16 row0: u32       first destination row of this band
+//   offset 20 rows: u32       destination rows in this band
+//   offset 24 v0: i32         first (unmapped) source row held in mid
+//   offset 28 mid_rows: u32   rows held in mid
+//
+// Tables: as in resample.wgsl (vec4<u32> rows: first index as i32 bits,
+// count, weight offset, 0; f32 weights), one row per destination column
+// (taps_h) and per destination row (taps_v), indexed by absolute position.
+
+struct Params {
+    src_width: u32,
+    src_height: u32,
+    dst_width: u32,
+    dst_height: u32,
+    row0: u32,
+    rows: u32,
+    v0: i32,
+    mid_rows: u32,
+}
+
+override EDGE: u32 = 0u;
+override PREMULTIPLY: bool = false;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> taps_h: array<vec4<u32>>;
+@group(0) @binding(2) var<storage, read> weights_h: array<f32>;
+@group(0) @binding(3) var<storage, read> taps_v: array<vec4<u32>>;
+@group(0) @binding(4) var<storage, read> weights_v: array<f32>;
+@group(0) @binding(5) var src: texture_2d<f32>;
+@group(0) @binding(6) var<storage, read_write> mid: array<vec4<f32>>;
+@group(0) @binding(7) var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(8) var dst_rgba16float: texture_storage_2d<rgba16float, write>;
+@group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>;
+
+// #include edge.wgsl
+
+fn load(x: i32, y: i32) -> vec4<f32> {
+    let p = textureLoad(src, vec2<i32>(x, y), 0);
+    if (PREMULTIPLY) {
+        return vec4<f32>(p.rgb * p.a, p.a);
+    }
+    return p;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn horizontal(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.dst_width || gid.y >= params.mid_rows) {
+        return;
+    }
+    let y = map_edge(params.v0 + i32(gid.y), i32(params.src_height));
+    let row = taps_h[gid.x];
+    let first = bitcast<i32>(row.x);
+    var acc = vec4<f32>(0.0);
+    for (var t = 0u; t < row.y; t = t + 1u) {
+        let x = map_edge(first + i32(t), i32(params.src_width));
+        acc = acc + weights_h[row.z + t] * load(x, y);
+    }
+    mid[gid.y * params.dst_width + gid.x] = acc;
+}
+
+fn vertical_value(gid: vec3<u32>) -> vec4<f32> {
+    let row = taps_v[gid.y + params.row0];
+    let first = bitcast<i32>(row.x);
+    var acc = vec4<f32>(0.0);
+    for (var t = 0u; t < row.y; t = t + 1u) {
+        let r = u32(first + i32(t) - params.v0);
+        acc = acc + weights_v[row.z + t] * mid[r * params.dst_width + gid.x];
+    }
+    if (PREMULTIPLY) {
+        if (acc.a < 0.5 / 255.0) {
+            return vec4<f32>(0.0, 0.0, 0.0, acc.a);
+        }
+        return vec4<f32>(acc.rgb / acc.a, acc.a);
+    }
+    return acc;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn vertical_rgba8unorm(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.dst_width || gid.y >= params.rows) {
+        return;
+    }
+    textureStore(dst_rgba8unorm, vec2<u32>(gid.x, gid.y + params.row0), vertical_value(gid));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn vertical_rgba16float(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.dst_width || gid.y >= params.rows) {
+        return;
+    }
+    textureStore(dst_rgba16float, vec2<u32>(gid.x, gid.y + params.row0), vertical_value(gid));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn vertical_rgba32float(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= params.dst_width || gid.y >= params.rows) {
+        return;
+    }
+    textureStore(dst_rgba32float, vec2<u32>(gid.x, gid.y + params.row0), vertical_value(gid));
+}

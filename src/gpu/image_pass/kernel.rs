@@ -1,0 +1,169 @@
+//! Which kernel of `shaders/resample_image.wgsl` a pass runs, as a typed
+//! value that yields its entry point and its pipeline constants: the one
+//! place where modes and policies become the shader's numbers.
+
+use super::tables::MAX_SPAN;
+use super::Rgba8Conv;
+use crate::fused::SEGMENT_ROWS;
+use crate::plan::TapGuard;
+use crate::weights::EdgeMode;
+
+/// A block kernel's shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) struct BlockShape {
+    /// `BLOCK_SPAN`: the largest span of the table's blocks.
+    pub span: u32,
+    /// `REPEAT`: rows or columns an invocation runs with one block.
+    pub repeat: u32,
+    /// `(REACH_LO, REACH_HI)`: the block pixels each of the four outputs
+    /// weighs ([`block_reach`](super::tables::block_reach)).
+    pub reach: (u32, u32),
+}
+
+/// The kernel family of a pass, with what only that family specialises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) enum Kernel {
+    /// One output per invocation (`pass_h`, `pass_v`): any table, and the
+    /// only kernels that honour NaN and infinity.
+    PerOutput {
+        /// Along the vertical axis.
+        vertical: bool,
+    },
+    /// Blocks of four outputs sharing their loads (`pass_h4`, `pass_v4`).
+    Blocks {
+        /// Along the vertical axis.
+        vertical: bool,
+        /// The table's blocks.
+        shape: BlockShape,
+        /// `WHOLE_BLOCKS`: every block lies inside its row (horizontal).
+        whole_blocks: bool,
+    },
+    /// Both axes in one dispatch (`pass_hv`), no intermediate image.
+    Fused {
+        /// The horizontal table's blocks.
+        shape: BlockShape,
+        /// `SLOTS`: outputs in flight.
+        slots: u32,
+        /// `ONE_FINISH`: at most one output row finishes per step.
+        one_finish: bool,
+        /// `ROW_SYNC`: a workgroup barrier opens each step.
+        row_sync: bool,
+        /// `WHOLE_BLOCKS`, as for [`Kernel::Blocks`].
+        whole_blocks: bool,
+    },
+}
+
+/// A pipeline: the kernel and what every kernel specialises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) struct Key {
+    pub kernel: Kernel,
+    pub edge: EdgeMode,
+    pub nonfinite: TapGuard,
+    /// The source is a stored RGBA8 texture (`SRC_U8`).
+    pub src_u8: bool,
+    /// The source is the previous pass's buffer (`SRC_BUF`).
+    pub src_buf: bool,
+    /// The output is stored RGBA8 (`DST_U8`).
+    pub dst_u8: bool,
+    /// The 8-bit conversions (`DECODE`, `PREMULTIPLY`), default where
+    /// neither end is 8-bit.
+    pub conv: Rgba8Conv,
+}
+
+impl Key {
+    /// The entry point in `resample_image.wgsl`.
+    pub fn entry_point(&self) -> &'static str {
+        match self.kernel {
+            Kernel::PerOutput { vertical: false } => "pass_h",
+            Kernel::PerOutput { vertical: true } => "pass_v",
+            Kernel::Blocks { vertical: false, .. } => "pass_h4",
+            Kernel::Blocks { vertical: true, .. } => "pass_v4",
+            Kernel::Fused { .. } => "pass_hv",
+        }
+    }
+
+    /// The pipeline-overridable constants, by name (booleans as 0 or 1).
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
+        let b = |v: bool| f64::from(u8::from(v));
+        let mut constants = vec![
+            ("EDGE", f64::from(self.edge.shader_code())),
+            ("NONFINITE", f64::from(self.nonfinite.shader_code())),
+            ("SRC_U8", b(self.src_u8)),
+            ("DST_U8", b(self.dst_u8)),
+            ("DECODE", b(self.conv.decode)),
+            ("PREMULTIPLY", b(self.conv.premultiply)),
+            ("SRC_BUF", b(self.src_buf)),
+        ];
+        let block = |shape: BlockShape, whole: bool| {
+            debug_assert!(shape.span as usize <= MAX_SPAN);
+            [
+                ("BLOCK_SPAN", f64::from(shape.span)),
+                ("REPEAT", f64::from(shape.repeat)),
+                ("REACH_LO", f64::from(shape.reach.0)),
+                ("REACH_HI", f64::from(shape.reach.1)),
+                ("WHOLE_BLOCKS", b(whole)),
+            ]
+        };
+        match self.kernel {
+            Kernel::PerOutput { .. } => {}
+            Kernel::Blocks { shape, whole_blocks, .. } => constants.extend(block(shape, whole_blocks)),
+            Kernel::Fused { shape, slots, one_finish, row_sync, whole_blocks } => {
+                constants.extend(block(shape, whole_blocks));
+                constants.extend([
+                    ("SLOTS", f64::from(slots)),
+                    ("SEGMENT", SEGMENT_ROWS as f64),
+                    ("ROW_SYNC", b(row_sync)),
+                    ("ONE_FINISH", b(one_finish)),
+                ]);
+            }
+        }
+        constants
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kernel_names_an_entry_point_and_only_overrides_of_the_shader() {
+        let info = crate::shaders::find("resample_image").expect("in the table");
+        let shape = BlockShape { span: 8, repeat: 8, reach: super::super::tables::FULL_REACH };
+        let kernels = [
+            Kernel::PerOutput { vertical: false },
+            Kernel::PerOutput { vertical: true },
+            Kernel::Blocks { vertical: false, shape, whole_blocks: true },
+            Kernel::Blocks { vertical: true, shape, whole_blocks: false },
+            Kernel::Fused { shape, slots: 5, one_finish: true, row_sync: true, whole_blocks: true },
+        ];
+        for kernel in kernels {
+            let key = Key {
+                kernel,
+                edge: EdgeMode::Wrap,
+                nonfinite: TapGuard::Unneeded,
+                src_u8: true,
+                src_buf: false,
+                dst_u8: true,
+                conv: Rgba8Conv { decode: true, premultiply: true },
+            };
+            assert!(info.entry_points.iter().any(|e| e.name == key.entry_point()), "{kernel:?}");
+            let set: Vec<(String, f64)> = key.constants().into_iter().map(|(n, v)| (n.to_string(), v)).collect();
+            info.check_overrides(&set).unwrap_or_else(|e| panic!("{kernel:?}: {e}"));
+        }
+    }
+    #[test]
+    fn the_fused_schedule_fits_the_shaders_overrides() {
+        // The shader holds SLOTS accumulators (16 fields) and reads
+        // segments SEGMENT rows long: the host schedule must agree.
+        let info = crate::shaders::find("resample_image").expect("in the table");
+        let ov = |name: &str| info.overrides.iter().find(|o| o.name == name).expect(name);
+        assert_eq!(ov("SLOTS").max as usize, crate::fused::MAX_SLOTS);
+        assert_eq!(ov("SEGMENT").default as usize, super::SEGMENT_ROWS);
+        let slot = |l: &&str| {
+            let t = l.trim();
+            t.strip_prefix('s').and_then(|t| t.strip_suffix(": Acc,")).is_some_and(|n| n.parse::<u32>().is_ok())
+        };
+        let fields = info.source.lines().filter(slot).count();
+        assert_eq!(fields, crate::fused::MAX_SLOTS, "Slots fields in the shader");
+    }
+}

@@ -1,0 +1,202 @@
+//! The library in five lines: a [`Resizer`] picks the GPU, or the f64 CPU
+//! reference where there is no adapter, keeps its pipelines and weight
+//! tables from job to job, and resizes a [`DynamicImage`] or a file with
+//! [`ResizeOptions`] whose defaults are those of `nyquist resize`.
+//!
+//! ```no_run
+//! use nyquist::{ResizeOptions, Resizer};
+//! let resizer = Resizer::new(); // the GPU, or the f64 CPU reference when there is no adapter
+//! let photo = image::open("photo.jpg")?;
+//! let small = resizer.resize(&photo, &ResizeOptions::width(640))?;
+//! small.save("photo-640.png")?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::path::Path;
+
+use image::DynamicImage;
+
+use crate::filter::Filter;
+use crate::geometry::SizeRequest;
+use crate::gpu::{GpuContext, GpuError, GpuResampler};
+use crate::image_io::{self, ImageIoError, Layout, Light, OutFormat};
+use crate::plan::{NonFinite, Plan, PlanError, ResizeSpec};
+use crate::resize::{resize_stored, Engine};
+use crate::weights::EdgeMode;
+
+/// What a resize does, with the defaults of `nyquist resize`: mitchell,
+/// renormalised edges, linear light, NaN propagated, JPEG quality 90.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResizeOptions {
+    /// The output size.
+    pub size: SizeRequest,
+    /// The reconstruction filter.
+    pub filter: Filter,
+    /// What pixels outside the input read.
+    pub edge: EdgeMode,
+    /// Which values are filtered: linear light (correct) or stored sRGB.
+    pub light: Light,
+    /// What a NaN or infinity in float input does.
+    pub nonfinite: NonFinite,
+    /// JPEG quality, 1 to 100, for [`Resizer::resize_file`].
+    pub jpeg_quality: u8,
+}
+
+impl ResizeOptions {
+    /// Options for `size`, the rest at their defaults.
+    pub fn new(size: SizeRequest) -> ResizeOptions {
+        ResizeOptions {
+            size,
+            filter: Filter::MITCHELL,
+            edge: EdgeMode::default(),
+            light: Light::Linear,
+            nonfinite: NonFinite::default(),
+            jpeg_quality: image_io::DEFAULT_JPEG_QUALITY,
+        }
+    }
+
+    /// `width` pixels wide; the height keeps the aspect ratio.
+    pub fn width(width: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Width(width))
+    }
+
+    /// `height` pixels high; the width keeps the aspect ratio.
+    pub fn height(height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Height(height))
+    }
+
+    /// Exactly `width × height` (the aspect ratio may change).
+    pub fn size(width: usize, height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Both(width, height))
+    }
+
+    /// Each side scaled by `factor`, as `max(1, round(side · factor))`.
+    pub fn scale(factor: f64) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Scale(factor))
+    }
+
+    /// The same options with `filter`.
+    pub fn filter(self, filter: Filter) -> ResizeOptions {
+        ResizeOptions { filter, ..self }
+    }
+
+    /// The same options with `edge`.
+    pub fn edge(self, edge: EdgeMode) -> ResizeOptions {
+        ResizeOptions { edge, ..self }
+    }
+
+    /// The same options with `light`.
+    pub fn light(self, light: Light) -> ResizeOptions {
+        ResizeOptions { light, ..self }
+    }
+
+    /// The plan for an input of `src` pixels.
+    pub fn plan(&self, src: (usize, usize)) -> Result<Plan, ResizeError> {
+        let dst = self.size.resolve((src.0 as f64, src.1 as f64)).map_err(ResizeError::Options)?;
+        let spec = ResizeSpec { edge: self.edge, nonfinite: self.nonfinite, ..ResizeSpec::new(self.filter, src, dst) };
+        Ok(Plan::new(&spec)?)
+    }
+}
+
+/// Errors of [`Resizer`], each one line naming what failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ResizeError {
+    /// The options do not describe an output.
+    #[error("{0}")]
+    Options(String),
+    /// The job cannot be planned (too large, degenerate).
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The device failed.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// A file could not be read or written.
+    #[error(transparent)]
+    Io(#[from] ImageIoError),
+}
+
+/// Resizes images on one device (or the CPU reference), keeping pipelines
+/// and tables from job to job. Safe to share between threads.
+#[derive(Debug)]
+pub struct Resizer {
+    gpu: Option<GpuResampler>,
+}
+
+impl Default for Resizer {
+    fn default() -> Resizer {
+        Resizer::new()
+    }
+}
+
+impl Resizer {
+    /// The GPU when an adapter is found (`WGPU_ADAPTER_NAME` picks one),
+    /// else the f64 CPU reference: [`is_gpu`](Self::is_gpu) says which.
+    pub fn new() -> Resizer {
+        Resizer::gpu().unwrap_or_else(|_| Resizer::cpu())
+    }
+
+    /// The GPU only: an error where no adapter or device can be had.
+    pub fn gpu() -> Result<Resizer, GpuError> {
+        Ok(Resizer::with_context(&GpuContext::new()?))
+    }
+
+    /// The f64 CPU reference: slow, and exact to f64.
+    pub fn cpu() -> Resizer {
+        Resizer { gpu: None }
+    }
+
+    /// On a device the caller already has (an engine's, a viewer's).
+    pub fn with_context(ctx: &GpuContext) -> Resizer {
+        Resizer { gpu: Some(GpuResampler::new(ctx)) }
+    }
+
+    /// Whether the work runs on a GPU adapter.
+    pub fn is_gpu(&self) -> bool {
+        self.gpu.is_some()
+    }
+
+    /// Where the work runs, in words: the adapter, or the CPU reference.
+    pub fn describe(&self) -> String {
+        match &self.gpu {
+            Some(g) => format!("gpu: {}", g.context().describe()),
+            None => "cpu f64 reference".into(),
+        }
+    }
+
+    /// `img` resized as `options` say, in its own layout (channels and
+    /// depth).
+    pub fn resize(&self, img: &DynamicImage, options: &ResizeOptions) -> Result<DynamicImage, ResizeError> {
+        self.resize_to(img, options, Layout::of(img))
+    }
+
+    /// [`resize`](Self::resize), returning `out_layout`.
+    pub fn resize_to(
+        &self,
+        img: &DynamicImage,
+        options: &ResizeOptions,
+        out_layout: Layout,
+    ) -> Result<DynamicImage, ResizeError> {
+        let plan = options.plan((img.width() as usize, img.height() as usize))?;
+        let engine = match &self.gpu {
+            Some(g) => Engine::Gpu(g),
+            None => Engine::Cpu,
+        };
+        Ok(resize_stored(img, &plan, options.light, out_layout, engine)?)
+    }
+
+    /// Reads `input`, resizes it and writes `output`, whose extension
+    /// picks the format (as `nyquist resize` does, with its codecs).
+    pub fn resize_file(
+        &self,
+        input: impl AsRef<Path>,
+        output: impl AsRef<Path>,
+        options: &ResizeOptions,
+    ) -> Result<(), ResizeError> {
+        let (input, output) = (input.as_ref(), output.as_ref());
+        let format = OutFormat::from_path(output)?;
+        let img = image_io::load(input)?;
+        let out = self.resize_to(&img, options, format.layout_for(Layout::of(&img)))?;
+        image_io::save(&out, output, format, options.jpeg_quality)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,95 @@
+//! The facade ([`nyquist::Resizer`]): the five-line library. Its defaults
+//! are `nyquist resize`'s, so its output is the CLI's to the bit, on the GPU
+//! and on the CPU reference, and its errors name what is wrong.
+
+mod common;
+
+use std::process::Command;
+
+use common::asset;
+use nyquist::{EdgeMode, Filter, Light, ResizeError, ResizeOptions, Resizer, SizeRequest};
+
+fn cli(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_nyquist")).args(args).output().expect("run nyquist");
+    assert!(out.status.success(), "nyquist {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn the_facade_gives_the_clis_bits_on_the_gpu_and_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Resizer::gpu().unwrap_or_else(|e| panic!("GPU tests need an adapter (lavapipe): {e}"));
+    assert!(gpu.is_gpu() && gpu.describe().starts_with("gpu: "));
+    let cpu = Resizer::cpu();
+    assert!(!cpu.is_gpu());
+    for (name, options, flags) in [
+        ("chelsea.png", ResizeOptions::width(97), vec!["--width", "97"]),
+        (
+            "coffee.png",
+            ResizeOptions::scale(0.3).filter(Filter::LANCZOS3),
+            vec!["--scale", "0.3", "--filter", "lanczos3"],
+        ),
+        (
+            "camera.png",
+            ResizeOptions::size(64, 80).edge(EdgeMode::Clamp).light(Light::Srgb),
+            vec!["--size", "64x80", "--edge", "clamp", "--light", "srgb"],
+        ),
+        ("retina.jpg", ResizeOptions::height(50), vec!["--height", "50"]),
+    ] {
+        let input = asset(name);
+        let img = image::open(&input).unwrap();
+        for (engine, r) in [("gpu", &gpu), ("cpu", &cpu)] {
+            let cli_out = dir.path().join(format!("cli-{engine}-{name}.png"));
+            let mut args = vec!["resize", input.to_str().unwrap(), "-o", cli_out.to_str().unwrap(), "-q"];
+            args.extend(&flags);
+            args.extend(["--backend", engine]);
+            cli(&args);
+            let want = image::open(&cli_out).unwrap();
+            let got = r.resize(&img, &options).unwrap();
+            assert_eq!(got.color(), img.color(), "{name} {engine}: the layout is the input's");
+            assert_eq!(
+                got.to_rgba16().as_raw(),
+                want.to_rgba16().as_raw(),
+                "{name} {engine}: resize differs from the CLI"
+            );
+            let file_out = dir.path().join(format!("file-{engine}-{name}.png"));
+            r.resize_file(&input, &file_out, &options).unwrap();
+            assert_eq!(
+                image::open(&file_out).unwrap().to_rgba16().as_raw(),
+                want.to_rgba16().as_raw(),
+                "{name} {engine}"
+            );
+        }
+    }
+}
+
+#[test]
+fn resizer_new_takes_the_gpu_where_there_is_one() {
+    // CI has lavapipe: the fallback to the CPU must not hide a missing
+    // adapter there.
+    assert!(Resizer::new().is_gpu());
+}
+
+#[test]
+fn bad_options_and_files_are_one_line_errors_naming_the_problem() {
+    let r = Resizer::cpu();
+    let img = image::DynamicImage::new_rgba8(8, 8);
+    let err = |o: ResizeOptions| r.resize(&img, &o).unwrap_err();
+    for (options, words) in [
+        (ResizeOptions::width(0), "width must be at least 1"),
+        (ResizeOptions::height(0), "height must be at least 1"),
+        (ResizeOptions::scale(-1.0), "positive finite"),
+        (ResizeOptions::scale(f64::NAN), "positive finite"),
+        (ResizeOptions::new(SizeRequest::Both(1 << 20, 1 << 20)), "too large"),
+    ] {
+        let e = err(options.clone());
+        assert!(matches!(e, ResizeError::Options(_) | ResizeError::Plan(_)), "{options:?}: {e:?}");
+        let text = e.to_string();
+        assert!(text.contains(words) && !text.contains('\n'), "{options:?}: {text}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.png");
+    let e = r.resize_file(&missing, dir.path().join("out.png"), &ResizeOptions::width(4)).unwrap_err();
+    assert!(matches!(e, ResizeError::Io(_)) && e.to_string().contains("missing.png"), "{e}");
+    let e = r.resize_file(asset("chelsea.png"), dir.path().join("out.xyz"), &ResizeOptions::width(4)).unwrap_err();
+    assert!(matches!(e, ResizeError::Io(_)) && e.to_string().contains("out.xyz"), "{e}");
+}
