@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use nyquist::filter::Filter;
 use nyquist::gpu::image_pass::Rgba8Conv;
-use nyquist::gpu::{GpuContext, GpuResampler, RowSync, Tuning};
+use nyquist::gpu::{DeviceSource, GpuContext, GpuResampler, RowSync, Tuning};
 use nyquist::image::Image;
 use nyquist::plan::{Plan, ResizeSpec, TapGuard};
 
@@ -44,11 +44,7 @@ fn main() -> Result<()> {
     .map(|(name, t)| (name, GpuResampler::with_tuning(&ctx, t), GpuResampler::with_tuning(&ctx, t)))
     .collect();
     println!("{} {n}² -> {dst}² on {}", plan.spec.filter, ctx.describe());
-    let tex = routes[0].1.image_passes().source_texture(
-        (n, n),
-        wgpu::TextureFormat::Rgba32Float,
-        bytemuck::cast_slice(&src.pixels),
-    );
+    let tex = routes[0].1.source_texture((n, n), wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&src.pixels));
     let conv = Rgba8Conv { decode: false, premultiply: true };
     let mut outs: Vec<(Image<f32>, Vec<u8>)> = routes.iter().map(|_| (Image::new(0, 0), Vec::new())).collect();
     let mut ms = vec![[Vec::new(), Vec::new(), Vec::new()]; routes.len()];
@@ -61,7 +57,8 @@ fn main() -> Result<()> {
     let jobs = routes
         .iter()
         .map(|(_, r, _)| {
-            r.image_passes().prepare(&plan, &tex, false, Rgba8Conv::default(), TapGuard::Unneeded, &r.limits)
+            let guard = TapGuard::Unneeded;
+            r.prepare(&plan, DeviceSource::Texture { src: &tex, rgba8_out: false, conv: Rgba8Conv::default(), guard })
         })
         .collect::<std::result::Result<Vec<_>, _>>()?;
     for i in 0..runs + 2 {

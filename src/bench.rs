@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use crate::filter::{Filter, Window};
 use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
-use crate::gpu::{GpuContext, GpuError, GpuResampler, Tuning};
+use crate::gpu::{DeviceSource, GpuContext, GpuError, GpuResampler, PreparedJob, Tuning};
 use crate::image::Image;
 use crate::plan::{Plan, ResizeSpec, TapGuard};
 
@@ -274,23 +274,26 @@ fn resident_job(
     src8: &image::RgbaImage,
     format: Format,
 ) -> Result<ImageJob, BenchError> {
-    let passes = gpu.image_passes();
     let size = (src.width, src.height);
     let (tex, rgba8, conv) = match format {
         Format::Rgba32f => (
-            passes.source_texture(size, wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&src.pixels)),
+            gpu.source_texture(size, wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&src.pixels)),
             false,
             Rgba8Conv::default(),
         ),
         Format::Rgba8 => (
-            passes.source_texture(size, wgpu::TextureFormat::Rgba8Unorm, src8.as_raw()),
+            gpu.source_texture(size, wgpu::TextureFormat::Rgba8Unorm, src8.as_raw()),
             true,
             Rgba8Conv { decode: false, premultiply: true },
         ),
     };
     // The bench made the data and knows it finite: the promise of
     // NONFINITE 2, as the host path gives after its scan.
-    Ok(passes.prepare(plan, &tex, rgba8, conv, TapGuard::Unneeded, &gpu.limits)?)
+    let source = DeviceSource::Texture { src: &tex, rgba8_out: rgba8, conv, guard: TapGuard::Unneeded };
+    match gpu.prepare(plan, source)? {
+        PreparedJob::Image(job, _) => Ok(job),
+        PreparedJob::Buffers(_) => Err(BenchError::Job("a texture source took the buffer path".into())),
+    }
 }
 
 /// Where the time goes: each step of the device-resident 4096² → 2048²

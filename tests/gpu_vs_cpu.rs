@@ -11,6 +11,7 @@ mod common;
 
 use common::{buffer_gpu, dump_failure, gpu, gpu_paths, max_abs_diff, random_image, Rng};
 use nyquist::filter::{Filter, FilterParams};
+use nyquist::gpu::DeviceSource;
 use nyquist::image::Image;
 use nyquist::image_io::{Channels, Depth, Layout, Light};
 use nyquist::plan::{Plan, ResizeSpec};
@@ -244,8 +245,8 @@ fn device_resident_job_records_into_the_callers_encoder() {
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let job = gpu().prepare(&plan, 4, &src, &dst).unwrap();
-    assert_eq!(job.pass_count(), 2);
+    let job = gpu().prepare(&plan, DeviceSource::Buffer { channels: 4, src: &src, dst: &dst }).unwrap();
+    assert_eq!(job.step_names().len(), 2);
     let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     job.encode(&mut encoder);
     encoder.copy_buffer_to_buffer(&dst, 0, &staging, 0, bytes);

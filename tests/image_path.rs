@@ -7,7 +7,7 @@ use common::{buffer_gpu, dump_failure, gpu, max_abs_diff, random_image};
 use nyquist::filter::Filter;
 use nyquist::fused::{Schedule, MAX_SLOTS, SEGMENT_ROWS};
 use nyquist::gpu::image_pass::{ImageJob, Rgba8Conv};
-use nyquist::gpu::{GpuResampler, RowSync, Tuning};
+use nyquist::gpu::{DeviceSource, GpuResampler, PreparedJob, RowSync, Tuning};
 use nyquist::image::Image;
 use nyquist::image_io::{Channels, Depth, Layout, Light};
 use nyquist::plan::{PassOrder, Plan, ResizeSpec, TapGuard};
@@ -83,12 +83,21 @@ fn job_inputs(
 
 /// `plan` bound to `input` in a source texture of its own.
 fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: TapGuard) -> ImageJob {
-    let src = r.image_passes().source_texture(
+    let src = r.source_texture(
         plan.spec.src,
         wgpu::TextureFormat::Rgba32Float,
         bytemuck::cast_slice(&input.convert::<f32>().pixels),
     );
-    r.image_passes().prepare(plan, &src, false, Rgba8Conv::default(), nonfinite, &r.limits).unwrap()
+    let source = DeviceSource::Texture { src: &src, rgba8_out: false, conv: Rgba8Conv::default(), guard: nonfinite };
+    image_job(r.prepare(plan, source).unwrap())
+}
+
+/// The image-path job of a prepared texture job.
+fn image_job(job: PreparedJob) -> ImageJob {
+    match job {
+        PreparedJob::Image(job, _) => job,
+        PreparedJob::Buffers(_) => panic!("a texture source took the buffer path"),
+    }
 }
 
 #[test]
@@ -153,9 +162,10 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     // An RGBA8 job: the vertical pass reads the horizontal pass's buffer.
     let whole = make(two_pass());
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
-    let src = whole.image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
+    let src = whole.source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![128u8; 40 * 30 * 4]);
     let conv = Rgba8Conv { decode: true, premultiply: true };
-    let job = whole.image_passes().prepare(&plan, &src, true, conv, TapGuard::Unneeded, &whole.limits).unwrap();
+    let source = DeviceSource::Texture { src: &src, rgba8_out: true, conv, guard: TapGuard::Unneeded };
+    let job = image_job(whole.prepare(&plan, source).unwrap());
     assert_eq!(job.step_names(), ["pass_h", "pass_v"]);
     assert!(job.rgba8 && job.size == (20, 60));
     // A 20x vertical downscale reads all 600 intermediate rows (300 KiB) for
@@ -342,11 +352,10 @@ fn cpu_adapters_read_the_output_buffer_in_place() {
         assert!(mappable, "a CPU adapter offers MAPPABLE_PRIMARY_BUFFERS and nyquist asks for it");
     }
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (20, 60))).unwrap();
-    let src = gpu().image_passes().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![9u8; 40 * 30 * 4]);
-    let job = gpu()
-        .image_passes()
-        .prepare(&plan, &src, true, Rgba8Conv::default(), TapGuard::Unneeded, &gpu().limits)
-        .unwrap();
+    let src = gpu().source_texture((40, 30), wgpu::TextureFormat::Rgba8Unorm, &vec![9u8; 40 * 30 * 4]);
+    let source =
+        DeviceSource::Texture { src: &src, rgba8_out: true, conv: Rgba8Conv::default(), guard: TapGuard::Unneeded };
+    let job = image_job(gpu().prepare(&plan, source).unwrap());
     assert_eq!(job.out.usage().contains(wgpu::BufferUsages::MAP_READ), mappable);
 }
 
@@ -695,4 +704,40 @@ fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
     let steps = run(&plan, &input).2;
     let kernels = &steps[usize::from(steps[0] == "copy")..];
     assert!(!kernels.is_empty() && kernels.iter().all(|s| s.starts_with("pass_hv")), "{steps:?}");
+}
+
+#[test]
+fn host_sources_prepare_once_give_the_bits_of_run_and_keep_the_nonfinite_policy() {
+    // DeviceSource::Host uploads the image once into a texture the job
+    // keeps; encoded twice, the job writes the bits run() gives, finite or
+    // with a NaN (then the per-output kernels propagate it), and a NaN under
+    // --nonfinite error or a source of the wrong size is refused.
+    let ctx = gpu().context();
+    let r = GpuResampler::new(ctx);
+    let mut input = premultiplied(&random_image(53, 141, 71)).convert::<f32>();
+    let spec = ResizeSpec::new(Filter::MITCHELL, (53, 141), (26, 70));
+    let plan = Plan::new(&spec).unwrap();
+    for nan in [false, true] {
+        if nan {
+            input.pixels[53 * 70 + 20] = [f32::NAN, 0.5, 0.5, 1.0];
+        }
+        let job = r.prepare(&plan, DeviceSource::Host(&input)).unwrap();
+        assert_eq!(fused(&job.step_names()), !nan, "nan {nan}: {:?}", job.step_names());
+        let out = job.output().expect("the job owns its output");
+        let read = || {
+            let mut e = ctx.device.create_command_encoder(&Default::default());
+            job.encode(&mut e);
+            ctx.read_buffer::<[f32; 4]>(e, out, 26 * 70).unwrap()
+        };
+        let (a, b) = (read(), read());
+        let want = r.run(&plan, &input).unwrap();
+        assert!(bits(&a) == bits(&want.pixels) && bits(&b) == bits(&a), "nan {nan}: prepared job differs from run()");
+        assert_eq!(a.iter().any(|p| p[0].is_nan()), nan);
+    }
+    let mut refuse = spec;
+    refuse.nonfinite = nyquist::plan::NonFinite::Error;
+    let e = r.prepare(&Plan::new(&refuse).unwrap(), DeviceSource::Host(&input)).unwrap_err();
+    assert!(matches!(e, nyquist::gpu::GpuError::NonFinite(20, 70)), "{e}");
+    let small = Image::<f32>::new(10, 10);
+    assert!(r.prepare(&plan, DeviceSource::Host(&small)).is_err());
 }

@@ -7,7 +7,7 @@ mod common;
 use common::{gpu, max_abs_diff, random_image};
 use nyquist::cpu::zoneplate::{render, RenderSpec, Spp};
 use nyquist::filter::{sinc, Filter, FilterParams, Window};
-use nyquist::gpu::GpuZonePlate;
+use nyquist::gpu::{DeviceSource, GpuZonePlate};
 use nyquist::image::Image;
 use nyquist::plan::{Plan, PlanError, ResizeSpec};
 use nyquist::stream;
@@ -181,7 +181,7 @@ fn outputs_past_the_documented_limits_are_typed_errors() {
             mapped_at_creation: false,
         })
     };
-    let job = gpu().prepare(&long, 1, &buf(140_000 * 4), &buf(16));
+    let job = gpu().prepare(&long, DeviceSource::Buffer { channels: 1, src: &buf(140_000 * 4), dst: &buf(16) });
     assert!(matches!(job, Err(nyquist::gpu::GpuError::TooLarge(_))), "{:?}", job.err());
     // A kernel too wide for its ratio: lanczos64 downscaling 10⁶×.
     let wide = Filter::WindowedSinc { window: Window::Lanczos, lobes: 64 };

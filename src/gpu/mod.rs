@@ -17,7 +17,7 @@ mod tuning;
 pub mod zoneplate;
 
 pub use context::GpuContext;
-pub use resample::{DeviceJob, GpuResampler, TileLimits};
+pub use resample::{DeviceJob, DeviceSource, GpuResampler, PreparedJob, TileLimits};
 pub use texture::{TextureParams, TextureResampler};
 pub use tuning::{RowSync, Tuning};
 pub use zoneplate::GpuZonePlate;

@@ -212,7 +212,7 @@ pub(super) fn resample_timed(
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             });
-            let job = g.resampler.prepare(plan, c, &src, &dst)?;
+            let job = g.resampler.prepare(plan, DeviceSource::Buffer { channels: c, src: &src, dst: &dst })?;
             let submit = || {
                 let mut e =
                     ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("report") });

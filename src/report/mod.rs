@@ -26,7 +26,7 @@ pub use write::{write, CSV_HEADER};
 
 use crate::cpu::zoneplate::{render, RenderSpec, RenderStats, Spp};
 use crate::gpu::resample::{channels_needed, pack, unpack};
-use crate::gpu::{GpuContext, GpuResampler, GpuZonePlate};
+use crate::gpu::{DeviceSource, GpuContext, GpuResampler, GpuZonePlate};
 use crate::image::Image;
 use crate::plan::{Plan, ResizeSpec};
 use crate::timing::{gpu_median, wall_median, TIMESTAMPS, WALL_CPU, WALL_QUEUE};

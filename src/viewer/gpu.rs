@@ -18,7 +18,7 @@ use wgpu::util::DeviceExt;
 use crate::filter::Filter;
 use crate::gpu::error::{GpuSqError, RESULT_BYTES};
 use crate::gpu::texture::{TextureParams, TextureResampler};
-use crate::gpu::{GpuContext, GpuError, GpuResampler};
+use crate::gpu::{DeviceSource, GpuContext, GpuError, GpuResampler};
 use crate::image::Image;
 use crate::plan::{Plan, ResizeSpec};
 use crate::zoneplate::Plane;
@@ -257,7 +257,7 @@ impl ViewGpu {
             for (i, f) in chunk.iter().enumerate() {
                 let plan = Plan::new(&ResizeSpec::new(*f, src.size, reference.size))
                     .map_err(|e| GpuError::Unsupported(e.to_string()))?;
-                let job = self.buffers.prepare(&plan, 1, grey, out)?;
+                let job = self.buffers.prepare(&plan, DeviceSource::Buffer { channels: 1, src: grey, dst: out })?;
                 job.encode(&mut encoder);
                 groups = self.sq_error.encode(
                     &self.ctx,

@@ -192,7 +192,7 @@ impl ImagePasses {
 
     /// Binds a plan to `src` (a texture of the plan's source size, `Rgba32Float`
     /// or `Rgba8Unorm` with `STORAGE_BINDING`). The caller checked [`fits`](Self::fits).
-    pub fn prepare(
+    pub(crate) fn prepare(
         &self,
         plan: &Plan,
         src: &wgpu::Texture,

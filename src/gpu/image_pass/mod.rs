@@ -302,7 +302,12 @@ impl ImagePasses {
 
     /// A source texture for [`prepare`](Self::prepare): `Rgba32Float` or
     /// `Rgba8Unorm`, `size` pixels of tightly packed `bytes`.
-    pub fn source_texture(&self, size: (usize, usize), format: wgpu::TextureFormat, bytes: &[u8]) -> wgpu::Texture {
+    pub(crate) fn source_texture(
+        &self,
+        size: (usize, usize),
+        format: wgpu::TextureFormat,
+        bytes: &[u8],
+    ) -> wgpu::Texture {
         let t = texture(&self.ctx.device, "resample_image src", size, format);
         write_texture(&self.ctx.queue, &t, bytes, format.block_copy_size(None).unwrap_or(16));
         t

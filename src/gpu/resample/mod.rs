@@ -13,6 +13,9 @@
 
 use wgpu::util::DeviceExt;
 
+mod device;
+mod tiled;
+
 use super::cache::{Pipelines, Tables};
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::image_pass::{Dest, Rgba8Conv, Source};
@@ -21,9 +24,11 @@ use super::{GpuContext, GpuError, Tuning};
 use crate::image::Image;
 use crate::plan::{PassOrder, Plan};
 use crate::weights::{EdgeMode, WeightTable};
+pub use device::{DeviceSource, PreparedJob};
+use tiled::table_bytes;
 
 /// The shader source, embedded so that the binary is self-contained.
-pub const RESAMPLE_WGSL: &str = include_str!("../../shaders/resample.wgsl");
+pub const RESAMPLE_WGSL: &str = include_str!("../../../shaders/resample.wgsl");
 
 /// Workgroup width of both entry points (see the shader header).
 pub const WORKGROUP_X: u32 = 64;
@@ -84,7 +89,7 @@ impl RecordedPass {
     }
 }
 
-/// A plan bound to device-resident buffers (see [`GpuResampler::prepare`]).
+/// A plan bound to device-resident buffers ([`DeviceSource::Buffer`]).
 #[derive(Debug)]
 pub struct DeviceJob {
     passes: Vec<RecordedPass>,
@@ -345,7 +350,7 @@ impl GpuResampler {
             channels: channels_needed(src, plan.spec.edge),
             nonfinite: plan.spec.nonfinite.guard(bad.is_some()),
         };
-        let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > super::LOOP_BUDGET);
+        let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > crate::gpu::LOOP_BUDGET);
         self.with_scopes("resampling", || {
             if long_rows {
                 // Rows past the loop budget run as chunks whose partial sums add up.
@@ -432,7 +437,9 @@ impl GpuResampler {
         }))
     }
 
-    /// The image path itself, for callers that hold textures (the bench).
+    /// The image path itself, for tests and benchmarks that look at the
+    /// steps a job took.
+    #[doc(hidden)]
     pub fn image_passes(&self) -> &super::image_pass::ImagePasses {
         &self.image
     }
@@ -453,28 +460,6 @@ impl GpuResampler {
         job.encode(&mut encoder);
         let pixels = self.read_back(encoder, &out, dw * dh, c)?;
         Ok(Image { width: dw, height: dh, pixels })
-    }
-
-    /// Prepares a plan on device-resident buffers, for callers that hold
-    /// their images on the GPU (engines, the viewer). `src` holds
-    /// `src.0 × src.1` and `dst` `dst.0 × dst.1` pixels of `channels`
-    /// (1 to 4) interleaved f32 each, row-major, premultiplied, with
-    /// `STORAGE` usage. The job owns its tables and intermediate;
-    /// [`DeviceJob::encode`] records it into any encoder, as often as
-    /// wanted. Fails if the plan does not [fit](Self::fits_direct).
-    pub fn prepare(
-        &self,
-        plan: &Plan,
-        channels: u32,
-        src: &wgpu::Buffer,
-        dst: &wgpu::Buffer,
-    ) -> Result<DeviceJob, GpuError> {
-        if !(1..=4).contains(&channels) {
-            return Err(GpuError::Unsupported(format!("channels must be 1 to 4, got {channels}")));
-        }
-        // Device data cannot be scanned: check every tap (Error acts as Propagate).
-        let v = Variant { channels, nonfinite: plan.spec.nonfinite.guard(true) };
-        self.prepare_variant(plan, v, src, dst)
     }
 
     fn prepare_variant(
@@ -562,191 +547,17 @@ impl GpuResampler {
         let raw: Vec<f32> = self.ctx.read_buffer(encoder, buf, n * c as usize)?;
         Ok(unpack(&raw, c))
     }
-
-    fn run_tiled(&self, plan: &Plan, src: &Image<f32>, v: Variant) -> Result<Image<f32>, GpuError> {
-        let mut img = src.clone();
-        let axes = match plan.order {
-            PassOrder::HorizontalFirst => [Axis::H, Axis::V],
-            PassOrder::VerticalFirst => [Axis::V, Axis::H],
-        };
-        for axis in axes {
-            match axis {
-                Axis::H if plan.run_h => img = self.pass_tiled(Axis::H, &plan.h, &img, v)?,
-                Axis::V if plan.run_v => img = self.pass_tiled(Axis::V, &plan.v, &img, v)?,
-                _ => {}
-            }
-        }
-        Ok(img)
-    }
-
-    /// Chooses a tile size (along, across) for one pass, where "along" is the
-    /// filtered axis: every gathered input tile, output tile and submission
-    /// must fit the limits. Returns `None` if even one output pixel cannot.
-    fn tile_shape(&self, axis: Axis, table: &WeightTable, across_len: usize) -> Option<(usize, usize)> {
-        let max_px = self.limits.max_binding_bytes / PIXEL_BYTES;
-        // Dispatch x counts groups of WORKGROUP_X pixels, y counts lines.
-        let max_y = self.limits.max_groups as usize;
-        let max_x = max_y * WORKGROUP_X as usize;
-        let (max_along, max_across) = match axis {
-            Axis::H => (max_x, max_y),
-            Axis::V => (max_y, max_x),
-        };
-        let n_out = table.n_out();
-        let mut along = n_out.min(max_along);
-        let mut across = across_len.min(max_across);
-        loop {
-            let span = table.max_span(along) as u64;
-            let taps = table.max_taps().max(1) as u64;
-            let a = along as u64;
-            let c = across as u64;
-            let fits = span * c <= max_px
-                && a * c <= max_px
-                && a * c * taps <= self.limits.max_work
-                && table_bytes(along, along * taps as usize) <= self.limits.max_binding_bytes;
-            if fits {
-                return Some((along, across));
-            }
-            if across > 1 {
-                across = across.div_ceil(2);
-            } else if along > 1 {
-                along = along.div_ceil(2);
-            } else {
-                return None;
-            }
-        }
-    }
-
-    /// One pass over a host image, in tiles.
-    fn pass_tiled(
-        &self,
-        axis: Axis,
-        table: &WeightTable,
-        src: &Image<f32>,
-        v: Variant,
-    ) -> Result<Image<f32>, GpuError> {
-        let c = v.channels;
-        let (n_in, across_len) = match axis {
-            Axis::H => (src.width, src.height),
-            Axis::V => (src.height, src.width),
-        };
-        let n_out = table.n_out();
-        let (along, across) = self.tile_shape(axis, table, across_len).ok_or_else(|| {
-            GpuError::TooLarge(format!(
-                "one output pixel needs {} taps of {} bytes each, more than one storage binding",
-                table.max_taps(),
-                PIXEL_BYTES
-            ))
-        })?;
-        // The table too goes up one tile's rows at a time, into buffers
-        // sized for the largest tile.
-        let max_tile_weights = (0..n_out)
-            .step_by(along)
-            .map(|a0| {
-                let rows = &table.rows[a0..(a0 + along).min(n_out)];
-                rows.iter().map(|r| r.count as usize).sum::<usize>()
-            })
-            .max()
-            .unwrap_or(1);
-        let gt = GpuTable {
-            taps: self.storage_buffer("tile taps", (along * 16) as u64, wgpu::BufferUsages::COPY_DST),
-            weights: self.storage_buffer("tile weights", (max_tile_weights * 4) as u64, wgpu::BufferUsages::COPY_DST),
-        };
-        let (out_w, out_h) = match axis {
-            Axis::H => (n_out, src.height),
-            Axis::V => (src.width, n_out),
-        };
-        let mut out = Image::new(out_w, out_h);
-        // Buffers sized for the largest tile, reused by every tile.
-        let max_span = table.max_span(along);
-        let in_buf =
-            self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
-        let out_buf =
-            self.storage_buffer("tile dst", (along * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
-        let ub = self.uniform(&Params::zeroed());
-        let bind = self.bind_group(&ub, &gt, &in_buf, &out_buf);
-        let edge = table.edge;
-        let mut gathered: Vec<[f32; 4]> = Vec::with_capacity(max_span * across);
-        for c0 in (0..across_len).step_by(across) {
-            let c1 = (c0 + across).min(across_len);
-            for a0 in (0..n_out).step_by(along) {
-                let a1 = (a0 + along).min(n_out);
-                let (lo, hi) = table.span(a0..a1);
-                let hi = hi.max(lo + 1);
-                let span = (hi - lo) as usize;
-                gathered.clear();
-                // Gather the input the tile reads, in the shader's layout
-                // (rows of `src_width` pixels), with edge mapping applied.
-                match axis {
-                    Axis::H => {
-                        for y in c0..c1 {
-                            let row = &src.pixels[y * src.width..(y + 1) * src.width];
-                            gather_line(&mut gathered, row, lo, hi, edge, n_in);
-                        }
-                    }
-                    Axis::V => {
-                        for j in lo..hi {
-                            let y = map_or_clamp(edge, j, n_in);
-                            let row = &src.pixels[y * src.width..(y + 1) * src.width];
-                            gathered.extend_from_slice(&row[c0..c1]);
-                        }
-                    }
-                }
-                // The gathered tile is `span` lines along the axis by
-                // `c1 − c0` across; the output tile `a1 − a0` by `c1 − c0`.
-                let (across_n, along_n) = ((c1 - c0) as u32, (a1 - a0) as u32);
-                let (src_width, src_rows, dst_width, dst_rows) = match axis {
-                    Axis::H => (span as u32, across_n, along_n, across_n),
-                    Axis::V => (across_n, span as u32, across_n, along_n),
-                };
-                let p = Params {
-                    src_width,
-                    src_rows,
-                    dst_width,
-                    dst_rows,
-                    axis_len: span as u32,
-                    tap_base: lo as i32,
-                    table_offset: 0,
-                    pad: 0,
-                };
-                let (tile_w, tile_h) = (dst_width as usize, dst_rows as usize);
-                let (taps, weights) = gpu_table(table, a0..a1);
-                self.ctx.queue.write_buffer(&gt.taps, 0, bytemuck::cast_slice(&taps));
-                if !weights.is_empty() {
-                    self.ctx.queue.write_buffer(&gt.weights, 0, bytemuck::cast_slice(&weights));
-                }
-                self.ctx.queue.write_buffer(&in_buf, 0, bytemuck::cast_slice(&pack(&gathered, c)));
-                self.ctx.queue.write_buffer(&ub, 0, bytemuck::bytes_of(&p));
-                let mut encoder = self
-                    .ctx
-                    .device
-                    .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
-                // The gathered tile holds every index in range: no mapping,
-                // the shader code of zero (and renormalised) edges.
-                self.record(&mut encoder, axis, EdgeMode::Zero, v, taps_override(table), &p, &bind);
-                let px = self.read_back(encoder, &out_buf, tile_w * tile_h, c)?;
-                let (ox, oy) = match axis {
-                    Axis::H => (a0, c0),
-                    Axis::V => (c0, a0),
-                };
-                for (r, line) in px.chunks(tile_w).enumerate() {
-                    let start = (oy + r) * out.width + ox;
-                    out.pixels[start..start + tile_w].copy_from_slice(line);
-                }
-            }
-        }
-        Ok(out)
-    }
 }
 
-/// Refuses a plan with rows longer than the [loop budget](super::LOOP_BUDGET)
+/// Refuses a plan with rows longer than the [loop budget](crate::gpu::LOOP_BUDGET)
 /// for paths that cannot chunk them (device-resident jobs, textures):
 /// lavapipe would silently cut such a row short.
 pub(crate) fn check_loop_budget(plan: &Plan) -> Result<(), GpuError> {
     let taps = plan.h.max_taps().max(plan.v.max_taps());
-    if taps as u64 > super::LOOP_BUDGET {
+    if taps as u64 > crate::gpu::LOOP_BUDGET {
         return Err(GpuError::TooLarge(format!(
             "a row needs {taps} taps, more than one invocation may loop over ({}); use run(), which chunks such rows",
-            super::LOOP_BUDGET
+            crate::gpu::LOOP_BUDGET
         )));
     }
     Ok(())
@@ -795,38 +606,6 @@ pub fn unpack(v: &[f32], c: u32) -> Vec<[f32; 4]> {
         2 => v.chunks_exact(2).map(|p| [p[0], p[0], p[0], p[1]]).collect(),
         3 => v.chunks_exact(3).map(|p| [p[0], p[1], p[2], 1.0]).collect(),
         _ => v.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect(),
-    }
-}
-
-/// Device bytes of a table slice: the larger of its two buffers.
-fn table_bytes(rows: usize, weights: usize) -> u64 {
-    ((rows * 16).max(weights * 4)) as u64
-}
-
-/// Rows `rows` of a table in the shader's layout, offsets rebased to the
-/// slice's first weight.
-fn gpu_table(table: &WeightTable, rows: std::ops::Range<usize>) -> (Vec<[u32; 4]>, Vec<f32>) {
-    let slice = &table.rows[rows];
-    let base = slice.first().map_or(0, |r| r.offset);
-    let end = slice.last().map_or(base, |r| r.offset + r.count);
-    let taps = slice.iter().map(|r| [(r.first as i32) as u32, r.count, r.offset - base, 0]).collect();
-    let weights = table.weights[base as usize..end as usize].iter().map(|&w| w as f32).collect();
-    (taps, weights)
-}
-
-/// Maps an index for reading on the host. For the non-mapping modes the
-/// table keeps indices in range; the clamp only guards the padding of
-/// an empty row.
-fn map_or_clamp(edge: EdgeMode, j: i64, n: usize) -> usize {
-    edge.map(j, n as i64).clamp(0, n as i64 - 1) as usize
-}
-
-/// Appends input indices `lo..hi` of `line` (edge-mapped) to `out`.
-fn gather_line(out: &mut Vec<[f32; 4]>, line: &[[f32; 4]], lo: i64, hi: i64, edge: EdgeMode, n: usize) {
-    if lo >= 0 && hi <= n as i64 {
-        out.extend_from_slice(&line[lo as usize..hi as usize]);
-    } else {
-        out.extend((lo..hi).map(|j| line[map_or_clamp(edge, j, n)]));
     }
 }
 

@@ -1,0 +1,152 @@
+//! Device-resident work: one [`GpuResampler::prepare`] for every source an
+//! engine holds (a buffer, a texture, or a host image it uploads once),
+//! returning a job that any encoder can record as often as wanted.
+
+use super::{DeviceJob, GpuResampler, Variant};
+use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
+use crate::gpu::GpuError;
+use crate::image::Image;
+use crate::plan::{Plan, TapGuard};
+
+/// What a device-resident job reads, and where it writes.
+#[derive(Debug, Clone, Copy)]
+pub enum DeviceSource<'a> {
+    /// `channels` (1 to 4) interleaved f32 per pixel in a storage buffer,
+    /// row-major and premultiplied, written into `dst` in the same layout
+    /// (the buffer path: the plan must [fit](GpuResampler::fits_direct)
+    /// one binding; NaN and infinity are checked at every tap).
+    Buffer {
+        /// Channels per pixel.
+        channels: u32,
+        /// The source pixels.
+        src: &'a wgpu::Buffer,
+        /// The output, `dst_width × dst_height` pixels.
+        dst: &'a wgpu::Buffer,
+    },
+    /// A read-only storage texture of the plan's source size (the image
+    /// path): `Rgba32Float` working values, or `Rgba8Unorm` stored values
+    /// converted as `conv` says, into an output buffer the job owns (stored
+    /// RGBA8 with `rgba8_out`). `guard` says what its taps do about NaN and
+    /// infinity: [`TapGuard::Unneeded`], the promise that there are none,
+    /// lets the fast block and fused kernels run.
+    Texture {
+        /// The source texture.
+        src: &'a wgpu::Texture,
+        /// Store RGBA8 rather than working values.
+        rgba8_out: bool,
+        /// The 8-bit conversions.
+        conv: Rgba8Conv,
+        /// The non-finite checks.
+        guard: TapGuard,
+    },
+    /// Working values (linear, premultiplied RGBA) on the host, uploaded
+    /// once into a texture the job keeps; scanned, so that the plan's
+    /// [`NonFinite`](crate::plan::NonFinite) policy picks the kernels.
+    Host(&'a Image<f32>),
+}
+
+/// A job bound to device resources. [`encode`](Self::encode) records it
+/// into a caller's encoder; the caller submits.
+#[derive(Debug)]
+pub enum PreparedJob {
+    /// From [`DeviceSource::Buffer`]: it writes the caller's `dst`.
+    Buffers(DeviceJob),
+    /// From a texture or a host image: it writes [`ImageJob::out`].
+    Image(ImageJob, Option<wgpu::Texture>),
+}
+
+impl PreparedJob {
+    /// Records every pass into `encoder`. It neither submits nor waits.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
+        match self {
+            PreparedJob::Buffers(j) => j.encode(encoder),
+            PreparedJob::Image(j, _) => j.encode(encoder),
+        }
+    }
+
+    /// The names of the dispatches and copies it records, in order.
+    pub fn step_names(&self) -> Vec<&'static str> {
+        match self {
+            PreparedJob::Buffers(j) => vec!["resample"; j.pass_count()],
+            PreparedJob::Image(j, _) => j.step_names(),
+        }
+    }
+
+    /// The buffer the job writes where it owns one (tightly packed rows, 16
+    /// bytes per pixel, or 4 for RGBA8); `None` where it writes the
+    /// caller's buffer.
+    pub fn output(&self) -> Option<&wgpu::Buffer> {
+        match self {
+            PreparedJob::Buffers(_) => None,
+            PreparedJob::Image(j, _) => Some(&j.out),
+        }
+    }
+
+    /// The image-path job, where there is one (for its per-step encoding).
+    pub fn image_job(&self) -> Option<&ImageJob> {
+        match self {
+            PreparedJob::Buffers(_) => None,
+            PreparedJob::Image(j, _) => Some(j),
+        }
+    }
+}
+
+impl GpuResampler {
+    /// Binds `plan` to device-resident `source`, for callers that hold
+    /// their images on the GPU (engines, the viewer). The job owns its
+    /// tables and intermediates and may be encoded as often as wanted.
+    pub fn prepare(&self, plan: &Plan, source: DeviceSource<'_>) -> Result<PreparedJob, GpuError> {
+        match source {
+            DeviceSource::Buffer { channels, src, dst } => {
+                if !(1..=4).contains(&channels) {
+                    return Err(GpuError::Unsupported(format!("channels must be 1 to 4, got {channels}")));
+                }
+                // Device data cannot be scanned: check every tap (Error acts as Propagate).
+                let v = Variant { channels, nonfinite: plan.spec.nonfinite.guard(true) };
+                Ok(PreparedJob::Buffers(self.prepare_variant(plan, v, src, dst)?))
+            }
+            DeviceSource::Texture { src, rgba8_out, conv, guard } => {
+                self.check_image_path(plan)?;
+                let job = self.image.prepare(plan, src, rgba8_out, conv, guard, &self.limits)?;
+                Ok(PreparedJob::Image(job, None))
+            }
+            DeviceSource::Host(img) => {
+                self.check_image_path(plan)?;
+                if (img.width, img.height) != plan.spec.src {
+                    return Err(GpuError::Unsupported(format!(
+                        "the image is {}x{}, the plan's source {}x{}",
+                        img.width, img.height, plan.spec.src.0, plan.spec.src.1
+                    )));
+                }
+                let bad = img.first_nonfinite();
+                if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
+                    return Err(GpuError::NonFinite(x, y));
+                }
+                let tex = self.image.source_texture(
+                    plan.spec.src,
+                    wgpu::TextureFormat::Rgba32Float,
+                    bytemuck::cast_slice(&img.pixels),
+                );
+                let guard = plan.spec.nonfinite.guard(bad.is_some());
+                let job = self.image.prepare(plan, &tex, false, Rgba8Conv::default(), guard, &self.limits)?;
+                Ok(PreparedJob::Image(job, Some(tex)))
+            }
+        }
+    }
+
+    /// A source texture for [`DeviceSource::Texture`]: `Rgba32Float` or
+    /// `Rgba8Unorm`, `size` pixels of tightly packed `bytes`, with the
+    /// usage the image path binds.
+    pub fn source_texture(&self, size: (usize, usize), format: wgpu::TextureFormat, bytes: &[u8]) -> wgpu::Texture {
+        self.image.source_texture(size, format, bytes)
+    }
+
+    fn check_image_path(&self, plan: &Plan) -> Result<(), GpuError> {
+        if !self.image.fits(plan, &self.limits) {
+            return Err(GpuError::TooLarge(
+                "the job does not fit the image path's texture limits: use a buffer source or run()".into(),
+            ));
+        }
+        Ok(())
+    }
+}
