@@ -252,3 +252,26 @@ fn texture_api_writes_a_chosen_mip_level() {
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     assert!(r.encode(&mut enc, &src.create_view(&Default::default()), &level1, &params).is_err());
 }
+
+#[test]
+fn the_resamplers_texture_route_gives_the_bits_of_the_texture_api() {
+    // GpuResampler::encode_texture is the texture route of the one
+    // resampler: the same shader and tables as a TextureResampler made on
+    // the same device, so the same bits, here for a lanczos downscale with
+    // wrapped edges.
+    let ctx = gpu().context();
+    let input = random_image(37, 29, 11);
+    let src = texture(ctx, &input);
+    let mut params = TextureParams::new(Filter::LANCZOS3);
+    params.edge = EdgeMode::Wrap;
+    let run = |encode: &dyn Fn(&mut wgpu::CommandEncoder, &wgpu::TextureView, &wgpu::TextureView)| {
+        let dst = storage_texture(ctx, 17, 23, wgpu::TextureFormat::Rgba32Float, 1);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        encode(&mut enc, &src.create_view(&Default::default()), &dst.create_view(&Default::default()));
+        read(ctx, &dst, enc).pixels.iter().flat_map(|p| p.map(|v| (v as f32).to_bits())).collect::<Vec<u32>>()
+    };
+    let direct = TextureResampler::new(&ctx.device);
+    let a = run(&|e, s, d| direct.encode(e, s, d, &params).unwrap());
+    let b = run(&|e, s, d| gpu().encode_texture(e, s, d, &params).unwrap());
+    assert!(a == b && !a.is_empty());
+}

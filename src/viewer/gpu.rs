@@ -17,7 +17,7 @@ use wgpu::util::DeviceExt;
 
 use crate::filter::Filter;
 use crate::gpu::error::{GpuSqError, RESULT_BYTES};
-use crate::gpu::texture::{TextureParams, TextureResampler};
+use crate::gpu::texture::TextureParams;
 use crate::gpu::{DeviceSource, GpuContext, GpuError, GpuResampler};
 use crate::image::Image;
 use crate::plan::{Plan, ResizeSpec};
@@ -68,7 +68,7 @@ struct Timer {
 pub struct ViewGpu {
     /// Shared context (eframe's device and queue).
     pub ctx: GpuContext,
-    textures: TextureResampler,
+    /// The resampler of every route (buffers, the explorer's textures).
     buffers: GpuResampler,
     sq_error: GpuSqError,
     timer: Option<Timer>,
@@ -100,13 +100,7 @@ impl ViewGpu {
             state: Arc::new(std::sync::atomic::AtomicU8::new(IDLE)),
             last_ms: Arc::new(Mutex::new(None)),
         });
-        ViewGpu {
-            textures: TextureResampler::new(device),
-            buffers: GpuResampler::new(&ctx),
-            sq_error: GpuSqError::new(&ctx),
-            ctx,
-            timer,
-        }
+        ViewGpu { buffers: GpuResampler::new(&ctx), sq_error: GpuSqError::new(&ctx), ctx, timer }
     }
 
     /// Whether update times come from timestamp queries.
@@ -174,7 +168,7 @@ impl ViewGpu {
             self.mark(encoder, 0);
         }
         for (v, f) in views {
-            self.textures.encode(encoder, &src.view, &v.view, &TextureParams::new(*f))?;
+            self.buffers.encode_texture(encoder, &src.view, &v.view, &TextureParams::new(*f))?;
         }
         if let (true, Some(t)) = (timing, &self.timer) {
             self.mark(encoder, 1);

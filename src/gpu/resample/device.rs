@@ -1,6 +1,7 @@
 //! Device-resident work: one [`GpuResampler::prepare`] for every source an
 //! engine holds (a buffer, a texture, or a host image it uploads once),
-//! returning a job that any encoder can record as often as wanted.
+//! returning a job that any encoder can record as often as wanted, and
+//! [`GpuResampler::encode_texture`] for texture-to-texture work.
 
 use super::{DeviceJob, GpuResampler, Variant};
 use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
@@ -139,6 +140,22 @@ impl GpuResampler {
     /// usage the image path binds.
     pub fn source_texture(&self, size: (usize, usize), format: wgpu::TextureFormat, bytes: &[u8]) -> wgpu::Texture {
         self.image.source_texture(size, format, bytes)
+    }
+
+    /// Records `src` resampled into `dst`, sampled texture in and storage
+    /// texture out, into `encoder`: the texture route of
+    /// [`TextureResampler::encode`](crate::gpu::TextureResampler::encode), on
+    /// this resampler's device (built on first use).
+    pub fn encode_texture(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        src: &wgpu::TextureView,
+        dst: &wgpu::TextureView,
+        params: &crate::gpu::TextureParams,
+    ) -> Result<(), GpuError> {
+        self.textures
+            .get_or_init(|| crate::gpu::TextureResampler::new(&self.ctx.device))
+            .encode(encoder, src, dst, params)
     }
 
     fn check_image_path(&self, plan: &Plan) -> Result<(), GpuError> {

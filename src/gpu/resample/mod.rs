@@ -143,6 +143,9 @@ pub struct GpuResampler {
     image: super::image_pass::ImagePasses,
     /// Whether [`run`](Self::run) may take the image path ([`Tuning`]).
     image_path: bool,
+    /// The texture route ([`encode_texture`](Self::encode_texture)), made
+    /// on first use.
+    textures: std::sync::OnceLock<super::TextureResampler>,
 }
 
 impl std::fmt::Debug for GpuResampler {
@@ -195,6 +198,7 @@ impl GpuResampler {
             limits: TileLimits::for_device(device),
             image: super::image_pass::ImagePasses::new(ctx, tuning),
             image_path: tuning.image_path,
+            textures: std::sync::OnceLock::new(),
         }
     }
 
