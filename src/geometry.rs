@@ -1,12 +1,14 @@
-//! How an output size is asked for, and the size it gives: shared by the
-//! CLI, [`crate::Resizer`] and the batch jobs, so that each rounds alike.
+//! How an output size is asked for, and the size (and crop) it gives:
+//! shared by the CLI, [`crate::Resizer`] and the batch jobs, so that each
+//! rounds alike. The forms follow ImageMagick's and libvips' habits: a box
+//! to fit inside or to fill, one side, a scale, or an exact size.
 
 use crate::plan::{PlanError, MAX_DIMENSION, MAX_OUTPUT_PIXELS};
 
 /// How the output size was asked for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SizeRequest {
-    /// Both sides, exactly.
+    /// Both sides, exactly (the aspect ratio may change).
     Both(usize, usize),
     /// The width; the height keeps the aspect ratio.
     Width(usize),
@@ -14,6 +16,84 @@ pub enum SizeRequest {
     Height(usize),
     /// A scale factor for both sides.
     Scale(f64),
+    /// The largest size inside the box that keeps the aspect ratio
+    /// (`convert -resize WxH`, `vipsthumbnail -s WxH`).
+    Fit(usize, usize),
+    /// The box exactly, covered with the aspect ratio kept and the overflow
+    /// cropped at the [`Gravity`] (`convert -resize WxH^ -extent WxH`,
+    /// `vipsthumbnail --smartcrop centre`).
+    Fill(usize, usize, Gravity),
+}
+
+/// Where a fill keeps the image when it crops the overflow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Gravity {
+    /// The middle (the default).
+    #[default]
+    Centre,
+    /// The top edge, centred across.
+    North,
+    /// The bottom edge.
+    South,
+    /// The right edge.
+    East,
+    /// The left edge.
+    West,
+    /// The top left corner.
+    NorthWest,
+    /// The top right corner.
+    NorthEast,
+    /// The bottom left corner.
+    SouthWest,
+    /// The bottom right corner.
+    SouthEast,
+}
+
+impl Gravity {
+    /// Every gravity, with its CLI name.
+    pub const ALL: [(Gravity, &'static str); 9] = [
+        (Gravity::Centre, "centre"),
+        (Gravity::North, "north"),
+        (Gravity::South, "south"),
+        (Gravity::East, "east"),
+        (Gravity::West, "west"),
+        (Gravity::NorthWest, "north-west"),
+        (Gravity::NorthEast, "north-east"),
+        (Gravity::SouthWest, "south-west"),
+        (Gravity::SouthEast, "south-east"),
+    ];
+
+    /// Parses a CLI name (`center` and names without the hyphen too).
+    pub fn parse(s: &str) -> Option<Gravity> {
+        let s = s.to_ascii_lowercase().replace(['-', '_'], "");
+        let s = if s == "center" { "centre".to_string() } else { s };
+        Gravity::ALL.iter().find(|(_, n)| n.replace('-', "") == s).map(|(g, _)| *g)
+    }
+
+    /// Where the kept window sits in the overflow, 0 to 1 across and down.
+    fn fractions(self) -> (f64, f64) {
+        match self {
+            Gravity::Centre => (0.5, 0.5),
+            Gravity::North => (0.5, 0.0),
+            Gravity::South => (0.5, 1.0),
+            Gravity::East => (1.0, 0.5),
+            Gravity::West => (0.0, 0.5),
+            Gravity::NorthWest => (0.0, 0.0),
+            Gravity::NorthEast => (1.0, 0.0),
+            Gravity::SouthWest => (0.0, 1.0),
+            Gravity::SouthEast => (1.0, 1.0),
+        }
+    }
+}
+
+/// The output a request gives for a source window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resolved {
+    /// Output size.
+    pub dst: (usize, usize),
+    /// The part of the window to resample, `[x, y, w, h]` from the window's
+    /// corner, where a fill crops it; `None` for the whole window.
+    pub crop: Option<[f64; 4]>,
 }
 
 impl SizeRequest {
@@ -21,12 +101,16 @@ impl SizeRequest {
     /// not a positive finite number, or a size past the limits.
     pub fn check(&self) -> Result<(), String> {
         match *self {
-            SizeRequest::Both(0, _) | SizeRequest::Width(0) => Err("the output width must be at least 1".into()),
-            SizeRequest::Both(_, 0) | SizeRequest::Height(0) => Err("the output height must be at least 1".into()),
+            SizeRequest::Both(0, _) | SizeRequest::Width(0) | SizeRequest::Fit(0, _) | SizeRequest::Fill(0, _, _) => {
+                Err("the output width must be at least 1".into())
+            }
+            SizeRequest::Both(_, 0) | SizeRequest::Height(0) | SizeRequest::Fit(_, 0) | SizeRequest::Fill(_, 0, _) => {
+                Err("the output height must be at least 1".into())
+            }
             SizeRequest::Scale(s) if !(s.is_finite() && s > 0.0) => {
                 Err(format!("the scale must be a positive finite number, got {s}"))
             }
-            SizeRequest::Both(w, h)
+            SizeRequest::Both(w, h) | SizeRequest::Fit(w, h) | SizeRequest::Fill(w, h, _)
                 if w > MAX_DIMENSION || h > MAX_DIMENSION || w.saturating_mul(h) > MAX_OUTPUT_PIXELS =>
             {
                 Err(PlanError::TooLarge(w, h).to_string())
@@ -38,14 +122,156 @@ impl SizeRequest {
     /// The output size for a source window of `src` pixels (fractions
     /// allowed): sides round as `max(1, round(n · S))`, and one given side
     /// keeps the aspect ratio (docs/theory.md, "The axis convention").
-    pub fn resolve(&self, (cw, ch): (f64, f64)) -> Result<(usize, usize), String> {
+    pub fn resolve(&self, src: (f64, f64)) -> Result<(usize, usize), String> {
+        Ok(self.resolve_with(src, false)?.dst)
+    }
+
+    /// The output and crop for a source window of `src` pixels; with
+    /// `only_shrink` (ImageMagick's `>`), a request that would not make the
+    /// image smaller on either side leaves it at its own size.
+    pub fn resolve_with(&self, (cw, ch): (f64, f64), only_shrink: bool) -> Result<Resolved, String> {
         self.check()?;
         let round = |v: f64| (v.round().min(usize::MAX as f64) as usize).max(1);
-        Ok(match *self {
-            SizeRequest::Both(w, h) => (w, h),
-            SizeRequest::Width(w) => (w, round(w as f64 * ch / cw)),
-            SizeRequest::Height(h) => (round(h as f64 * cw / ch), h),
-            SizeRequest::Scale(s) => (round(cw * s), round(ch * s)),
-        })
+        let (wide, crop) = (|w: usize, h: usize| cw * h as f64 > ch * w as f64, None);
+        let mut out = match *self {
+            SizeRequest::Both(w, h) => Resolved { dst: (w, h), crop },
+            SizeRequest::Width(w) => Resolved { dst: (w, round(w as f64 * ch / cw)), crop },
+            SizeRequest::Height(h) => Resolved { dst: (round(h as f64 * cw / ch), h), crop },
+            SizeRequest::Scale(s) => Resolved { dst: (round(cw * s), round(ch * s)), crop },
+            SizeRequest::Fit(w, h) if wide(w, h) => Resolved { dst: (w, round(w as f64 * ch / cw)), crop },
+            SizeRequest::Fit(_, h) => Resolved { dst: (round(h as f64 * cw / ch), h), crop },
+            SizeRequest::Fill(w, h, gravity) => {
+                // The window's largest part with the box's aspect ratio.
+                let (kw, kh) = if wide(w, h) { (ch * w as f64 / h as f64, ch) } else { (cw, cw * h as f64 / w as f64) };
+                let (fx, fy) = gravity.fractions();
+                let crop = (kw < cw || kh < ch).then_some([(cw - kw) * fx, (ch - kh) * fy, kw, kh]);
+                Resolved { dst: (w, h), crop }
+            }
+        };
+        let grows = out.dst.0 as f64 >= cw && out.dst.1 as f64 >= ch;
+        if only_shrink && grows {
+            out = Resolved { dst: (round(cw), round(ch)), crop: None };
+        }
+        Ok(out)
+    }
+
+    /// Parses the CLI's `--size`: `WxH` (exact), `W` or `Wx` (the width),
+    /// `xH` (the height), each optionally followed by `>` (shrink only) or
+    /// `!` (exact, as ImageMagick writes it). Returns the request and
+    /// whether `>` was given.
+    pub fn parse_size(s: &str) -> Result<(SizeRequest, bool), String> {
+        let t = s.trim();
+        let (t, only_shrink) = match t.strip_suffix('>') {
+            Some(rest) => (rest, true),
+            None => (t.strip_suffix('!').unwrap_or(t), false),
+        };
+        let side = |v: &str, what: &str| -> Result<usize, String> {
+            v.trim().parse::<usize>().map_err(|_| format!("{what} must be a positive integer, got '{}'", v.trim()))
+        };
+        let request = match t.split_once(['x', 'X']) {
+            None => SizeRequest::Width(side(t, "--size W")?),
+            Some((w, h)) if h.trim().is_empty() => SizeRequest::Width(side(w, "--size Wx: W")?),
+            Some((w, h)) if w.trim().is_empty() => SizeRequest::Height(side(h, "--size xH: H")?),
+            Some((w, h)) => SizeRequest::Both(side(w, "--size WxH: W")?, side(h, "--size WxH: H")?),
+        };
+        Ok((request, only_shrink))
+    }
+
+    /// Parses a box, `WxH` or `N` (a square), for `--fit` and `--fill`.
+    pub fn parse_box(s: &str, flag: &str) -> Result<(usize, usize), String> {
+        let side = |v: &str| -> Result<usize, String> {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("{flag} expects WxH or N with positive integers, got '{}'", s.trim()))
+        };
+        match s.trim().split_once(['x', 'X']) {
+            None => side(s).map(|n| (n, n)),
+            Some((w, h)) => Ok((side(w)?, side(h)?)),
+        }
+    }
+
+    /// Parses `--scale`: a factor (`0.5`) or a percentage (`50%`).
+    pub fn parse_scale(s: &str) -> Result<f64, String> {
+        let t = s.trim();
+        let v = match t.strip_suffix('%') {
+            Some(p) => p.trim().parse::<f64>().map(|p| p / 100.0),
+            None => t.parse::<f64>(),
+        };
+        match v {
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+            _ => Err(format!("--scale must be a positive number or percentage (0.5 or 50%), got '{t}'")),
+        }
+    }
+}
+
+/// `a:b` in lowest terms, as an aspect ratio reads.
+pub fn aspect(w: usize, h: usize) -> String {
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a.max(1)
+    };
+    let g = gcd(w, h);
+    format!("{}:{}", w / g, h / g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_and_fill_keep_the_aspect_and_fill_crops_at_its_gravity() {
+        let fit = |w, h| SizeRequest::Fit(w, h).resolve_with((600.0, 400.0), false).unwrap();
+        assert_eq!(fit(256, 256), Resolved { dst: (256, 171), crop: None });
+        assert_eq!(fit(1000, 100), Resolved { dst: (150, 100), crop: None });
+        let fill = |g| SizeRequest::Fill(256, 256, g).resolve_with((600.0, 400.0), false).unwrap();
+        assert_eq!(fill(Gravity::Centre), Resolved { dst: (256, 256), crop: Some([100.0, 0.0, 400.0, 400.0]) });
+        assert_eq!(fill(Gravity::West).crop, Some([0.0, 0.0, 400.0, 400.0]));
+        assert_eq!(fill(Gravity::SouthEast).crop, Some([200.0, 0.0, 400.0, 400.0]));
+        let tall = SizeRequest::Fill(300, 100, Gravity::North).resolve_with((600.0, 400.0), false).unwrap();
+        assert_eq!(tall.crop, Some([0.0, 0.0, 600.0, 200.0]));
+        // The same aspect: nothing to crop.
+        assert_eq!(
+            SizeRequest::Fill(300, 200, Gravity::Centre).resolve_with((600.0, 400.0), false).unwrap().crop,
+            None
+        );
+    }
+
+    #[test]
+    fn only_shrink_leaves_images_that_would_grow_alone() {
+        let r = |req: SizeRequest| req.resolve_with((600.0, 400.0), true).unwrap().dst;
+        assert_eq!(r(SizeRequest::Width(1000)), (600, 400));
+        assert_eq!(r(SizeRequest::Fit(2000, 2000)), (600, 400));
+        assert_eq!(r(SizeRequest::Width(300)), (300, 200));
+        assert_eq!(r(SizeRequest::Both(256, 256)), (256, 256));
+        assert_eq!(r(SizeRequest::Scale(2.0)), (600, 400));
+    }
+
+    #[test]
+    fn size_forms_parse_as_imagemagick_writes_them_and_errors_name_the_flag() {
+        let p = |s| SizeRequest::parse_size(s);
+        assert_eq!(p("256x128"), Ok((SizeRequest::Both(256, 128), false)));
+        assert_eq!(p("256"), Ok((SizeRequest::Width(256), false)));
+        assert_eq!(p("256x"), Ok((SizeRequest::Width(256), false)));
+        assert_eq!(p("x90"), Ok((SizeRequest::Height(90), false)));
+        assert_eq!(p("256x256>"), Ok((SizeRequest::Both(256, 256), true)));
+        assert_eq!(p("64X64!"), Ok((SizeRequest::Both(64, 64), false)));
+        assert!(p("-5x3").unwrap_err().contains("--size WxH: W must be a positive integer, got '-5'"));
+        assert!(p("abc").is_err() && p("").is_err() && p("x").is_err());
+        assert_eq!(SizeRequest::parse_box("300", "--fit"), Ok((300, 300)));
+        assert_eq!(SizeRequest::parse_box("300x200", "--fill"), Ok((300, 200)));
+        assert!(SizeRequest::parse_box("3x", "--fit").unwrap_err().starts_with("--fit expects WxH or N"));
+        assert_eq!(SizeRequest::parse_scale("50%"), Ok(0.5));
+        assert_eq!(SizeRequest::parse_scale(" 2.5 "), Ok(2.5));
+        for bad in ["0", "-1", "nan", "inf", "%", "x%"] {
+            assert!(SizeRequest::parse_scale(bad).is_err(), "{bad}");
+        }
+        assert_eq!(Gravity::parse("Center"), Some(Gravity::Centre));
+        assert_eq!(Gravity::parse("northwest"), Some(Gravity::NorthWest));
+        assert_eq!(Gravity::parse("south-east"), Some(Gravity::SouthEast));
+        assert_eq!(Gravity::parse("up"), None);
+        assert_eq!(aspect(600, 400), "3:2");
+        assert_eq!(aspect(256, 256), "1:1");
     }
 }

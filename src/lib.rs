@@ -73,7 +73,7 @@ pub mod weights;
 pub mod zoneplate;
 
 pub use filter::{Filter, Window};
-pub use geometry::SizeRequest;
+pub use geometry::{Gravity, SizeRequest};
 pub use image_io::Light;
 pub use plan::{Plan, ResizeSpec};
 pub use resizer::{ResizeError, ResizeOptions, Resizer};

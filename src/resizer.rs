@@ -17,7 +17,7 @@ use std::path::Path;
 use image::DynamicImage;
 
 use crate::filter::Filter;
-use crate::geometry::SizeRequest;
+use crate::geometry::{Gravity, SizeRequest};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image_io::{self, ImageIoError, Layout, Light, OutFormat};
 use crate::plan::{NonFinite, Plan, PlanError, ResizeSpec};
@@ -40,6 +40,9 @@ pub struct ResizeOptions {
     pub nonfinite: NonFinite,
     /// JPEG quality, 1 to 100, for [`Resizer::resize_file`].
     pub jpeg_quality: u8,
+    /// Leave an image the size would not shrink as it is (ImageMagick's
+    /// `>`, `nyquist resize --only-shrink`).
+    pub only_shrink: bool,
 }
 
 impl ResizeOptions {
@@ -52,6 +55,7 @@ impl ResizeOptions {
             light: Light::Linear,
             nonfinite: NonFinite::default(),
             jpeg_quality: image_io::DEFAULT_JPEG_QUALITY,
+            only_shrink: false,
         }
     }
 
@@ -75,6 +79,22 @@ impl ResizeOptions {
         ResizeOptions::new(SizeRequest::Scale(factor))
     }
 
+    /// The largest size inside `width × height` that keeps the aspect ratio.
+    pub fn fit(width: usize, height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Fit(width, height))
+    }
+
+    /// `width × height` exactly, covered with the aspect ratio kept and the
+    /// overflow cropped at the centre.
+    pub fn fill(width: usize, height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Fill(width, height, Gravity::Centre))
+    }
+
+    /// The same options, leaving images the size would not shrink alone.
+    pub fn only_shrink(self) -> ResizeOptions {
+        ResizeOptions { only_shrink: true, ..self }
+    }
+
     /// The same options with `filter`.
     pub fn filter(self, filter: Filter) -> ResizeOptions {
         ResizeOptions { filter, ..self }
@@ -90,11 +110,20 @@ impl ResizeOptions {
         ResizeOptions { light, ..self }
     }
 
-    /// The plan for an input of `src` pixels.
-    pub fn plan(&self, src: (usize, usize)) -> Result<Plan, ResizeError> {
-        let dst = self.size.resolve((src.0 as f64, src.1 as f64)).map_err(ResizeError::Options)?;
-        let spec = ResizeSpec { edge: self.edge, nonfinite: self.nonfinite, ..ResizeSpec::new(self.filter, src, dst) };
-        Ok(Plan::new(&spec)?)
+    /// The plan for an input of `src` pixels, or `None` where
+    /// [`only_shrink`](Self::only_shrink) leaves the image as it is.
+    pub fn plan(&self, src: (usize, usize)) -> Result<Option<Plan>, ResizeError> {
+        let r = self.size.resolve_with((src.0 as f64, src.1 as f64), self.only_shrink).map_err(ResizeError::Options)?;
+        if self.only_shrink && r.dst == src && r.crop.is_none() {
+            return Ok(None);
+        }
+        let spec = ResizeSpec {
+            edge: self.edge,
+            nonfinite: self.nonfinite,
+            crop: r.crop,
+            ..ResizeSpec::new(self.filter, src, r.dst)
+        };
+        Ok(Some(Plan::new(&spec)?))
     }
 }
 
@@ -176,7 +205,11 @@ impl Resizer {
         options: &ResizeOptions,
         out_layout: Layout,
     ) -> Result<DynamicImage, ResizeError> {
-        let plan = options.plan((img.width() as usize, img.height() as usize))?;
+        let Some(plan) = options.plan((img.width() as usize, img.height() as usize))? else {
+            // Left as it is: only converted to the layout asked for.
+            let linear = image_io::working_is_linear(Layout::of(img).depth, options.light);
+            return Ok(image_io::from_working(&image_io::to_working::<f64>(img, options.light), out_layout, linear));
+        };
         let engine = match &self.gpu {
             Some(g) => Engine::Gpu(g),
             None => Engine::Cpu,

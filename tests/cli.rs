@@ -431,3 +431,81 @@ fn bench_quick_writes_every_competitor_with_the_csv_columns() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("copy bandwidth") && stdout.contains("per-pass breakdown"), "{stdout}");
 }
+
+#[test]
+fn geometry_takes_imagemagick_and_vips_forms_fit_fill_and_only_shrink() {
+    // coffee.png is 600x400 (3:2).
+    let dir = tmpdir();
+    let input = asset("coffee.png");
+    let resize = |name: &str, args: &[&str]| -> (image::RgbImage, String) {
+        let out = dir.path().join(name);
+        let mut all = vec!["resize", s(&input), "-o", s(&out)];
+        all.extend(args);
+        let o = run(&all);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{args:?}: {err}");
+        (image::open(&out).unwrap().to_rgb8(), err)
+    };
+    let dims = |i: &image::RgbImage| (i.width(), i.height());
+    for (args, want) in [
+        (&["--fit", "256x256"][..], (256, 171)),
+        (&["--fit", "256"], (256, 171)),
+        (&["--fit", "1000x100"], (150, 100)),
+        (&["--fill", "256x256"], (256, 256)),
+        (&["--size", "256"], (256, 171)),
+        (&["--size", "256x"], (256, 171)),
+        (&["--size", "x100"], (150, 100)),
+        (&["--scale", "50%"], (300, 200)),
+        (&["--width", "300", "--only-shrink"], (300, 200)),
+        (&["--fit", "2000x2000", "--only-shrink"], (600, 400)),
+        (&["--size", "1000x1000>"], (600, 400)),
+    ] {
+        let (img, _) = resize("g.png", args);
+        assert_eq!(dims(&img), want, "{args:?}");
+    }
+    // An exact size that changes the aspect says so; one that keeps it does not.
+    assert!(resize("a.png", &["--size", "256x256"]).1.contains("aspect changed from 3:2 to 1:1"));
+    assert!(!resize("b.png", &["--size", "300x200"]).1.contains("aspect changed"));
+    // A fill is the centred crop of the box's aspect, resized: the same bits.
+    let (fill, _) = resize("fill.png", &["--fill", "256x256"]);
+    let (crop, _) = resize("crop.png", &["--crop", "100,0,400,400", "--size", "256x256"]);
+    assert!(fill == crop, "--fill 256x256 is --crop 100,0,400,400 --size 256x256");
+    let (west, _) = resize("west.png", &["--fill", "100x200", "--gravity", "west"]);
+    let (west_crop, _) = resize("west-crop.png", &["--crop", "0,0,200,400", "--size", "100x200"]);
+    assert!(west == west_crop, "--gravity west keeps the left edge");
+    // Shrink-only leaves an image the size would not shrink as it is.
+    let (same, err) = resize("same.png", &["--width", "1000", "--only-shrink"]);
+    assert!(same == image::open(&input).unwrap().to_rgb8() && err.contains("left as it is"), "{err}");
+    // Usage errors name the flag and the value.
+    let out = dir.path().join("never.png");
+    let o = s(&out);
+    let g = s(&input);
+    expect_failure(&["resize", g, "-o", o, "--width", "-5"], &out, 2, "--width must be a positive integer, got -5");
+    expect_failure(&["resize", g, "-o", o, "--width=-5"], &out, 2, "--width must be a positive integer, got -5");
+    expect_failure(&["resize", g, "-o", o, "--height", "abc"], &out, 2, "--height must be a positive integer");
+    expect_failure(&["resize", g, "-o", o, "--fit", "3x"], &out, 2, "--fit expects WxH or N");
+    expect_failure(&["resize", g, "-o", o, "--fill", "0x10"], &out, 2, "must be at least 1");
+    expect_failure(&["resize", g, "-o", o, "--fill", "10x10", "--gravity", "up"], &out, 2, "unknown --gravity up");
+    expect_failure(&["resize", g, "-o", o, "--scale", "0%"], &out, 2, "positive number or percentage");
+    expect_failure(&["resize", g, "-o", o, "--size", "-3x4"], &out, 2, "--size WxH: W must be a positive integer");
+    expect_failure(&["resize", g, "-o", o, "--fit", "10x10", "--fill", "10x10"], &out, 2, "cannot be used");
+}
+
+#[test]
+fn batch_takes_the_same_geometry() {
+    let dir = tmpdir();
+    let out = dir.path().join("out");
+    let pattern = format!("{}/*.png", common::asset("").display());
+    let o = run(&["batch", &pattern, "-o", s(&out), "--fit", "64x64", "--format", "png"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut n = 0;
+    for e in std::fs::read_dir(&out).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "png") {
+            let (w, h) = image::image_dimensions(&p).unwrap();
+            assert!(w.max(h) == 64 && w <= 64 && h <= 64, "{}: {w}x{h}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "{n} outputs");
+}

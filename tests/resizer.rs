@@ -93,3 +93,28 @@ fn bad_options_and_files_are_one_line_errors_naming_the_problem() {
     let e = r.resize_file(asset("chelsea.png"), dir.path().join("out.xyz"), &ResizeOptions::width(4)).unwrap_err();
     assert!(matches!(e, ResizeError::Io(_)) && e.to_string().contains("out.xyz"), "{e}");
 }
+
+#[test]
+fn fit_fill_and_only_shrink_give_the_clis_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = Resizer::gpu().unwrap();
+    let input = asset("coffee.png");
+    let img = image::open(&input).unwrap();
+    for (options, flags) in [
+        (ResizeOptions::fit(200, 200), vec!["--fit", "200x200"]),
+        (ResizeOptions::fill(120, 160), vec!["--fill", "120x160"]),
+        (ResizeOptions::width(900).only_shrink(), vec!["--width", "900", "--only-shrink"]),
+        (ResizeOptions::width(90).only_shrink(), vec!["--width", "90", "--only-shrink"]),
+    ] {
+        let out = dir.path().join("cli.png");
+        let mut args = vec!["resize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"];
+        args.extend(&flags);
+        cli(&args);
+        let want = image::open(&out).unwrap();
+        let got = r.resize(&img, &options).unwrap();
+        assert_eq!(got.to_rgba16().as_raw(), want.to_rgba16().as_raw(), "{flags:?}");
+    }
+    // Left as it is: the very pixels.
+    let same = r.resize(&img, &ResizeOptions::fit(4000, 4000).only_shrink()).unwrap();
+    assert_eq!(same.to_rgba8().as_raw(), img.to_rgba8().as_raw());
+}

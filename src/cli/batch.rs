@@ -447,7 +447,12 @@ fn resample_stage(
         let out_layout = format.layout_for(d.layout);
         let linear = working_is_linear(d.layout.depth, light);
         let work = d.work;
+        let untouched = geometry.untouched(size);
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match work {
+            // --only-shrink on an image the size would not shrink: written
+            // as it is, not filtered at its own size.
+            Working::F32(img) if untouched => Ok(from_working(&img, out_layout, linear)),
+            Working::F64(img) if untouched => Ok(from_working(&img, out_layout, linear)),
             Working::F32(img) => match gpu {
                 Some(g) => resample_gpu(g, plan, img)
                     .map(|out| from_working(&out, out_layout, linear))

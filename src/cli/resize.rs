@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use super::{parse_pair, CliError};
 use crate::filter::{Filter, FilterParams};
 pub use crate::geometry::SizeRequest;
+use crate::geometry::{aspect, Gravity};
 use crate::gpu::{GpuContext, GpuResampler};
 use crate::image_io::{self, Layout, Light, OutFormat};
 use crate::plan::{Plan, ResizeSpec};
@@ -113,21 +114,49 @@ impl FilterArgs {
     }
 }
 
+/// A side given on the command line: a positive integer, said plainly.
+fn side(flag: &'static str) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| match s.trim().parse::<i64>() {
+        Ok(v) if v >= 1 => usize::try_from(v).map_err(|_| format!("{flag} is too large, got {v}")),
+        Ok(0) => Err(format!("{flag} must be at least 1, got 0")),
+        _ => Err(format!("{flag} must be a positive integer, got {s}")),
+    }
+}
+
 /// Geometry options: output size, shift, crop, edges.
 #[derive(Debug, Args, Clone)]
 pub struct GeometryArgs {
     /// Output width; alone, the height follows the aspect ratio.
-    #[arg(long, short = 'W', value_name = "W", conflicts_with_all = ["size", "scale"])]
+    #[arg(long, short = 'W', value_name = "W", conflicts_with_all = ["size", "scale", "fit", "fill"],
+          allow_negative_numbers = true, value_parser = side("--width"))]
     pub width: Option<usize>,
     /// Output height; alone, the width follows the aspect ratio.
-    #[arg(long, short = 'H', value_name = "H", conflicts_with_all = ["size", "scale"])]
+    #[arg(long, short = 'H', value_name = "H", conflicts_with_all = ["size", "scale", "fit", "fill"],
+          allow_negative_numbers = true, value_parser = side("--height"))]
     pub height: Option<usize>,
-    /// Output size WxH.
-    #[arg(long, short = 's', value_name = "WxH", conflicts_with = "scale")]
+    /// Exact output size WxH (the aspect may change); W or Wx: the width,
+    /// xH: the height; a trailing > shrinks only.
+    #[arg(long, short = 's', value_name = "WxH", conflicts_with_all = ["scale", "fit", "fill"], allow_hyphen_values = true)]
     pub size: Option<String>,
-    /// Scale factor: each side becomes max(1, round(side·S)).
+    /// Fit inside the box WxH (or NxN), keeping the aspect ratio.
+    #[arg(long, value_name = "WxH", conflicts_with_all = ["scale", "fill"], allow_hyphen_values = true)]
+    pub fit: Option<String>,
+    /// Cover the box WxH (or NxN), keeping the aspect ratio, and crop the
+    /// overflow at --gravity.
+    #[arg(long, value_name = "WxH", conflicts_with = "scale", allow_hyphen_values = true)]
+    pub fill: Option<String>,
+    /// Where --fill keeps the image: centre, north, south, east, west,
+    /// north-west, north-east, south-west, south-east.
+    #[arg(long, value_name = "G", default_value = "centre", requires = "fill")]
+    pub gravity: String,
+    /// Leave images alone that the size asked for would not shrink
+    /// (ImageMagick's >).
+    #[arg(long)]
+    pub only_shrink: bool,
+    /// Scale factor or percentage (0.5 or 50%): each side becomes
+    /// max(1, round(side·S)).
     #[arg(long, short = 'S', value_name = "S", allow_negative_numbers = true)]
-    pub scale: Option<f64>,
+    pub scale: Option<String>,
     /// Sub-pixel shift DX,DY of the output grid, in input pixels.
     #[arg(long, value_name = "DX,DY", allow_hyphen_values = true)]
     pub shift: Option<String>,
@@ -183,14 +212,23 @@ impl GeometryArgs {
             }
             None => None,
         };
+        let mut only_shrink = self.only_shrink;
         let size = if let Some(s) = &self.size {
-            let (w, h) = parse_pair::<usize>(s, "--size WxH", &['x', 'X']).map_err(usage)?;
-            SizeRequest::Both(w, h)
-        } else if let Some(s) = self.scale {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(CliError::Usage(format!("--scale must be a positive finite number, got {s}")));
-            }
-            SizeRequest::Scale(s)
+            let (request, shrink) = SizeRequest::parse_size(s).map_err(usage)?;
+            only_shrink |= shrink;
+            request
+        } else if let Some(s) = &self.fit {
+            let (w, h) = SizeRequest::parse_box(s, "--fit").map_err(usage)?;
+            SizeRequest::Fit(w, h)
+        } else if let Some(s) = &self.fill {
+            let (w, h) = SizeRequest::parse_box(s, "--fill").map_err(usage)?;
+            let names: Vec<&str> = Gravity::ALL.iter().map(|(_, n)| *n).collect();
+            let gravity = Gravity::parse(&self.gravity).ok_or_else(|| {
+                CliError::Usage(format!("unknown --gravity {} (expected one of {})", self.gravity, names.join(", ")))
+            })?;
+            SizeRequest::Fill(w, h, gravity)
+        } else if let Some(s) = &self.scale {
+            SizeRequest::Scale(SizeRequest::parse_scale(s).map_err(usage)?)
         } else {
             match (self.width, self.height) {
                 (Some(w), Some(h)) => SizeRequest::Both(w, h),
@@ -199,7 +237,8 @@ impl GeometryArgs {
                 (None, None) if crop.is_some() || self.shift.is_some() => SizeRequest::Scale(1.0),
                 (None, None) => {
                     return Err(CliError::Usage(
-                        "give the output size: --width, --height, --size WxH or --scale S".into(),
+                        "give the output size: --width, --height, --size WxH, --fit WxH, --fill WxH or --scale S"
+                            .into(),
                     ))
                 }
             }
@@ -210,7 +249,7 @@ impl GeometryArgs {
         })?;
         let edge =
             EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
-        Ok(Geometry { size, shift, crop, edge, force_both_passes: self.no_skip })
+        Ok(Geometry { size, only_shrink, shift, crop, edge, force_both_passes: self.no_skip })
     }
 }
 
@@ -219,6 +258,8 @@ impl GeometryArgs {
 pub struct Geometry {
     /// Output size.
     pub size: SizeRequest,
+    /// Leave images the size would not shrink at their own size.
+    pub only_shrink: bool,
     /// Sub-pixel shift.
     pub shift: (f64, f64),
     /// Source window.
@@ -230,17 +271,36 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// The job for an input of `src` size, sized as [`SizeRequest::resolve`]
-    /// says.
+    /// Whether `--only-shrink` leaves an image of `src` pixels as it is:
+    /// the size would not shrink it, and no crop or shift asks for work.
+    pub fn untouched(&self, src: (usize, usize)) -> bool {
+        self.only_shrink
+            && self.crop.is_none()
+            && self.shift == (0.0, 0.0)
+            && self
+                .size
+                .resolve_with((src.0 as f64, src.1 as f64), true)
+                .is_ok_and(|r| r.dst == src && r.crop.is_none())
+    }
+
+    /// The job for an input of `src` size, sized (and, for a fill, cropped)
+    /// as [`SizeRequest::resolve_with`] says.
     pub fn spec(&self, filter: Filter, src: (usize, usize)) -> ResizeSpec {
-        let window = self.crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
-        // parse() checked the request, the only way resolve fails.
-        let dst = self.size.resolve(window).unwrap_or((1, 1));
+        let window = self.crop.unwrap_or([0.0, 0.0, src.0 as f64, src.1 as f64]);
+        // parse() checked the request, the only way resolve_with fails.
+        let resolved = self
+            .size
+            .resolve_with((window[2], window[3]), self.only_shrink)
+            .unwrap_or(crate::geometry::Resolved { dst: (1, 1), crop: None });
+        let crop = match resolved.crop {
+            Some(c) => Some([window[0] + c[0], window[1] + c[1], c[2], c[3]]),
+            None => self.crop,
+        };
         ResizeSpec {
             filter,
             src,
-            dst,
-            crop: self.crop,
+            dst: resolved.dst,
+            crop,
             shift: self.shift,
             edge: self.edge,
             force_both_passes: self.force_both_passes,
@@ -357,15 +417,34 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     };
     let init = init_start.elapsed();
     let work_start = Instant::now();
-    let out = resize_stored(&img, &plan, light, out_layout, engine).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let untouched = geometry.untouched(src);
+    let out = if untouched {
+        // --only-shrink on an image the size would not shrink: written as it
+        // is (in the output's layout), not filtered at its own size.
+        let linear = image_io::working_is_linear(in_layout.depth, light);
+        image_io::from_working(&image_io::to_working::<f64>(&img, light), out_layout, linear)
+    } else {
+        resize_stored(&img, &plan, light, out_layout, engine).map_err(|e| CliError::Runtime(e.to_string()))?
+    };
     let work = work_start.elapsed();
     let write_start = Instant::now();
     image_io::save(&out, &args.output, format, args.engine.quality).map_err(|e| CliError::Runtime(e.to_string()))?;
     let write = write_start.elapsed();
     if !args.quiet {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        // An exact size that does not keep the aspect ratio says so.
+        let window = plan.spec.crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
+        let dst = plan.spec.dst;
+        let kept = |r: SizeRequest| r.resolve(window).ok() == Some(dst);
+        let aspect_note = match geometry.size {
+            SizeRequest::Both(w, h) if !untouched && !kept(SizeRequest::Width(w)) && !kept(SizeRequest::Height(h)) => {
+                let (cw, ch) = (window.0.round() as usize, window.1.round() as usize);
+                format!("; aspect changed from {} to {}", aspect(cw, ch), aspect(w, h))
+            }
+            _ => String::new(),
+        };
         eprintln!(
-            "{} {}x{} -> {} {}x{}: {filter}, {} light, {backend_name}; {}",
+            "{} {}x{} -> {} {}x{}: {filter}, {} light, {backend_name}; {}{aspect_note}",
             args.input.display(),
             src.0,
             src.1,
@@ -376,7 +455,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
                 Light::Linear => "linear",
                 Light::Srgb => "srgb",
             },
-            plan.skipped_summary(),
+            if untouched { "left as it is (--only-shrink)".to_string() } else { plan.skipped_summary() },
         );
         eprintln!(
             "  {:.1} ms total: decode {:.1}, device {:.1}, resample {:.1} (incl. pipeline build and transfers), encode {:.1}",
