@@ -509,3 +509,67 @@ fn batch_takes_the_same_geometry() {
     }
     assert!(n >= 4, "{n} outputs");
 }
+
+#[test]
+fn usage_errors_keep_clap_s_help_and_bare_nyquist_prints_usage() {
+    let dir = tmpdir();
+    let out = dir.path().join("x.png");
+    let (g, o) = (asset("coffee.png"), s(&out).to_string());
+    let g = s(&g);
+    expect_failure(&["resize", g, "--width", "10"], &out, 2, "not provided: --output <OUT>");
+    expect_failure(&["resize", g, "-o", &o, "--filtr", "mitchell"], &out, 2, "a similar argument exists: '--filter'");
+    expect_failure(
+        &["resize", g, "-o", &o, "--width", "4", "--edge", "mirrror"],
+        &out,
+        2,
+        "possible values: renormalise",
+    );
+    expect_failure(
+        &["resize", g, "-o", &o, "--width", "4", "--edge", "mirrror"],
+        &out,
+        2,
+        "similar value exists: 'mirror'",
+    );
+    for args in [&["resize", g, "--width", "10"][..], &["resize", g, "-o", &o, "--filtr", "mitchell"]] {
+        let err = String::from_utf8_lossy(&run(args).stderr).into_owned();
+        assert!(err.lines().count() <= 2 && !err.contains("Usage:") && !err.contains("For more"), "{args:?}: {err}");
+    }
+    let bare = run(&[]);
+    let err = String::from_utf8_lossy(&bare.stderr);
+    assert_eq!(bare.status.code(), Some(2));
+    assert!(err.contains("Usage: nyquist <COMMAND>") && err.contains("resize"), "{err}");
+}
+
+#[test]
+fn resize_never_replaces_its_input_and_names_a_directory_output() {
+    let dir = tmpdir();
+    let copy = dir.path().join("c.png");
+    std::fs::copy(asset("coffee.png"), &copy).unwrap();
+    let before = std::fs::read(&copy).unwrap();
+    let o = run(&["resize", s(&copy), "-o", s(&copy), "--width", "10"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is the input; give --overwrite"), "{err}");
+    assert_eq!(std::fs::read(&copy).unwrap(), before, "the input is untouched");
+    let o = run(&["resize", s(&copy), "-o", s(&copy), "--width", "10", "--overwrite", "-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image::image_dimensions(&copy).unwrap(), (10, 7));
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    for target in [sub.clone(), dir.path().join("sub/")] {
+        let o = run(&["resize", s(&asset("coffee.png")), "-o", s(&target), "--width", "10"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(err.contains("is a directory"), "{err}");
+    }
+}
+
+#[test]
+fn filters_and_info_read_as_text() {
+    let f = String::from_utf8_lossy(&run(&["filters"]).stdout).into_owned();
+    let row = f.lines().find(|l| l.starts_with("lanczos2, lanczos3, lanczos4")).unwrap();
+    assert!(row.contains("2, 3, 4"), "each lanczos's own support: {row}");
+    let i = String::from_utf8_lossy(&run(&["info"]).stdout).into_owned();
+    let enabled = i.lines().find(|l| l.trim_start().starts_with("enabled:")).unwrap();
+    assert!(!enabled.contains("Features {") && !enabled.contains("FeaturesWGPU"), "{enabled}");
+}

@@ -28,7 +28,9 @@ pub(super) fn info() -> Result<(), CliError> {
     println!("features:");
     let f = ctx.device.features();
     println!("  required:  none (storage buffers and compute only)");
-    println!("  enabled:   {f:?} (TIMESTAMP_QUERY is requested where offered, for timing)");
+    let names: Vec<&str> = f.iter_names().map(|(n, _)| n).collect();
+    let names = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+    println!("  enabled:   {names} (TIMESTAMP_QUERY is requested where offered, for timing)");
     println!("tiling:");
     println!(
         "  images whose buffers exceed {} MiB, or jobs over {} tap evaluations, run in tiles",
@@ -41,9 +43,16 @@ pub(super) fn info() -> Result<(), CliError> {
 pub(super) fn filters() {
     println!("{:<32} {:<46} {:>8}  about", "name", "parameters", "support");
     for f in FILTERS {
-        let first = f.name.split(',').next().unwrap_or(f.name).trim();
-        let support =
-            Filter::from_name(first, &FilterParams::default()).map(|k| format!("{}", k.support())).unwrap_or_default();
+        // A row naming several filters gives each one's support.
+        let supports: Vec<String> = f
+            .name
+            .split(',')
+            .filter_map(|n| Filter::from_name(n.trim(), &FilterParams::default()).ok())
+            .map(|k| format!("{}", k.support()))
+            .collect();
+        let mut unique = supports.clone();
+        unique.dedup();
+        let support = if unique.len() == 1 { unique[0].clone() } else { supports.join(", ") };
         println!("{:<32} {:<46} {:>8}  {}", f.name, f.params, support, f.about);
     }
     println!();

@@ -67,6 +67,27 @@ enum Command {
 }
 
 /// Runs the command line and returns the process exit code.
+/// clap's error in a line or two: the error with what it names (missing
+/// arguments, allowed values) and its tip, without the usage block.
+fn usage_error(text: &str) -> String {
+    let lines: Vec<&str> =
+        text.lines().take_while(|l| !l.starts_with("Usage:")).map(str::trim).filter(|l| !l.is_empty()).collect();
+    let lines: Vec<&str> = lines.into_iter().filter(|l| !l.starts_with("For more information")).collect();
+    let (head, rest) = lines.split_first().map_or(("error: invalid arguments", &[][..]), |(h, r)| (*h, r));
+    let (tips, details): (Vec<&str>, Vec<&str>) = rest.iter().partition(|l| l.starts_with("tip:"));
+    let mut out = head.to_string();
+    if !details.is_empty() {
+        out.push(' ');
+        out.push_str(&details.join(", "));
+    }
+    out.push_str(" (see --help)");
+    for tip in tips {
+        out.push_str("\n  ");
+        out.push_str(tip);
+    }
+    out
+}
+
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -76,10 +97,11 @@ pub fn main() -> i32 {
             let code = e.exit_code();
             if code == 0 {
                 let _ = e.print();
+            } else if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                // Bare `nyquist` (or a command group alone): the usage.
+                eprint!("{}", e.render());
             } else {
-                let text = e.render().to_string();
-                let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid arguments");
-                eprintln!("{} (see --help)", first.trim());
+                eprintln!("{}", usage_error(&e.render().to_string()));
             }
             return code;
         }
@@ -120,8 +142,15 @@ pub(crate) fn parse_pair<T: std::str::FromStr>(s: &str, what: &str, sep: &[char]
     Ok((p(parts[0])?, p(parts[1])?))
 }
 
-/// Fails early when an output's directory does not exist, before any work.
+/// Fails early when an output's directory does not exist, or the output is
+/// a directory itself, before any work.
 pub(crate) fn check_output_dir(output: &std::path::Path) -> Result<(), CliError> {
+    if output.is_dir() || output.as_os_str().to_string_lossy().ends_with(std::path::MAIN_SEPARATOR) {
+        return Err(CliError::Usage(format!(
+            "{}: is a directory; give a file name (such as out.png)",
+            output.display()
+        )));
+    }
     if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
             return Err(CliError::Runtime(format!(

@@ -371,6 +371,9 @@ pub struct ResizeArgs {
     /// Print nothing on success.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    /// Allow the output to replace the input.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 impl From<LightArg> for Light {
@@ -386,10 +389,20 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let start = Instant::now();
     // Everything that can be checked without reading the input is checked
     // first, so a usage error never waits for a decode.
+    super::check_output_dir(&args.output)?;
     let format = OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
     let filter = args.filter.filter()?;
     let geometry = args.geometry.parse()?;
-    super::check_output_dir(&args.output)?;
+    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if !args.overwrite && same(&args.input, &args.output) {
+        return Err(CliError::Usage(format!(
+            "{}: is the input; give --overwrite to replace it",
+            args.output.display()
+        )));
+    }
     let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
     let src = (img.width() as usize, img.height() as usize);
     let mut spec = geometry.spec(filter, src);

@@ -105,6 +105,7 @@ pub fn rmse_split(zp: &ZonePlate, a: &Plane, b: &Plane) -> (f64, f64, f64) {
 
 pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
     let usage = CliError::Usage;
+    super::check_output_dir(&args.output)?;
     let format = OutFormat::from_path(&args.output).map_err(|e| usage(e.to_string()))?;
     let (w, h) = parse_pair::<usize>(&args.size, "--size WxH", &['x', 'X']).map_err(usage)?;
     let centre = match &args.center {
