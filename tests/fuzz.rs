@@ -155,8 +155,12 @@ fn random_command_lines_never_panic() {
         assert!(matches!(code, Some(0..=2)), "run {n} {args:?}: exit {code:?}: {err}");
         assert!(!err.contains("panicked"), "run {n} {args:?}: {err}");
         if code != Some(0) {
-            let lines = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.starts_with("warning:")).count();
-            assert_eq!(lines, 1, "run {n} {args:?}: errors are one line: {err}");
+            // One line, and for a usage error perhaps clap's tip on a second.
+            let lines: Vec<&str> =
+                err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.starts_with("warning:")).collect();
+            let short =
+                lines.len() == 1 || (lines.len() == 2 && code == Some(2) && lines[1].trim_start().starts_with("tip:"));
+            assert!(short, "run {n} {args:?}: errors are a line (and a tip): {err}");
         }
     }
 }
