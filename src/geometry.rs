@@ -155,6 +155,13 @@ impl SizeRequest {
         Ok(out)
     }
 
+    /// Whether `only_shrink` leaves an image of `src` pixels as it is: the
+    /// request would not shrink it, so it keeps its size and is not cropped.
+    pub fn leaves_alone(&self, src: (usize, usize), only_shrink: bool) -> bool {
+        only_shrink
+            && self.resolve_with((src.0 as f64, src.1 as f64), true).is_ok_and(|r| r.dst == src && r.crop.is_none())
+    }
+
     /// Parses the CLI's `--size`: `WxH` (exact), `W` or `Wx` (the width),
     /// `xH` (the height), each optionally followed by `>` (shrink only) or
     /// `!` (exact, as ImageMagick writes it). Returns the request and

@@ -47,6 +47,13 @@ pub fn resample_cpu(plan: &Plan, img: Image<f64>) -> Image<f64> {
         .unwrap_or_else(|e| match e {})
 }
 
+/// A stored image as it is, in `out_layout` (what a resize that leaves it
+/// alone writes): through the working values, as a resampled one goes.
+pub fn relayout(img: &DynamicImage, light: Light, out_layout: Layout) -> DynamicImage {
+    let linear = working_is_linear(Layout::of(img).depth, light);
+    from_working(&to_working::<f64>(img, light), out_layout, linear)
+}
+
 /// Resamples a stored image and returns it in `out_layout`.
 pub fn resize_stored(
     img: &DynamicImage,

@@ -114,7 +114,7 @@ impl ResizeOptions {
     /// [`only_shrink`](Self::only_shrink) leaves the image as it is.
     pub fn plan(&self, src: (usize, usize)) -> Result<Option<Plan>, ResizeError> {
         let r = self.size.resolve_with((src.0 as f64, src.1 as f64), self.only_shrink).map_err(ResizeError::Options)?;
-        if self.only_shrink && r.dst == src && r.crop.is_none() {
+        if self.size.leaves_alone(src, self.only_shrink) {
             return Ok(None);
         }
         let spec = ResizeSpec {
@@ -207,8 +207,7 @@ impl Resizer {
     ) -> Result<DynamicImage, ResizeError> {
         let Some(plan) = options.plan((img.width() as usize, img.height() as usize))? else {
             // Left as it is: only converted to the layout asked for.
-            let linear = image_io::working_is_linear(Layout::of(img).depth, options.light);
-            return Ok(image_io::from_working(&image_io::to_working::<f64>(img, options.light), out_layout, linear));
+            return Ok(crate::resize::relayout(img, options.light, out_layout));
         };
         let engine = match &self.gpu {
             Some(g) => Engine::Gpu(g),

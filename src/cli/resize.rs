@@ -274,13 +274,7 @@ impl Geometry {
     /// Whether `--only-shrink` leaves an image of `src` pixels as it is:
     /// the size would not shrink it, and no crop or shift asks for work.
     pub fn untouched(&self, src: (usize, usize)) -> bool {
-        self.only_shrink
-            && self.crop.is_none()
-            && self.shift == (0.0, 0.0)
-            && self
-                .size
-                .resolve_with((src.0 as f64, src.1 as f64), true)
-                .is_ok_and(|r| r.dst == src && r.crop.is_none())
+        self.crop.is_none() && self.shift == (0.0, 0.0) && self.size.leaves_alone(src, self.only_shrink)
     }
 
     /// The job for an input of `src` size, sized (and, for a fill, cropped)
@@ -434,8 +428,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let out = if untouched {
         // --only-shrink on an image the size would not shrink: written as it
         // is (in the output's layout), not filtered at its own size.
-        let linear = image_io::working_is_linear(in_layout.depth, light);
-        image_io::from_working(&image_io::to_working::<f64>(&img, light), out_layout, linear)
+        crate::resize::relayout(&img, light, out_layout)
     } else {
         resize_stored(&img, &plan, light, out_layout, engine).map_err(|e| CliError::Runtime(e.to_string()))?
     };

@@ -82,14 +82,6 @@ impl PreparedJob {
             PreparedJob::Image(j, _) => Some(&j.out),
         }
     }
-
-    /// The image-path job, where there is one (for its per-step encoding).
-    pub fn image_job(&self) -> Option<&ImageJob> {
-        match self {
-            PreparedJob::Buffers(_) => None,
-            PreparedJob::Image(j, _) => Some(j),
-        }
-    }
 }
 
 impl GpuResampler {
