@@ -53,38 +53,29 @@ pub enum BatchError {
 pub enum FormatChoice {
     /// Keep each input's extension.
     Same,
-    /// `.png`.
-    Png,
-    /// `.jpg`.
-    Jpeg,
-    /// `.tif`.
-    Tiff,
-    /// `.exr`.
-    Exr,
+    /// One format for every output, named by its usual extension.
+    To(crate::image_io::OutFormat),
 }
 
 impl FormatChoice {
-    /// Parses a CLI name.
+    /// Parses a CLI name: `same` or any output extension (`jpeg`, `tif`...).
     pub fn parse(s: &str) -> Option<FormatChoice> {
-        Some(match s.to_ascii_lowercase().as_str() {
-            "same" => FormatChoice::Same,
-            "png" => FormatChoice::Png,
-            "jpeg" | "jpg" => FormatChoice::Jpeg,
-            "tiff" | "tif" => FormatChoice::Tiff,
-            "exr" => FormatChoice::Exr,
-            _ => return None,
-        })
+        let s = s.to_ascii_lowercase();
+        if s == "same" {
+            return Some(FormatChoice::Same);
+        }
+        crate::image_io::OUTPUT_EXTENSIONS.iter().find(|(e, _)| *e == s).map(|&(_, f)| FormatChoice::To(f))
     }
 
     fn apply(self, rel: &Path) -> PathBuf {
-        let ext = match self {
-            FormatChoice::Same => return rel.to_path_buf(),
-            FormatChoice::Png => "png",
-            FormatChoice::Jpeg => "jpg",
-            FormatChoice::Tiff => "tif",
-            FormatChoice::Exr => "exr",
-        };
-        rel.with_extension(ext)
+        match self {
+            FormatChoice::Same => rel.to_path_buf(),
+            // The first extension the table lists for the format.
+            FormatChoice::To(f) => {
+                let ext = crate::image_io::OUTPUT_EXTENSIONS.iter().find(|(_, g)| *g == f).map_or("png", |(e, _)| *e);
+                rel.with_extension(ext)
+            }
+        }
     }
 }
 
@@ -196,13 +187,18 @@ pub struct Collected {
     pub jobs: Vec<Job>,
     /// Entries that could not be read, with the reason; reported as failed.
     pub problems: Vec<(PathBuf, String)>,
+    /// Files found in a directory or by a glob whose names are not those of
+    /// images (`notes.txt`): skipped, or failed with `--strict`.
+    pub non_images: Vec<PathBuf>,
 }
 
 /// Maps every input to its output under `outdir`: a file keeps its name, a
 /// directory's contents keep their paths relative to it, a glob's matches
 /// keep their paths relative to its fixed prefix. The same file reached
 /// twice (however spelled) is taken once; `exclude` (the log file) and
-/// anything inside OUTDIR are left out. Refuses collisions and outputs that
+/// anything inside OUTDIR are left out, and so are files in a directory or
+/// a glob's matches that are not named as images (listed apart). A file
+/// named on its own is always tried. Refuses collisions and outputs that
 /// would replace an input (symbolic links resolved), before any work.
 pub fn collect(
     inputs: &[String],
@@ -214,6 +210,14 @@ pub fn collect(
     let excluded: std::collections::HashSet<PathBuf> = exclude.iter().map(|p| resolve(p)).collect();
     let mut found: Vec<(PathBuf, PathBuf)> = Vec::new(); // (input, rel)
     let mut problems = Vec::new();
+    let mut non_images = Vec::new();
+    let mut image_or_aside = |f: PathBuf, rel: PathBuf, found: &mut Vec<(PathBuf, PathBuf)>| {
+        if crate::image_io::is_image_name(&f) {
+            found.push((f, rel));
+        } else {
+            non_images.push(f);
+        }
+    };
     for arg in inputs {
         let p = Path::new(arg);
         if p.is_file() {
@@ -224,7 +228,7 @@ pub fn collect(
             walk(p, &out_canon, &mut files, &mut problems);
             for f in files {
                 let rel = f.strip_prefix(p).unwrap_or(&f).to_path_buf();
-                found.push((f, rel));
+                image_or_aside(f, rel, &mut found);
             }
         } else if has_glob(arg) {
             let prefix = fixed_prefix(arg);
@@ -242,7 +246,7 @@ pub fn collect(
                 let hidden = entry.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.'));
                 if entry.is_file() && !hidden && !resolve(&entry).starts_with(&out_canon) {
                     let rel = entry.strip_prefix(&prefix).unwrap_or(&entry).to_path_buf();
-                    found.push((entry, rel));
+                    image_or_aside(entry, rel, &mut found);
                     n += 1;
                 }
             }
@@ -275,7 +279,7 @@ pub fn collect(
         seen.insert(rel.clone(), (input.clone(), c.clone()));
         jobs.push(Job { input, output, rel });
     }
-    Ok(Collected { jobs, problems })
+    Ok(Collected { jobs, problems, non_images })
 }
 
 /// FNV-1a, for option and input fingerprints.

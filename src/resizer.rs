@@ -19,7 +19,7 @@ use image::DynamicImage;
 use crate::filter::Filter;
 use crate::geometry::{Gravity, SizeRequest};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
-use crate::image_io::{self, ImageIoError, Layout, Light, OutFormat};
+use crate::image_io::{self, ImageIoError, Layout, Light, OutDepth, OutFormat};
 use crate::plan::{NonFinite, Plan, PlanError, ResizeSpec};
 use crate::resize::{resize_stored, Engine};
 use crate::weights::EdgeMode;
@@ -40,6 +40,9 @@ pub struct ResizeOptions {
     pub nonfinite: NonFinite,
     /// JPEG quality, 1 to 100, for [`Resizer::resize_file`].
     pub jpeg_quality: u8,
+    /// Sample depth of [`Resizer::resize_file`]'s output: by default the
+    /// input's, where the format holds it.
+    pub depth: OutDepth,
     /// Leave an image the size would not shrink as it is (ImageMagick's
     /// `>`, `nyquist resize --only-shrink`).
     pub only_shrink: bool,
@@ -55,6 +58,7 @@ impl ResizeOptions {
             light: Light::Linear,
             nonfinite: NonFinite::default(),
             jpeg_quality: image_io::DEFAULT_JPEG_QUALITY,
+            depth: OutDepth::Keep,
             only_shrink: false,
         }
     }
@@ -227,7 +231,10 @@ impl Resizer {
         let (input, output) = (input.as_ref(), output.as_ref());
         let format = OutFormat::from_path(output)?;
         let img = image_io::load(input)?;
-        let out = self.resize_to(&img, options, format.layout_for(Layout::of(&img)))?;
+        let layout = format
+            .layout_for(Layout::of(&img), options.depth)
+            .map_err(|reason| ImageIoError::UnsupportedOutput { path: output.to_path_buf(), reason })?;
+        let out = self.resize_to(&img, options, layout)?;
         image_io::save(&out, output, format, options.jpeg_quality)?;
         Ok(())
     }

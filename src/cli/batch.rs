@@ -26,7 +26,7 @@ use super::CliError;
 use crate::batch::{collect, job_key, json_str, remove_stale_temps, FormatChoice, Job, Lock, Manifest};
 use crate::gpu::{GpuContext, GpuResampler};
 use crate::image::Image;
-use crate::image_io::{self, from_working, to_working, working_is_linear, Layout, Light, OutFormat};
+use crate::image_io::{self, from_working, to_working, working_is_linear, Layout, Light, OutDepth, OutFormat};
 use crate::plan::Plan;
 use crate::resize::{resample_cpu, resample_gpu};
 
@@ -50,9 +50,14 @@ pub struct BatchArgs {
     pub filter: FilterArgs,
     #[command(flatten)]
     pub engine: EngineArgs,
-    /// Output format: same (keep each extension), png, jpeg, tiff or exr.
+    /// Output format: same (keep each extension) or an output extension:
+    /// png, jpg, tif, exr, webp, bmp, pgm, ppm, pnm, pam, qoi.
     #[arg(long, value_name = "FORMAT", default_value = "same")]
     pub format: String,
+    /// Count files that are not named as images (notes.txt) as failures
+    /// instead of skipping them.
+    #[arg(long)]
+    pub strict: bool,
     /// Decoder and encoder threads each (default: the number of cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256))]
     pub jobs: Option<u32>,
@@ -125,6 +130,14 @@ struct Report {
 }
 
 impl Report {
+    /// A line for the user that is not a file's outcome.
+    fn note(&self, what: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(format!("note: {what}")),
+            None => eprintln!("note: {what}"),
+        }
+    }
+
     fn file(&self, job: &Job, status: Status, reason: &str, ms: f64, pixels: u64) {
         match status {
             Status::Done => self.done.fetch_add(1, Ordering::Relaxed),
@@ -177,6 +190,15 @@ impl Report {
     }
 }
 
+/// The summary's words for the files left aside as not images.
+fn skipped_note(n: usize) -> String {
+    match n {
+        0 => String::new(),
+        1 => ", 1 non-image file skipped".into(),
+        n => format!(", {n} non-image files skipped"),
+    }
+}
+
 /// What decides an output's content, in canonical form (parsed values, so
 /// that `--format PNG` and `png` agree). JPEG quality joins per job.
 fn options_fingerprint(
@@ -186,11 +208,12 @@ fn options_fingerprint(
     format: FormatChoice,
 ) -> String {
     format!(
-        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{:?}|{format:?}",
+        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{:?}|{format:?}|{:?}",
         env!("CARGO_PKG_VERSION"),
         args.engine.light,
         args.engine.backend,
         args.engine.nonfinite,
+        args.engine.depth,
     )
 }
 
@@ -199,13 +222,27 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     let filter = args.filter.filter()?;
     let geometry = args.geometry.parse()?;
     let format = FormatChoice::parse(&args.format).ok_or_else(|| {
-        CliError::Usage(format!("unknown --format {} (expected same, png, jpeg, tiff, exr)", args.format))
+        let names: Vec<&str> = image_io::OUTPUT_EXTENSIONS.iter().map(|(e, _)| *e).collect();
+        CliError::Usage(format!("unknown --format {} (expected same, {})", args.format, names.join(", ")))
     })?;
     let jobs_n =
         args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get() as u32)) as usize;
     let exclude: Vec<PathBuf> = args.log.iter().cloned().collect();
-    let collected =
+    let mut collected =
         collect(&args.inputs, &args.output, format, &exclude).map_err(|e| CliError::Usage(e.to_string()))?;
+    let non_images = std::mem::take(&mut collected.non_images);
+    let non_images_skipped = if args.strict {
+        let why = "not an image (its name has no image extension; --strict counts it)";
+        collected.problems.extend(non_images.into_iter().map(|p| (p, why.to_string())));
+        0
+    } else {
+        non_images.len()
+    };
+    // A depth the format cannot hold is a usage error, before any work.
+    let depth = OutDepth::from(args.engine.depth);
+    if let FormatChoice::To(f) = format {
+        f.check_depth(depth).map_err(|e| CliError::Usage(format!("--format {}: {e}", args.format)))?;
+    }
     let options = options_fingerprint(&filter, &geometry, args, format);
     let mut manifest = Manifest::load(&args.output);
     let mut todo = Vec::new();
@@ -241,7 +278,13 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         for (p, why) in &collected.problems {
             println!("would fail  {}: {why}", p.display());
         }
-        eprintln!("dry run: {} to do, {} complete, {} refused; nothing written", todo.len(), skip.len(), foreign.len());
+        eprintln!(
+            "dry run: {} to do, {} complete, {} refused{}; nothing written",
+            todo.len(),
+            skip.len(),
+            foreign.len(),
+            skipped_note(non_images_skipped)
+        );
         return Ok(());
     }
     std::fs::create_dir_all(&args.output)
@@ -335,7 +378,8 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         // Only the encoders hold the receiver: if they all stop, sends fail
         // instead of blocking.
         drop(enc_rx);
-        resample_stage(dec_rx, enc_tx, &report, gpu.as_ref(), filter, &geometry, light, args.engine.nonfinite.into());
+        let nonfinite = args.engine.nonfinite.into();
+        resample_stage(dec_rx, enc_tx, &report, gpu.as_ref(), filter, &geometry, light, nonfinite, depth);
     });
     // Files never started (interrupted) are logged too.
     let rest: Vec<(Job, String)> = queue.lock().unwrap_or_else(|p| p.into_inner()).by_ref().collect();
@@ -354,8 +398,9 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     let secs = report.start.elapsed().as_secs_f64();
     let mpix = report.pixels.load(Ordering::Relaxed) as f64 / 1e6;
     eprintln!(
-        "{done} done, {skipped} skipped, {failed} failed{} in {secs:.2} s: {:.1} files/s, {:.1} Mpix/s (input pixels)",
+        "{done} done, {skipped} skipped, {failed} failed{}{} in {secs:.2} s: {:.1} files/s, {:.1} Mpix/s (input pixels)",
         if not_started > 0 { format!(", {not_started} not started (interrupted)") } else { String::new() },
+        skipped_note(non_images_skipped),
         done as f64 / secs.max(1e-9),
         mpix / secs.max(1e-9)
     );
@@ -387,7 +432,10 @@ fn decode_worker(
         let started = Instant::now();
         // A panic (a decoder bug) costs this file, not the batch.
         let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let img = image_io::load(&job.input).map_err(|e| e.to_string())?;
+            let (img, note) = image_io::load_noted(&job.input).map_err(|e| e.to_string())?;
+            if let Some(note) = note {
+                report.note(&note);
+            }
             let layout = Layout::of(&img);
             let work = if gpu { Working::F32(to_working(&img, light)) } else { Working::F64(to_working(&img, light)) };
             Ok::<_, String>((layout, work))
@@ -414,6 +462,7 @@ fn resample_stage(
     geometry: &super::resize::Geometry,
     light: Light,
     nonfinite: crate::plan::NonFinite,
+    depth: OutDepth,
 ) {
     // Plans (weight tables) per input size; the pipelines are cached in
     // the resampler.
@@ -444,7 +493,13 @@ fn resample_stage(
                 continue;
             }
         };
-        let out_layout = format.layout_for(d.layout);
+        let out_layout = match format.layout_for(d.layout, depth) {
+            Ok(l) => l,
+            Err(e) => {
+                fail(format!("{}: {e}", d.job.output.display()));
+                continue;
+            }
+        };
         let linear = working_is_linear(d.layout.depth, light);
         let work = d.work;
         let untouched = geometry.untouched(size);

@@ -10,7 +10,7 @@ use crate::filter::{Filter, FilterParams};
 pub use crate::geometry::SizeRequest;
 use crate::geometry::{aspect, Gravity};
 use crate::gpu::{GpuContext, GpuResampler};
-use crate::image_io::{self, Layout, Light, OutFormat};
+use crate::image_io::{self, Layout, Light, OutDepth, OutFormat};
 use crate::plan::{Plan, ResizeSpec};
 use crate::resize::{resize_stored, Engine};
 use crate::weights::EdgeMode;
@@ -317,10 +317,40 @@ pub struct EngineArgs {
     #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
           value_parser = clap::value_parser!(u8).range(1..=100))]
     pub quality: u8,
+    /// Output sample depth: keep (the input's, or the nearest the format
+    /// holds), 8, 16 (PNG, TIFF, Netpbm) or f32 (TIFF, EXR: linear light).
+    #[arg(long, value_enum, default_value = "keep")]
+    pub depth: DepthArg,
     /// NaN or infinity in float input: propagate (only outputs whose
     /// support holds one become NaN), zero (read as 0), or error.
     #[arg(long, value_enum, default_value = "propagate")]
     pub nonfinite: NonFiniteArg,
+}
+
+/// The `--depth` choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DepthArg {
+    /// The input's depth where the format holds it.
+    Keep,
+    /// 8 bits, sRGB-encoded.
+    #[value(name = "8")]
+    U8,
+    /// 16 bits, sRGB-encoded.
+    #[value(name = "16")]
+    U16,
+    /// 32-bit float, linear light.
+    F32,
+}
+
+impl From<DepthArg> for OutDepth {
+    fn from(d: DepthArg) -> OutDepth {
+        match d {
+            DepthArg::Keep => OutDepth::Keep,
+            DepthArg::U8 => OutDepth::U8,
+            DepthArg::U16 => OutDepth::U16,
+            DepthArg::F32 => OutDepth::F32,
+        }
+    }
 }
 
 /// The `--nonfinite` policy.
@@ -350,10 +380,12 @@ impl From<NonFiniteArg> for crate::plan::NonFinite {
     after_help = "Examples:\n  nyquist resize in.png -o out.png --width 800\n  nyquist resize in.png -o out.png --scale 0.5 --filter lanczos3\n  nyquist resize in.png -o out.exr --size 640x480 --filter cubic --b 0 --c 0.5"
 )]
 pub struct ResizeArgs {
-    /// Input image (PNG, JPEG, TIFF, EXR, and what else the image crate reads).
+    /// Input image: PNG, JPEG, TIFF, EXR, WebP, GIF (first frame), BMP,
+    /// PNM/PAM, TGA or QOI.
     #[arg(value_name = "IN")]
     pub input: PathBuf,
-    /// Output image; the format follows the extension (.png .jpg .jpeg .tif .tiff .exr).
+    /// Output image; the format follows the extension: .png .jpg .jpeg
+    /// .tif .tiff .exr .webp (lossless) .bmp .pgm .ppm .pnm .pam .qoi.
     #[arg(long, short = 'o', value_name = "OUT")]
     pub output: PathBuf,
     #[command(flatten)]
@@ -397,7 +429,13 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
             args.output.display()
         )));
     }
-    let img = image_io::load(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
+    // A depth the format cannot hold is a usage error, found before the read.
+    let depth = OutDepth::from(args.engine.depth);
+    format.check_depth(depth).map_err(|e| CliError::Usage(format!("{}: {e}", args.output.display())))?;
+    let (img, note) = image_io::load_noted(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
+    if let Some(note) = note {
+        eprintln!("note: {note}");
+    }
     let src = (img.width() as usize, img.height() as usize);
     let mut spec = geometry.spec(filter, src);
     spec.nonfinite = args.engine.nonfinite.into();
@@ -406,7 +444,8 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
         eprintln!("warning: {w}");
     }
     let in_layout = Layout::of(&img);
-    let out_layout = format.layout_for(in_layout);
+    let out_layout =
+        format.layout_for(in_layout, depth).map_err(|e| CliError::Usage(format!("{}: {e}", args.output.display())))?;
     if in_layout.channels.has_alpha() && !out_layout.channels.has_alpha() {
         eprintln!("warning: {} has no alpha channel; alpha is dropped", args.output.display());
     }

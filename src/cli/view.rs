@@ -12,7 +12,7 @@ use super::CliError;
     after_help = "Drag the point in the B/C plane (or the sliders) and the view updates in the same frame. Scroll over the image to zoom (nearest, pixel-exact), drag to pan.\n\nExamples:\n  nyquist view\n  nyquist view photo.png --scale 0.25 --split\n  nyquist view --screenshot shot.png --frames 20 --b 0 --c 0.5 --heatmap\n  xvfb-run -s '-screen 0 1600x1000x24' nyquist view --sweep --frames 60 --size 1024"
 )]
 pub struct ViewArgs {
-    /// An image to open (PNG, JPEG, TIFF, EXR); default: the zone plate.
+    /// An image to open (any format `resize` reads); default: the zone plate.
     pub input: Option<PathBuf>,
     /// Render --frames frames, save the window to this PNG, and exit.
     #[arg(long, value_name = "OUT.png")]
@@ -41,9 +41,10 @@ pub struct ViewArgs {
     /// Zone plate pattern: grid, jitter or sobol.
     #[arg(long, default_value = "sobol")]
     pub pattern: String,
-    /// View scale, output over input (0.1 to 4).
-    #[arg(long, default_value_t = 0.5)]
-    pub scale: f64,
+    /// View scale, output over input (0.1 to 4) [default: 0.5 for the zone
+    /// plate; an image is resampled to fit the window].
+    #[arg(long)]
+    pub scale: Option<f64>,
     /// Start with filter B beside A.
     #[arg(long)]
     pub split: bool,
@@ -70,19 +71,21 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     if !(64..=4096).contains(&args.size) {
         return Err(usage(format!("--size must be 64 to 4096, got {}", args.size)));
     }
-    if !(args.scale.is_finite() && (0.1..=4.0).contains(&args.scale)) {
-        return Err(usage(format!("--scale must be 0.1 to 4, got {}", args.scale)));
+    let scale = args.scale.unwrap_or(0.5);
+    if !(scale.is_finite() && (0.1..=4.0).contains(&scale)) {
+        return Err(usage(format!("--scale must be 0.1 to 4, got {scale}")));
     }
     if let Some(k) = args.k {
         if !(k.is_finite() && k > 0.0 && k <= 1e3) {
             return Err(usage(format!("--k must be in (0, 1000], got {k}")));
         }
     }
-    if let Some(p) = &args.input {
-        if !p.is_file() {
-            return Err(usage(format!("{}: no such file", p.display())));
-        }
-    }
+    // The image is read before any window opens, so that a missing or bad
+    // file fails (exit 1) as it does for `resize`.
+    let decoded = match &args.input {
+        Some(p) => Some(crate::image_io::load(p).map_err(|e| CliError::Runtime(e.to_string()))?),
+        None => None,
+    };
     if let Some(p) = &args.screenshot {
         super::check_output_dir(p)?;
     }
@@ -97,6 +100,7 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     pattern.check_spp(u64::from(args.spp)).map_err(|e| usage(e.to_string()))?;
     let opts = crate::viewer::Options {
         input: args.input.clone(),
+        decoded,
         screenshot: args.screenshot.clone(),
         frames: args.frames.max(1),
         bc: (args.b, args.c),
@@ -105,7 +109,8 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
         zp_filter,
         spp: args.spp,
         pattern,
-        scale: args.scale,
+        scale,
+        fit_image: args.scale.is_none(),
         split: args.split,
         heatmap: args.heatmap,
         sweep: args.sweep,

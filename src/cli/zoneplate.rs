@@ -35,17 +35,17 @@ pub struct ZonePlateArgs {
     pub center: Option<String>,
     #[command(flatten)]
     pub filter: FilterArgs,
-    /// Samples per pixel (grid and jitter need a square: 1, 4, 9, 16, ...).
-    #[arg(long, value_name = "N", default_value_t = 16)]
-    pub spp: u64,
-    /// Sample pattern: grid, jitter or sobol.
-    #[arg(long, value_name = "NAME", default_value = "jitter")]
-    pub pattern: String,
-    /// Seed of the jitter and of the Sobol scrambling.
-    #[arg(long, value_name = "S", default_value_t = 0)]
-    pub seed: u32,
+    /// Samples per pixel (grid and jitter need a square: 1, 4, 9, 16, ...) [default: 16].
+    #[arg(long, value_name = "N")]
+    pub spp: Option<u64>,
+    /// Sample pattern: grid, jitter or sobol [default: jitter].
+    #[arg(long, value_name = "NAME")]
+    pub pattern: Option<String>,
+    /// Seed of the jitter and of the Sobol scrambling [default: 0].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u32>,
     /// Give each cell only the samples its local frequency needs (jitter
-    /// pattern only; --spp is then ignored), and measure the saving against
+    /// pattern only, no --spp), and measure the saving against
     /// uniform sampling at the same error.
     #[arg(long)]
     pub adaptive: bool,
@@ -58,9 +58,9 @@ pub struct ZonePlateArgs {
     /// gpu (f32, the default) or cpu (the f64 twin).
     #[arg(long, value_enum, default_value = "gpu")]
     pub backend: BackendArg,
-    /// Bits per PNG sample: 8 or 16.
-    #[arg(long, value_name = "BITS", default_value_t = 8, value_parser = parse_bits)]
-    pub bits: u8,
+    /// Bits per PNG sample: 8 or 16 [default: 8].
+    #[arg(long, value_name = "BITS", value_parser = parse_bits)]
+    pub bits: Option<u8>,
     /// Skip the comparison with the exact reference.
     #[arg(long)]
     pub no_error: bool,
@@ -107,6 +107,28 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
     let usage = CliError::Usage;
     super::check_output_dir(&args.output)?;
     let format = OutFormat::from_path(&args.output).map_err(|e| usage(e.to_string()))?;
+    if !matches!(format, OutFormat::Png | OutFormat::Tiff | OutFormat::Exr) {
+        return Err(usage(format!(
+            "{}: zoneplate writes .png, .tif or .exr, which keep the values exactly enough to measure; not {}",
+            args.output.display(),
+            format.name()
+        )));
+    }
+    if args.bits.is_some() && format != OutFormat::Png {
+        return Err(usage(format!("--bits applies to .png; {} holds f32", format.name())));
+    }
+    // A parameter the job ignores is almost always a mistake.
+    let unused = |flag: &str, given: bool, why: &str| -> Result<(), CliError> {
+        if given {
+            Err(usage(format!("{flag} does not apply to {why}")))
+        } else {
+            Ok(())
+        }
+    };
+    unused("--spp", args.exact && args.spp.is_some(), "--exact (the reference is integrated, not sampled)")?;
+    unused("--pattern", args.exact && args.pattern.is_some(), "--exact (the reference is integrated, not sampled)")?;
+    unused("--seed", args.exact && args.seed.is_some(), "--exact (the reference is integrated, not sampled)")?;
+    unused("--spp", args.adaptive && args.spp.is_some(), "--adaptive (it chooses each cell's samples)")?;
     let (w, h) = parse_pair::<usize>(&args.size, "--size WxH", &['x', 'X']).map_err(usage)?;
     let centre = match &args.center {
         Some(c) => Some(parse_pair::<f64>(c, "--center X,Y", &[',']).map_err(usage)?),
@@ -118,8 +140,8 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
     }
     .map_err(|e| usage(e.to_string()))?;
     let filter = args.filter.filter_or("box")?;
-    let pattern = Pattern::parse(&args.pattern).map_err(|e| usage(e.to_string()))?;
-    let spp = pattern.check_spp(args.spp).map_err(|e| usage(e.to_string()))?;
+    let pattern = Pattern::parse(args.pattern.as_deref().unwrap_or("jitter")).map_err(|e| usage(e.to_string()))?;
+    let spp = pattern.check_spp(args.spp.unwrap_or(16)).map_err(|e| usage(e.to_string()))?;
     if args.adaptive && pattern != Pattern::Jitter {
         return Err(usage(format!(
             "--adaptive allocates samples with the error model of jittered sampling; use --pattern jitter (got {})",
@@ -180,7 +202,7 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         } else {
             Spp::Uniform(spp)
         };
-        let spec = RenderSpec { plate: zp, filter, pattern, seed: args.seed, spp: spp_source };
+        let spec = RenderSpec { plate: zp, filter, pattern, seed: args.seed.unwrap_or(0), spp: spp_source };
         let t = Instant::now();
         let (plane, stats) = renderer.render(&spec)?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -260,7 +282,7 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         }
         plane
     };
-    let img = plane_to_image(&plane, format, args.bits);
+    let img = plane_to_image(&plane, format, args.bits.unwrap_or(8));
     image_io::save(&img, &args.output, format, 95).map_err(|e| CliError::Runtime(e.to_string()))?;
     say(format!("wrote {} in {:.1} ms total", args.output.display(), t0.elapsed().as_secs_f64() * 1e3));
     Ok(())
@@ -277,7 +299,7 @@ pub fn plane_to_image(p: &Plane, format: OutFormat, bits: u8) -> image::DynamicI
             let raw: Vec<u16> = p.data.iter().map(|&v| quantise(v, 65535.0) as u16).collect();
             image::DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
         }
-        OutFormat::Png | OutFormat::Jpeg => {
+        OutFormat::Png | OutFormat::Jpeg | OutFormat::Webp | OutFormat::Bmp | OutFormat::Pnm(_) | OutFormat::Qoi => {
             let raw: Vec<u8> = p.data.iter().map(|&v| quantise(v, 255.0) as u8).collect();
             image::DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
         }

@@ -47,6 +47,20 @@ pub enum ViewerError {
     /// A bad option value.
     #[error("{0}")]
     Usage(String),
+    /// The image given on the command line could not be shown.
+    #[error("{0}")]
+    Image(String),
+}
+
+/// A dependency's error text without the source locations some of them
+/// carry (`/root/.cargo/registry/src/.../x11.rs:123`): a user cannot act on
+/// them.
+fn without_source_paths(text: &str) -> String {
+    let kept: Vec<&str> = text
+        .split_whitespace()
+        .filter(|w| !(w.contains(".cargo/") || w.contains("/registry/src/") || w.contains(".rs:")))
+        .collect();
+    kept.join(" ").trim_end_matches([',', ':', ' ', '(']).replace("( ", "(").replace(" )", ")")
 }
 
 /// What the command line asks for.
@@ -54,6 +68,9 @@ pub enum ViewerError {
 pub struct Options {
     /// An image to open instead of the zone plate.
     pub input: Option<PathBuf>,
+    /// That image, decoded already (so that a bad file fails before a
+    /// window opens).
+    pub decoded: Option<image::DynamicImage>,
     /// Save the window after `frames` frames and exit.
     pub screenshot: Option<PathBuf>,
     /// Frames before the screenshot.
@@ -72,6 +89,8 @@ pub struct Options {
     pub pattern: Pattern,
     /// View scale (output / input).
     pub scale: f64,
+    /// Resample an image to fit the window (instead of `scale`).
+    pub fit_image: bool,
     /// Start with the split view.
     pub split: bool,
     /// Compute the heat map at start.
@@ -214,7 +233,7 @@ struct Scripted {
     frame: u32,
     sweep: bool,
     requested: bool,
-    done: Arc<Mutex<Option<Result<(), String>>>>,
+    done: Arc<Mutex<Option<Result<(), ViewerError>>>>,
     frame_ms: Vec<f64>,
     gpu_ms: Vec<f64>,
     last: Option<Instant>,
@@ -243,7 +262,11 @@ struct App {
     want_heat: bool,
     facts: Vec<(Filter, KernelFacts, Vec<f64>)>,
     fitted: bool,
+    /// An image is still to be resampled to fit its pane.
+    fit_image: bool,
     path_text: String,
+    /// The command line's image, decoded before the window opened.
+    decoded: Option<(PathBuf, image::DynamicImage)>,
     browser: Option<PathBuf>,
     status: String,
     gpu_error: Arc<Mutex<Option<String>>>,
@@ -267,7 +290,7 @@ pub fn run(opts: Options) -> Result<(), ViewerError> {
             ..Default::default()
         });
     }
-    let done: Arc<Mutex<Option<Result<(), String>>>> = Arc::new(Mutex::new(None));
+    let done: Arc<Mutex<Option<Result<(), ViewerError>>>> = Arc::new(Mutex::new(None));
     let done2 = done.clone();
     let init_error: Arc<Mutex<Option<ViewerError>>> = Arc::new(Mutex::new(None));
     let init2 = init_error.clone();
@@ -285,16 +308,13 @@ pub fn run(opts: Options) -> Result<(), ViewerError> {
     if let Some(e) = init_error.lock().unwrap_or_else(|p| p.into_inner()).take() {
         return Err(e);
     }
-    result.map_err(|e| ViewerError::Window(e.to_string()))?;
+    result.map_err(|e| ViewerError::Window(without_source_paths(&e.to_string())))?;
     let outcome = done.lock().unwrap_or_else(|p| p.into_inner()).take();
-    match outcome {
-        Some(Err(message)) => Err(ViewerError::Screenshot { path: PathBuf::from("screenshot"), message }),
-        _ => Ok(()),
-    }
+    outcome.unwrap_or(Ok(()))
 }
 
 impl App {
-    fn new(rs: &egui_wgpu::RenderState, o: Options, done: Arc<Mutex<Option<Result<(), String>>>>) -> App {
+    fn new(rs: &egui_wgpu::RenderState, o: Options, done: Arc<Mutex<Option<Result<(), ViewerError>>>>) -> App {
         let gpu = Arc::new(ViewGpu::new(&rs.device, &rs.queue));
         let zoneplate = GpuZonePlate::new(&gpu.ctx);
         let zp_filter = ZP_FILTERS.iter().position(|(_, f)| *f == o.zp_filter).unwrap_or(1);
@@ -314,6 +334,7 @@ impl App {
             renderer: rs.renderer.clone(),
             zoneplate,
             path_text: o.input.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+            decoded: o.input.clone().zip(o.decoded),
             scene,
             built: None,
             source: None,
@@ -333,6 +354,7 @@ impl App {
             want_heat: o.heatmap,
             facts: Vec::new(),
             fitted: false,
+            fit_image: o.fit_image,
             browser: None,
             status: String::new(),
             gpu_error: Arc::new(Mutex::new(None)),
@@ -376,7 +398,10 @@ impl App {
                     self.source = Some(Arc::new(self.gpu.upload(&img, true)));
                 }
                 Scene::Image(path) => {
-                    let dynimg = crate::image_io::load(path).map_err(|e| e.to_string())?;
+                    let dynimg = match self.decoded.take() {
+                        Some((p, img)) if p == *path => img,
+                        _ => crate::image_io::load(path).map_err(|e| e.to_string())?,
+                    };
                     let max = self.gpu.ctx.device.limits().max_texture_dimension_2d;
                     if dynimg.width() > max || dynimg.height() > max {
                         return Err(format!(
@@ -600,6 +625,17 @@ impl App {
             ));
         }
         let w = rect.width() / panes.len() as f32;
+        if self.fit_image && matches!(self.scene, Scene::Image(_)) && self.view_size.0 > 0 {
+            // A photo opens resampled by the filter to fit its pane, at zoom
+            // 1, rather than magnified with nearest sampling.
+            self.fit_image = false;
+            let (sw, sh) = self.source.as_ref().map_or((1.0, 1.0), |s| (s.size.0 as f64, s.size.1 as f64));
+            let fit = ((f64::from(w) - 8.0) / sw).min((f64::from(rect.height()) - 8.0) / sh).clamp(0.1, 4.0);
+            if (fit - self.scale).abs() > 1e-3 {
+                self.scale = fit;
+                return; // rebuilt at the new scale next frame
+            }
+        }
         if !self.fitted && self.view_size.0 > 0 {
             // Start at the largest power-of-two zoom (or reduction) that fits.
             let fit = ((w - 8.0) / self.view_size.0 as f32).min((rect.height() - 8.0) / self.view_size.1 as f32);
@@ -650,9 +686,7 @@ impl App {
                 entries.sort();
                 for p in entries {
                     let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-                    let image = p.extension().is_some_and(|e| {
-                        matches!(e.to_ascii_lowercase().to_str(), Some("png" | "jpg" | "jpeg" | "tif" | "tiff" | "exr"))
-                    });
+                    let image = crate::image_io::is_image_name(&p);
                     if p.is_dir() && ui.button(format!("{name}/")).clicked() {
                         next = Some(p.clone());
                     } else if image && ui.button(&name).clicked() {
@@ -701,6 +735,7 @@ impl App {
                         if r.is_ok() {
                             eprintln!("{report}");
                         }
+                        let r = r.map_err(|message| ViewerError::Screenshot { path: path.clone(), message });
                         *done.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
                         ctx2.send_viewport_cmd(egui::ViewportCommand::Close);
                     });
@@ -749,6 +784,12 @@ impl eframe::App for App {
         }
         self.scripted(&ctx);
         if let Err(e) = self.rebuild() {
+            if self.built.is_none() && matches!(self.scene, Scene::Image(_)) {
+                // The image the command line named: fail as `resize` would.
+                *self.script.done.lock().unwrap_or_else(|p| p.into_inner()) = Some(Err(ViewerError::Image(e)));
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                return;
+            }
             self.status = e;
             if let Scene::Image(_) = self.scene {
                 self.scene =

@@ -1,0 +1,212 @@
+//! Reading and writing files, and converting between stored values and the
+//! working image (docs/theory.md, "Light, alpha and files": 8/16-bit files
+//! hold sRGB-encoded values, f32 TIFF and EXR hold linear values).
+
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use image::{DynamicImage, ImageDecoder, ImageReader};
+
+mod convert;
+mod layout;
+mod pnm;
+mod tiff;
+
+pub use convert::{from_working, to_working, working_is_linear};
+pub use layout::{
+    is_image_name, output_extension_list, Channels, Depth, Layout, Light, OutDepth, OutFormat, PnmKind, AVIF_NOTE,
+    INPUT_EXTENSIONS, OUTPUT_EXTENSIONS, UNSUPPORTED_IMAGE_EXTENSIONS,
+};
+
+/// Largest input area the decoder accepts (a decompression-bomb guard).
+pub const MAX_INPUT_PIXELS: u64 = 1 << 29;
+/// Largest input width or height.
+pub const MAX_INPUT_DIMENSION: u32 = 1 << 20;
+/// Largest single allocation the decoder may make.
+pub const MAX_DECODE_ALLOC: u64 = 8 << 30;
+/// JPEG quality used when none is given.
+pub const DEFAULT_JPEG_QUALITY: u8 = 90;
+
+/// Errors reading or writing image files.
+#[derive(Debug, thiserror::Error)]
+pub enum ImageIoError {
+    /// The file could not be opened or read.
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not a supported image, or is corrupt or truncated.
+    #[error("{path}: cannot decode: {reason}")]
+    Decode {
+        /// The file.
+        path: PathBuf,
+        /// What the decoder said.
+        reason: String,
+    },
+    /// The image is larger than the decoder limits.
+    #[error("{path}: image {width}x{height} is larger than the limit ({MAX_INPUT_DIMENSION} per side, {MAX_INPUT_PIXELS} pixels)")]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
+    /// The output extension is not one nyquist writes.
+    #[error("{path}: {reason}")]
+    UnsupportedOutput {
+        /// The file.
+        path: PathBuf,
+        /// Which extensions are written, or why this one is not.
+        reason: String,
+    },
+    /// Writing failed.
+    #[error("{path}: cannot write: {reason}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        reason: String,
+    },
+}
+
+/// Reads an image, applying EXIF orientation, under the decoder limits.
+pub fn load(path: &Path) -> Result<DynamicImage, ImageIoError> {
+    load_noted(path).map(|(img, _)| img)
+}
+
+/// [`load`], with a note for the user where the file held more than was
+/// read (an animated GIF's later frames).
+pub fn load_noted(path: &Path) -> Result<(DynamicImage, Option<String>), ImageIoError> {
+    let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
+    let bytes = std::fs::read(path).map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    if bytes.is_empty() {
+        return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "empty file".into() });
+    }
+    let mut reader = ImageReader::new(std::io::Cursor::new(&bytes[..]))
+        .with_guessed_format()
+        .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    if reader.format().is_none() {
+        // TGA has no signature: its extension names it.
+        if let Ok(f) = image::ImageFormat::from_path(path) {
+            reader.set_format(f);
+        }
+    }
+    if reader.format() == Some(image::ImageFormat::Avif) {
+        return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: AVIF_NOTE.into() });
+    }
+    if reader.format() == Some(image::ImageFormat::Jpeg) && !jpeg_is_complete(&bytes) {
+        // The JPEG decoder pads a truncated scan with grey instead of failing.
+        return Err(ImageIoError::Decode {
+            path: path.to_path_buf(),
+            reason: "truncated JPEG (no end-of-image marker after the last scan)".into(),
+        });
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_INPUT_DIMENSION);
+    limits.max_image_height = Some(MAX_INPUT_DIMENSION);
+    limits.max_alloc = Some(MAX_DECODE_ALLOC);
+    let reader_format = reader.format();
+    let mut decoder = {
+        let mut reader = reader;
+        reader.limits(limits);
+        reader.into_decoder().map_err(decode_err)?
+    };
+    let (width, height) = decoder.dimensions();
+    if u64::from(width) * u64::from(height) > MAX_INPUT_PIXELS {
+        return Err(ImageIoError::TooLarge { path: path.to_path_buf(), width, height });
+    }
+    if width == 0 || height == 0 {
+        return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "image has no pixels".into() });
+    }
+    let orientation = decoder.orientation().map_err(decode_err)?;
+    let format = reader_format;
+    let mut img = DynamicImage::from_decoder(decoder).map_err(decode_err)?;
+    img.apply_orientation(orientation);
+    let note = (format == Some(image::ImageFormat::Gif) && gif_is_animated(&bytes))
+        .then(|| format!("{}: animated GIF; only the first frame is read", path.display()));
+    Ok((normalise(img), note))
+}
+
+/// Whether a GIF holds a second frame (decoding the first two).
+fn gif_is_animated(bytes: &[u8]) -> bool {
+    use image::AnimationDecoder;
+    image::codecs::gif::GifDecoder::new(std::io::Cursor::new(bytes)).is_ok_and(|d| d.into_frames().nth(1).is_some())
+}
+
+/// Whether a JPEG stream ends its last scan: an end-of-image marker
+/// (FF D9) must follow the last start-of-scan marker (FF DA). Inside
+/// entropy-coded data FF is always stuffed or a restart marker, so FF D9
+/// cannot appear by accident; an embedded thumbnail's EOI comes before the
+/// main image's scans.
+pub fn jpeg_is_complete(bytes: &[u8]) -> bool {
+    let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    match last_sos {
+        Some(p) => bytes[p..].windows(2).any(|w| w == [0xFF, 0xD9]),
+        None => false,
+    }
+}
+
+/// Converts layouts nyquist does not keep (32F grey, and any future
+/// variant) into one it does.
+pub fn normalise(img: DynamicImage) -> DynamicImage {
+    use DynamicImage::*;
+    match img {
+        ImageLuma8(_) | ImageLumaA8(_) | ImageRgb8(_) | ImageRgba8(_) | ImageLuma16(_) | ImageLumaA16(_)
+        | ImageRgb16(_) | ImageRgba16(_) | ImageRgb32F(_) | ImageRgba32F(_) => img,
+        other if other.color().has_alpha() => ImageRgba32F(other.to_rgba32f()),
+        other => ImageRgb16(other.to_rgb16()),
+    }
+}
+
+/// Writes `img` to `path` atomically: the bytes go to a temporary file in
+/// the same directory, which is renamed over `path` only once complete, so
+/// a failure or a kill never leaves a partial output.
+pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, jpeg_quality: u8) -> Result<(), ImageIoError> {
+    let werr = |reason: String| ImageIoError::Write { path: path.to_path_buf(), reason };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    path.file_name().ok_or_else(|| werr("not a file name".into()))?;
+    // A short name of its own (a long output name plus a suffix could pass
+    // the file system's limit), unique per process and call.
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".nyquist-tmp-{}-{n}", std::process::id()));
+    let result = (|| -> Result<(), String> {
+        let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
+        let mut out = BufWriter::new(file);
+        let to = |f: image::ImageFormat, out: &mut BufWriter<std::fs::File>| img.write_to(out, f);
+        match format {
+            OutFormat::Png => to(image::ImageFormat::Png, &mut out).map_err(|e| e.to_string())?,
+            OutFormat::Jpeg => {
+                let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, jpeg_quality);
+                img.write_with_encoder(enc).map_err(|e| e.to_string())?
+            }
+            OutFormat::Tiff => tiff::write(img, &mut out)?,
+            OutFormat::Exr => to(image::ImageFormat::OpenExr, &mut out).map_err(|e| e.to_string())?,
+            OutFormat::Webp => {
+                // The image crate's WebP encoder is lossless only.
+                let enc = image::codecs::webp::WebPEncoder::new_lossless(&mut out);
+                img.write_with_encoder(enc).map_err(|e| e.to_string())?
+            }
+            OutFormat::Bmp => to(image::ImageFormat::Bmp, &mut out).map_err(|e| e.to_string())?,
+            OutFormat::Pnm(kind) => pnm::write(img, kind, &mut out).map_err(|e| e.to_string())?,
+            OutFormat::Qoi => to(image::ImageFormat::Qoi, &mut out).map_err(|e| e.to_string())?,
+        }
+        let file = out.into_inner().map_err(|e| e.to_string())?;
+        file.sync_all().map_err(|e| e.to_string())?;
+        drop(file);
+        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+    })();
+    if let Err(reason) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(werr(reason));
+    }
+    Ok(())
+}
