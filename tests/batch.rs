@@ -47,7 +47,7 @@ fn mixed_tree(root: &Path) {
     std::fs::write(root.join("corrupt.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
     std::fs::write(root.join("empty.png"), b"").unwrap();
     std::fs::write(root.join("notes.txt"), b"not an image").unwrap();
-    // A valid 1x1 BMP: an image format this build does not read.
+    // A valid 1x1 BMP.
     let mut bmp = b"BM".to_vec();
     bmp.extend(58u32.to_le_bytes());
     bmp.extend([0, 0, 0, 0]);
@@ -79,10 +79,11 @@ fn a_mixed_tree_gives_the_right_outputs_errors_and_exit_code_and_leaves_inputs_a
     assert_eq!(snapshot(&input), before, "inputs must be byte-identical afterwards");
     let outputs: Vec<PathBuf> =
         snapshot(&out).into_keys().filter(|p| !p.starts_with(".nyquist-manifest.tsv")).collect();
-    let want: Vec<PathBuf> = ["astronaut.png", "sub/camera.png", "sub/deeper/horse.png", "sub/retina.jpg"]
-        .iter()
-        .map(PathBuf::from)
-        .collect();
+    let want: Vec<PathBuf> =
+        ["astronaut.png", "sub/camera.png", "sub/deeper/horse.png", "sub/retina.jpg", "sub/pixel.bmp"]
+            .iter()
+            .map(PathBuf::from)
+            .collect();
     let mut got = outputs.clone();
     got.sort();
     let mut want_sorted = want.clone();
@@ -100,8 +101,8 @@ fn a_mixed_tree_gives_the_right_outputs_errors_and_exit_code_and_leaves_inputs_a
     for (name, status, reason) in [
         ("corrupt.png", "failed", "cannot decode"),
         ("empty.png", "failed", "empty file"),
-        ("notes.txt", "failed", "cannot decode"),
-        ("pixel.bmp", "failed", "cannot decode"),
+        ("notes.txt", "skipped", "not an image"),
+        ("pixel.bmp", "done", "\"reason\":\"\""),
         ("truncated.png", "failed", "cannot decode"),
         ("astronaut.png", "done", "\"reason\":\"\""),
     ] {
@@ -112,7 +113,30 @@ fn a_mixed_tree_gives_the_right_outputs_errors_and_exit_code_and_leaves_inputs_a
         assert!(l.contains(&format!("\"status\":\"{status}\"")) && l.contains(reason), "{l}");
     }
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("4 done, 0 skipped, 5 failed"), "{err}");
+    assert!(err.contains("5 done, 0 skipped, 3 failed, 1 non-image file skipped"), "{err}");
+    // --strict: the text file fails too.
+    let o = nyquist(&["batch", s(&input), "-o", s(&d.path().join("strict")), "--width", "64", "--strict"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("5 done, 0 skipped, 4 failed") && err.contains("notes.txt: not an image"), "{err}");
+}
+
+#[test]
+fn a_folder_with_only_other_files_beside_the_images_succeeds() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (input, out) = (d.path().join("in"), d.path().join("out"));
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::copy(common::asset("coffee.png"), input.join("a.png")).unwrap();
+    for name in ["notes.txt", "notes.md", "README"] {
+        std::fs::write(input.join(name), b"words").unwrap();
+    }
+    // Same stems as each other: with --format tiff they would have
+    // collided if they were taken as images.
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "50", "--format", "tiff"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("1 done, 0 skipped, 0 failed, 3 non-image files skipped"), "{err}");
+    assert!(out.join("a.tif").is_file());
 }
 
 #[test]

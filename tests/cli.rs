@@ -98,8 +98,8 @@ fn bad_input_gets_a_clear_error_the_right_exit_code_and_no_output() {
     expect_failure(&["resize", g, "-o", o], &out, 2, "output size");
     expect_failure(&["resize", g, "-o", o, "--width", "10", "--crop", "0,0,-5,5"], &out, 2, "--crop");
     expect_failure(&["resize", g, "-o", o, "--width", "10", "--shift", "nan,0"], &out, 2, "--shift");
-    let bmp = d.path().join("out.bmp");
-    expect_failure(&["resize", g, "-o", s(&bmp), "--width", "10"], &bmp, 2, "cannot write this format");
+    let gif = d.path().join("out.gif");
+    expect_failure(&["resize", g, "-o", s(&gif), "--width", "10"], &gif, 2, "cannot write this format");
     expect_failure(&["resize", g, "-o", o, "--width", "10", "--size", "5x5"], &out, 2, "cannot be used");
     expect_failure(&["frobnicate"], &out, 2, "unrecognized");
     // Usage errors are found before the input is even opened.
@@ -194,7 +194,9 @@ fn layouts_are_written_back_in_the_inputs_own_form() {
         ("l16.png", "l16-out.png", L16),
         ("rgb16.png", "rgb16-out.png", Rgb16),
         ("rgba16.png", "rgba16-out.png", Rgba16),
-        ("l8.png", "l8-out.tiff", Rgb32F),
+        ("l8.png", "l8-out.tiff", L8),
+        ("la8.png", "la8-out.tif", Rgba8),
+        ("rgba16.png", "rgba16-out.tif", Rgba16),
         ("la8.png", "la8-out.exr", Rgba32F),
         ("rgb16.png", "rgb16-out.jpg", Rgb8),
         ("la8.png", "la8-out.jpg", L8),
@@ -202,6 +204,16 @@ fn layouts_are_written_back_in_the_inputs_own_form() {
         let o = run(&["resize", s(&p(input)), "-o", s(&p(output)), "--scale", "0.5", "-q"]);
         assert!(o.status.success(), "{input} -> {output}: {}", String::from_utf8_lossy(&o.stderr));
         assert_eq!(layout_of(&p(output)), want, "{input} -> {output}");
+    }
+    // --depth chooses: f32 linear (colour), or 16 bits from an 8-bit input.
+    for (input, output, depth, want) in [
+        ("l8.png", "l8-f32.tif", "f32", Rgb32F),
+        ("l8.png", "l8-16.png", "16", L16),
+        ("rgb16.png", "rgb8.tif", "8", Rgb8),
+    ] {
+        let o = run(&["resize", s(&p(input)), "-o", s(&p(output)), "--scale", "0.5", "--depth", depth, "-q"]);
+        assert!(o.status.success(), "{input} -> {output}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(layout_of(&p(output)), want, "{input} -> {output} --depth {depth}");
     }
     // Horse is RGBA with hard alpha; camera is grey; both keep their layout.
     let o = run(&["resize", s(&asset("horse.png")), "-o", s(&p("horse.png")), "--width", "100", "-q"]);
@@ -572,4 +584,99 @@ fn filters_and_info_read_as_text() {
     let i = String::from_utf8_lossy(&run(&["info"]).stdout).into_owned();
     let enabled = i.lines().find(|l| l.trim_start().starts_with("enabled:")).unwrap();
     assert!(!enabled.contains("Features {") && !enabled.contains("FeaturesWGPU"), "{enabled}");
+}
+
+#[test]
+fn zoneplate_refuses_unused_parameters_and_formats_that_lose_its_values() {
+    let d = tmpdir();
+    let out = d.path().join("z.png");
+    let o = s(&out);
+    expect_failure(
+        &["zoneplate", "-o", o, "--size", "64x64", "--exact", "--spp", "64"],
+        &out,
+        2,
+        "--spp does not apply",
+    );
+    expect_failure(&["zoneplate", "-o", o, "--size", "64x64", "--exact", "--pattern", "sobol"], &out, 2, "--pattern");
+    expect_failure(&["zoneplate", "-o", o, "--size", "64x64", "--adaptive", "--spp", "4"], &out, 2, "--spp");
+    let tif = d.path().join("z.tif");
+    expect_failure(&["zoneplate", "-o", s(&tif), "--size", "64x64", "--bits", "16"], &tif, 2, "--bits applies to .png");
+    for ext in ["jpg", "webp", "bmp"] {
+        let bad = d.path().join(format!("z.{ext}"));
+        expect_failure(
+            &["zoneplate", "-o", s(&bad), "--size", "64x64"],
+            &bad,
+            2,
+            "zoneplate writes .png, .tif or .exr",
+        );
+    }
+    let ok = run(&["zoneplate", "-o", o, "--size", "64x64", "--exact", "-q"]);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+}
+
+#[test]
+fn view_fails_like_resize_on_a_missing_or_bad_image() {
+    let d = tmpdir();
+    let missing = d.path().join("missing.png");
+    let bad = d.path().join("bad.png");
+    std::fs::write(&bad, b"\x89PNG\r\n\x1a\nnot a png").unwrap();
+    for p in [&missing, &bad] {
+        // No window opens (and none is needed): the image is read first.
+        let o =
+            Command::new(env!("CARGO_BIN_EXE_nyquist")).args(["view", s(p)]).env_remove("DISPLAY").output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{}: {err}", p.display());
+        assert!(err.contains(s(p)), "the error names the file: {err}");
+        assert!(!err.contains(".cargo") && !err.contains(".rs:"), "no source path reaches the user: {err}");
+    }
+}
+
+#[test]
+fn without_a_display_view_says_so_without_source_paths() {
+    let o = Command::new(env!("CARGO_BIN_EXE_nyquist"))
+        .args(["view"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("it needs a display"), "{err}");
+    assert!(!err.contains(".cargo") && !err.contains(".rs:"), "no source path reaches the user: {err}");
+}
+
+#[test]
+fn a_dash_reads_standard_input_and_writes_standard_output() {
+    use std::io::Write;
+    use std::process::Stdio;
+    let bytes = std::fs::read(asset("horse.png")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_nyquist"))
+        .args(["resize", "-", "-o", "-", "--width", "50", "--format", "webp"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || stdin.write_all(&bytes));
+    let o = child.wait_with_output().unwrap();
+    writer.join().unwrap().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::load_from_memory(&o.stdout).unwrap();
+    assert_eq!((img.width(), img.height()), (50, 41));
+    assert_eq!(image::guess_format(&o.stdout).unwrap(), image::ImageFormat::WebP);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("standard input 400x328 -> standard output 50x41"));
+    // --format names standard output's format only.
+    let d = tmpdir();
+    let out = d.path().join("x.png");
+    let h = asset("horse.png");
+    expect_failure(
+        &["resize", s(&h), "-o", s(&out), "-W", "5", "--format", "png"],
+        &out,
+        2,
+        "--format applies to -o -",
+    );
+    let o = run(&["resize", s(&h), "-o", "-", "-W", "5", "--format", "gif"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
 }

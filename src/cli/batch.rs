@@ -115,6 +115,8 @@ enum Status {
     Failed,
     /// Not started: the run was interrupted first.
     NotStarted,
+    /// Not named as an image: left aside (logged, counted apart).
+    NotImage,
 }
 
 /// Shared counters, the log and the progress display.
@@ -143,12 +145,12 @@ impl Report {
             Status::Done => self.done.fetch_add(1, Ordering::Relaxed),
             Status::Skipped => self.skipped.fetch_add(1, Ordering::Relaxed),
             Status::Failed => self.failed.fetch_add(1, Ordering::Relaxed),
-            Status::NotStarted => 0,
+            Status::NotStarted | Status::NotImage => 0,
         };
         self.pixels.fetch_add(pixels, Ordering::Relaxed);
         let word = match status {
             Status::Done => "done",
-            Status::Skipped => "skipped",
+            Status::Skipped | Status::NotImage => "skipped",
             Status::Failed => "failed",
             Status::NotStarted => "not started",
         };
@@ -162,7 +164,7 @@ impl Report {
             let mut f = log.lock().unwrap_or_else(|p| p.into_inner());
             let _ = writeln!(f, "{line}");
         }
-        if matches!(status, Status::Skipped | Status::NotStarted) {
+        if matches!(status, Status::Skipped | Status::NotStarted | Status::NotImage) {
             return; // summarised, not shown one by one
         }
         let processed = self.done.load(Ordering::Relaxed) + self.failed.load(Ordering::Relaxed);
@@ -230,14 +232,12 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     let exclude: Vec<PathBuf> = args.log.iter().cloned().collect();
     let mut collected =
         collect(&args.inputs, &args.output, format, &exclude).map_err(|e| CliError::Usage(e.to_string()))?;
-    let non_images = std::mem::take(&mut collected.non_images);
-    let non_images_skipped = if args.strict {
+    let mut non_images = std::mem::take(&mut collected.non_images);
+    if args.strict {
         let why = "not an image (its name has no image extension; --strict counts it)";
-        collected.problems.extend(non_images.into_iter().map(|p| (p, why.to_string())));
-        0
-    } else {
-        non_images.len()
-    };
+        collected.problems.extend(non_images.drain(..).map(|p| (p, why.to_string())));
+    }
+    let non_images_skipped = non_images.len();
     // A depth the format cannot hold is a usage error, before any work.
     let depth = OutDepth::from(args.engine.depth);
     if let FormatChoice::To(f) = format {
@@ -337,6 +337,10 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         let why =
             format!("{} exists and was not written by nyquist batch; --overwrite replaces it", job.output.display());
         report.file(job, Status::Failed, &why, 0.0, 0);
+    }
+    for p in &non_images {
+        let job = Job { input: p.clone(), output: PathBuf::new(), rel: PathBuf::new() };
+        report.file(&job, Status::NotImage, "not an image (its name has no image extension)", 0.0, 0);
     }
     for (p, why) in &collected.problems {
         let job = Job { input: p.clone(), output: PathBuf::new(), rel: PathBuf::new() };

@@ -381,13 +381,18 @@ impl From<NonFiniteArg> for crate::plan::NonFinite {
 )]
 pub struct ResizeArgs {
     /// Input image: PNG, JPEG, TIFF, EXR, WebP, GIF (first frame), BMP,
-    /// PNM/PAM, TGA or QOI.
+    /// PNM/PAM, TGA or QOI; `-` reads standard input.
     #[arg(value_name = "IN")]
     pub input: PathBuf,
     /// Output image; the format follows the extension: .png .jpg .jpeg
     /// .tif .tiff .exr .webp (lossless) .bmp .pgm .ppm .pnm .pam .qoi.
+    /// `-` writes to standard output (in --format).
     #[arg(long, short = 'o', value_name = "OUT")]
     pub output: PathBuf,
+    /// With `-o -`: the format for standard output, as an extension (png,
+    /// jpg, tif, ...) [default: png].
+    #[arg(long, value_name = "EXT")]
+    pub format: Option<String>,
     #[command(flatten)]
     pub geometry: GeometryArgs,
     #[command(flatten)]
@@ -415,8 +420,23 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let start = Instant::now();
     // Everything that can be checked without reading the input is checked
     // first, so a usage error never waits for a decode.
-    super::check_output_dir(&args.output)?;
-    let format = OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?;
+    let to_stdout = args.output.as_os_str() == "-";
+    let format = match (&args.format, to_stdout) {
+        (Some(f), true) => OutFormat::from_path(&PathBuf::from(format!("-.{f}"))).map_err(|_| {
+            CliError::Usage(format!("unknown --format {f} (expected {})", image_io::output_extension_list()))
+        })?,
+        (None, true) => OutFormat::Png,
+        (Some(_), false) => {
+            return Err(CliError::Usage(format!(
+                "--format applies to -o - (standard output); the extension of {} names its format",
+                args.output.display()
+            )))
+        }
+        (None, false) => {
+            super::check_output_dir(&args.output)?;
+            OutFormat::from_path(&args.output).map_err(|e| CliError::Usage(e.to_string()))?
+        }
+    };
     let filter = args.filter.filter()?;
     let geometry = args.geometry.parse()?;
     let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize()) {
@@ -432,7 +452,9 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     // A depth the format cannot hold is a usage error, found before the read.
     let depth = OutDepth::from(args.engine.depth);
     format.check_depth(depth).map_err(|e| CliError::Usage(format!("{}: {e}", args.output.display())))?;
-    let (img, note) = image_io::load_noted(&args.input).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let from_stdin = args.input.as_os_str() == "-";
+    let loaded = if from_stdin { image_io::load_stdin() } else { image_io::load_noted(&args.input) };
+    let (img, note) = loaded.map_err(|e| CliError::Runtime(e.to_string()))?;
     if let Some(note) = note {
         eprintln!("note: {note}");
     }
@@ -473,7 +495,12 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     };
     let work = work_start.elapsed();
     let write_start = Instant::now();
-    image_io::save(&out, &args.output, format, args.engine.quality).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let saved = if to_stdout {
+        image_io::save_stdout(&out, format, args.engine.quality)
+    } else {
+        image_io::save(&out, &args.output, format, args.engine.quality)
+    };
+    saved.map_err(|e| CliError::Runtime(e.to_string()))?;
     let write = write_start.elapsed();
     if !args.quiet {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
@@ -490,10 +517,10 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
         };
         eprintln!(
             "{} {}x{} -> {} {}x{}: {filter}, {} light, {backend_name}; {}{aspect_note}",
-            args.input.display(),
+            if from_stdin { image_io::STDIN_NAME.into() } else { args.input.display().to_string() },
             src.0,
             src.1,
-            args.output.display(),
+            if to_stdout { "standard output".into() } else { args.output.display().to_string() },
             plan.dst_width(),
             plan.dst_height(),
             match light {

@@ -303,6 +303,9 @@ impl OutFormat {
         let c = src.channels;
         let channels = match self {
             OutFormat::Png | OutFormat::Webp | OutFormat::Bmp | OutFormat::Pnm(PnmKind::Pam) => c,
+            // Grey and alpha becomes RGBA: the image crate's TIFF reader
+            // (nyquist's own) takes no two-sample grey.
+            OutFormat::Tiff if depth != Depth::F32 && c == Channels::La => Channels::Rgba,
             OutFormat::Tiff if depth != Depth::F32 => c,
             OutFormat::Tiff | OutFormat::Exr | OutFormat::Qoi => c.colour(),
             OutFormat::Jpeg | OutFormat::Pnm(PnmKind::Pnm) => c.without_alpha(),

@@ -82,8 +82,30 @@ pub fn load(path: &Path) -> Result<DynamicImage, ImageIoError> {
 /// [`load`], with a note for the user where the file held more than was
 /// read (an animated GIF's later frames).
 pub fn load_noted(path: &Path) -> Result<(DynamicImage, Option<String>), ImageIoError> {
-    let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
     let bytes = std::fs::read(path).map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    decode(bytes, path)
+}
+
+/// What standard input is called in messages.
+pub const STDIN_NAME: &str = "standard input";
+
+/// Reads an image from standard input (`-` on the command line); the
+/// format is found from its bytes.
+pub fn load_stdin() -> Result<(DynamicImage, Option<String>), ImageIoError> {
+    use std::io::Read;
+    let path = Path::new(STDIN_NAME);
+    let mut bytes = Vec::new();
+    std::io::stdin()
+        .lock()
+        .read_to_end(&mut bytes)
+        .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
+    decode(bytes, path)
+}
+
+/// Decodes a whole file's bytes; `path` names it in messages (and its
+/// extension names a format that has no signature).
+fn decode(bytes: Vec<u8>, path: &Path) -> Result<(DynamicImage, Option<String>), ImageIoError> {
+    let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
     if bytes.is_empty() {
         return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "empty file".into() });
     }
@@ -163,6 +185,44 @@ pub fn normalise(img: DynamicImage) -> DynamicImage {
     }
 }
 
+/// Encodes `img` in `format` into `out`.
+pub fn encode<W: std::io::Write + std::io::Seek>(
+    img: &DynamicImage,
+    format: OutFormat,
+    jpeg_quality: u8,
+    out: &mut W,
+) -> Result<(), String> {
+    let to = |f: image::ImageFormat, out: &mut W| img.write_to(out, f).map_err(|e| e.to_string());
+    match format {
+        OutFormat::Png => to(image::ImageFormat::Png, out),
+        OutFormat::Jpeg => {
+            let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, jpeg_quality);
+            img.write_with_encoder(enc).map_err(|e| e.to_string())
+        }
+        OutFormat::Tiff => tiff::write(img, out),
+        OutFormat::Exr => to(image::ImageFormat::OpenExr, out),
+        OutFormat::Webp => {
+            // The image crate's WebP encoder is lossless only.
+            let enc = image::codecs::webp::WebPEncoder::new_lossless(out);
+            img.write_with_encoder(enc).map_err(|e| e.to_string())
+        }
+        OutFormat::Bmp => to(image::ImageFormat::Bmp, out),
+        OutFormat::Pnm(kind) => pnm::write(img, kind, out).map_err(|e| e.to_string()),
+        OutFormat::Qoi => to(image::ImageFormat::Qoi, out),
+    }
+}
+
+/// Writes `img` to standard output (`-o -`), whole: encoded in memory
+/// first, since some encoders seek.
+pub fn save_stdout(img: &DynamicImage, format: OutFormat, jpeg_quality: u8) -> Result<(), ImageIoError> {
+    use std::io::Write;
+    let werr = |reason: String| ImageIoError::Write { path: PathBuf::from("standard output"), reason };
+    let mut buf = std::io::Cursor::new(Vec::new());
+    encode(img, format, jpeg_quality, &mut buf).map_err(werr)?;
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(buf.get_ref()).and_then(|()| stdout.flush()).map_err(|e| werr(e.to_string()))
+}
+
 /// Writes `img` to `path` atomically: the bytes go to a temporary file in
 /// the same directory, which is renamed over `path` only once complete, so
 /// a failure or a kill never leaves a partial output.
@@ -181,24 +241,7 @@ pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, jpeg_quality: u8
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
         let mut out = BufWriter::new(file);
-        let to = |f: image::ImageFormat, out: &mut BufWriter<std::fs::File>| img.write_to(out, f);
-        match format {
-            OutFormat::Png => to(image::ImageFormat::Png, &mut out).map_err(|e| e.to_string())?,
-            OutFormat::Jpeg => {
-                let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, jpeg_quality);
-                img.write_with_encoder(enc).map_err(|e| e.to_string())?
-            }
-            OutFormat::Tiff => tiff::write(img, &mut out)?,
-            OutFormat::Exr => to(image::ImageFormat::OpenExr, &mut out).map_err(|e| e.to_string())?,
-            OutFormat::Webp => {
-                // The image crate's WebP encoder is lossless only.
-                let enc = image::codecs::webp::WebPEncoder::new_lossless(&mut out);
-                img.write_with_encoder(enc).map_err(|e| e.to_string())?
-            }
-            OutFormat::Bmp => to(image::ImageFormat::Bmp, &mut out).map_err(|e| e.to_string())?,
-            OutFormat::Pnm(kind) => pnm::write(img, kind, &mut out).map_err(|e| e.to_string())?,
-            OutFormat::Qoi => to(image::ImageFormat::Qoi, &mut out).map_err(|e| e.to_string())?,
-        }
+        encode(img, format, jpeg_quality, &mut out)?;
         let file = out.into_inner().map_err(|e| e.to_string())?;
         file.sync_all().map_err(|e| e.to_string())?;
         drop(file);

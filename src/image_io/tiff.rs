@@ -36,11 +36,9 @@ pub(super) fn write<W: Write + Seek>(img: &DynamicImage, out: W) -> Result<(), S
     }
     match img {
         ImageLuma8(b) => put!(colortype::Gray8, b.as_raw(), &[], false),
-        ImageLumaA8(b) => put!(colortype::Gray8, b.as_raw(), &alpha, false),
         ImageRgb8(b) => put!(colortype::RGB8, b.as_raw(), &[], false),
         ImageRgba8(b) => put!(colortype::RGB8, b.as_raw(), &alpha, false),
         ImageLuma16(b) => put!(colortype::Gray16, b.as_raw(), &[], false),
-        ImageLumaA16(b) => put!(colortype::Gray16, b.as_raw(), &alpha, false),
         ImageRgb16(b) => put!(colortype::RGB16, b.as_raw(), &[], false),
         ImageRgba16(b) => put!(colortype::RGB16, b.as_raw(), &alpha, false),
         ImageRgb32F(b) => put!(colortype::RGB32Float, b.as_raw(), &[], true),
