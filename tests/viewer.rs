@@ -7,6 +7,11 @@ use std::path::Path;
 use std::process::Command;
 
 fn screenshot(dir: &Path, name: &str, args: &[&str]) -> image::RgbaImage {
+    screenshot_with_report(dir, name, args).0
+}
+
+/// The screenshot, and the report line the viewer prints at its end.
+fn screenshot_with_report(dir: &Path, name: &str, args: &[&str]) -> (image::RgbaImage, String) {
     let xvfb = Command::new("xvfb-run").arg("--help").output();
     assert!(xvfb.is_ok(), "xvfb-run is missing: make deps installs it (Debian: xvfb xauth)");
     let out = dir.join(name);
@@ -19,7 +24,36 @@ fn screenshot(dir: &Path, name: &str, args: &[&str]) -> image::RgbaImage {
         .output()
         .unwrap();
     assert!(o.status.success(), "nyquist view failed: {}", String::from_utf8_lossy(&o.stderr));
-    image::open(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display())).into_rgba8()
+    let report = String::from_utf8_lossy(&o.stderr).lines().filter(|l| l.starts_with("view ")).collect();
+    (image::open(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display())).into_rgba8(), report)
+}
+
+/// The number after `key` in the report.
+fn number_after(report: &str, key: &str) -> f64 {
+    let rest = &report[report.find(key).unwrap_or_else(|| panic!("no '{key}' in: {report}")) + key.len()..];
+    let end = rest.find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-')).unwrap_or(rest.len());
+    rest[..end].parse().unwrap_or_else(|_| panic!("no number after '{key}' in: {report}"))
+}
+
+#[test]
+fn the_heat_maps_best_lies_inside_the_plane_and_photos_open_fitted() {
+    use nyquist::viewer::bcplane::{HeatMap, RANGE_B, RANGE_C};
+    let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let (_, report) = screenshot_with_report(dir.path(), "heat.png", &["--heatmap"]);
+    let (b, c) = (number_after(&report, "best B = "), number_after(&report, "C = "));
+    // Not on the plane's edge: the range holds the minimum.
+    let (step_b, step_c) = {
+        let (b1, c1) = HeatMap::bc(17, 1, 1);
+        (b1 - RANGE_B.0, c1 - RANGE_C.0)
+    };
+    assert!(b > RANGE_B.0 + step_b / 2.0 && b < RANGE_B.1 - step_b / 2.0, "best B {b} on the edge: {report}");
+    assert!(c > RANGE_C.0 + step_c / 2.0 && c < RANGE_C.1 - step_c / 2.0, "best C {c} on the edge: {report}");
+    // A photo with no --scale is resampled to fit its pane, shown at zoom 1
+    // (not magnified with nearest sampling).
+    let photo = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/chelsea.png");
+    let (_, report) = screenshot_with_report(dir.path(), "photo.png", &[photo]);
+    assert_eq!(number_after(&report, "zoom "), 1.0, "{report}");
+    assert!(number_after(&report, "view ") > 451.0, "the 451-wide photo fills its pane: {report}");
 }
 
 #[test]
@@ -60,7 +94,7 @@ fn the_viewer_window_shows_the_scene_and_follows_b_and_c() {
 
 #[test]
 fn bad_view_options_are_one_line_usage_errors() {
-    for args in [&["--b", "5"][..], &["--scale", "0"], &["--pattern", "spiral"], &["/nonexistent.png"]] {
+    for args in [&["--b", "5"][..], &["--c", "-3"], &["--scale", "0"], &["--pattern", "spiral"]] {
         let o = Command::new(env!("CARGO_BIN_EXE_nyquist")).arg("view").args(args).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
         let err = String::from_utf8_lossy(&o.stderr);

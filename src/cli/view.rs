@@ -61,11 +61,11 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     use crate::filter::Filter;
     use crate::zoneplate::pattern::Pattern;
     let usage = CliError::Usage;
-    let in_plane = |v: f64| (-0.5..=1.5).contains(&v);
-    if !(in_plane(args.b) && in_plane(args.c)) {
+    use crate::viewer::bcplane::{RANGE_B, RANGE_C};
+    if !((RANGE_B.0..=RANGE_B.1).contains(&args.b) && (RANGE_C.0..=RANGE_C.1).contains(&args.c)) {
         return Err(usage(format!(
-            "--b and --c must be in [-0.5, 1.5] (the picker's range), got {} and {}",
-            args.b, args.c
+            "--b must be in [{}, {}] and --c in [{}, {}] (the picker's plane), got {} and {}",
+            RANGE_B.0, RANGE_B.1, RANGE_C.0, RANGE_C.1, args.b, args.c
         )));
     }
     if !(64..=4096).contains(&args.size) {

@@ -149,9 +149,12 @@ impl Setting {
         let mut dragged = false;
         match self.family {
             0 => {
-                ui.add(egui::Slider::new(&mut self.b, bcplane::RANGE.0..=bcplane::RANGE.1).text("B"));
-                ui.add(egui::Slider::new(&mut self.c, bcplane::RANGE.0..=bcplane::RANGE.1).text("C"));
+                ui.add(egui::Slider::new(&mut self.b, bcplane::RANGE_B.0..=bcplane::RANGE_B.1).text("B"));
+                ui.add(egui::Slider::new(&mut self.c, bcplane::RANGE_C.0..=bcplane::RANGE_C.1).text("C"));
                 dragged = bcplane::picker(ui, &mut self.b, &mut self.c, heat, 300.0);
+                if let Some(h) = heat {
+                    bcplane::legend(ui, h, ui.available_width().min(300.0));
+                }
             }
             1 | 2 => {
                 ui.add(egui::Slider::new(&mut self.lobes, 1..=8).text("lobes"));
@@ -302,6 +305,9 @@ pub fn run(opts: Options) -> Result<(), ViewerError> {
                 *init2.lock().unwrap_or_else(|p| p.into_inner()) = Some(ViewerError::NoWgpu);
                 return Err("no wgpu render state".into());
             };
+            // Solid scroll bars: egui's floating ones stay hidden until
+            // hovered, so a panel that runs off the window looks cut.
+            cc.egui_ctx.all_styles_mut(|s| s.spacing.scroll = egui::style::ScrollStyle::solid());
             Ok(Box::new(App::new(rs, opts, done2)))
         }),
     );
@@ -483,7 +489,8 @@ impl App {
     }
 
     fn left_panel(&mut self, ui: &mut egui::Ui) {
-        egui::ScrollArea::vertical().show(ui, |ui| {
+        let always = egui::scroll_area::ScrollBarVisibility::AlwaysVisible;
+        egui::ScrollArea::vertical().scroll_bar_visibility(always).show(ui, |ui| {
             ui.heading("Scene");
             let mut zp = matches!(self.scene, Scene::ZonePlate { .. });
             ui.horizontal(|ui| {
@@ -630,7 +637,9 @@ impl App {
             // 1, rather than magnified with nearest sampling.
             self.fit_image = false;
             let (sw, sh) = self.source.as_ref().map_or((1.0, 1.0), |s| (s.size.0 as f64, s.size.1 as f64));
-            let fit = ((f64::from(w) - 8.0) / sw).min((f64::from(rect.height()) - 8.0) / sh).clamp(0.1, 4.0);
+            // A margin beyond the zoom's own, so that the fitted view is
+            // shown at zoom 1.
+            let fit = ((f64::from(w) - 16.0) / sw).min((f64::from(rect.height()) - 16.0) / sh).clamp(0.1, 4.0);
             if (fit - self.scale).abs() > 1e-3 {
                 self.scale = fit;
                 return; // rebuilt at the new scale next frame
@@ -726,7 +735,11 @@ impl App {
         if self.script.frame >= self.script.frames && !self.script.requested {
             self.script.requested = true;
             let done = self.script.done.clone();
-            let report = frame_report(&self.script.frame_ms, &self.script.gpu_ms, self.view_size);
+            let mut report = frame_report(&self.script.frame_ms, &self.script.gpu_ms, self.view_size);
+            report.push_str(&format!(", zoom {}x", self.zoom));
+            if let Some((b, c, e)) = self.heat.as_ref().and_then(HeatMap::best) {
+                report.push_str(&format!("; heat map best B = {b:.3}, C = {c:.3}, RMSE {e:.3e}"));
+            }
             match self.script.path.clone() {
                 Some(path) => {
                     let ctx2 = ctx.clone();
@@ -820,7 +833,13 @@ impl eframe::App for App {
                 }
             }
         }
-        egui::Panel::right("readouts").default_size(380.0).show(ui, |ui| self.right_panel(ui));
+        egui::Panel::right("readouts").default_size(380.0).show(ui, |ui| {
+            let always = egui::scroll_area::ScrollBarVisibility::AlwaysVisible;
+            egui::ScrollArea::vertical()
+                .id_salt("readouts")
+                .scroll_bar_visibility(always)
+                .show(ui, |ui| self.right_panel(ui));
+        });
         egui::CentralPanel::default_margins().show(ui, |ui| self.image_area(ui));
         self.dirty = false;
         self.browser_window(&ctx);
