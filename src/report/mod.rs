@@ -11,6 +11,7 @@ mod measure;
 pub mod plot;
 pub mod scene;
 pub mod signal;
+pub mod text;
 mod write;
 
 use std::f64::consts::PI;

@@ -1,9 +1,9 @@
 //! Error against run time, log–log, one line per method, with the Pareto
 //! front marked: the settings no other setting beats in both error and time.
 //!
-//! Drawn with plotters into an RGB buffer and saved with our own PNG
-//! encoder; the font (DejaVu Sans) is bundled, so no system font library
-//! is needed.
+//! Drawn with plotters into an RGB buffer, with the text laid out by
+//! [`super::text`] (DejaVu Sans, bundled, so no system font library is
+//! needed).
 
 use std::path::Path;
 
@@ -11,8 +11,7 @@ use plotters::prelude::*;
 
 use super::scene::ReportError;
 
-/// The bundled font; its licence is in `assets/fonts/LICENSE-DejaVu.txt`.
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+use super::text::{log_ticks, ms_label, Anchor, Canvas};
 
 /// One point of a plot: a method's setting.
 #[derive(Debug, Clone)]
@@ -41,11 +40,35 @@ pub fn pareto_front(points: &[Point]) -> Vec<usize> {
         .collect()
 }
 
+/// Series colours: strong on white (none pale), told apart in print.
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+];
+
+/// Line styles, taken in turn once the colours run out: solid, then two
+/// dash lengths (dash, gap), so that no two series look alike.
+const DASHES: [Option<(u32, u32)>; 3] = [None, Some((10, 5)), Some((3, 4))];
+
+/// The colour and dash of series `i`: distinct for up to 30 series.
+pub fn series_style(i: usize) -> (RGBColor, Option<(u32, u32)>) {
+    (COLOURS[i % COLOURS.len()], DASHES[(i / COLOURS.len()) % DASHES.len()])
+}
+
+/// plotters' mesh asks for a font even with no labels to draw.
 fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         // The font is bundled and valid; a failure would only lose labels.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, super::text::FONT);
     });
 }
 
@@ -59,6 +82,16 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
     }
     let (w, h) = (1200u32, 700u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
+    let grey = RGBColor(225, 225, 225);
+    let mut methods: Vec<&str> = Vec::new();
+    for p in &usable {
+        if !methods.contains(&p.method.as_str()) {
+            methods.push(&p.method);
+        }
+    }
+    // Text is drawn after plotters is done with the buffer: (text, where,
+    // size, anchor).
+    let mut labels: Vec<(String, (f32, f32), f32, Anchor)> = Vec::new();
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
@@ -72,42 +105,76 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
         let (x0, x1) = span(usable.iter().map(|p| p.ms).collect());
         let (y0, y1) = span(usable.iter().map(|p| p.error).collect());
         let mut chart = ChartBuilder::on(&left)
-            .caption(title, ("sans-serif", 22))
             .margin(16)
+            .margin_top(56)
             .x_label_area_size(48)
-            .y_label_area_size(80)
+            .y_label_area_size(70)
             .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(|e| err(e.to_string()))?;
+        // Axes only: the grid and every label are drawn below, at round
+        // values.
         chart
             .configure_mesh()
-            .x_desc("run time (ms, median)")
-            .y_desc("RMSE against the exact reference")
-            .x_label_formatter(&|v| format!("{v:.3}"))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style(("sans-serif", 15))
+            .disable_x_mesh()
+            .disable_y_mesh()
+            .x_labels(0)
+            .y_labels(0)
+            .x_label_formatter(&|_| String::new())
+            .y_label_formatter(&|_| String::new())
             .draw()
             .map_err(|e| err(e.to_string()))?;
-        let mut methods: Vec<&str> = Vec::new();
-        for p in &usable {
-            if !methods.contains(&p.method.as_str()) {
-                methods.push(&p.method);
-            }
+        let at = |x: f64, y: f64| {
+            let (px, py) = chart.backend_coord(&(x, y));
+            (px as f32, py as f32)
+        };
+        let (x_ticks, y_ticks) = (log_ticks(x0, x1), log_ticks(y0, y1));
+        for &v in &x_ticks {
+            let (px, py) = at(v, y0);
+            labels.push((ms_label(v), (px, py + 14.0), 15.0, Anchor::Centre));
         }
-        let font = ("sans-serif", 13).into_font();
+        for &v in &y_ticks {
+            let (px, py) = at(x0, v);
+            labels.push((format!("{v:.0e}"), (px - 8.0, py), 15.0, Anchor::Right));
+        }
+        let (left_px, bottom_px) = at(x0, y0);
+        let (right_px, top_px) = at(x1, y1);
+        labels.push((title.to_string(), ((left_px + right_px) / 2.0, 18.0), 22.0, Anchor::Centre));
+        labels.push(("RMSE against the exact reference".into(), (left_px, top_px - 14.0), 15.0, Anchor::Left));
+        let centre = (left_px + right_px) / 2.0;
+        labels.push(("run time (ms, median)".into(), (centre, bottom_px + 38.0), 15.0, Anchor::Centre));
+        let grid = |a: (f64, f64), b: (f64, f64)| LineSeries::new([a, b], grey.stroke_width(1));
+        for &v in &x_ticks {
+            chart.draw_series(grid((v, y0), (v, y1))).map_err(|e| err(e.to_string()))?;
+        }
+        for &v in &y_ticks {
+            chart.draw_series(grid((x0, v), (x1, v))).map_err(|e| err(e.to_string()))?;
+        }
         for (i, m) in methods.iter().enumerate() {
-            let colour = Palette99::pick(i).to_rgba();
+            let (colour, dash) = series_style(i);
+            let style = colour.stroke_width(2);
             // In sweep order (the order of the rows), not time order: short
             // runs are noisy and would zig-zag.
             let line: Vec<(f64, f64)> = usable.iter().filter(|p| p.method == *m).map(|p| (p.ms, p.error)).collect();
-            chart.draw_series(LineSeries::new(line.clone(), colour.stroke_width(2))).map_err(|e| err(e.to_string()))?;
+            let y = 40 + 18 * i as i32;
+            let key = vec![(4, y), (26, y)];
+            match dash {
+                None => {
+                    chart.draw_series(LineSeries::new(line.clone(), style)).map_err(|e| err(e.to_string()))?;
+                    legend.draw(&PathElement::new(key, colour.stroke_width(3))).map_err(|e| err(e.to_string()))?;
+                }
+                Some((on, off)) => {
+                    chart
+                        .draw_series(DashedLineSeries::new(line.clone(), on, off, style))
+                        .map_err(|e| err(e.to_string()))?;
+                    legend
+                        .draw(&plotters::element::DashedPathElement::new(key, on, off, colour.stroke_width(3)))
+                        .map_err(|e| err(e.to_string()))?;
+                }
+            }
             chart
                 .draw_series(line.iter().map(|&(x, y)| Circle::new((x, y), 3, colour.filled())))
                 .map_err(|e| err(e.to_string()))?;
-            let y = 40 + 18 * i as i32;
-            legend
-                .draw(&PathElement::new(vec![(4, y), (26, y)], colour.stroke_width(3)))
-                .map_err(|e| err(e.to_string()))?;
-            legend.draw(&Text::new(m.to_string(), (32, y - 7), font.clone())).map_err(|e| err(e.to_string()))?;
+            labels.push((m.to_string(), (880.0 + 32.0, y as f32), 13.0, Anchor::Left));
         }
         // The front: large black rings, joined in time order.
         let owned: Vec<Point> = usable.iter().map(|p| (*p).clone()).collect();
@@ -120,10 +187,17 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
             .map_err(|e| err(e.to_string()))?;
         let y = 40 + 18 * methods.len() as i32 + 8;
         legend.draw(&Circle::new((15, y), 6, BLACK.stroke_width(2))).map_err(|e| err(e.to_string()))?;
-        legend
-            .draw(&Text::new("Pareto front (no row is faster and more accurate)", (32, y - 7), font.clone()))
-            .map_err(|e| err(e.to_string()))?;
+        labels.push((
+            "Pareto front (no row is faster and more accurate)".into(),
+            (880.0 + 32.0, y as f32),
+            13.0,
+            Anchor::Left,
+        ));
         root.present().map_err(|e| err(e.to_string()))?;
+    }
+    let mut canvas = Canvas { rgb: &mut buf, width: w, height: h };
+    for (text, pos, px, anchor) in labels {
+        canvas.text(&text, pos, px, anchor, [0, 0, 0]);
     }
     let img = image::RgbImage::from_raw(w, h, buf).ok_or_else(|| err("plot buffer size".into()))?;
     img.save_with_format(path, image::ImageFormat::Png).map_err(|e| err(e.to_string()))
@@ -138,5 +212,19 @@ mod tests {
         let p = |ms: f64, error: f64| Point { method: "m".into(), ms, error };
         let pts = vec![p(1.0, 1.0), p(2.0, 0.5), p(2.0, 0.8), p(3.0, 0.6), p(0.5, 2.0)];
         assert_eq!(pareto_front(&pts), vec![0, 1, 4]);
+    }
+
+    #[test]
+    fn no_two_series_share_a_colour_and_a_dash_and_none_is_pale() {
+        let styles: Vec<_> = (0..30).map(series_style).collect();
+        for i in 0..styles.len() {
+            for j in 0..i {
+                assert_ne!(styles[i], styles[j], "series {i} and {j} look alike");
+            }
+        }
+        for (RGBColor(r, g, b), _) in styles {
+            let luma = 0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b);
+            assert!(luma < 190.0, "({r}, {g}, {b}) is too pale on white");
+        }
     }
 }
