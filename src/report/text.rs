@@ -105,7 +105,7 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
         return Vec::new();
     }
     let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-    let steps: &[f64] = if k1 - k0 < 3 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+    let steps: &[f64] = if hi.log10() - lo.log10() < 3.0 { &[1.0, 2.0, 5.0] } else { &[1.0] };
     (k0..=k1).flat_map(|k| steps.iter().map(move |s| s * 10f64.powi(k))).filter(|v| (lo..=hi).contains(v)).collect()
 }
 
