@@ -54,11 +54,11 @@ const COLOURS: [RGBColor; 10] = [
     RGBColor(188, 189, 34),
 ];
 
-/// Line styles, taken in turn once the colours run out: solid, then two
-/// dash lengths (dash, gap), so that no two series look alike.
-const DASHES: [Option<(u32, u32)>; 3] = [None, Some((10, 5)), Some((3, 4))];
+/// Line styles, taken in turn once the colours run out: solid, then four
+/// patterns of (dash, gap), so that no two series look alike.
+const DASHES: [Option<(u32, u32)>; 5] = [None, Some((10, 5)), Some((3, 4)), Some((18, 4)), Some((6, 10))];
 
-/// The colour and dash of series `i`: distinct for up to 30 series.
+/// The colour and dash of series `i`: distinct for up to 50 series.
 pub fn series_style(i: usize) -> (RGBColor, Option<(u32, u32)>) {
     (COLOURS[i % COLOURS.len()], DASHES[(i / COLOURS.len()) % DASHES.len()])
 }
@@ -92,6 +92,9 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
     // Text is drawn after plotters is done with the buffer: (text, where,
     // size, anchor).
     let mut labels: Vec<(String, (f32, f32), f32, Anchor)> = Vec::new();
+    // Legend rows: 18 px, closer where many series must fit the height.
+    let row = (18i32).min((h as i32 - 60) / (methods.len() as i32 + 2)).max(10);
+    let legend_px = if row < 16 { 11.0 } else { 13.0 };
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
@@ -155,7 +158,7 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
             // In sweep order (the order of the rows), not time order: short
             // runs are noisy and would zig-zag.
             let line: Vec<(f64, f64)> = usable.iter().filter(|p| p.method == *m).map(|p| (p.ms, p.error)).collect();
-            let y = 40 + 18 * i as i32;
+            let y = 40 + row * i as i32;
             let key = vec![(4, y), (26, y)];
             match dash {
                 None => {
@@ -174,7 +177,7 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
             chart
                 .draw_series(line.iter().map(|&(x, y)| Circle::new((x, y), 3, colour.filled())))
                 .map_err(|e| err(e.to_string()))?;
-            labels.push((m.to_string(), (880.0 + 32.0, y as f32), 13.0, Anchor::Left));
+            labels.push((m.to_string(), (880.0 + 32.0, y as f32), legend_px, Anchor::Left));
         }
         // The front: large black rings, joined in time order.
         let owned: Vec<Point> = usable.iter().map(|p| (*p).clone()).collect();
@@ -185,12 +188,12 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
         chart
             .draw_series(front.iter().map(|&(x, y)| Circle::new((x, y), 7, BLACK.stroke_width(2))))
             .map_err(|e| err(e.to_string()))?;
-        let y = 40 + 18 * methods.len() as i32 + 8;
+        let y = 40 + row * methods.len() as i32 + 8;
         legend.draw(&Circle::new((15, y), 6, BLACK.stroke_width(2))).map_err(|e| err(e.to_string()))?;
         labels.push((
             "Pareto front (no row is faster and more accurate)".into(),
             (880.0 + 32.0, y as f32),
-            13.0,
+            legend_px,
             Anchor::Left,
         ));
         root.present().map_err(|e| err(e.to_string()))?;
@@ -216,7 +219,7 @@ mod tests {
 
     #[test]
     fn no_two_series_share_a_colour_and_a_dash_and_none_is_pale() {
-        let styles: Vec<_> = (0..30).map(series_style).collect();
+        let styles: Vec<_> = (0..50).map(series_style).collect();
         for i in 0..styles.len() {
             for j in 0..i {
                 assert_ne!(styles[i], styles[j], "series {i} and {j} look alike");
