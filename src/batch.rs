@@ -60,21 +60,16 @@ pub enum FormatChoice {
 impl FormatChoice {
     /// Parses a CLI name: `same` or any output extension (`jpeg`, `tif`...).
     pub fn parse(s: &str) -> Option<FormatChoice> {
-        let s = s.to_ascii_lowercase();
-        if s == "same" {
+        if s.eq_ignore_ascii_case("same") {
             return Some(FormatChoice::Same);
         }
-        crate::image_io::OUTPUT_EXTENSIONS.iter().find(|(e, _)| *e == s).map(|&(_, f)| FormatChoice::To(f))
+        crate::image_io::OutFormat::from_extension(s).map(FormatChoice::To)
     }
 
     fn apply(self, rel: &Path) -> PathBuf {
         match self {
             FormatChoice::Same => rel.to_path_buf(),
-            // The first extension the table lists for the format.
-            FormatChoice::To(f) => {
-                let ext = crate::image_io::OUTPUT_EXTENSIONS.iter().find(|(_, g)| *g == f).map_or("png", |(e, _)| *e);
-                rel.with_extension(ext)
-            }
+            FormatChoice::To(f) => rel.with_extension(f.extension()),
         }
     }
 }

@@ -422,7 +422,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     // first, so a usage error never waits for a decode.
     let to_stdout = args.output.as_os_str() == "-";
     let format = match (&args.format, to_stdout) {
-        (Some(f), true) => OutFormat::from_path(&PathBuf::from(format!("-.{f}"))).map_err(|_| {
+        (Some(f), true) => OutFormat::from_extension(f).ok_or_else(|| {
             CliError::Usage(format!("unknown --format {f} (expected {})", image_io::output_extension_list()))
         })?,
         (None, true) => OutFormat::Png,
@@ -520,7 +520,7 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
             if from_stdin { image_io::STDIN_NAME.into() } else { args.input.display().to_string() },
             src.0,
             src.1,
-            if to_stdout { "standard output".into() } else { args.output.display().to_string() },
+            if to_stdout { image_io::STDOUT_NAME.into() } else { args.output.display().to_string() },
             plan.dst_width(),
             plan.dst_height(),
             match light {

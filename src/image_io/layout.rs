@@ -221,10 +221,21 @@ pub fn output_extension_list() -> String {
 }
 
 impl OutFormat {
+    /// The format an extension (`png`, `JPEG`, ...) names.
+    pub fn from_extension(ext: &str) -> Option<OutFormat> {
+        let ext = ext.to_ascii_lowercase();
+        OUTPUT_EXTENSIONS.iter().find(|(e, _)| *e == ext).map(|&(_, f)| f)
+    }
+
+    /// The format's usual extension: the first the table lists for it.
+    pub fn extension(self) -> &'static str {
+        OUTPUT_EXTENSIONS.iter().find(|(_, f)| *f == self).map_or("png", |(e, _)| *e)
+    }
+
     /// The format named by a path's extension.
     pub fn from_path(path: &Path) -> Result<OutFormat, ImageIoError> {
         let ext = extension(path);
-        if let Some(&(_, f)) = OUTPUT_EXTENSIONS.iter().find(|(e, _)| Some(*e) == ext.as_deref()) {
+        if let Some(f) = ext.as_deref().and_then(OutFormat::from_extension) {
             return Ok(f);
         }
         let reason = match ext.as_deref() {

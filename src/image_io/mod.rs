@@ -88,6 +88,8 @@ pub fn load_noted(path: &Path) -> Result<(DynamicImage, Option<String>), ImageIo
 
 /// What standard input is called in messages.
 pub const STDIN_NAME: &str = "standard input";
+/// What standard output is called in messages.
+pub const STDOUT_NAME: &str = "standard output";
 
 /// Reads an image from standard input (`-` on the command line); the
 /// format is found from its bytes.
@@ -146,18 +148,53 @@ fn decode(bytes: Vec<u8>, path: &Path) -> Result<(DynamicImage, Option<String>),
         return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "image has no pixels".into() });
     }
     let orientation = decoder.orientation().map_err(decode_err)?;
-    let format = reader_format;
     let mut img = DynamicImage::from_decoder(decoder).map_err(decode_err)?;
     img.apply_orientation(orientation);
-    let note = (format == Some(image::ImageFormat::Gif) && gif_is_animated(&bytes))
+    let note = (reader_format == Some(image::ImageFormat::Gif) && gif_frames(&bytes) > 1)
         .then(|| format!("{}: animated GIF; only the first frame is read", path.display()));
     Ok((normalise(img), note))
 }
 
-/// Whether a GIF holds a second frame (decoding the first two).
-fn gif_is_animated(bytes: &[u8]) -> bool {
-    use image::AnimationDecoder;
-    image::codecs::gif::GifDecoder::new(std::io::Cursor::new(bytes)).is_ok_and(|d| d.into_frames().nth(1).is_some())
+/// How many image descriptors a GIF holds, counted by walking its blocks
+/// (nothing is decompressed); stops at two, or where the stream breaks.
+fn gif_frames(bytes: &[u8]) -> usize {
+    // Sub-blocks: a length byte, that many bytes, until a zero length.
+    let skip_sub_blocks = |mut i: usize| {
+        while let Some(&n) = bytes.get(i) {
+            i += 1 + usize::from(n);
+            if n == 0 {
+                return Some(i);
+            }
+        }
+        None
+    };
+    // The header (6 bytes) and the logical screen descriptor (7), then the
+    // global colour table if its flag is set.
+    let Some(&flags) = bytes.get(10) else { return 0 };
+    let table = |flags: u8| if flags & 0x80 != 0 { 3 << ((flags & 7) + 1) } else { 0 };
+    let mut i = 13 + table(flags);
+    let mut frames = 0;
+    while frames < 2 {
+        match bytes.get(i) {
+            // An extension: its label, then sub-blocks.
+            Some(0x21) => match skip_sub_blocks(i + 2) {
+                Some(next) => i = next,
+                None => break,
+            },
+            // An image: the descriptor (10 bytes), its colour table, the LZW
+            // code size, then sub-blocks.
+            Some(0x2C) => {
+                frames += 1;
+                let Some(&local) = bytes.get(i + 9) else { break };
+                match skip_sub_blocks(i + 10 + table(local) + 1) {
+                    Some(next) => i = next,
+                    None => break,
+                }
+            }
+            _ => break,
+        }
+    }
+    frames
 }
 
 /// Whether a JPEG stream ends its last scan: an end-of-image marker
@@ -216,7 +253,7 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
 /// first, since some encoders seek.
 pub fn save_stdout(img: &DynamicImage, format: OutFormat, jpeg_quality: u8) -> Result<(), ImageIoError> {
     use std::io::Write;
-    let werr = |reason: String| ImageIoError::Write { path: PathBuf::from("standard output"), reason };
+    let werr = |reason: String| ImageIoError::Write { path: PathBuf::from(STDOUT_NAME), reason };
     let mut buf = std::io::Cursor::new(Vec::new());
     encode(img, format, jpeg_quality, &mut buf).map_err(werr)?;
     let mut stdout = std::io::stdout().lock();
@@ -252,4 +289,31 @@ pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, jpeg_quality: u8
         return Err(werr(reason));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gif_frames;
+
+    fn gif(frames: usize) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut enc = image::codecs::gif::GifEncoder::new(&mut out);
+            for k in 0..frames {
+                let img =
+                    image::RgbaImage::from_fn(9, 7, |x, y| image::Rgba([(x * 20) as u8, (y * 30) as u8, k as u8, 255]));
+                enc.encode_frame(image::Frame::new(img)).unwrap();
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn gif_frames_are_counted_without_decoding() {
+        assert_eq!(gif_frames(&gif(1)), 1);
+        assert_eq!(gif_frames(&gif(3)), 2, "counting stops at two");
+        let two = gif(2);
+        assert_eq!(gif_frames(&two[..two.len() / 2]), 1, "a broken stream counts what it holds");
+        assert_eq!(gif_frames(b"GIF89a"), 0);
+    }
 }

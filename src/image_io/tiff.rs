@@ -14,11 +14,9 @@ use image::DynamicImage;
 pub(super) fn write<W: Write + Seek>(img: &DynamicImage, out: W) -> Result<(), String> {
     use DynamicImage::*;
     let (w, h) = (img.width(), img.height());
-    let mut enc = TiffEncoder::new(out)
-        .map_err(|e| e.to_string())?
-        .with_compression(Compression::Deflate(DeflateLevel::Balanced));
+    let mut enc =
+        TiffEncoder::new(out).map_err(|e| e.to_string())?.with_compression(Compression::Deflate(DeflateLevel::Fast));
     let alpha = [ExtraSamples::UnassociatedAlpha];
-    let icc = linear_srgb_icc();
     // One arm per stored layout: the colour type, the extra alpha sample,
     // and the linear profile for f32.
     macro_rules! put {
@@ -29,7 +27,7 @@ pub(super) fn write<W: Write + Seek>(img: &DynamicImage, out: W) -> Result<(), S
                 image.extra_samples(extra).map_err(|e| e.to_string())?;
             }
             if $linear {
-                image.encoder().write_tag(Tag::IccProfile, &icc[..]).map_err(|e| e.to_string())?;
+                image.encoder().write_tag(Tag::IccProfile, &linear_srgb_icc()[..]).map_err(|e| e.to_string())?;
             }
             image.write_data($data).map_err(|e| e.to_string())
         }};
