@@ -6,14 +6,18 @@ CARGO ?= cargo
 # wgpu/Mesa warn when this is unset; any private directory will do.
 export XDG_RUNTIME_DIR ?= /tmp/nyquist-xdg-$(shell id -u)
 
-.PHONY: demo test build vulkan deps fmt clippy unit shaders clean-out
+.PHONY: demo test build build-deps vulkan deps fmt clippy unit shaders clean-out
 
 demo: vulkan build
 	@bash scripts/demo.sh
 
-build:
+build: build-deps
 	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
 	$(CARGO) build
+
+# libjpeg-turbo (TurboJPEG) and pkg-config, which the default build links.
+build-deps:
+	@bash scripts/ensure-build-deps.sh
 
 # lavapipe (Mesa's CPU Vulkan driver) when no Vulkan driver is installed.
 vulkan:
@@ -22,7 +26,7 @@ vulkan:
 # Everything the tests need: a Vulkan driver, ImageMagick and Pillow (the
 # peers the convention tests compare against), the SPIR-V and GLSL
 # validators, Xvfb, and Dawn (the `webgpu` npm package) for the WebGPU check.
-deps:
+deps: build-deps
 	@bash scripts/install-test-deps.sh
 
 fmt:

@@ -98,8 +98,40 @@ impl ResizeSpec {
         }
     }
 
+    /// The largest IDCT denominator (1, 2, 4 or 8) a JPEG source may be
+    /// decoded at for this job: at least twice the output must remain on
+    /// each axis of the source window ([`crate::image_io::shrink_for`]).
+    pub fn shrink_allowed(&self) -> u32 {
+        let [_, _, w, h] = self.window();
+        crate::image_io::shrink_for((w, h), self.dst)
+    }
+
+    /// The same job from the source decoded at 1/`d` scale (shrink-on-load),
+    /// `decoded` pixels: the window and the shift scale by 1/d, so that
+    /// every output samples the same place of the picture.
+    pub fn shrunk(&self, d: u32, decoded: (usize, usize)) -> ResizeSpec {
+        if d <= 1 {
+            return self.clone();
+        }
+        let d = f64::from(d);
+        let [x, y, w, h] = self.window();
+        let whole = [0.0, 0.0, decoded.0 as f64, decoded.1 as f64];
+        let crop = [x / d, y / d, w / d, h / d];
+        ResizeSpec {
+            src: decoded,
+            crop: (crop != whole).then_some(crop),
+            shift: (self.shift.0 / d, self.shift.1 / d),
+            ..self.clone()
+        }
+    }
+
+    /// The source window `[x, y, w, h]`: the crop, or the whole source.
+    fn window(&self) -> [f64; 4] {
+        self.crop.unwrap_or([0.0, 0.0, self.src.0 as f64, self.src.1 as f64])
+    }
+
     fn axes(&self) -> (AxisSpec, AxisSpec) {
-        let [cx, cy, cw, ch] = self.crop.unwrap_or([0.0, 0.0, self.src.0 as f64, self.src.1 as f64]);
+        let [cx, cy, cw, ch] = self.window();
         (
             AxisSpec { n_in: self.src.0, n_out: self.dst.0, crop_start: cx, crop_len: cw, shift: self.shift.0 },
             AxisSpec { n_in: self.src.1, n_out: self.dst.1, crop_start: cy, crop_len: ch, shift: self.shift.1 },

@@ -3,11 +3,12 @@
 
 use image::DynamicImage;
 
-use crate::gpu::image_pass::Rgba8Conv;
+use crate::gpu::image_pass::Conv;
 use crate::gpu::{GpuError, GpuResampler};
 use crate::image::{Image, Sample};
-use crate::image_io::{from_working, to_working, working_is_linear, Channels, Depth, Layout, Light};
+use crate::image_io::{from_stored_bytes, from_working, to_working, working_is_linear, Layout, Light};
 use crate::plan::Plan;
+use crate::weights::EdgeMode;
 
 /// Where the filtering runs.
 #[derive(Debug, Clone, Copy)]
@@ -62,20 +63,17 @@ pub fn resize_stored(
     out_layout: Layout,
     engine: Engine<'_>,
 ) -> Result<DynamicImage, GpuError> {
-    let linear = working_is_linear(Layout::of(img).depth, light);
-    // RGBA8 to RGBA8 converts on the device when the image path takes the
-    // job: 8-bit pixels go up and come back, not f32 ones.
-    if let (Engine::Gpu(gpu), DynamicImage::ImageRgba8(raw)) = (engine, img) {
-        if out_layout == (Layout { channels: Channels::Rgba, depth: Depth::U8 }) {
-            // Premultiplying always matches with_premultiplied: it skips the
-            // step only where alpha is exactly 1, where the step is exact.
-            let conv = Rgba8Conv { decode: linear, premultiply: true };
-            if let Some(r) = gpu.run_rgba8(plan, raw.as_raw(), conv) {
-                let (w, h) = plan.spec.dst;
-                let buf = image::RgbaImage::from_raw(w as u32, h as u32, r?)
-                    .ok_or_else(|| GpuError::Unsupported("the device returned a short RGBA8 image".into()))?;
-                return Ok(DynamicImage::ImageRgba8(buf));
-            }
+    let in_layout = Layout::of(img);
+    let linear = working_is_linear(in_layout.depth, light);
+    // On the image path the stored samples go up as they are and come back
+    // stored: the device converts both ways (the words it reads are
+    // little-endian, as every GPU's are).
+    if let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) {
+        let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
+        if let Some(r) = gpu.run_stored(plan, img.as_bytes(), in_layout, out_layout, conv) {
+            let (w, h) = plan.spec.dst;
+            return from_stored_bytes(w as u32, h as u32, out_layout, r?)
+                .ok_or_else(|| GpuError::Unsupported("the device returned a short image".into()));
         }
     }
     Ok(match engine {

@@ -19,7 +19,7 @@ use image::DynamicImage;
 use crate::filter::Filter;
 use crate::geometry::{Gravity, SizeRequest};
 use crate::gpu::{GpuContext, GpuError, GpuResampler};
-use crate::image_io::{self, ImageIoError, Layout, Light, OutDepth, OutFormat};
+use crate::image_io::{self, Encoding, ImageIoError, Layout, Light, OutDepth, OutFormat, PngCompression};
 use crate::plan::{NonFinite, Plan, PlanError, ResizeSpec};
 use crate::resize::{resize_stored, Engine};
 use crate::weights::EdgeMode;
@@ -40,6 +40,11 @@ pub struct ResizeOptions {
     pub nonfinite: NonFinite,
     /// JPEG quality, 1 to 100, for [`Resizer::resize_file`].
     pub jpeg_quality: u8,
+    /// PNG compression, for [`Resizer::resize_file`].
+    pub png_compression: PngCompression,
+    /// Decode JPEGs at full size in [`Resizer::resize_file`], never at
+    /// 1/2, 1/4 or 1/8 scale (shrink-on-load, the default).
+    pub exact_decode: bool,
     /// Sample depth of [`Resizer::resize_file`]'s output: by default the
     /// input's, where the format holds it.
     pub depth: OutDepth,
@@ -58,6 +63,8 @@ impl ResizeOptions {
             light: Light::Linear,
             nonfinite: NonFinite::default(),
             jpeg_quality: image_io::DEFAULT_JPEG_QUALITY,
+            png_compression: PngCompression::Fast,
+            exact_decode: false,
             depth: OutDepth::Keep,
             only_shrink: false,
         }
@@ -213,11 +220,21 @@ impl Resizer {
             // Left as it is: only converted to the layout asked for.
             return Ok(crate::resize::relayout(img, options.light, out_layout));
         };
+        self.run(img, &plan, options.light, out_layout)
+    }
+
+    fn run(
+        &self,
+        img: &DynamicImage,
+        plan: &Plan,
+        light: Light,
+        out_layout: Layout,
+    ) -> Result<DynamicImage, ResizeError> {
         let engine = match &self.gpu {
             Some(g) => Engine::Gpu(g),
             None => Engine::Cpu,
         };
-        Ok(resize_stored(img, &plan, options.light, out_layout, engine)?)
+        Ok(resize_stored(img, plan, light, out_layout, engine)?)
     }
 
     /// Reads `input`, resizes it and writes `output`, whose extension
@@ -230,12 +247,27 @@ impl Resizer {
     ) -> Result<(), ResizeError> {
         let (input, output) = (input.as_ref(), output.as_ref());
         let format = OutFormat::from_path(output)?;
-        let img = image_io::load(input)?;
+        // Shrink-on-load, as `nyquist resize` does: the job is planned on
+        // the full size, then run from the size the JPEG was decoded at.
+        let allow = |full: (usize, usize)| match options.plan(full) {
+            Ok(Some(plan)) if !options.exact_decode => plan.spec.shrink_allowed(),
+            _ => 1,
+        };
+        let loaded = image_io::load_shrunk(input, &allow)?;
+        let img = &loaded.image;
         let layout = format
-            .layout_for(Layout::of(&img), options.depth)
+            .layout_for(Layout::of(img), options.depth)
             .map_err(|reason| ImageIoError::UnsupportedOutput { path: output.to_path_buf(), reason })?;
-        let out = self.resize_to(&img, options, layout)?;
-        image_io::save(&out, output, format, options.jpeg_quality)?;
+        let out = match options.plan(loaded.full)? {
+            Some(plan) if loaded.shrink > 1 => {
+                let decoded = (img.width() as usize, img.height() as usize);
+                let plan = Plan::new(&plan.spec.shrunk(loaded.shrink, decoded))?;
+                self.run(img, &plan, options.light, layout)?
+            }
+            _ => self.resize_to(img, options, layout)?,
+        };
+        let encoding = Encoding { jpeg_quality: options.jpeg_quality, png: options.png_compression };
+        image_io::save(&out, output, format, encoding)?;
         Ok(())
     }
 }

@@ -166,8 +166,10 @@ fn second_passes_read_the_intermediate_buffer_unless_a_window_does_not_fit() {
     let conv = Rgba8Conv { decode: true, premultiply: true };
     let source = DeviceSource::Texture { src: &src, rgba8_out: true, conv, guard: TapGuard::Unneeded };
     let job = image_job(whole.prepare(&plan, source).unwrap());
-    assert_eq!(job.step_names(), ["pass_h", "pass_v"]);
-    assert!(job.rgba8 && job.size == (20, 60));
+    // pass_v stores single pixels: pass_pack turns its working values into
+    // stored ones.
+    assert_eq!(job.step_names(), ["pass_h", "pass_v", "pass_pack"]);
+    assert!(job.dst == Some(nyquist::image_io::Layout::RGBA8) && job.size == (20, 60));
     // A 20x vertical downscale reads all 600 intermediate rows (300 KiB) for
     // its 30 output rows: in place with the default limits, through a copy
     // into a texture where one binding holds 64 KiB.

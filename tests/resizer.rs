@@ -36,13 +36,17 @@ fn the_facade_gives_the_clis_bits_on_the_gpu_and_the_cpu() {
         ("retina.jpg", ResizeOptions::height(50), vec!["--height", "50"]),
     ] {
         let input = asset(name);
-        let img = image::open(&input).unwrap();
+        // nyquist's own decoder (libjpeg-turbo for JPEG), as the CLI reads.
+        let img = nyquist::image_io::load(&input).unwrap();
         for (engine, r) in [("gpu", &gpu), ("cpu", &cpu)] {
             let cli_out = dir.path().join(format!("cli-{engine}-{name}.png"));
             let mut args = vec!["resize", input.to_str().unwrap(), "-o", cli_out.to_str().unwrap(), "-q"];
             args.extend(&flags);
             args.extend(["--backend", engine]);
-            cli(&args);
+            // An image in memory is resized from its full size: the CLI
+            // decodes at full size too.
+            let exact: Vec<&str> = args.iter().copied().chain(["--exact-decode"]).collect();
+            cli(&exact);
             let want = image::open(&cli_out).unwrap();
             let got = r.resize(&img, &options).unwrap();
             assert_eq!(got.color(), img.color(), "{name} {engine}: the layout is the input's");
@@ -52,6 +56,16 @@ fn the_facade_gives_the_clis_bits_on_the_gpu_and_the_cpu() {
                 "{name} {engine}: resize differs from the CLI"
             );
             let file_out = dir.path().join(format!("file-{engine}-{name}.png"));
+            let exact_options = nyquist::ResizeOptions { exact_decode: true, ..options.clone() };
+            r.resize_file(&input, &file_out, &exact_options).unwrap();
+            assert_eq!(
+                image::open(&file_out).unwrap().to_rgba16().as_raw(),
+                want.to_rgba16().as_raw(),
+                "{name} {engine}"
+            );
+            // A file, with shrink-on-load as the CLI does it by default.
+            cli(&args);
+            let want = image::open(&cli_out).unwrap();
             r.resize_file(&input, &file_out, &options).unwrap();
             assert_eq!(
                 image::open(&file_out).unwrap().to_rgba16().as_raw(),

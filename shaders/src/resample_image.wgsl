@@ -4,8 +4,8 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 // #generated
 // Part of nyquist. CPU twins: src/cpu/resample.rs (same per-pixel loop)
-// and src/cpu/fused.rs (pass_hv's loop); the 8-bit conversions mirror
-// crate::image_io::{to_working, from_working}.
+// and src/cpu/fused.rs (pass_hv's loop); the stored-value conversions
+// mirror crate::image_io::{to_working, from_working}.
 //
 // Why this shape: on llvmpipe (lavapipe) a storage-buffer load or store
 // whose address differs across lanes runs lane by lane, while a
@@ -33,6 +33,13 @@
 //     columns g * REPEAT .. g * REPEAT + REPEAT - 1; dispatch
 //     (ceil(ceil(dst_width / REPEAT) / 64), ceil(rows / 4), 1); row0 is a
 //     multiple of 4
+//   entry pass_pack @workgroup_size(64, 1, 1)
+//     invocation (b, y) converts outputs x = 4b .. 4b + 3 of row row0 + y,
+//     read from src_buf (working values, as SRC_BUF reads them), to stored
+//     values in dst_raw; dispatch (ceil(ceil(dst_width / 4) / 64), rows, 1).
+//     It follows a last pass whose kernel stores single pixels (pass_h,
+//     pass_v, pass_v4), where stored samples narrower than a word could
+//     not be written apart.
 //   entry pass_hv @workgroup_size(64, 1, 1)
 //     fused kernel, both axes: invocation (b, g) writes outputs x = 4b ..
 //     4b + 3 of the rows of segment row0 / SEGMENT + g (schedule texel
@@ -68,19 +75,26 @@
 //     four outputs' weights for pixel base + i, i < span (zero where a pixel
 //     is outside an output's taps)
 //   @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>
-//     read when SRC_U8 and SRC_BUF are false: linear, premultiplied
+//     read when SRC_CHANNELS is 0 and SRC_BUF false: linear, premultiplied
 //     working values
-//   @group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>
-//     read when SRC_U8 is true: stored 8-bit values, straight alpha
+//   @group(0) @binding(3) var src_raw: texture_storage_2d<rgba32uint, read>
+//     read when SRC_CHANNELS > 0: the stored image's bytes as they are,
+//     row y in texel row y (params.src_width pixels of SRC_CHANNELS
+//     samples of SRC_BYTES bytes, little-endian, padded to whole texels);
+//     straight alpha
 //   @group(0) @binding(4) var lut: texture_storage_2d<r32float, read>
-//     256 x 1: the linear value of each 8-bit sRGB code (read when DECODE)
+//     256 x 257: row 0 holds the linear value of each 8-bit sRGB code,
+//     rows 1 .. 256 those of the 16-bit codes (code c at (c % 256,
+//     1 + c / 256)); read when DECODE
 //   @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>
-//     written when DST_U8 is false
-//   @group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>
-//     written when DST_U8 is true: RGBA8 packed little-endian (R lowest),
-//     pixel i in word i % 4 of element i / 4 (bind a size that is a
-//     multiple of 16 bytes: the last pixels of an odd tail are out of
-//     bounds otherwise)
+//     written when DST_CHANNELS is 0
+//   @group(0) @binding(6) var<storage, read_write> dst_raw: array<vec4<u32>>
+//     written when DST_CHANNELS > 0: stored samples packed little-endian as
+//     the source's (output i's first byte at i * DST_CHANNELS * DST_BYTES),
+//     byte k of the binding in word k / 4 % 4 of element k / 16; only
+//     pass_h4, pass_hv and pass_pack write it, four outputs at a time,
+//     so dst_stride must be a multiple of 4 (the row's padding receives
+//     the outputs past dst_width)
 //   @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>
 //     read instead of src_f32 when SRC_BUF is true: a window of the source's
 //     rows, source row src_row0 + i at index i * src_stride (working values)
@@ -97,14 +111,29 @@
 //   override NONFINITE: u32 = 0u   range 0..=2: 0 propagate (an output channel
 //     whose taps saw NaN or infinity, found from the bits, is NaN), 1 such
 //     values read as 0, 2 the host checked that none exist
-//   override SRC_U8: bool = false   range false..=true: read src_u8 (and convert
-//     to working values) instead of src_f32
-//   override DST_U8: bool = false   range false..=true: write dst_u8 (convert
-//     back to stored 8-bit values) instead of dst_f32
-//   override DECODE: bool = false   range false..=true: 8-bit colour is sRGB:
-//     decode it through lut on load and encode it on store (alpha stays linear)
-//   override PREMULTIPLY: bool = false   range false..=true: multiply 8-bit
-//     colour by alpha on load, and divide on store (alpha < 0.5/255 gives 0)
+//   override SRC_CHANNELS: u32 = 0u   range 0..=4: 0 reads working values
+//     (src_f32 or src_buf); 1 grey, 2 grey + alpha, 3 RGB, 4 RGBA: stored
+//     samples in src_raw, converted to working values on load (grey in the
+//     red lane alone, missing alpha 1)
+//   override SRC_BYTES: u32 = 1u   range 1..=4: bytes per stored sample: 1
+//     and 2 are codes of 8 and 16 bits, 4 an f32 (3 is not a size)
+//   override DST_CHANNELS: u32 = 0u   range 0..=4: 0 writes working values
+//     (dst_f32); 1 to 4 as SRC_CHANNELS: stored samples in dst_raw (grey
+//     is the red lane; alpha the alpha lane)
+//   override DST_BYTES: u32 = 1u   range 1..=4: as SRC_BYTES, for dst_raw:
+//     codes are clamped and rounded (quantise), f32 written as it is
+//   override GREY: bool = false   range false..=true: the source is grey (its
+//     value in the red lane alone): a colour output repeats it
+//   override DECODE: bool = false   range false..=true: stored integer colour
+//     is sRGB: decode it through lut on load (alpha stays linear)
+//   override PREMULTIPLY: bool = false   range false..=true: multiply stored
+//     colour by alpha on load
+//   override ENCODE: bool = false   range false..=true: encode colour to sRGB
+//     before an integer store (the working values are linear)
+//   override LINEARISE: bool = false   range false..=true: decode colour to
+//     linear before an f32 store (the working values are sRGB-encoded)
+//   override UNPREMULTIPLY: bool = false   range false..=true: divide colour
+//     by alpha before a stored store (alpha < 0.5/255 gives 0)
 //   override BLOCK_SPAN: u32 = 1u   range 1..=24: pixels per block (pass_h4,
 //     pass_v4, pass_hv), the largest span of the table's blocks
 //   override REPEAT: u32 = 4u   range 1..=16: rows (pass_h4) or columns
@@ -130,8 +159,8 @@
 //     workgroup reads each row in turn, in order. The same bits either way.
 //   override WHOLE_BLOCKS: bool = false   range false..=true: every block of
 //     pass_h4 and pass_hv lies inside its row (dst_width and dst_stride are
-//     multiples of 4): their stores skip the per-output width tests, and
-//     8-bit outputs go out four pixels per store. The same bits either way.
+//     multiples of 4): their working-value stores skip the per-output width
+//     tests. The same bits either way.
 //   override ONE_FINISH: bool = false   range false..=true: at most one
 //     output row finishes after each step of the schedule (nyquist splits
 //     the few double finishes of a downscale's trimmed bottom edge into
@@ -151,7 +180,7 @@
 //   offset 24 src_stride: u32  pixels between source rows in src_buf
 //   offset 28 src_row0: u32    the source row at src_buf index 0
 //
-// Accuracy: as resample.wgsl (f32 sums, f32 weights). 8-bit stores clamp
+// Accuracy: as resample.wgsl (f32 sums, f32 weights). Integer stores clamp
 // to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
 // near the f32 limit can overflow a first pass to infinity, which the
 // second pass then carries (as NaN where a block kernel weighs it by 0
@@ -176,10 +205,16 @@ struct Params {
 
 override EDGE: u32 = 0u;
 override NONFINITE: u32 = 0u;
-override SRC_U8: bool = false;
-override DST_U8: bool = false;
+override SRC_CHANNELS: u32 = 0u;
+override SRC_BYTES: u32 = 1u;
+override DST_CHANNELS: u32 = 0u;
+override DST_BYTES: u32 = 1u;
+override GREY: bool = false;
 override DECODE: bool = false;
 override PREMULTIPLY: bool = false;
+override ENCODE: bool = false;
+override LINEARISE: bool = false;
+override UNPREMULTIPLY: bool = false;
 override BLOCK_SPAN: u32 = 1u;
 override REPEAT: u32 = 4u;
 override SRC_BUF: bool = false;
@@ -194,10 +229,10 @@ override ONE_FINISH: bool = false;
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
 @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>;
-@group(0) @binding(3) var src_u8: texture_storage_2d<rgba8unorm, read>;
+@group(0) @binding(3) var src_raw: texture_storage_2d<rgba32uint, read>;
 @group(0) @binding(4) var lut: texture_storage_2d<r32float, read>;
 @group(0) @binding(5) var<storage, read_write> dst_f32: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> dst_u8: array<vec4<u32>>;
+@group(0) @binding(6) var<storage, read_write> dst_raw: array<vec4<u32>>;
 @group(0) @binding(7) var<storage, read> src_buf: array<vec4<f32>>;
 @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>;
 
@@ -231,21 +266,67 @@ fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
 
 // #include edge.wgsl
 
-fn decode(c: f32) -> f32 {
-    return textureLoad(lut, vec2<i32>(i32(round(c * 255.0)), 0)).x;
+// Word i (0 ..= 3) of a texel.
+fn pick4(v: vec4<u32>, i: u32) -> u32 {
+    return select(select(v.x, v.y, i == 1u), select(v.z, v.w, i == 3u), i >= 2u);
+}
+
+// The linear value of an sRGB code of SRC_BYTES bytes.
+fn decode(code: u32) -> f32 {
+    if (SRC_BYTES == 1u) {
+        return textureLoad(lut, vec2<u32>(code, 0u)).x;
+    }
+    return textureLoad(lut, vec2<u32>(code & 255u, 1u + (code >> 8u))).x;
+}
+
+// Sample c of the stored pixel whose first byte is byte o of texel lo (hi
+// is the next texel), as a working value before premultiplication.
+fn raw_sample(lo: vec4<u32>, hi: vec4<u32>, o: u32, c: u32, colour: bool) -> f32 {
+    let b = o + c * SRC_BYTES;
+    let word = select(pick4(lo, (b / 4u) % 4u), pick4(hi, (b / 4u) % 4u), b >= 16u);
+    if (SRC_BYTES == 4u) {
+        return bitcast<f32>(word);
+    }
+    let mask = select(0xffu, 0xffffu, SRC_BYTES == 2u);
+    let code = (word >> (8u * (b % 4u))) & mask;
+    if (DECODE && colour) {
+        return decode(code);
+    }
+    return f32(code) / f32(mask);
+}
+
+// The working value of stored pixel (x, y): grey in the red lane alone,
+// missing alpha 1, colour premultiplied under PREMULTIPLY.
+fn load_raw(x: i32, y: i32) -> vec4<f32> {
+    let bpp = SRC_CHANNELS * SRC_BYTES;
+    let first = u32(x) * bpp;
+    let t = i32(first / 16u);
+    let o = first % 16u;
+    let lo = textureLoad(src_raw, vec2<i32>(t, y));
+    var hi = lo;
+    // Pixels of 3, 6 or 12 bytes can run into the next texel.
+    if (bpp % 3u == 0u && o + bpp > 16u) {
+        hi = textureLoad(src_raw, vec2<i32>(t + 1, y));
+    }
+    var p = vec4<f32>(0.0, 0.0, 0.0, 1.0);
+    p.r = raw_sample(lo, hi, o, 0u, true);
+    if (SRC_CHANNELS >= 3u) {
+        p.g = raw_sample(lo, hi, o, 1u, true);
+        p.b = raw_sample(lo, hi, o, 2u, true);
+    }
+    if (SRC_CHANNELS == 2u || SRC_CHANNELS == 4u) {
+        p.a = raw_sample(lo, hi, o, SRC_CHANNELS - 1u, false);
+    }
+    if (PREMULTIPLY) {
+        p = vec4<f32>(p.rgb * p.a, p.a);
+    }
+    return p;
 }
 
 // The working value at (x, y): linear and premultiplied.
 fn load(x: i32, y: i32) -> vec4<f32> {
-    if (SRC_U8) {
-        var p = textureLoad(src_u8, vec2<i32>(x, y));
-        if (DECODE) {
-            p = vec4<f32>(decode(p.r), decode(p.g), decode(p.b), p.a);
-        }
-        if (PREMULTIPLY) {
-            p = vec4<f32>(p.rgb * p.a, p.a);
-        }
-        return p;
+    if (SRC_CHANNELS > 0u) {
+        return load_raw(x, y);
     }
     if (SRC_BUF) {
         return src_buf[(u32(y) - params.src_row0) * params.src_stride + u32(x)];
@@ -255,36 +336,102 @@ fn load(x: i32, y: i32) -> vec4<f32> {
 
 // #include srgb.wgsl
 
-// A working value as a stored 8-bit pixel, packed (R lowest).
-fn pack_u8(v: vec4<f32>) -> u32 {
+// A working value as the stored samples' values: straight alpha, grey
+// repeated into colour, sRGB-encoded for integer stores or linear for f32.
+fn to_stored(v: vec4<f32>) -> vec4<f32> {
     var c = v;
-    if (PREMULTIPLY) {
+    if (UNPREMULTIPLY) {
         if (c.a < 0.5 / 255.0) {
             c = vec4<f32>(0.0, 0.0, 0.0, c.a);
         } else {
             c = vec4<f32>(c.rgb / c.a, c.a);
         }
     }
-    if (DECODE) {
+    if (GREY) {
+        c = vec4<f32>(c.r, c.r, c.r, c.a);
+    }
+    if (ENCODE) {
         c = vec4<f32>(encode(c.r), encode(c.g), encode(c.b), c.a);
     }
-    return quantise(c.r) | (quantise(c.g) << 8u) | (quantise(c.b) << 16u) | (quantise(c.a) << 24u);
+    if (LINEARISE) {
+        c = vec4<f32>(to_linear(c.r), to_linear(c.g), to_linear(c.b), c.a);
+    }
+    return c;
 }
 
-fn store(i: u32, v: vec4<f32>) {
-    if (DST_U8) {
-        dst_u8[i / 4u][i % 4u] = pack_u8(v);
-    } else {
-        dst_f32[i] = v;
+// The bits of stored sample k (of DST_CHANNELS) of the value c.
+fn out_code(c: vec4<f32>, k: u32) -> u32 {
+    let alpha = (DST_CHANNELS == 2u && k == 1u) || (DST_CHANNELS == 4u && k == 3u);
+    var v = select(select(c.r, c.g, k == 1u), c.b, k == 2u);
+    if (DST_CHANNELS <= 2u) {
+        v = c.r;
     }
+    if (alpha) {
+        v = c.a;
+    }
+    if (DST_BYTES == 4u) {
+        return bitcast<u32>(v);
+    }
+    return quantise(v, select(255.0, 65535.0, DST_BYTES == 2u));
+}
+
+// Packs stored samples into dst_raw, a word at a time from word `at`:
+// whole texels where a block's bytes are (4 outputs of 4, 8, 12 or 16
+// bytes each: on llvmpipe one lane loop per texel instead of four).
+struct Packer {
+    at: u32,
+    word: u32,
+    fill: u32,
+    quad: vec4<u32>,
+    n: u32,
+}
+
+fn put_word(s: ptr<function, Packer>, word: u32) {
+    if ((DST_CHANNELS * DST_BYTES) % 4u == 0u) {
+        (*s).quad[(*s).n] = word;
+        (*s).n = (*s).n + 1u;
+        if ((*s).n == 4u) {
+            dst_raw[(*s).at / 4u] = (*s).quad;
+            (*s).at = (*s).at + 4u;
+            (*s).n = 0u;
+        }
+    } else {
+        dst_raw[(*s).at / 4u][(*s).at % 4u] = word;
+        (*s).at = (*s).at + 1u;
+    }
+}
+
+fn put_pixel(s: ptr<function, Packer>, v: vec4<f32>) {
+    let c = to_stored(v);
+    for (var k = 0u; k < DST_CHANNELS; k = k + 1u) {
+        (*s).word = (*s).word | (out_code(c, k) << (8u * (*s).fill));
+        (*s).fill = (*s).fill + DST_BYTES;
+        if ((*s).fill == 4u) {
+            put_word(s, (*s).word);
+            (*s).word = 0u;
+            (*s).fill = 0u;
+        }
+    }
+}
+
+// Stores outputs o .. o + 3 (o a multiple of 4) as stored samples.
+fn store_stored(o: u32, a: Acc) {
+    var s = Packer(o * DST_CHANNELS * DST_BYTES / 4u, 0u, 0u, vec4<u32>(0u), 0u);
+    put_pixel(&s, a.a0);
+    put_pixel(&s, a.a1);
+    put_pixel(&s, a.a2);
+    put_pixel(&s, a.a3);
+}
+
+// A single output, as working values (the host never asks a kernel that
+// stores single pixels for stored ones: pass_pack follows it).
+fn store(i: u32, v: vec4<f32>) {
+    dst_f32[i] = v;
 }
 
 fn src_size() -> vec2<i32> {
-    if (SRC_BUF) {
+    if (SRC_BUF || SRC_CHANNELS > 0u) {
         return vec2<i32>(i32(params.src_width), i32(params.src_height));
-    }
-    if (SRC_U8) {
-        return vec2<i32>(textureDimensions(src_u8));
     }
     return vec2<i32>(textureDimensions(src_f32));
 }
@@ -419,20 +566,19 @@ fn block_sums(k: Block, fixed: i32, vertical: bool) -> Acc {
 }
 
 // Writes the outputs of block a (columns x .. x + 3, at dst index o ..
-// o + 3) that lie inside the row. Under WHOLE_BLOCKS every block lies
-// inside and o is a multiple of 4: no test per output, and 8-bit pixels
-// go out as one four-word store (on llvmpipe, one lane loop instead of
-// four).
+// o + 3) that lie inside the row. Stored values go out whole (o is a
+// multiple of 4, and the row's padding takes outputs past its end); under
+// WHOLE_BLOCKS every block lies inside: no test per output.
 fn store_block(o: u32, x: u32, a: Acc) {
+    if (DST_CHANNELS > 0u) {
+        store_stored(o, a);
+        return;
+    }
     if (WHOLE_BLOCKS) {
-        if (DST_U8) {
-            dst_u8[o / 4u] = vec4<u32>(pack_u8(a.a0), pack_u8(a.a1), pack_u8(a.a2), pack_u8(a.a3));
-        } else {
-            store(o, a.a0);
-            store(o + 1u, a.a1);
-            store(o + 2u, a.a2);
-            store(o + 3u, a.a3);
-        }
+        store(o, a.a0);
+        store(o + 1u, a.a1);
+        store(o + 2u, a.a2);
+        store(o + 3u, a.a3);
         return;
     }
     store(o, a.a0);
@@ -477,6 +623,18 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (y + 2u < params.rows) { store(o + 2u * params.dst_stride, a.a2); }
         if (y + 3u < params.rows) { store(o + 3u * params.dst_stride, a.a3); }
     }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn pass_pack(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let x = 4u * gid.x;
+    if (x >= params.dst_width || gid.y >= params.rows) {
+        return;
+    }
+    // The source rows are padded past dst_width: the block reads whole.
+    let i = (params.row0 + gid.y - params.src_row0) * params.src_stride + x;
+    let a = Acc(src_buf[i], src_buf[i + 1u], src_buf[i + 2u], src_buf[i + 3u]);
+    store_stored(gid.y * params.dst_stride + x, a);
 }
 
 // The outputs in flight in pass_hv: slot m is output row r + m (four

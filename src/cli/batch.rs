@@ -25,10 +25,9 @@ use super::resize::{BackendArg, EngineArgs, FilterArgs, GeometryArgs};
 use super::CliError;
 use crate::batch::{collect, job_key, json_str, remove_stale_temps, FormatChoice, Job, Lock, Manifest};
 use crate::gpu::{GpuContext, GpuResampler};
-use crate::image::Image;
-use crate::image_io::{self, from_working, to_working, working_is_linear, Layout, Light, OutDepth, OutFormat};
+use crate::image_io::{self, Layout, Light, OutDepth, OutFormat};
 use crate::plan::Plan;
-use crate::resize::{resample_cpu, resample_gpu};
+use crate::resize::{relayout, resize_stored, Engine};
 
 /// `nyquist batch INPUT... -o OUTDIR ...`
 #[derive(Debug, Args)]
@@ -75,27 +74,12 @@ pub struct BatchArgs {
 /// Set by SIGINT/SIGTERM: no new file starts; files in flight finish.
 static STOP: AtomicBool = AtomicBool::new(false);
 
-/// A decoded image on its way to the resampler.
+/// A decoded image, in its stored layout, on its way to the resampler.
 struct Decoded {
     job: Job,
     key: String,
-    layout: Layout,
-    work: Working,
+    loaded: image_io::Loaded,
     started: Instant,
-}
-
-enum Working {
-    F32(Image<f32>),
-    F64(Image<f64>),
-}
-
-impl Working {
-    fn size(&self) -> (usize, usize) {
-        match self {
-            Working::F32(i) => (i.width, i.height),
-            Working::F64(i) => (i.width, i.height),
-        }
-    }
 }
 
 /// A resampled image on its way to the encoder.
@@ -210,12 +194,18 @@ fn options_fingerprint(
     format: FormatChoice,
 ) -> String {
     format!(
-        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{:?}|{format:?}|{:?}",
+        "nyquist {}|{filter:?}|{geometry:?}|{:?}|{:?}|{:?}|{format:?}|{:?}{}{}",
         env!("CARGO_PKG_VERSION"),
         args.engine.light,
         args.engine.backend,
         args.engine.nonfinite,
         args.engine.depth,
+        if args.engine.exact_decode { "|exact-decode" } else { "" },
+        if args.engine.png_compression == super::resize::PngCompressionArg::Fast {
+            String::new()
+        } else {
+            format!("|png-{:?}", args.engine.png_compression)
+        },
     )
 }
 
@@ -367,17 +357,17 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
     let (dec_tx, dec_rx) = sync_channel::<Decoded>(jobs_n);
     let (enc_tx, enc_rx) = sync_channel::<Resampled>(jobs_n);
     let enc_rx = Arc::new(Mutex::new(enc_rx));
-    let quality = args.engine.quality;
+    let encoding = args.engine.encoding();
     std::thread::scope(|s| {
         for _ in 0..jobs_n {
             let (queue, tx, report) = (queue.clone(), dec_tx.clone(), report.clone());
-            let gpu_backend = gpu.is_some();
-            s.spawn(move || decode_worker(&queue, &tx, &report, light, gpu_backend));
+            let allow = |full| if args.engine.exact_decode { 1 } else { geometry.shrink_allowed(filter, full) };
+            s.spawn(move || decode_worker(&queue, &tx, &report, &allow));
         }
         drop(dec_tx);
         for _ in 0..jobs_n {
             let (rx, report, manifest) = (enc_rx.clone(), report.clone(), manifest.clone());
-            s.spawn(move || encode_worker(&rx, &report, &manifest, quality));
+            s.spawn(move || encode_worker(&rx, &report, &manifest, encoding));
         }
         // Only the encoders hold the receiver: if they all stop, sends fail
         // instead of blocking.
@@ -424,8 +414,7 @@ fn decode_worker(
     queue: &Mutex<std::vec::IntoIter<(Job, String)>>,
     tx: &SyncSender<Decoded>,
     report: &Report,
-    light: Light,
-    gpu: bool,
+    allow: &dyn Fn((usize, usize)) -> u32,
 ) {
     loop {
         if STOP.load(Ordering::SeqCst) {
@@ -435,23 +424,24 @@ fn decode_worker(
         let Some((job, key)) = next else { return };
         let started = Instant::now();
         // A panic (a decoder bug) costs this file, not the batch.
-        let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let (img, note) = image_io::load_noted(&job.input).map_err(|e| e.to_string())?;
-            if let Some(note) = note {
-                report.note(&note);
-            }
-            let layout = Layout::of(&img);
-            let work = if gpu { Working::F32(to_working(&img, light)) } else { Working::F64(to_working(&img, light)) };
-            Ok::<_, String>((layout, work))
-        }))
-        .unwrap_or_else(|_| Err(format!("{}: internal error while decoding", job.input.display())));
+        let decoded =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| image_io::load_shrunk(&job.input, allow)))
+                .unwrap_or_else(|_| {
+                    Err(image_io::ImageIoError::Decode {
+                        path: job.input.clone(),
+                        reason: "internal error while decoding".into(),
+                    })
+                });
         match decoded {
-            Ok((layout, work)) => {
-                if tx.send(Decoded { job, key, layout, work, started }).is_err() {
+            Ok(loaded) => {
+                if let Some(note) = &loaded.note {
+                    report.note(note);
+                }
+                if tx.send(Decoded { job, key, loaded, started }).is_err() {
                     return;
                 }
             }
-            Err(e) => report.file(&job, Status::Failed, &e, started.elapsed().as_secs_f64() * 1e3, 0),
+            Err(e) => report.file(&job, Status::Failed, &e.to_string(), started.elapsed().as_secs_f64() * 1e3, 0),
         }
     }
 }
@@ -468,16 +458,23 @@ fn resample_stage(
     nonfinite: crate::plan::NonFinite,
     depth: OutDepth,
 ) {
-    // Plans (weight tables) per input size; the pipelines are cached in
-    // the resampler.
-    let mut plans: HashMap<(usize, usize), Plan> = HashMap::new();
+    // Plans (weight tables) per full and decoded size; the pipelines are
+    // cached in the resampler.
+    type Sizes = ((usize, usize), (usize, usize));
+    let mut plans: HashMap<Sizes, Plan> = HashMap::new();
+    let engine = match gpu {
+        Some(g) => Engine::Gpu(g),
+        None => Engine::Cpu,
+    };
     for d in rx {
-        let size = d.work.size();
+        let img = &d.loaded.image;
+        let full = d.loaded.full;
+        let decoded = (img.width() as usize, img.height() as usize);
         let fail = |reason: String| {
             report.file(&d.job, Status::Failed, &reason, d.started.elapsed().as_secs_f64() * 1e3, 0);
         };
-        if let std::collections::hash_map::Entry::Vacant(slot) = plans.entry(size) {
-            let mut spec = geometry.spec(filter, size);
+        if let std::collections::hash_map::Entry::Vacant(slot) = plans.entry((full, decoded)) {
+            let mut spec = geometry.spec_for(filter, &d.loaded);
             spec.nonfinite = nonfinite;
             match Plan::new(&spec) {
                 Ok(p) => {
@@ -489,7 +486,7 @@ fn resample_stage(
                 }
             }
         }
-        let plan = &plans[&size];
+        let plan = &plans[&(full, decoded)];
         let format = match OutFormat::from_path(&d.job.output) {
             Ok(f) => f,
             Err(e) => {
@@ -497,28 +494,22 @@ fn resample_stage(
                 continue;
             }
         };
-        let out_layout = match format.layout_for(d.layout, depth) {
+        let out_layout = match format.layout_for(Layout::of(img), depth) {
             Ok(l) => l,
             Err(e) => {
                 fail(format!("{}: {e}", d.job.output.display()));
                 continue;
             }
         };
-        let linear = working_is_linear(d.layout.depth, light);
-        let work = d.work;
-        let untouched = geometry.untouched(size);
-        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match work {
-            // --only-shrink on an image the size would not shrink: written
-            // as it is, not filtered at its own size.
-            Working::F32(img) if untouched => Ok(from_working(&img, out_layout, linear)),
-            Working::F64(img) if untouched => Ok(from_working(&img, out_layout, linear)),
-            Working::F32(img) => match gpu {
-                Some(g) => resample_gpu(g, plan, img)
-                    .map(|out| from_working(&out, out_layout, linear))
-                    .map_err(|e| e.to_string()),
-                None => Ok(from_working(&resample_cpu(plan, img.convert()), out_layout, linear)),
-            },
-            Working::F64(img) => Ok(from_working(&resample_cpu(plan, img), out_layout, linear)),
+        let untouched = geometry.untouched(full);
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if untouched {
+                // --only-shrink on an image the size would not shrink:
+                // written as it is, not filtered at its own size.
+                Ok(relayout(img, light, out_layout))
+            } else {
+                resize_stored(img, plan, light, out_layout, engine).map_err(|e| e.to_string())
+            }
         }))
         .unwrap_or_else(|_| Err("internal error while resampling".into()));
         let image = match result {
@@ -528,14 +519,14 @@ fn resample_stage(
                 continue;
             }
         };
-        let pixels = (size.0 * size.1) as u64;
+        let pixels = (full.0 * full.1) as u64;
         if tx.send(Resampled { job: d.job, key: d.key, image, started: d.started, pixels }).is_err() {
             return;
         }
     }
 }
 
-fn encode_worker(rx: &Mutex<Receiver<Resampled>>, report: &Report, manifest: &Manifest, quality: u8) {
+fn encode_worker(rx: &Mutex<Receiver<Resampled>>, report: &Report, manifest: &Manifest, encoding: image_io::Encoding) {
     loop {
         let next = rx.lock().unwrap_or_else(|p| p.into_inner()).recv();
         let Ok(r) = next else { return };
@@ -559,7 +550,7 @@ fn encode_worker(rx: &Mutex<Receiver<Resampled>>, report: &Report, manifest: &Ma
             continue;
         }
         let saved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            image_io::save(&r.image, &r.job.output, format, quality)
+            image_io::save(&r.image, &r.job.output, format, encoding)
         }))
         .unwrap_or_else(|_| {
             Err(image_io::ImageIoError::Write {

@@ -277,6 +277,22 @@ impl Geometry {
         self.crop.is_none() && self.shift == (0.0, 0.0) && self.size.leaves_alone(src, self.only_shrink)
     }
 
+    /// How far a JPEG of `full` pixels may shrink in its IDCT for this job
+    /// (1: not at all, as for an image `--only-shrink` leaves alone).
+    pub fn shrink_allowed(&self, filter: Filter, full: (usize, usize)) -> u32 {
+        if self.untouched(full) {
+            return 1;
+        }
+        self.spec(filter, full).shrink_allowed()
+    }
+
+    /// The job for a loaded image: planned on its full size, then moved to
+    /// the size it was decoded at.
+    pub fn spec_for(&self, filter: Filter, loaded: &image_io::Loaded) -> ResizeSpec {
+        let decoded = (loaded.image.width() as usize, loaded.image.height() as usize);
+        self.spec(filter, loaded.full).shrunk(loaded.shrink, decoded)
+    }
+
     /// The job for an input of `src` size, sized (and, for a fill, cropped)
     /// as [`SizeRequest::resolve_with`] says.
     pub fn spec(&self, filter: Filter, src: (usize, usize)) -> ResizeSpec {
@@ -325,6 +341,38 @@ pub struct EngineArgs {
     /// support holds one become NaN), zero (read as 0), or error.
     #[arg(long, value_enum, default_value = "propagate")]
     pub nonfinite: NonFiniteArg,
+    /// PNG compression: fast (the default: quick to write, a few per cent
+    /// larger), default (zlib level 6, as libvips and Pillow) or best.
+    #[arg(long, value_enum, default_value = "fast", value_name = "LEVEL")]
+    pub png_compression: PngCompressionArg,
+    /// Decode JPEGs at full size, even where a scaled IDCT (1/2, 1/4, 1/8)
+    /// would leave twice the output on each axis (shrink-on-load, the
+    /// default: README, "Shrink-on-load").
+    #[arg(long)]
+    pub exact_decode: bool,
+}
+
+/// The `--png-compression` choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PngCompressionArg {
+    /// The fastest deflate.
+    Fast,
+    /// zlib's level 6.
+    Default,
+    /// The smallest files.
+    Best,
+}
+
+impl EngineArgs {
+    /// What the encoders are asked for.
+    pub fn encoding(&self) -> image_io::Encoding {
+        let png = match self.png_compression {
+            PngCompressionArg::Fast => image_io::PngCompression::Fast,
+            PngCompressionArg::Default => image_io::PngCompression::Default,
+            PngCompressionArg::Best => image_io::PngCompression::Best,
+        };
+        image_io::Encoding { jpeg_quality: self.quality, png }
+    }
 }
 
 /// The `--depth` choice.
@@ -453,13 +501,15 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let depth = OutDepth::from(args.engine.depth);
     format.check_depth(depth).map_err(|e| CliError::Usage(format!("{}: {e}", args.output.display())))?;
     let from_stdin = args.input.as_os_str() == "-";
-    let loaded = if from_stdin { image_io::load_stdin() } else { image_io::load_noted(&args.input) };
-    let (img, note) = loaded.map_err(|e| CliError::Runtime(e.to_string()))?;
-    if let Some(note) = note {
+    let allow = |full| if args.engine.exact_decode { 1 } else { geometry.shrink_allowed(filter, full) };
+    let loaded = if from_stdin { image_io::load_stdin(&allow) } else { image_io::load_shrunk(&args.input, &allow) };
+    let loaded = loaded.map_err(|e| CliError::Runtime(e.to_string()))?;
+    if let Some(note) = &loaded.note {
         eprintln!("note: {note}");
     }
-    let src = (img.width() as usize, img.height() as usize);
-    let mut spec = geometry.spec(filter, src);
+    let src = loaded.full;
+    let mut spec = geometry.spec_for(filter, &loaded);
+    let (img, shrink) = (loaded.image, loaded.shrink);
     spec.nonfinite = args.engine.nonfinite.into();
     let plan = Plan::new(&spec).map_err(|e| CliError::Usage(e.to_string()))?;
     for w in plan.warnings() {
@@ -496,16 +546,16 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let work = work_start.elapsed();
     let write_start = Instant::now();
     let saved = if to_stdout {
-        image_io::save_stdout(&out, format, args.engine.quality)
+        image_io::save_stdout(&out, format, args.engine.encoding())
     } else {
-        image_io::save(&out, &args.output, format, args.engine.quality)
+        image_io::save(&out, &args.output, format, args.engine.encoding())
     };
     saved.map_err(|e| CliError::Runtime(e.to_string()))?;
     let write = write_start.elapsed();
     if !args.quiet {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         // An exact size that does not keep the aspect ratio says so.
-        let window = plan.spec.crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
+        let window = geometry.spec(filter, src).crop.map_or((src.0 as f64, src.1 as f64), |c| (c[2], c[3]));
         let dst = plan.spec.dst;
         let kept = |r: SizeRequest| r.resolve(window).ok() == Some(dst);
         let aspect_note = match geometry.size {
@@ -529,6 +579,13 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
             },
             if untouched { "left as it is (--only-shrink)".to_string() } else { plan.skipped_summary() },
         );
+        if shrink > 1 {
+            eprintln!(
+                "  decoded at 1/{shrink} scale ({}x{}) in the JPEG's IDCT; --exact-decode decodes at full size",
+                img.width(),
+                img.height()
+            );
+        }
         eprintln!(
             "  {:.1} ms total: decode {:.1}, device {:.1}, resample {:.1} (incl. pipeline build and transfers), encode {:.1}",
             ms(start.elapsed()),

@@ -65,7 +65,7 @@ impl HostImage {
     }
 
     /// Makes a host-written `width × height` texture of `format`
-    /// (`Rgba32Float` or `Rgba8Unorm`) in the general layout, or `None`
+    /// (`Rgba32Float`, `Rgba32Uint` or `Rgba8Unorm`) in the general layout, or `None`
     /// where the device cannot.
     pub(crate) fn new(
         device: &wgpu::Device,
@@ -110,6 +110,7 @@ mod vulkan {
         let vk_format = match format {
             wgpu::TextureFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
             wgpu::TextureFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
+            wgpu::TextureFormat::Rgba32Uint => vk::Format::R32G32B32A32_UINT,
             _ => return None,
         };
         let (width, height) = (u32::try_from(w).ok()?, u32::try_from(h).ok()?);

@@ -78,7 +78,26 @@ pub struct Layout {
     pub depth: Depth,
 }
 
+impl Depth {
+    /// Bytes per sample.
+    pub fn bytes(self) -> usize {
+        match self {
+            Depth::U8 => 1,
+            Depth::U16 => 2,
+            Depth::F32 => 4,
+        }
+    }
+}
+
 impl Layout {
+    /// Bytes per pixel, as stored.
+    pub fn bytes_per_pixel(self) -> usize {
+        self.channels.count() * self.depth.bytes()
+    }
+
+    /// 8-bit RGBA, the layout of the image path's in-memory benchmark.
+    pub const RGBA8: Layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
+
     /// The layout of a decoded image. Palette images arrive expanded to
     /// RGB(A) by the decoder; other exotic layouts are converted to RGBA
     /// f32 or 16-bit by [`super::normalise`].

@@ -8,11 +8,13 @@ use std::path::{Path, PathBuf};
 use image::{DynamicImage, ImageDecoder, ImageReader};
 
 mod convert;
+mod jpeg;
 mod layout;
 mod pnm;
 mod tiff;
 
-pub use convert::{from_working, to_working, working_is_linear};
+pub use convert::{from_stored_bytes, from_working, to_working, working_is_linear};
+pub use jpeg::{shrink_for, SHRINK_DENOMINATORS};
 pub use layout::{
     is_image_name, output_extension_list, Channels, Depth, Layout, Light, OutDepth, OutFormat, PnmKind, AVIF_NOTE,
     INPUT_EXTENSIONS, OUTPUT_EXTENSIONS, UNSUPPORTED_IMAGE_EXTENSIONS,
@@ -26,6 +28,34 @@ pub const MAX_INPUT_DIMENSION: u32 = 1 << 20;
 pub const MAX_DECODE_ALLOC: u64 = 8 << 30;
 /// JPEG quality used when none is given.
 pub const DEFAULT_JPEG_QUALITY: u8 = 90;
+
+/// How hard the PNG encoder compresses (`--png-compression`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum PngCompression {
+    /// The fastest deflate (the default: a few per cent larger files, many
+    /// times quicker to write; docs/performance.md, "Codecs").
+    #[default]
+    Fast,
+    /// zlib's usual level 6, as libvips and Pillow write by default.
+    Default,
+    /// The smallest files, slowest.
+    Best,
+}
+
+/// What the encoders are asked for besides the format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Encoding {
+    /// JPEG quality, 1 to 100.
+    pub jpeg_quality: u8,
+    /// PNG compression.
+    pub png: PngCompression,
+}
+
+impl Default for Encoding {
+    fn default() -> Encoding {
+        Encoding { jpeg_quality: DEFAULT_JPEG_QUALITY, png: PngCompression::Fast }
+    }
+}
 
 /// Errors reading or writing image files.
 #[derive(Debug, thiserror::Error)]
@@ -82,8 +112,28 @@ pub fn load(path: &Path) -> Result<DynamicImage, ImageIoError> {
 /// [`load`], with a note for the user where the file held more than was
 /// read (an animated GIF's later frames).
 pub fn load_noted(path: &Path) -> Result<(DynamicImage, Option<String>), ImageIoError> {
+    load_shrunk(path, &|_| 1).map(|l| (l.image, l.note))
+}
+
+/// A decoded image and what the decoder did to it.
+#[derive(Debug)]
+pub struct Loaded {
+    /// The pixels, oriented.
+    pub image: DynamicImage,
+    /// A note for the user where the file held more than was read.
+    pub note: Option<String>,
+    /// The oriented size of the stored image, before any shrink.
+    pub full: (usize, usize),
+    /// The IDCT scale it was decoded at: 1 (full size), 2, 4 or 8.
+    pub shrink: u32,
+}
+
+/// [`load_noted`], letting a JPEG decode at 1/2, 1/4 or 1/8 scale in its
+/// IDCT (shrink-on-load): `allow` maps the oriented full size to the
+/// largest denominator the job allows ([`shrink_for`]; 1 decodes exactly).
+pub fn load_shrunk(path: &Path, allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, ImageIoError> {
     let bytes = std::fs::read(path).map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
-    decode(bytes, path)
+    decode(bytes, path, allow)
 }
 
 /// What standard input is called in messages.
@@ -92,8 +142,8 @@ pub const STDIN_NAME: &str = "standard input";
 pub const STDOUT_NAME: &str = "standard output";
 
 /// Reads an image from standard input (`-` on the command line); the
-/// format is found from its bytes.
-pub fn load_stdin() -> Result<(DynamicImage, Option<String>), ImageIoError> {
+/// format is found from its bytes. `allow` is [`load_shrunk`]'s.
+pub fn load_stdin(allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, ImageIoError> {
     use std::io::Read;
     let path = Path::new(STDIN_NAME);
     let mut bytes = Vec::new();
@@ -101,12 +151,12 @@ pub fn load_stdin() -> Result<(DynamicImage, Option<String>), ImageIoError> {
         .lock()
         .read_to_end(&mut bytes)
         .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
-    decode(bytes, path)
+    decode(bytes, path, allow)
 }
 
 /// Decodes a whole file's bytes; `path` names it in messages (and its
 /// extension names a format that has no signature).
-fn decode(bytes: Vec<u8>, path: &Path) -> Result<(DynamicImage, Option<String>), ImageIoError> {
+fn decode(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, ImageIoError> {
     let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
     if bytes.is_empty() {
         return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "empty file".into() });
@@ -130,6 +180,13 @@ fn decode(bytes: Vec<u8>, path: &Path) -> Result<(DynamicImage, Option<String>),
             reason: "truncated JPEG (no end-of-image marker after the last scan)".into(),
         });
     }
+    if reader.format() == Some(image::ImageFormat::Jpeg) {
+        // libjpeg-turbo, at the scale the job allows; a file it refuses
+        // (a warning it treats as an error) gets the image crate's try.
+        if let Some(Ok((image, full, shrink))) = jpeg::decode(&bytes, allow) {
+            return Ok(Loaded { image, note: None, full, shrink });
+        }
+    }
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_INPUT_DIMENSION);
     limits.max_image_height = Some(MAX_INPUT_DIMENSION);
@@ -152,7 +209,8 @@ fn decode(bytes: Vec<u8>, path: &Path) -> Result<(DynamicImage, Option<String>),
     img.apply_orientation(orientation);
     let note = (reader_format == Some(image::ImageFormat::Gif) && gif_frames(&bytes) > 1)
         .then(|| format!("{}: animated GIF; only the first frame is read", path.display()));
-    Ok((normalise(img), note))
+    let full = (img.width() as usize, img.height() as usize);
+    Ok(Loaded { image: normalise(img), note, full, shrink: 1 })
 }
 
 /// How many image descriptors a GIF holds, counted by walking its blocks
@@ -226,16 +284,28 @@ pub fn normalise(img: DynamicImage) -> DynamicImage {
 pub fn encode<W: std::io::Write + std::io::Seek>(
     img: &DynamicImage,
     format: OutFormat,
-    jpeg_quality: u8,
+    encoding: Encoding,
     out: &mut W,
 ) -> Result<(), String> {
     let to = |f: image::ImageFormat, out: &mut W| img.write_to(out, f).map_err(|e| e.to_string());
+    let jpeg_quality = encoding.jpeg_quality;
     match format {
-        OutFormat::Png => to(image::ImageFormat::Png, out),
-        OutFormat::Jpeg => {
-            let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, jpeg_quality);
-            img.write_with_encoder(enc).map_err(|e| e.to_string())
+        OutFormat::Png => {
+            use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+            let (c, f) = match encoding.png {
+                PngCompression::Fast => (CompressionType::Fast, FilterType::Adaptive),
+                PngCompression::Default => (CompressionType::Default, FilterType::Adaptive),
+                PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
+            };
+            img.write_with_encoder(PngEncoder::new_with_quality(out, c, f)).map_err(|e| e.to_string())
         }
+        OutFormat::Jpeg => match jpeg::encode(img, jpeg_quality) {
+            Some(bytes) => out.write_all(&bytes?).map_err(|e| e.to_string()),
+            None => {
+                let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, jpeg_quality);
+                img.write_with_encoder(enc).map_err(|e| e.to_string())
+            }
+        },
         OutFormat::Tiff => tiff::write(img, out),
         OutFormat::Exr => to(image::ImageFormat::OpenExr, out),
         OutFormat::Webp => {
@@ -251,11 +321,11 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
 
 /// Writes `img` to standard output (`-o -`), whole: encoded in memory
 /// first, since some encoders seek.
-pub fn save_stdout(img: &DynamicImage, format: OutFormat, jpeg_quality: u8) -> Result<(), ImageIoError> {
+pub fn save_stdout(img: &DynamicImage, format: OutFormat, encoding: Encoding) -> Result<(), ImageIoError> {
     use std::io::Write;
     let werr = |reason: String| ImageIoError::Write { path: PathBuf::from(STDOUT_NAME), reason };
     let mut buf = std::io::Cursor::new(Vec::new());
-    encode(img, format, jpeg_quality, &mut buf).map_err(werr)?;
+    encode(img, format, encoding, &mut buf).map_err(werr)?;
     let mut stdout = std::io::stdout().lock();
     stdout.write_all(buf.get_ref()).and_then(|()| stdout.flush()).map_err(|e| werr(e.to_string()))
 }
@@ -263,7 +333,7 @@ pub fn save_stdout(img: &DynamicImage, format: OutFormat, jpeg_quality: u8) -> R
 /// Writes `img` to `path` atomically: the bytes go to a temporary file in
 /// the same directory, which is renamed over `path` only once complete, so
 /// a failure or a kill never leaves a partial output.
-pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, jpeg_quality: u8) -> Result<(), ImageIoError> {
+pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, encoding: Encoding) -> Result<(), ImageIoError> {
     let werr = |reason: String| ImageIoError::Write { path: path.to_path_buf(), reason };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -278,7 +348,7 @@ pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, jpeg_quality: u8
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
         let mut out = BufWriter::new(file);
-        encode(img, format, jpeg_quality, &mut out)?;
+        encode(img, format, encoding, &mut out)?;
         let file = out.into_inner().map_err(|e| e.to_string())?;
         file.sync_all().map_err(|e| e.to_string())?;
         drop(file);

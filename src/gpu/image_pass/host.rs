@@ -3,12 +3,21 @@
 //! of the same shape.
 
 use super::job::{padded_stride, record, Input, Step};
-use super::{Dest, ImageJob, ImagePasses, Rgba8Conv, Source};
-use crate::gpu::host_copy::{par_copy, upload_rows, PixelOp, Scanned};
+use super::{raw_size, Conv, Dest, ImageJob, ImagePasses, Source};
+use crate::gpu::host_copy::{copy_run, par_copy, upload_rows, PixelOp, Scanned};
 use crate::gpu::host_image::HostImage;
 use crate::gpu::limits::TileLimits;
 use crate::gpu::GpuError;
+use crate::image_io::{Channels, Depth, Layout};
 use crate::plan::{Plan, TapGuard};
+
+/// The first pixel (x, y) of f32 samples, `channels` to a pixel and
+/// `width` pixels to a row, that holds a NaN or an infinity.
+fn first_nonfinite(bytes: &[u8], channels: usize, width: usize) -> Option<(usize, usize)> {
+    let i = bytes.chunks_exact(4).position(|b| !f32::from_le_bytes([b[0], b[1], b[2], b[3]]).is_finite())?;
+    let px = i / channels.max(1);
+    Some((px % width.max(1), px / width.max(1)))
+}
 
 /// Released resources, matched by size and usage.
 #[derive(Default)]
@@ -79,20 +88,30 @@ impl ImagePasses {
         plan: &Plan,
         src: Source<'_>,
         dst: Dest<'_>,
-        conv: Rgba8Conv,
+        conv: Conv,
         limits: &TileLimits,
     ) -> Result<(), GpuError> {
-        let dst_rgba8 = matches!(dst, Dest::Rgba8(_));
         let (sw, sh) = plan.spec.src;
-        let (format, len, bpp): (_, usize, u32) = match src {
-            Source::F32(p) => (wgpu::TextureFormat::Rgba32Float, p.len() * 16, 16),
-            Source::Rgba8(b) => (wgpu::TextureFormat::Rgba8Unorm, b.len(), 4),
+        // The source texture: working values, or the stored bytes as they
+        // are, in whole 16-byte texels per row.
+        let (format, tex_size, row, bytes): (_, _, usize, &[u8]) = match src {
+            Source::F32(p) => (wgpu::TextureFormat::Rgba32Float, (sw, sh), sw * 16, bytemuck::cast_slice(p)),
+            Source::Stored(b, l) => {
+                (wgpu::TextureFormat::Rgba32Uint, raw_size((sw, sh), l.bytes_per_pixel()), sw * l.bytes_per_pixel(), b)
+            }
         };
-        if len != sw * sh * bpp as usize {
+        if bytes.len() != row * sh {
             return Err(GpuError::Unsupported(format!(
-                "source holds {len} bytes, the plan wants {sw}x{sh} pixels of {bpp} bytes"
+                "source holds {} bytes, the plan wants {sw}x{sh} pixels of {} bytes",
+                bytes.len(),
+                row / sw.max(1)
             )));
         }
+        let src_layout = match src {
+            Source::Stored(_, l) => Some(l),
+            Source::F32(_) => None,
+        };
+        let float_src = src_layout.is_none_or(|l| l.depth == Depth::F32);
         let device = &self.ctx.device;
         let queue = &self.ctx.queue;
         let take_buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
@@ -101,17 +120,17 @@ impl ImagePasses {
         // On a CPU adapter the source goes straight into a texture the host
         // maps (host_image.rs); elsewhere it goes up through a kept staging
         // buffer, rows padded to the copy alignment. Where storage buffers
-        // map and no such texture exists, the first pass may read f32 pixels
-        // from the staging buffer in place, with no copy into a texture
-        // (decided after the scan below).
+        // map and no such texture exists, the first pass may read f32
+        // working values from the staging buffer in place, with no copy
+        // into a texture (decided after the scan below).
         let host = if self.tuning.host_write {
-            self.pool.lock().unwrap_or_else(|p| p.into_inner()).host_image(device, queue, (sw, sh), format)
+            self.pool.lock().unwrap_or_else(|p| p.into_inner()).host_image(device, queue, tex_size, format)
         } else {
             None
         };
         let direct = host.is_some();
         let storage_upload = self.mappable && matches!(src, Source::F32(_)) && host.is_none();
-        let padded = padded_stride(sw, u64::from(bpp)) * bpp as usize;
+        let padded = padded_stride(tex_size.0, 16) * 16;
         let upload = (!direct).then(|| {
             take_buffer(
                 "resample_image upload",
@@ -121,10 +140,11 @@ impl ImagePasses {
                     | if storage_upload { wgpu::BufferUsages::STORAGE } else { wgpu::BufferUsages::empty() },
             )
         });
-        let (bytes, row, op): (&[u8], usize, _) = match src {
-            Source::F32(p) => (bytemuck::cast_slice(p), sw * 16, PixelOp::Scan),
-            Source::Rgba8(b) => (b, sw * 4, PixelOp::Copy),
-        };
+        // Whole RGBA f32 pixels are scanned for NaN, infinity and alpha as
+        // they are copied; an RGB f32 image is scanned apart (no alpha, and
+        // rows that are not whole 16-byte pixels).
+        let rgba_f32 = src_layout.is_none_or(|l| l == Layout { channels: Channels::Rgba, depth: Depth::F32 });
+        let op = if rgba_f32 { PixelOp::Scan } else { PixelOp::Copy };
         let seen = match (&upload, &host) {
             (None, Some(h)) => {
                 // SAFETY: the mapped image holds `sh` rows `row_pitch` apart
@@ -141,10 +161,7 @@ impl ImagePasses {
                         .get_mapped_range_mut(..)
                         .map_err(|e| GpuError::Wgpu { stage: "uploading", message: e.to_string() })?;
                     let mut whole = view.slice(..);
-                    assert!(
-                        bytes.len() / row.max(1) * padded <= whole.len(),
-                        "the upload buffer holds the padded rows"
-                    );
+                    assert!(sh * padded <= whole.len(), "the upload buffer holds the padded rows");
                     // wgpu's write-only view is not `Send`: its raw pointer is.
                     let dst = whole.as_raw_ptr().cast::<u8>().as_ptr();
                     // SAFETY: the mapped range holds every padded row (asserted
@@ -156,41 +173,52 @@ impl ImagePasses {
                 seen
             }
         };
-        let scanned = Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen };
-        let nonfinite = match (src, scanned.nonfinite) {
-            (Source::F32(px), true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
-                let (x, y) = crate::image::Image::first_nonfinite_in(px, sw).unwrap_or((0, 0));
+        let scanned = match src_layout {
+            Some(l) if l.depth == Depth::F32 && !rgba_f32 => {
+                Scanned { nonfinite: first_nonfinite(bytes, l.channels.count(), sw).is_some(), opaque: true }
+            }
+            _ => Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen },
+        };
+        let nonfinite = match (float_src, scanned.nonfinite) {
+            (true, true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
+                let ch = src_layout.map_or(4, |l| l.channels.count());
+                let (x, y) = first_nonfinite(bytes, ch, sw).unwrap_or((0, 0));
                 // Refused: the pool takes back what this job took from it.
                 let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
                 pool.buffers.extend(upload);
                 pool.host_images.extend(host);
                 return Err(GpuError::NonFinite(x, y));
             }
-            (Source::F32(_), has) => plan.spec.nonfinite.guard(has),
-            (Source::Rgba8(_), _) => TapGuard::Unneeded,
+            (true, has) => plan.spec.nonfinite.guard(has),
+            (false, _) => TapGuard::Unneeded,
         };
         // The fused kernel reads a texture faster than the buffer in place,
         // by more than the copy costs (on lavapipe; docs/performance.md), so
         // it gets the copy.
-        let copy_for_fused = storage_upload && self.fused_schedule(plan, false, nonfinite).is_some();
+        let copy_for_fused = storage_upload && self.fused_schedule(plan, nonfinite).is_some();
         let tex = match &host {
             Some(h) => Some(h.texture().clone()),
             None => (!storage_upload || copy_for_fused).then(|| {
                 self.pool.lock().unwrap_or_else(|p| p.into_inner()).texture(
                     device,
                     "resample_image src",
-                    (sw, sh),
+                    tex_size,
                     format,
                 )
             }),
         };
         let opaque = scanned.opaque && plan.spec.edge != crate::weights::EdgeMode::Zero;
-        let input = match (&tex, &upload) {
-            (Some(t), _) => Input::Texture(t),
-            (None, Some(u)) => Input::Buffer(u, padded / bpp as usize),
-            (None, None) => unreachable!("a source without a texture is the staging buffer"),
+        let input = match (&tex, &upload, src_layout) {
+            (Some(t), _, Some(l)) => Input::Raw(t, l),
+            (Some(t), _, None) => Input::Texture(t),
+            (None, Some(u), _) => Input::Buffer(u, padded / 16),
+            (None, None, _) => unreachable!("a source without a texture is the staging buffer"),
         };
-        let job = self.prepare_input(plan, input, dst_rgba8, conv, nonfinite, limits)?;
+        let dst_layout = match &dst {
+            Dest::Stored(_, l) => Some(*l),
+            Dest::F32(_) => None,
+        };
+        let job = self.prepare_input(plan, input, dst_layout, conv, nonfinite, limits)?;
         let new_encoder =
             || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
         let mut encoder = new_encoder();
@@ -205,7 +233,8 @@ impl ImagePasses {
             queue.submit([full.finish()]);
         });
         let (dw, dh) = job.size;
-        let out_bytes = dw * dh * if dst_rgba8 { 4 } else { 16 };
+        let bpp = dst_layout.map_or(16, |l| l.bytes_per_pixel());
+        let out_bytes = job.stride * bpp * dh;
         // Where the output buffer itself maps (a CPU adapter), it is read in
         // place; elsewhere it is copied into a mappable one first.
         let readback = if job.out.usage().contains(wgpu::BufferUsages::MAP_READ) {
@@ -228,9 +257,21 @@ impl ImagePasses {
                 .map_err(|e| GpuError::Wgpu { stage: "reading back", message: e.to_string() })?;
             let bytes = &view[..out_bytes];
             match dst {
-                Dest::Rgba8(v) => {
-                    v.resize(bytes.len(), 0);
-                    par_copy(v, bytes, PixelOp::Copy);
+                Dest::Stored(v, l) => {
+                    let row = dw * bpp;
+                    v.resize(row * dh, 0);
+                    // An opaque RGBA f32 image comes back exactly opaque, as
+                    // working values do.
+                    let exact = opaque && l == Layout { channels: Channels::Rgba, depth: Depth::F32 };
+                    let op = if exact { PixelOp::OpaqueAlpha } else { PixelOp::Copy };
+                    if row == job.stride * bpp {
+                        par_copy(v, bytes, op);
+                    } else {
+                        for (o, r) in v.chunks_exact_mut(row).zip(bytes.chunks_exact(job.stride * bpp)) {
+                            // SAFETY: `o` is `row` bytes long, ours alone.
+                            unsafe { copy_run(o.as_mut_ptr(), &r[..row], op) };
+                        }
+                    }
                 }
                 Dest::F32(v) => {
                     v.resize(dw * dh, [0.0; 4]);

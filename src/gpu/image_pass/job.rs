@@ -3,18 +3,22 @@
 
 use super::kernel::{Kernel, Key};
 use super::tables::{block_span, input_rows, schedule_table, table_width, whole_blocks, MAX_SPAN};
-use super::{ImagePasses, Params, Rgba8Conv, TableKind, BAND_ALIGN, WG};
+use super::{Conv, ImagePasses, Params, TableKind, BAND_ALIGN, WG};
 use crate::fused::{Schedule, SEGMENT_ROWS};
 use crate::gpu::limits::TileLimits;
 use crate::gpu::GpuError;
+use crate::image_io::{Depth, Layout};
 use crate::plan::{PassOrder, Plan, TapGuard};
 use crate::weights::WeightTable;
 
 /// What a job's first pass reads.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Input<'a> {
-    /// A source texture.
+    /// A source texture of working values.
     Texture(&'a wgpu::Texture),
+    /// A stored image's bytes in an `Rgba32Uint` texture
+    /// ([`super::raw_size`]), in this layout.
+    Raw(&'a wgpu::Texture, Layout),
     /// Working values in a storage buffer, rows this many pixels apart.
     Buffer(&'a wgpu::Buffer, usize),
 }
@@ -41,13 +45,17 @@ pub(super) enum Step {
 #[derive(Debug)]
 pub struct ImageJob {
     steps: Vec<Step>,
-    /// The result: `width × height` pixels, row-major, tightly packed
-    /// (16 bytes per pixel for f32, 4 for RGBA8).
+    /// The result: `width × height` pixels, row-major, rows
+    /// [`stride`](Self::stride) pixels apart (16 bytes per pixel for
+    /// working values, the layout's for stored ones).
     pub out: wgpu::Buffer,
     /// Output size.
     pub size: (usize, usize),
-    /// Whether `out` holds RGBA8.
-    pub rgba8: bool,
+    /// Pixels from one row of `out` to the next: the width, or for stored
+    /// values the width rounded up to a multiple of 4.
+    pub stride: usize,
+    /// The stored layout of `out`; `None` for working values.
+    pub dst: Option<Layout>,
     pub(super) keep: Vec<wgpu::Buffer>,
     pub(super) textures: Vec<wgpu::Texture>,
 }
@@ -190,18 +198,24 @@ impl ImagePasses {
             && limits.max_groups >= BAND_ALIGN as u32
     }
 
-    /// Binds a plan to `src` (a texture of the plan's source size, `Rgba32Float`
-    /// or `Rgba8Unorm` with `STORAGE_BINDING`). The caller checked [`fits`](Self::fits).
+    /// Binds a plan to `src` (a texture of the plan's source size,
+    /// `Rgba32Float` with `STORAGE_BINDING`, or `Rgba32Uint` holding stored
+    /// RGBA8 rows as [`source_texture`](Self::source_texture) makes it).
+    /// The caller checked [`fits`](Self::fits).
     pub(crate) fn prepare(
         &self,
         plan: &Plan,
         src: &wgpu::Texture,
-        dst_rgba8: bool,
-        conv: Rgba8Conv,
+        dst: Option<Layout>,
+        conv: Conv,
         nonfinite: TapGuard,
         limits: &TileLimits,
     ) -> Result<ImageJob, GpuError> {
-        self.prepare_input(plan, Input::Texture(src), dst_rgba8, conv, nonfinite, limits)
+        let input = match src.format() {
+            wgpu::TextureFormat::Rgba32Uint => Input::Raw(src, Layout::RGBA8),
+            _ => Input::Texture(src),
+        };
+        self.prepare_input(plan, input, dst, conv, nonfinite, limits)
     }
 
     /// [`prepare`](Self::prepare) from `src`.
@@ -209,8 +223,8 @@ impl ImagePasses {
         &self,
         plan: &Plan,
         src: Input<'_>,
-        dst_rgba8: bool,
-        conv: Rgba8Conv,
+        dst: Option<Layout>,
+        conv: Conv,
         nonfinite: TapGuard,
         limits: &TileLimits,
     ) -> Result<ImageJob, GpuError> {
@@ -218,9 +232,13 @@ impl ImagePasses {
         if passes.is_empty() {
             return Err(GpuError::Unsupported("an identity plan has no passes".into()));
         }
-        if let Some(job) = self.prepare_fused(plan, src, dst_rgba8, conv, nonfinite, limits) {
+        if let Some(job) = self.prepare_fused(plan, src, dst, conv, nonfinite, limits) {
             return Ok(job);
         }
+        let src_layout = match src {
+            Input::Raw(_, l) => Some(l),
+            _ => None,
+        };
         let (dw, dh) = plan.spec.dst;
         let mut steps = Vec::new();
         let mut keep = Vec::new();
@@ -229,34 +247,45 @@ impl ImagePasses {
         // output (buffer, its row stride in pixels), which the job keeps
         // unless the caller owns it (an upload buffer).
         let (mut input, mut prev, mut prev_owned) = match src {
-            Input::Texture(t) => (t.clone(), None, false),
+            Input::Texture(t) | Input::Raw(t, _) => (t.clone(), None, false),
             Input::Buffer(b, stride) => (self.dummy_f32.clone(), Some((b.clone(), stride)), false),
         };
         let (mut w, mut h) = plan.spec.src;
         let mut out = None;
+        let mut out_stride = dw;
         for (k, &vertical) in passes.iter().enumerate() {
             let last = k + 1 == passes.len();
             let table = if vertical { &plan.v } else { &plan.h };
             let (nw, nh) = if vertical { (w, dh) } else { (dw, h) };
-            let out_u8 = last && dst_rgba8;
-            let bpp: u64 = if out_u8 { 4 } else { 16 };
-            // Intermediate rows are padded to 256 bytes: the windows a next
-            // pass binds then start on aligned offsets, and the copy into a
-            // texture (where a window would not fit) needs it too.
-            let stride = if last { nw } else { padded_stride(nw, bpp) };
-            let stride_bytes = stride as u64 * bpp;
-            let label = if last { "resample_image dst" } else { "resample_image mid" };
-            let buffer = self.out_buffer(label, stride_bytes * nh as u64, last);
-            let taps = table.max_taps().max(1) as u64;
-            let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
-                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
-            // Only a source texture holds RGBA8; buffers hold working values.
-            let in_u8 = prev.is_none() && input.format() == wgpu::TextureFormat::Rgba8Unorm;
-            let nf = if in_u8 { TapGuard::Unneeded } else { nonfinite };
+            // Only the source texture holds stored values; buffers hold
+            // working values.
+            let in_raw = src_layout.filter(|_| k == 0);
+            let nf = if in_raw.is_some_and(|l| l.depth != Depth::F32) { TapGuard::Unneeded } else { nonfinite };
             // The exact span (with the reach off, rounding it up would cost
             // loads and multiply-adds of zero weights in every block).
             let span = block_span(table);
             let block = (nf == TapGuard::Unneeded && span <= MAX_SPAN).then(|| self.block_shape(table, span));
+            // A last pass of blocks along rows stores stored values itself;
+            // any other is followed by pass_pack, reading its working values.
+            let store_raw = dst.filter(|_| last && !vertical && block.is_some());
+            let packed_after = last && dst.is_some() && store_raw.is_none();
+            let bpp = store_raw.map_or(16, |l| l.bytes_per_pixel() as u64);
+            // Intermediate rows are padded to 256 bytes: the windows a next
+            // pass binds then start on aligned offsets, and the copy into a
+            // texture (where a window would not fit) needs it too. Stored
+            // rows hold whole blocks of four.
+            let stride = match (last, store_raw) {
+                (_, Some(_)) => nw.next_multiple_of(4),
+                (true, None) if !packed_after => nw,
+                _ => padded_stride(nw, bpp),
+            };
+            let stride_bytes = stride as u64 * bpp;
+            let result = last && !packed_after;
+            let label = if result { "resample_image dst" } else { "resample_image mid" };
+            let buffer = self.out_buffer(label, stride_bytes * nh as u64, result);
+            let taps = table.max_taps().max(1) as u64;
+            let band = Self::band_rows_for_work(limits, stride_bytes, nh, nw as u64 * taps)
+                .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
             let edge = plan.spec.edge;
             let rows_read = |r0: usize, rows: usize| input_rows(table, edge, vertical, block.is_some(), h, r0, rows);
             // A second pass reads the first one's buffer in place when each
@@ -290,10 +319,10 @@ impl ImagePasses {
                 kernel,
                 edge: plan.spec.edge,
                 nonfinite: nf,
-                src_u8: in_u8,
+                src: in_raw,
                 src_buf: src_buf.is_some(),
-                dst_u8: out_u8,
-                conv: if in_u8 || out_u8 { conv } else { Rgba8Conv::default() },
+                dst: store_raw,
+                conv: conv.part(in_raw.is_some(), store_raw.is_some()),
             };
             let pipeline = self.pipeline(key);
             let table_tex = self.table(table, if block.is_some() { TableKind::Block } else { TableKind::Output });
@@ -307,7 +336,7 @@ impl ImagePasses {
                     [&table_view, &table_view],
                     &src_views,
                     window(&buffer, r0, rows, stride_bytes),
-                    out_u8,
+                    store_raw.is_some(),
                     src_buf.map(|(mid, in_stride)| (mid, *in_stride, rows_read(r0, rows))),
                 );
                 let (nw32, rows32) = (nw as u32, rows as u32);
@@ -328,8 +357,16 @@ impl ImagePasses {
             if let (Some((mid, _)), true) = (prev.take(), prev_owned) {
                 keep.push(mid);
             }
-            if last {
+            if packed_after {
+                let layout = dst.expect("packed_after implies a stored output");
+                let (packed, packed_stride) =
+                    self.pack(&mut steps, &mut keep, plan, (&buffer, stride), layout, conv, limits)?;
+                keep.push(buffer);
+                out = Some(packed);
+                out_stride = packed_stride;
+            } else if last {
                 out = Some(buffer);
+                out_stride = stride;
             } else {
                 prev = Some((buffer, stride));
                 prev_owned = true;
@@ -337,7 +374,63 @@ impl ImagePasses {
             (w, h) = (nw, nh);
         }
         let out = out.ok_or_else(|| GpuError::Unsupported("no pass ran".into()))?;
-        Ok(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures })
+        Ok(ImageJob { steps, out, size: (dw, dh), stride: out_stride, dst, keep, textures })
+    }
+
+    /// Appends pass_pack's dispatches: the working values in `src` (rows
+    /// `stride` pixels apart, padded) to stored `layout` in a new result
+    /// buffer, returned with its row stride in pixels.
+    #[allow(clippy::too_many_arguments)]
+    fn pack(
+        &self,
+        steps: &mut Vec<Step>,
+        keep: &mut Vec<wgpu::Buffer>,
+        plan: &Plan,
+        (src, src_stride): (&wgpu::Buffer, usize),
+        layout: Layout,
+        conv: Conv,
+        limits: &TileLimits,
+    ) -> Result<(wgpu::Buffer, usize), GpuError> {
+        let (dw, dh) = plan.spec.dst;
+        let stride = dw.next_multiple_of(4);
+        let stride_bytes = (stride * layout.bytes_per_pixel()) as u64;
+        let out = self.out_buffer("resample_image dst", stride_bytes * dh as u64, true);
+        // The working rows are the wider: a band whose window of them fits
+        // one binding fits the stored one too.
+        let band = Self::band_rows(limits, src_stride as u64 * 16, dh)
+            .ok_or_else(|| GpuError::TooLarge("one output row is larger than one storage binding".into()))?;
+        let key = Key {
+            kernel: Kernel::Pack,
+            edge: plan.spec.edge,
+            nonfinite: TapGuard::Unneeded,
+            src: None,
+            src_buf: true,
+            dst: Some(layout),
+            conv: conv.part(false, true),
+        };
+        let pipeline = self.pipeline(key);
+        let table = self.dummy_raw.create_view(&Default::default());
+        let src_views = self.source_views(None);
+        for r0 in (0..dh).step_by(band) {
+            let rows = band.min(dh - r0);
+            let (bind, ub) = self.bind_group(
+                Params::band(dw, rows, r0, stride, (dw, dh)),
+                [&table, &table],
+                &src_views,
+                window(&out, r0, rows, stride_bytes),
+                true,
+                Some((src, src_stride, (r0, r0 + rows))),
+            );
+            steps.push(Step::Dispatch {
+                pipeline: pipeline.clone(),
+                bind,
+                groups: ((dw as u32).div_ceil(4).div_ceil(WG), rows as u32),
+                work: (dw * rows) as u64,
+                name: "pass_pack",
+            });
+            keep.push(ub);
+        }
+        Ok((out, stride))
     }
 
     /// The plan as one fused dispatch per band (`pass_hv`), where fusing is
@@ -351,18 +444,23 @@ impl ImagePasses {
         &self,
         plan: &Plan,
         src: Input<'_>,
-        dst_rgba8: bool,
-        conv: Rgba8Conv,
+        dst: Option<Layout>,
+        conv: Conv,
         nonfinite: TapGuard,
         limits: &TileLimits,
     ) -> Option<ImageJob> {
-        let Input::Texture(src) = src else { return None };
-        let in_u8 = src.format() == wgpu::TextureFormat::Rgba8Unorm;
-        let schedule = self.fused_schedule(plan, in_u8, nonfinite)?;
+        let (src, in_raw) = match src {
+            Input::Texture(t) => (t, None),
+            Input::Raw(t, l) => (t, Some(l)),
+            Input::Buffer(..) => return None,
+        };
+        let nonfinite = if in_raw.is_some_and(|l| l.depth != Depth::F32) { TapGuard::Unneeded } else { nonfinite };
+        let schedule = self.fused_schedule(plan, nonfinite)?;
         let span = block_span(&plan.h);
         let (dw, dh) = plan.spec.dst;
-        let bpp: u64 = if dst_rgba8 { 4 } else { 16 };
-        let stride_bytes = dw as u64 * bpp;
+        let bpp = dst.map_or(16, |l| l.bytes_per_pixel() as u64);
+        let stride = if dst.is_some() { dw.next_multiple_of(4) } else { dw };
+        let stride_bytes = stride as u64 * bpp;
         // Work per output row: the horizontal filter of its share of the
         // steps, and its vertical taps.
         let per_row = (schedule.rows.len() * dw * plan.h.max_taps()).div_ceil(dh) + dw * plan.v.max_taps();
@@ -373,17 +471,17 @@ impl ImagePasses {
             shape,
             slots: schedule.slots as u32,
             one_finish: schedule.finish.iter().all(|&f| f <= 1),
-            row_sync: self.tuning.row_sync.applies(in_u8),
-            whole_blocks: whole_blocks(dw, dw), // the stride is dw (Params::band below)
+            row_sync: self.tuning.row_sync.applies(in_raw.is_some_and(|l| l.depth == Depth::U8)),
+            whole_blocks: whole_blocks(dw, stride),
         };
         let key = Key {
             kernel,
             edge: plan.spec.edge,
             nonfinite: TapGuard::Unneeded,
-            src_u8: in_u8,
+            src: in_raw,
             src_buf: false,
-            dst_u8: dst_rgba8,
-            conv: if in_u8 || dst_rgba8 { conv } else { Rgba8Conv::default() },
+            dst,
+            conv: conv.part(in_raw.is_some(), dst.is_some()),
         };
         let pipeline = self.pipeline(key);
         let h_view = self.table(&plan.h, TableKind::Block).create_view(&Default::default());
@@ -397,11 +495,11 @@ impl ImagePasses {
         for r0 in (0..dh).step_by(band) {
             let rows = band.min(dh - r0);
             let (bind, ub) = self.bind_group(
-                Params::band(dw, rows, r0, dw, plan.spec.src),
+                Params::band(dw, rows, r0, stride, plan.spec.src),
                 [&h_view, &s_view],
                 &src_views,
                 window(&out, r0, rows, stride_bytes),
-                dst_rgba8,
+                dst.is_some(),
                 None,
             );
             steps.push(Step::Dispatch {
@@ -413,21 +511,21 @@ impl ImagePasses {
             });
             keep.push(ub);
         }
-        Some(ImageJob { steps, out, size: (dw, dh), rgba8: dst_rgba8, keep, textures: Vec::new() })
+        Some(ImageJob { steps, out, size: (dw, dh), stride, dst, keep, textures: Vec::new() })
     }
 
     /// The fused kernel's schedule where fusing is on and the plan allows
-    /// it from a source of 8-bit values (`in_u8`) or working values under
-    /// `nonfinite`: both passes, horizontal first, no NaN or infinity to
+    /// it from a source whose taps need `nonfinite` (integer sources need
+    /// no guard): both passes, horizontal first, no NaN or infinity to
     /// honour, blocks, slots, table and loop trips within the shader's and
     /// the device's limits. `None` where the plan runs as two passes.
-    pub(super) fn fused_schedule(&self, plan: &Plan, in_u8: bool, nonfinite: TapGuard) -> Option<Schedule> {
+    pub(super) fn fused_schedule(&self, plan: &Plan, nonfinite: TapGuard) -> Option<Schedule> {
         let eligible = self.fusable
             && self.tuning.fuse
             && plan.run_h
             && plan.run_v
             && plan.order == PassOrder::HorizontalFirst
-            && (in_u8 || nonfinite == TapGuard::Unneeded)
+            && nonfinite == TapGuard::Unneeded
             && block_span(&plan.h) <= MAX_SPAN;
         if !eligible {
             return None;

@@ -3,8 +3,9 @@
 //! place where modes and policies become the shader's numbers.
 
 use super::tables::MAX_SPAN;
-use super::Rgba8Conv;
+use super::Conv;
 use crate::fused::SEGMENT_ROWS;
+use crate::image_io::Layout;
 use crate::plan::TapGuard;
 use crate::weights::EdgeMode;
 
@@ -38,6 +39,9 @@ pub(super) enum Kernel {
         /// `WHOLE_BLOCKS`: every block lies inside its row (horizontal).
         whole_blocks: bool,
     },
+    /// Working values to stored ones (`pass_pack`), after a last pass
+    /// whose kernel stores single pixels.
+    Pack,
     /// Both axes in one dispatch (`pass_hv`), no intermediate image.
     Fused {
         /// The horizontal table's blocks.
@@ -59,15 +63,16 @@ pub(super) struct Key {
     pub kernel: Kernel,
     pub edge: EdgeMode,
     pub nonfinite: TapGuard,
-    /// The source is a stored RGBA8 texture (`SRC_U8`).
-    pub src_u8: bool,
+    /// The source holds a stored image's bytes in this layout
+    /// (`SRC_CHANNELS`, `SRC_BYTES`); `None` reads working values.
+    pub src: Option<Layout>,
     /// The source is the previous pass's buffer (`SRC_BUF`).
     pub src_buf: bool,
-    /// The output is stored RGBA8 (`DST_U8`).
-    pub dst_u8: bool,
-    /// The 8-bit conversions (`DECODE`, `PREMULTIPLY`), default where
-    /// neither end is 8-bit.
-    pub conv: Rgba8Conv,
+    /// The output is stored in this layout (`DST_CHANNELS`, `DST_BYTES`);
+    /// `None` writes working values.
+    pub dst: Option<Layout>,
+    /// The conversions at the stored ends, default where neither is.
+    pub conv: Conv,
 }
 
 impl Key {
@@ -78,6 +83,7 @@ impl Key {
             Kernel::PerOutput { vertical: true } => "pass_v",
             Kernel::Blocks { vertical: false, .. } => "pass_h4",
             Kernel::Blocks { vertical: true, .. } => "pass_v4",
+            Kernel::Pack => "pass_pack",
             Kernel::Fused { .. } => "pass_hv",
         }
     }
@@ -85,13 +91,22 @@ impl Key {
     /// The pipeline-overridable constants, by name (booleans as 0 or 1).
     pub fn constants(&self) -> Vec<(&'static str, f64)> {
         let b = |v: bool| f64::from(u8::from(v));
+        let channels = |l: Option<Layout>| l.map_or(0.0, |l| l.channels.count() as f64);
+        let bytes = |l: Option<Layout>| l.map_or(1.0, |l| l.depth.bytes() as f64);
+        let c = self.conv;
         let mut constants = vec![
             ("EDGE", f64::from(self.edge.shader_code())),
             ("NONFINITE", f64::from(self.nonfinite.shader_code())),
-            ("SRC_U8", b(self.src_u8)),
-            ("DST_U8", b(self.dst_u8)),
-            ("DECODE", b(self.conv.decode)),
-            ("PREMULTIPLY", b(self.conv.premultiply)),
+            ("SRC_CHANNELS", channels(self.src)),
+            ("SRC_BYTES", bytes(self.src)),
+            ("DST_CHANNELS", channels(self.dst)),
+            ("DST_BYTES", bytes(self.dst)),
+            ("GREY", b(c.grey)),
+            ("DECODE", b(c.decode)),
+            ("PREMULTIPLY", b(c.premultiply)),
+            ("ENCODE", b(c.encode)),
+            ("LINEARISE", b(c.linearise)),
+            ("UNPREMULTIPLY", b(c.unpremultiply)),
             ("SRC_BUF", b(self.src_buf)),
         ];
         let block = |shape: BlockShape, whole: bool| {
@@ -105,7 +120,7 @@ impl Key {
             ]
         };
         match self.kernel {
-            Kernel::PerOutput { .. } => {}
+            Kernel::PerOutput { .. } | Kernel::Pack => {}
             Kernel::Blocks { shape, whole_blocks, .. } => constants.extend(block(shape, whole_blocks)),
             Kernel::Fused { shape, slots, one_finish, row_sync, whole_blocks } => {
                 constants.extend(block(shape, whole_blocks));
@@ -135,16 +150,25 @@ mod tests {
             Kernel::Blocks { vertical: false, shape, whole_blocks: true },
             Kernel::Blocks { vertical: true, shape, whole_blocks: false },
             Kernel::Fused { shape, slots: 5, one_finish: true, row_sync: true, whole_blocks: true },
+            Kernel::Pack,
         ];
+        let rgb16 = Layout { channels: crate::image_io::Channels::Rgb, depth: crate::image_io::Depth::U16 };
         for kernel in kernels {
             let key = Key {
                 kernel,
                 edge: EdgeMode::Wrap,
                 nonfinite: TapGuard::Unneeded,
-                src_u8: true,
+                src: Some(Layout::RGBA8),
                 src_buf: false,
-                dst_u8: true,
-                conv: Rgba8Conv { decode: true, premultiply: true },
+                dst: Some(rgb16),
+                conv: Conv {
+                    grey: true,
+                    decode: true,
+                    premultiply: true,
+                    encode: true,
+                    linearise: true,
+                    unpremultiply: true,
+                },
             };
             assert!(info.entry_points.iter().any(|e| e.name == key.entry_point()), "{kernel:?}");
             let set: Vec<(String, f64)> = key.constants().into_iter().map(|(n, v)| (n.to_string(), v)).collect();

@@ -46,6 +46,7 @@ use super::context::{buffer_entry, compute_pipeline, storage_entry, texture_desc
 use super::host_image::HostImage;
 use super::{GpuContext, Tuning};
 use crate::fused::SEGMENT_ROWS;
+use crate::image_io::{Depth, Layout, Light};
 use crate::weights::WeightTable;
 
 /// The shader source.
@@ -93,7 +94,8 @@ impl Params {
     }
 }
 
-/// What the 8-bit ends of a job do.
+/// What the 8-bit ends of an RGBA8 to RGBA8 job do
+/// ([`GpuResampler::run_rgba8`](super::GpuResampler::run_rgba8)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Rgba8Conv {
     /// Colour is sRGB-encoded: decode on load, encode on store.
@@ -102,13 +104,83 @@ pub struct Rgba8Conv {
     pub premultiply: bool,
 }
 
+/// What the stored ends of a job convert, as the host's
+/// [`to_working`](crate::image_io::to_working) and
+/// [`from_working`](crate::image_io::from_working) do (the shader's
+/// overrides of the same names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Conv {
+    /// The source is grey: its value rides in the red lane alone.
+    pub grey: bool,
+    /// Stored integer colour is sRGB: decode it on load.
+    pub decode: bool,
+    /// Multiply colour by alpha on load.
+    pub premultiply: bool,
+    /// Encode colour to sRGB before an integer store.
+    pub encode: bool,
+    /// Decode colour to linear before an f32 store.
+    pub linearise: bool,
+    /// Divide colour by alpha before a stored store.
+    pub unpremultiply: bool,
+}
+
+impl Conv {
+    /// An RGBA8 job's conversions: `decode` both ways, `premultiply` both
+    /// ways.
+    pub fn rgba8(c: Rgba8Conv) -> Conv {
+        Conv {
+            grey: false,
+            decode: c.decode,
+            premultiply: c.premultiply,
+            encode: c.decode,
+            linearise: false,
+            unpremultiply: c.premultiply,
+        }
+    }
+
+    /// The flags a pass uses: those of loading stored values (`load`) and of
+    /// storing them (`store`), the rest cleared so that passes which differ
+    /// only in flags they ignore share a pipeline.
+    pub(super) fn part(self, load: bool, store: bool) -> Conv {
+        Conv {
+            grey: store && self.grey,
+            decode: load && self.decode,
+            premultiply: load && self.premultiply,
+            encode: store && self.encode,
+            linearise: store && self.linearise,
+            unpremultiply: store && self.unpremultiply,
+        }
+    }
+
+    /// The conversions of a resize from stored `src` to stored `dst`
+    /// filtered in `light`, as [`crate::resize::resize_stored`] does them
+    /// on the host: linear-light integer colour is decoded and encoded
+    /// again; float outputs are linear; alpha is premultiplied, and divided
+    /// out wherever the result may not be opaque (zero edges make an opaque
+    /// source partly transparent).
+    pub fn between(src: Layout, dst: Layout, light: Light, zero_edges: bool) -> Conv {
+        let linear = crate::image_io::working_is_linear(src.depth, light);
+        let int = |l: Layout| l.depth != Depth::F32;
+        let alpha = src.channels.has_alpha();
+        Conv {
+            grey: src.channels.is_grey(),
+            decode: int(src) && linear,
+            premultiply: alpha,
+            encode: int(dst) && linear,
+            linearise: !int(dst) && !linear,
+            unpremultiply: alpha || zero_edges,
+        }
+    }
+}
+
 /// The pixels a job starts from, row-major, tightly packed.
 #[derive(Debug, Clone, Copy)]
 pub enum Source<'a> {
     /// Working values: linear, premultiplied RGBA f32.
     F32(&'a [[f32; 4]]),
-    /// Stored RGBA8 values (straight alpha), converted as [`Rgba8Conv`] says.
-    Rgba8(&'a [u8]),
+    /// A stored image's samples as they are (straight alpha), converted on
+    /// the device.
+    Stored(&'a [u8], Layout),
 }
 
 /// Where a job's result goes: a vector the caller may reuse from job to
@@ -118,8 +190,8 @@ pub enum Source<'a> {
 pub enum Dest<'a> {
     /// Working values.
     F32(&'a mut Vec<[f32; 4]>),
-    /// Stored RGBA8 values.
-    Rgba8(&'a mut Vec<u8>),
+    /// Stored samples in this layout, tightly packed.
+    Stored(&'a mut Vec<u8>, Layout),
 }
 
 /// Pipelines, cached tables and placeholder resources of the image path on
@@ -133,7 +205,7 @@ pub struct ImagePasses {
     tables: Tables<(u64, TableKind), wgpu::Texture>,
     lut: wgpu::Texture,
     dummy_f32: wgpu::Texture,
-    dummy_u8: wgpu::Texture,
+    dummy_raw: wgpu::Texture,
     dummy_buf: wgpu::Buffer,
     /// A read-only placeholder for `src_buf` (a dispatch may not bind one
     /// buffer both read-write and read-only).
@@ -224,7 +296,7 @@ impl ImagePasses {
             ),
             image_entry(1, F::Rgba32Uint),
             image_entry(2, F::Rgba32Float),
-            image_entry(3, F::Rgba8Unorm),
+            image_entry(3, F::Rgba32Uint),
             image_entry(4, F::R32Float),
             storage_entry(5, false),
             storage_entry(6, false),
@@ -240,11 +312,16 @@ impl ImagePasses {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let lut = texture(device, "srgb lut", (256, 1), F::R32Float);
-        let values: Vec<f32> = crate::color::decode_lut(256).iter().map(|&v| v as f32).collect();
+        // Row 0: the 8-bit codes; rows 1 ..= 256: the 16-bit ones.
+        let lut = texture(device, "srgb lut", (256, 257), F::R32Float);
+        let values: Vec<f32> = crate::color::decode_lut(256)
+            .iter()
+            .chain(crate::color::decode_lut(65536).iter())
+            .map(|&v| v as f32)
+            .collect();
         write_texture(&ctx.queue, &lut, bytemuck::cast_slice(&values), 4);
         let dummy_f32 = texture(device, "placeholder f32", (1, 1), F::Rgba32Float);
-        let dummy_u8 = texture(device, "placeholder u8", (1, 1), F::Rgba8Unorm);
+        let dummy_raw = texture(device, "placeholder raw", (1, 1), F::Rgba32Uint);
         let dummy_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("placeholder"),
             size: 16,
@@ -266,7 +343,7 @@ impl ImagePasses {
             tables: Tables::new(),
             lut,
             dummy_f32,
-            dummy_u8,
+            dummy_raw,
             dummy_buf,
             dummy_src,
             mappable: device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS),
@@ -300,14 +377,23 @@ impl ImagePasses {
         self.tables.len()
     }
 
-    /// A source texture for [`prepare`](Self::prepare): `Rgba32Float` or
-    /// `Rgba8Unorm`, `size` pixels of tightly packed `bytes`.
+    /// A source texture for [`prepare`](Self::prepare), `size` pixels of
+    /// tightly packed `bytes`: `Rgba32Float` working values, or (for
+    /// `Rgba8Unorm`) stored RGBA8 rows in an `Rgba32Uint` texture of
+    /// [`raw_size`] texels.
     pub(crate) fn source_texture(
         &self,
         size: (usize, usize),
         format: wgpu::TextureFormat,
         bytes: &[u8],
     ) -> wgpu::Texture {
+        if format == wgpu::TextureFormat::Rgba8Unorm {
+            let t =
+                texture(&self.ctx.device, "resample_image raw src", raw_size(size, 4), wgpu::TextureFormat::Rgba32Uint);
+            let rows = raw_rows(bytes, size.0 * 4, t.width() as usize * 16);
+            write_texture(&self.ctx.queue, &t, &rows, 16);
+            return t;
+        }
         let t = texture(&self.ctx.device, "resample_image src", size, format);
         write_texture(&self.ctx.queue, &t, bytes, format.block_copy_size(None).unwrap_or(16));
         t
@@ -368,29 +454,29 @@ impl ImagePasses {
         )
     }
 
-    /// The source texture views of a dispatch, `(f32, u8)`: `input` where
+    /// The source texture views of a dispatch, `(f32, raw)`: `input` where
     /// it reads one (in the binding of its format), placeholders elsewhere.
     fn source_views(&self, input: Option<&wgpu::Texture>) -> (wgpu::TextureView, wgpu::TextureView) {
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
         match input {
-            Some(t) if t.format() == wgpu::TextureFormat::Rgba8Unorm => (view(&self.dummy_f32), view(t)),
-            Some(t) => (view(t), view(&self.dummy_u8)),
-            None => (view(&self.dummy_f32), view(&self.dummy_u8)),
+            Some(t) if t.format() == wgpu::TextureFormat::Rgba32Uint => (view(&self.dummy_f32), view(t)),
+            Some(t) => (view(t), view(&self.dummy_raw)),
+            None => (view(&self.dummy_f32), view(&self.dummy_raw)),
         }
     }
 
     /// One dispatch's bind group and the uniform it holds: `tables` are the
     /// table and the schedule (bindings 1 and 8), `out` the output window
-    /// (RGBA8 with `out_u8`), and `src`, where the source is a buffer, that
+    /// (stored values with `out_raw`), and `src`, where the source is a buffer, that
     /// buffer, its row stride in pixels and the rows `[lo, hi)` to bind:
     /// the window also sets the uniform's `src_stride` and `src_row0`.
     fn bind_group(
         &self,
         mut params: Params,
         tables: [&wgpu::TextureView; 2],
-        (src_f32, src_u8): &(wgpu::TextureView, wgpu::TextureView),
+        (src_f32, src_raw): &(wgpu::TextureView, wgpu::TextureView),
         out: wgpu::BufferBinding<'_>,
-        out_u8: bool,
+        out_raw: bool,
         src: Option<(&wgpu::Buffer, usize, (usize, usize))>,
     ) -> (wgpu::BindGroup, wgpu::Buffer) {
         let src = src.map(|(buffer, stride, (lo, hi))| {
@@ -403,7 +489,7 @@ impl ImagePasses {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let (f32_out, u8_out) = if out_u8 {
+        let (f32_out, raw_out) = if out_raw {
             (self.dummy_buf.as_entire_binding(), wgpu::BindingResource::Buffer(out))
         } else {
             (wgpu::BindingResource::Buffer(out), self.dummy_buf.as_entire_binding())
@@ -414,10 +500,10 @@ impl ImagePasses {
             wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 1, resource: tex(tables[0]) },
             wgpu::BindGroupEntry { binding: 2, resource: tex(src_f32) },
-            wgpu::BindGroupEntry { binding: 3, resource: tex(src_u8) },
+            wgpu::BindGroupEntry { binding: 3, resource: tex(src_raw) },
             wgpu::BindGroupEntry { binding: 4, resource: tex(&lut) },
             wgpu::BindGroupEntry { binding: 5, resource: f32_out },
-            wgpu::BindGroupEntry { binding: 6, resource: u8_out },
+            wgpu::BindGroupEntry { binding: 6, resource: raw_out },
             wgpu::BindGroupEntry {
                 binding: 7,
                 resource: src.map_or_else(|| self.dummy_src.as_entire_binding(), wgpu::BindingResource::Buffer),
@@ -431,6 +517,25 @@ impl ImagePasses {
         });
         (bind, ub)
     }
+}
+
+/// The `Rgba32Uint` texels a stored image of `size` pixels, `bpp` bytes
+/// each, takes: its rows' bytes in whole 16-byte texels.
+pub(crate) fn raw_size(size: (usize, usize), bpp: usize) -> (usize, usize) {
+    ((size.0 * bpp).div_ceil(16).max(1), size.1)
+}
+
+/// Tightly packed rows of `row` bytes, each padded to `pitch` bytes (a
+/// copy only where they differ).
+fn raw_rows(bytes: &[u8], row: usize, pitch: usize) -> std::borrow::Cow<'_, [u8]> {
+    if row == pitch {
+        return std::borrow::Cow::Borrowed(bytes);
+    }
+    let mut out = vec![0u8; bytes.len() / row.max(1) * pitch];
+    for (o, r) in out.chunks_exact_mut(pitch).zip(bytes.chunks_exact(row.max(1))) {
+        o[..row].copy_from_slice(r);
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 #[cfg(test)]

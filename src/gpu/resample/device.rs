@@ -4,7 +4,7 @@
 //! [`GpuResampler::encode_texture`] for texture-to-texture work.
 
 use super::{DeviceJob, GpuResampler, Variant};
-use crate::gpu::image_pass::{ImageJob, Rgba8Conv};
+use crate::gpu::image_pass::{Conv, ImageJob, Rgba8Conv};
 use crate::gpu::GpuError;
 use crate::image::Image;
 use crate::plan::{Plan, TapGuard};
@@ -24,8 +24,9 @@ pub enum DeviceSource<'a> {
         /// The output, `dst_width × dst_height` pixels.
         dst: &'a wgpu::Buffer,
     },
-    /// A read-only storage texture of the plan's source size (the image
-    /// path): `Rgba32Float` working values, or `Rgba8Unorm` stored values
+    /// A read-only storage texture (the image path): `Rgba32Float` working
+    /// values of the plan's source size, or stored RGBA8 rows in the
+    /// `Rgba32Uint` texture [`GpuResampler::source_texture`] makes,
     /// converted as `conv` says, into an output buffer the job owns (stored
     /// RGBA8 with `rgba8_out`). `guard` says what its taps do about NaN and
     /// infinity: [`TapGuard::Unneeded`], the promise that there are none,
@@ -100,7 +101,8 @@ impl GpuResampler {
             }
             DeviceSource::Texture { src, rgba8_out, conv, guard } => {
                 self.check_image_path(plan)?;
-                let job = self.image.prepare(plan, src, rgba8_out, conv, guard, &self.limits)?;
+                let dst = rgba8_out.then_some(crate::image_io::Layout::RGBA8);
+                let job = self.image.prepare(plan, src, dst, Conv::rgba8(conv), guard, &self.limits)?;
                 Ok(PreparedJob::Image(job, None))
             }
             DeviceSource::Host(img) => {
@@ -121,15 +123,16 @@ impl GpuResampler {
                     bytemuck::cast_slice(&img.pixels),
                 );
                 let guard = plan.spec.nonfinite.guard(bad.is_some());
-                let job = self.image.prepare(plan, &tex, false, Rgba8Conv::default(), guard, &self.limits)?;
+                let job = self.image.prepare(plan, &tex, None, Conv::default(), guard, &self.limits)?;
                 Ok(PreparedJob::Image(job, Some(tex)))
             }
         }
     }
 
-    /// A source texture for [`DeviceSource::Texture`]: `Rgba32Float` or
-    /// `Rgba8Unorm`, `size` pixels of tightly packed `bytes`, with the
-    /// usage the image path binds.
+    /// A source texture for [`DeviceSource::Texture`]: for `Rgba32Float`,
+    /// `size` pixels of tightly packed working values; for `Rgba8Unorm`,
+    /// stored RGBA8 rows, in an `Rgba32Uint` texture of their bytes; with
+    /// the usage the image path binds.
     pub fn source_texture(&self, size: (usize, usize), format: wgpu::TextureFormat, bytes: &[u8]) -> wgpu::Texture {
         self.image.source_texture(size, format, bytes)
     }

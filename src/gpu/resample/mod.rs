@@ -18,7 +18,7 @@ mod tiled;
 
 use super::cache::{Pipelines, Tables};
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
-use super::image_pass::{Dest, Rgba8Conv, Source};
+use super::image_pass::{Conv, Dest, Rgba8Conv, Source};
 pub use super::limits::TileLimits;
 use super::{GpuContext, GpuError, Tuning};
 use crate::image::Image;
@@ -403,7 +403,7 @@ impl GpuResampler {
                     plan,
                     Source::F32(&src.pixels),
                     Dest::F32(&mut dst.pixels),
-                    Rgba8Conv::default(),
+                    Conv::default(),
                     &self.limits,
                 )
             })?;
@@ -436,9 +436,41 @@ impl GpuResampler {
         if !self.takes_image_path(plan) {
             return None;
         }
+        let rgba8 = crate::image_io::Layout::RGBA8;
         Some(self.with_scopes("resampling", || {
-            self.image.run(plan, Source::Rgba8(src), Dest::Rgba8(dst), conv, &self.limits)
+            self.image.run(plan, Source::Stored(src, rgba8), Dest::Stored(dst, rgba8), Conv::rgba8(conv), &self.limits)
         }))
+    }
+
+    /// Resamples a stored image's samples (`plan.spec.src` pixels in
+    /// `src_layout`, tightly packed, straight alpha) to stored samples in
+    /// `dst_layout`, with every conversion on the device: what goes up and
+    /// comes back is the stored bytes. `None` when the plan does not take
+    /// the image path.
+    pub fn run_stored(
+        &self,
+        plan: &Plan,
+        src: &[u8],
+        src_layout: crate::image_io::Layout,
+        dst_layout: crate::image_io::Layout,
+        conv: Conv,
+    ) -> Option<Result<Vec<u8>, GpuError>> {
+        if !self.takes_image_path(plan) {
+            return None;
+        }
+        let mut out = Vec::new();
+        Some(
+            self.with_scopes("resampling", || {
+                self.image.run(
+                    plan,
+                    Source::Stored(src, src_layout),
+                    Dest::Stored(&mut out, dst_layout),
+                    conv,
+                    &self.limits,
+                )
+            })
+            .map(|()| out),
+        )
     }
 
     /// The image path itself, for tests and benchmarks that look at the

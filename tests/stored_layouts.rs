@@ -1,0 +1,171 @@
+//! Every stored layout takes the device path: the image's samples go up as
+//! they are, and the transfer function, premultiplication, quantisation and
+//! packing run on the device. Each layout × light mode, downscaled (fused
+//! and two-pass kernels, and pass_pack) and upscaled, matches the f64
+//! reference: integer outputs within 1 LSB, f32 within a relative bound.
+
+mod common;
+
+use image::DynamicImage;
+use nyquist::gpu::image_pass::Conv;
+use nyquist::image_io::{from_stored_bytes, Channels, Depth, Layout, Light};
+use nyquist::plan::{Plan, ResizeSpec};
+use nyquist::resize::{resize_stored, Engine};
+use nyquist::{EdgeMode, Filter};
+
+const LAYOUTS: [(Channels, Depth); 10] = [
+    (Channels::L, Depth::U8),
+    (Channels::La, Depth::U8),
+    (Channels::Rgb, Depth::U8),
+    (Channels::Rgba, Depth::U8),
+    (Channels::L, Depth::U16),
+    (Channels::La, Depth::U16),
+    (Channels::Rgb, Depth::U16),
+    (Channels::Rgba, Depth::U16),
+    (Channels::Rgb, Depth::F32),
+    (Channels::Rgba, Depth::F32),
+];
+
+/// A test picture in `layout`: a photo's detail with an alpha ramp (zero
+/// alpha included, where colour is meaningless), widths that are not
+/// multiples of 4 (the packing's ragged ends).
+fn picture(layout: Layout, (w, h): (u32, u32)) -> DynamicImage {
+    let photo = image::open(common::asset("chelsea.png")).unwrap().resize_exact(w, h, image::imageops::Triangle);
+    let rgba = image::Rgba32FImage::from_fn(w, h, |x, y| {
+        let p = photo.get_pixel_or(x, y);
+        let a = if layout.channels.has_alpha() { ((x * 7 + y * 3) % 64) as f32 / 63.0 } else { 1.0 };
+        image::Rgba([p[0], p[1], p[2], a])
+    });
+    let f = DynamicImage::ImageRgba32F(rgba);
+    match (layout.channels, layout.depth) {
+        (Channels::L, Depth::U8) => f.to_luma8().into(),
+        (Channels::La, Depth::U8) => f.to_luma_alpha8().into(),
+        (Channels::Rgb, Depth::U8) => f.to_rgb8().into(),
+        (Channels::Rgba, Depth::U8) => f.to_rgba8().into(),
+        (Channels::L, Depth::U16) => f.to_luma16().into(),
+        (Channels::La, Depth::U16) => f.to_luma_alpha16().into(),
+        (Channels::Rgb, Depth::U16) => f.to_rgb16().into(),
+        (Channels::Rgba, Depth::U16) => f.to_rgba16().into(),
+        (Channels::Rgb, Depth::F32) => f.to_rgb32f().into(),
+        (Channels::Rgba, Depth::F32) => f,
+        _ => unreachable!(),
+    }
+}
+
+trait GetOr {
+    fn get_pixel_or(&self, x: u32, y: u32) -> [f32; 3];
+}
+
+impl GetOr for DynamicImage {
+    fn get_pixel_or(&self, x: u32, y: u32) -> [f32; 3] {
+        use image::GenericImageView;
+        let p = self.get_pixel(x, y);
+        [p[0], p[1], p[2]].map(|v| f32::from(v) / 255.0)
+    }
+}
+
+/// The largest difference, in LSB of the layout's depth (f32: relative to
+/// the larger magnitude, at least 1).
+fn worst(a: &DynamicImage, b: &DynamicImage, depth: Depth) -> f64 {
+    let codes = |x: &[u16], y: &[u16]| x.iter().zip(y).map(|(&p, &q)| f64::from(p.abs_diff(q))).fold(0.0, f64::max);
+    match depth {
+        Depth::U8 => {
+            let (x, y) = (a.to_rgba8(), b.to_rgba8());
+            x.as_raw().iter().zip(y.as_raw()).map(|(&p, &q)| f64::from(p.abs_diff(q))).fold(0.0, f64::max)
+        }
+        Depth::U16 => codes(a.to_rgba16().as_raw(), b.to_rgba16().as_raw()),
+        Depth::F32 => {
+            let (x, y) = (a.to_rgba32f(), b.to_rgba32f());
+            x.as_raw()
+                .iter()
+                .zip(y.as_raw())
+                .map(|(&p, &q)| f64::from((p - q).abs()) / f64::from(p.abs().max(q.abs()).max(1.0)))
+                .fold(0.0, f64::max)
+        }
+    }
+}
+
+#[test]
+fn every_layout_and_light_matches_the_reference_on_the_device() {
+    let gpu = common::gpu();
+    // 2x down is fused (mitchell); 5x down runs two passes with per-output
+    // kernels and pass_pack; the upscale runs the block kernels.
+    let jobs = [((203, 151), (101, 75)), ((203, 151), (41, 30)), ((61, 45), (150, 111))];
+    let mut steps = std::collections::BTreeSet::new();
+    for (channels, depth) in LAYOUTS {
+        let layout = Layout { channels, depth };
+        for light in [Light::Linear, Light::Srgb] {
+            for &(src, dst) in &jobs {
+                let img = picture(layout, (src.0, src.1));
+                assert_eq!(Layout::of(&img), layout);
+                let spec = ResizeSpec::new(Filter::MITCHELL, (src.0 as usize, src.1 as usize), dst);
+                let plan = Plan::new(&spec).unwrap();
+                assert!(gpu.takes_image_path(&plan), "{layout:?}: the image path takes {src:?} -> {dst:?}");
+                let got = resize_stored(&img, &plan, light, layout, Engine::Gpu(gpu)).unwrap();
+                steps.extend(gpu.image_passes().last_steps());
+                let want = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap();
+                assert_eq!(Layout::of(&got), layout);
+                let err = worst(&got, &want, depth);
+                let bound = if depth == Depth::F32 { 1e-4 } else { 1.0 };
+                assert!(err <= bound, "{layout:?} {light:?} {src:?} -> {dst:?}: off by {err} (bound {bound})");
+            }
+        }
+    }
+    for step in ["pass_hv", "pass_pack", "pass_h", "pass_v"] {
+        assert!(steps.contains(step), "no job ran {step}: {steps:?}");
+    }
+}
+
+#[test]
+fn layouts_convert_between_depths_and_channels_on_the_device() {
+    // What `--depth` and the formats ask for: 8-bit to 16-bit and f32,
+    // grey to colour f32 (EXR holds no grey), RGBA f32 to 8-bit.
+    let gpu = common::gpu();
+    let l = |channels, depth| Layout { channels, depth };
+    let pairs = [
+        (l(Channels::Rgb, Depth::U8), l(Channels::Rgb, Depth::U16)),
+        (l(Channels::Rgb, Depth::U8), l(Channels::Rgb, Depth::F32)),
+        (l(Channels::L, Depth::U8), l(Channels::Rgb, Depth::F32)),
+        (l(Channels::La, Depth::U16), l(Channels::Rgba, Depth::F32)),
+        (l(Channels::Rgba, Depth::F32), l(Channels::Rgba, Depth::U8)),
+        (l(Channels::Rgba, Depth::U8), l(Channels::Rgb, Depth::U8)),
+    ];
+    for (from, to) in pairs {
+        for light in [Light::Linear, Light::Srgb] {
+            let img = picture(from, (99, 70));
+            let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (99, 70), (45, 32))).unwrap();
+            let got = resize_stored(&img, &plan, light, to, Engine::Gpu(gpu)).unwrap();
+            let want = resize_stored(&img, &plan, light, to, Engine::Cpu).unwrap();
+            assert_eq!(Layout::of(&got), to);
+            let err = worst(&got, &want, to.depth);
+            let bound = if to.depth == Depth::F32 { 1e-4 } else { 1.0 };
+            assert!(err <= bound, "{from:?} -> {to:?} {light:?}: off by {err}");
+        }
+    }
+}
+
+#[test]
+fn zero_edges_unpremultiply_an_opaque_source_on_the_device() {
+    // Zero edges make an opaque RGB image's borders partly transparent:
+    // the host path divides colour by that alpha, and so must the device.
+    let gpu = common::gpu();
+    let layout = Layout { channels: Channels::Rgb, depth: Depth::U8 };
+    let img = picture(layout, (80, 60));
+    let spec = ResizeSpec { edge: EdgeMode::Zero, ..ResizeSpec::new(Filter::MITCHELL, (80, 60), (37, 29)) };
+    let plan = Plan::new(&spec).unwrap();
+    let got = resize_stored(&img, &plan, Light::Linear, layout, Engine::Gpu(gpu)).unwrap();
+    let want = resize_stored(&img, &plan, Light::Linear, layout, Engine::Cpu).unwrap();
+    assert!(worst(&got, &want, Depth::U8) <= 1.0);
+    assert!(Conv::between(layout, layout, Light::Linear, true).unpremultiply);
+}
+
+#[test]
+fn stored_bytes_round_trip_through_their_layout() {
+    for (channels, depth) in LAYOUTS {
+        let layout = Layout { channels, depth };
+        let img = picture(layout, (13, 5));
+        let back = from_stored_bytes(13, 5, layout, img.as_bytes().to_vec()).unwrap();
+        assert_eq!(back, img, "{layout:?}");
+        assert!(from_stored_bytes(13, 4, layout, img.as_bytes().to_vec()).is_none(), "a short buffer");
+    }
+}
