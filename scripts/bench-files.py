@@ -79,6 +79,11 @@ def generate(dirpath, jpegs, pngs):
     return jdir, pdir, qdir
 
 
+def images(d):
+    """The images in d (not the manifest a batch leaves there)."""
+    return sorted(p for p in d.iterdir() if p.suffix in (".jpg", ".png"))
+
+
 def run(cmd, **kw):
     r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, **kw)
     if r.returncode != 0:
@@ -155,34 +160,34 @@ def main():
         return lambda: run([BIN, "batch", str(src), "-o", str(out), *flags])
 
     def pil(job, src):
-        files = sorted(map(str, src.iterdir()))
+        files = list(map(str, images(src)))
         return lambda: run([sys.executable, "-c", PILLOW, job, str(out), *files])
 
     jobs = [
         ("thumbs: JPEG -> 256 wide", jdir, nyq(jdir, "--width", "256"), [
             ("vipsthumbnail", have["vipsthumbnail"],
-             lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "-o", str(o) + "[Q=90]"], sorted(jdir.iterdir()), out)),
+             lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "-o", str(o) + "[Q=90]"], images(jdir), out)),
             ("Pillow thumbnail", have["pillow"], pil("thumbs", jdir)),
         ]),
         ("half-jpeg: JPEG -> 50 %", jdir, nyq(jdir, "--scale", "50%"), [
             ("vips resize", have["vips"],
-             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o) + "[Q=90]", "0.5", "--kernel", "mitchell"], sorted(jdir.iterdir()), out)),
+             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o) + "[Q=90]", "0.5", "--kernel", "mitchell"], images(jdir), out)),
             ("Pillow BICUBIC", have["pillow"], pil("half", jdir)),
         ]),
         ("half-png: RGBA PNG -> 50 %", pdir, nyq(pdir, "--scale", "50%"), [
             ("vips resize", have["vips"],
-             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], sorted(pdir.iterdir()), out)),
+             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], images(pdir), out)),
             ("Pillow BICUBIC", have["pillow"], pil("half", pdir)),
         ]),
         ("half-png16: 16-bit PNG -> 50 %", qdir, nyq(qdir, "--scale", "50%"), [
             ("vips resize", have["vips"],
-             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], sorted(qdir.iterdir()), out)),
+             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], images(qdir), out)),
         ]),
     ]
     print("| job | files | nyquist batch files/s | peer | peer files/s | nyquist / peer |")
     print("|---|---|---|---|---|---|")
     for name, src, nyq_cmd, peers in jobs:
-        n = len(list(src.iterdir()))
+        n = len(images(src))
         t = timed(nyq_cmd, out, a.runs)
         for peer, ok, cmd in peers:
             if not ok:

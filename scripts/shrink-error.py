@@ -23,7 +23,7 @@ BIN = os.environ.get("NYQUIST_BIN", str(ROOT / "target" / "debug" / "nyquist"))
 
 def main():
     d = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(os.environ.get("TMPDIR", "/tmp")) / "nyquist-bench-files" / "jpeg"
-    files = sorted(d.glob("*.jpg"))[:6]
+    files = sorted(d.glob("*.jpg"))[:int(os.environ.get("FILES", "6"))]
     if not files:
         sys.exit(f"no JPEGs in {d}: run scripts/bench-files.py first")
     print("| output width (from 3000) | IDCT scale | PSNR, dB (worst file) | max abs, LSB |")
