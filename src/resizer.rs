@@ -124,17 +124,21 @@ impl ResizeOptions {
     /// The plan for an input of `src` pixels, or `None` where
     /// [`only_shrink`](Self::only_shrink) leaves the image as it is.
     pub fn plan(&self, src: (usize, usize)) -> Result<Option<Plan>, ResizeError> {
+        self.spec(src)?.map(|s| Plan::new(&s)).transpose().map_err(ResizeError::from)
+    }
+
+    /// [`plan`](Self::plan)'s job, before its weight tables are built.
+    pub fn spec(&self, src: (usize, usize)) -> Result<Option<ResizeSpec>, ResizeError> {
         let r = self.size.resolve_with((src.0 as f64, src.1 as f64), self.only_shrink).map_err(ResizeError::Options)?;
         if self.size.leaves_alone(src, self.only_shrink) {
             return Ok(None);
         }
-        let spec = ResizeSpec {
+        Ok(Some(ResizeSpec {
             edge: self.edge,
             nonfinite: self.nonfinite,
             crop: r.crop,
             ..ResizeSpec::new(self.filter, src, r.dst)
-        };
-        Ok(Some(Plan::new(&spec)?))
+        }))
     }
 }
 
@@ -249,8 +253,8 @@ impl Resizer {
         let format = OutFormat::from_path(output)?;
         // Shrink-on-load, as `nyquist resize` does: the job is planned on
         // the full size, then run from the size the JPEG was decoded at.
-        let allow = |full: (usize, usize)| match options.plan(full) {
-            Ok(Some(plan)) if !options.exact_decode => plan.spec.shrink_allowed(),
+        let allow = |full: (usize, usize)| match options.spec(full) {
+            Ok(Some(spec)) if !options.exact_decode => spec.shrink_allowed(),
             _ => 1,
         };
         let loaded = image_io::load_shrunk(input, &allow)?;
@@ -258,13 +262,12 @@ impl Resizer {
         let layout = format
             .layout_for(Layout::of(img), options.depth)
             .map_err(|reason| ImageIoError::UnsupportedOutput { path: output.to_path_buf(), reason })?;
-        let out = match options.plan(loaded.full)? {
-            Some(plan) if loaded.shrink > 1 => {
+        let out = match options.spec(loaded.full)? {
+            Some(spec) => {
                 let decoded = (img.width() as usize, img.height() as usize);
-                let plan = Plan::new(&plan.spec.shrunk(loaded.shrink, decoded))?;
-                self.run(img, &plan, options.light, layout)?
+                self.run(img, &Plan::new(&spec.shrunk(loaded.shrink, decoded))?, options.light, layout)?
             }
-            _ => self.resize_to(img, options, layout)?,
+            None => crate::resize::relayout(img, options.light, layout),
         };
         let encoding = Encoding { jpeg_quality: options.jpeg_quality, png: options.png_compression };
         image_io::save(&out, output, format, encoding)?;

@@ -680,3 +680,30 @@ fn a_dash_reads_standard_input_and_writes_standard_output() {
     assert_eq!(o.status.code(), Some(2));
     assert!(o.stdout.is_empty());
 }
+
+#[test]
+fn jpegs_shrink_on_load_unless_exact_decode_and_png_compression_keeps_the_pixels() {
+    let dir = tmpdir();
+    // A JPEG large enough that a 64-wide output leaves room for 1/4 scale.
+    let big = dir.path().join("big.jpg");
+    let o = run(&["resize", s(&asset("coffee.png")), "-o", s(&big), "--width", "1200"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let small = dir.path().join("small.png");
+    let o = run(&["resize", s(&big), "-o", s(&small), "--width", "64"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && err.contains("decoded at 1/8 scale"), "{err}");
+    let o = run(&["resize", s(&big), "-o", s(&small), "--width", "64", "--exact-decode"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("decoded at"), "{err}");
+    // Every level writes the same pixels; best is no larger than fast.
+    let (fast, best) = (dir.path().join("fast.png"), dir.path().join("best.png"));
+    for (out, level) in [(&fast, "fast"), (&best, "best")] {
+        let o = run(&["resize", s(&asset("coffee.png")), "-o", s(out), "--width", "200", "--png-compression", level]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(image::open(&fast).unwrap(), image::open(&best).unwrap());
+    assert!(std::fs::metadata(&best).unwrap().len() <= std::fs::metadata(&fast).unwrap().len());
+    let (coffee, bad) = (asset("coffee.png"), dir.path().join("bad.png"));
+    let args = ["resize", s(&coffee), "-o", s(&bad), "--width", "9", "--png-compression", "max"];
+    expect_failure(&args, &bad, 2, "png-compression");
+}

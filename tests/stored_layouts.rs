@@ -30,9 +30,10 @@ const LAYOUTS: [(Channels, Depth); 10] = [
 /// alpha included, where colour is meaningless), widths that are not
 /// multiples of 4 (the packing's ragged ends).
 fn picture(layout: Layout, (w, h): (u32, u32)) -> DynamicImage {
-    let photo = image::open(common::asset("chelsea.png")).unwrap().resize_exact(w, h, image::imageops::Triangle);
+    let photo =
+        image::open(common::asset("chelsea.png")).unwrap().resize_exact(w, h, image::imageops::Triangle).to_rgb32f();
     let rgba = image::Rgba32FImage::from_fn(w, h, |x, y| {
-        let p = photo.get_pixel_or(x, y);
+        let p = photo.get_pixel(x, y);
         let a = if layout.channels.has_alpha() { ((x * 7 + y * 3) % 64) as f32 / 63.0 } else { 1.0 };
         image::Rgba([p[0], p[1], p[2], a])
     });
@@ -49,18 +50,6 @@ fn picture(layout: Layout, (w, h): (u32, u32)) -> DynamicImage {
         (Channels::Rgb, Depth::F32) => f.to_rgb32f().into(),
         (Channels::Rgba, Depth::F32) => f,
         _ => unreachable!(),
-    }
-}
-
-trait GetOr {
-    fn get_pixel_or(&self, x: u32, y: u32) -> [f32; 3];
-}
-
-impl GetOr for DynamicImage {
-    fn get_pixel_or(&self, x: u32, y: u32) -> [f32; 3] {
-        use image::GenericImageView;
-        let p = self.get_pixel(x, y);
-        [p[0], p[1], p[2]].map(|v| f32::from(v) / 255.0)
     }
 }
 

@@ -4,11 +4,12 @@
 //! resampling stage (this thread; it owns the device) → a bounded queue
 //! (`jobs` slots) → `jobs` encoder threads, which write atomically and record
 //! each finished output in the manifest. In memory at once, whatever the
-//! number of files: at most `2·jobs + 1` working images (being decoded or
-//! queued, and on the device) of 16 bytes per pixel on the GPU path (32 on
-//! the CPU path), each decoder briefly also holding its file's bytes and
-//! decoded image, plus at most `2·jobs + 2` outputs (queued, being encoded,
-//! and one waiting to be queued). Inputs are limited to `MAX_INPUT_PIXELS`
+//! number of files: at most `2·jobs + 1` decoded images in their stored
+//! layout (being decoded or queued, and on the device, which converts
+//! them; the CPU reference and jobs too large for the image path also
+//! hold a working copy of 16 or 32 bytes per pixel), each decoder briefly
+//! also holding its file's bytes, plus at most `2·jobs + 2` outputs
+//! (queued, being encoded, and one waiting to be queued). Inputs are limited to `MAX_INPUT_PIXELS`
 //! and outputs to `MAX_OUTPUT_PIXELS`; lower `--jobs` to lower the bound.
 
 use std::collections::HashMap;

@@ -74,12 +74,7 @@ pub fn from_working<T: Sample>(img: &Image<T>, layout: Layout, linear: bool) -> 
     let encode = |v: f64| if linear { linear_to_srgb(v) } else { v };
     let to_linear = |v: f64| if linear { v } else { srgb_to_linear(v) };
     let grey = |p: &[T; 4]| p[0].to_f64();
-    let ch = match layout.channels {
-        Channels::L => 1,
-        Channels::La => 2,
-        Channels::Rgb => 3,
-        Channels::Rgba => 4,
-    };
+    let ch = layout.channels.count();
     let is_alpha = |c: usize| (ch == 2 && c == 1) || (ch == 4 && c == 3);
     // The working value behind channel `c` of the stored pixel.
     let sample = |p: &[T; 4], c: usize| -> f64 {
@@ -102,42 +97,24 @@ pub fn from_working<T: Sample>(img: &Image<T>, layout: Layout, linear: bool) -> 
             })
             .collect()
     };
-    let sized = "buffer length matches its dimensions";
-    match layout.depth {
-        Depth::U8 => {
-            let raw: Vec<u8> = quantised(255.0).into_iter().map(|v| v as u8).collect();
-            match layout.channels {
-                Channels::L => DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-                Channels::La => DynamicImage::ImageLumaA8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-                Channels::Rgb => DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-                Channels::Rgba => DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-            }
-        }
-        Depth::U16 => {
-            let raw: Vec<u16> = quantised(65535.0).into_iter().map(|v| v as u16).collect();
-            match layout.channels {
-                Channels::L => DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-                Channels::La => DynamicImage::ImageLumaA16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-                Channels::Rgb => DynamicImage::ImageRgb16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-                Channels::Rgba => DynamicImage::ImageRgba16(image::ImageBuffer::from_raw(w, h, raw).expect(sized)),
-            }
-        }
+    let (bytes, stored): (Vec<u8>, Layout) = match layout.depth {
+        Depth::U8 => (quantised(255.0).into_iter().map(|v| v as u8).collect(), layout),
+        Depth::U16 => (quantised(65535.0).into_iter().flat_map(|v| (v as u16).to_ne_bytes()).collect(), layout),
         Depth::F32 => {
+            // Float layouts are colour (no grey f32 is kept).
             let alpha = layout.channels.has_alpha();
             let n = if alpha { 4 } else { 3 };
-            let raw: Vec<f32> = img
+            let bytes = img
                 .pixels
                 .iter()
                 .flat_map(|p| (0..n).map(move |c| (p, c)))
                 .map(|(p, c)| if c == 3 { p[3].to_f64() as f32 } else { to_linear(p[c].to_f64()) as f32 })
+                .flat_map(f32::to_ne_bytes)
                 .collect();
-            if alpha {
-                DynamicImage::ImageRgba32F(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
-            } else {
-                DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
-            }
+            (bytes, Layout { channels: if alpha { Channels::Rgba } else { Channels::Rgb }, depth: Depth::F32 })
         }
-    }
+    };
+    from_stored_bytes(w, h, stored, bytes).expect("buffer length matches its dimensions")
 }
 
 /// A stored image of `layout` from its samples' bytes (native-endian, as

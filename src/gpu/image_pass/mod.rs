@@ -1,8 +1,11 @@
 //! Host side of `shaders/resample_image.wgsl`: the fast path of
-//! [`GpuResampler::run`](super::GpuResampler::run) and of 8-bit RGBA jobs.
+//! [`GpuResampler::run`](super::GpuResampler::run) (working values) and of
+//! [`GpuResampler::run_stored`](super::GpuResampler::run_stored) (a stored
+//! image's bytes, converted on the device both ways).
 //!
 //! Each pass writes a storage buffer, in row bands that each fit one
-//! binding. The first reads the source as a read-only storage texture; a
+//! binding. The first reads the source as a read-only storage texture
+//! (working f32, or the stored bytes in an `Rgba32Uint` one); a
 //! second pass reads the first one's buffer in place, in windows of the
 //! rows its bands reach (a texture copy where a window cannot fit one
 //! binding). Where a job allows it (no NaN or infinity to honour,
@@ -358,7 +361,7 @@ impl ImagePasses {
     /// [`ImageJob::step_names`] names them, with a leading `"copy"` where the
     /// upload went through a staging buffer into a texture: where the host
     /// does not write the source texture itself
-    /// ([`Tuning::host_write`]), RGBA8 sources, devices
+    /// ([`Tuning::host_write`]), stored sources, devices
     /// whose storage buffers do not map, and f32 jobs the fused kernel runs
     /// with its row barriers.
     pub fn last_steps(&self) -> Vec<&'static str> {

@@ -74,8 +74,9 @@ impl PreparedJob {
         }
     }
 
-    /// The buffer the job writes where it owns one (tightly packed rows, 16
-    /// bytes per pixel, or 4 for RGBA8); `None` where it writes the
+    /// The buffer the job writes where it owns one (rows
+    /// [`ImageJob::stride`] pixels apart, 16 bytes per pixel, or 4 for
+    /// RGBA8); `None` where it writes the
     /// caller's buffer.
     pub fn output(&self) -> Option<&wgpu::Buffer> {
         match self {

@@ -433,13 +433,8 @@ impl GpuResampler {
         conv: Rgba8Conv,
         dst: &mut Vec<u8>,
     ) -> Option<Result<(), GpuError>> {
-        if !self.takes_image_path(plan) {
-            return None;
-        }
         let rgba8 = crate::image_io::Layout::RGBA8;
-        Some(self.with_scopes("resampling", || {
-            self.image.run(plan, Source::Stored(src, rgba8), Dest::Stored(dst, rgba8), Conv::rgba8(conv), &self.limits)
-        }))
+        self.run_stored_into(plan, (src, rgba8), (dst, rgba8), Conv::rgba8(conv))
     }
 
     /// Resamples a stored image's samples (`plan.spec.src` pixels in
@@ -455,22 +450,25 @@ impl GpuResampler {
         dst_layout: crate::image_io::Layout,
         conv: Conv,
     ) -> Option<Result<Vec<u8>, GpuError>> {
+        let mut out = Vec::new();
+        self.run_stored_into(plan, (src, src_layout), (&mut out, dst_layout), conv).map(|r| r.map(|()| out))
+    }
+
+    /// [`run_stored`](Self::run_stored) into `dst`, reused as
+    /// [`run_into`](Self::run_into) reuses its image.
+    pub fn run_stored_into(
+        &self,
+        plan: &Plan,
+        (src, src_layout): (&[u8], crate::image_io::Layout),
+        (dst, dst_layout): (&mut Vec<u8>, crate::image_io::Layout),
+        conv: Conv,
+    ) -> Option<Result<(), GpuError>> {
         if !self.takes_image_path(plan) {
             return None;
         }
-        let mut out = Vec::new();
-        Some(
-            self.with_scopes("resampling", || {
-                self.image.run(
-                    plan,
-                    Source::Stored(src, src_layout),
-                    Dest::Stored(&mut out, dst_layout),
-                    conv,
-                    &self.limits,
-                )
-            })
-            .map(|()| out),
-        )
+        Some(self.with_scopes("resampling", || {
+            self.image.run(plan, Source::Stored(src, src_layout), Dest::Stored(dst, dst_layout), conv, &self.limits)
+        }))
     }
 
     /// The image path itself, for tests and benchmarks that look at the
