@@ -430,30 +430,11 @@ fn out_code(c: vec4<f32>, k: u32) -> u32 {
     return quantise(v, select(255.0, 65535.0, DST_BYTES == 2u));
 }
 
-// Packs stored samples into dst_raw, a word at a time from word `at`:
-// whole texels where a block's bytes are (4 outputs of 4, 8, 12 or 16
-// bytes each: on llvmpipe one lane loop per texel instead of four).
+// Packs stored samples into dst_raw, a word at a time from word `at`.
 struct Packer {
     at: u32,
     word: u32,
     fill: u32,
-    quad: vec4<u32>,
-    n: u32,
-}
-
-fn put_word(s: ptr<function, Packer>, word: u32) {
-    if ((DST_CHANNELS * DST_BYTES) % 4u == 0u) {
-        (*s).quad[(*s).n] = word;
-        (*s).n = (*s).n + 1u;
-        if ((*s).n == 4u) {
-            dst_raw[(*s).at / 4u] = (*s).quad;
-            (*s).at = (*s).at + 4u;
-            (*s).n = 0u;
-        }
-    } else {
-        dst_raw[(*s).at / 4u][(*s).at % 4u] = word;
-        (*s).at = (*s).at + 1u;
-    }
 }
 
 fn put_pixel(s: ptr<function, Packer>, v: vec4<f32>) {
@@ -462,7 +443,8 @@ fn put_pixel(s: ptr<function, Packer>, v: vec4<f32>) {
         (*s).word = (*s).word | (out_code(c, k) << (8u * (*s).fill));
         (*s).fill = (*s).fill + DST_BYTES;
         if ((*s).fill == 4u) {
-            put_word(s, (*s).word);
+            dst_raw[(*s).at / 4u][(*s).at % 4u] = (*s).word;
+            (*s).at = (*s).at + 1u;
             (*s).word = 0u;
             (*s).fill = 0u;
         }
@@ -471,7 +453,7 @@ fn put_pixel(s: ptr<function, Packer>, v: vec4<f32>) {
 
 // Stores outputs o .. o + 3 (o a multiple of 4) as stored samples.
 fn store_stored(o: u32, a: Acc) {
-    var s = Packer(o * DST_CHANNELS * DST_BYTES / 4u, 0u, 0u, vec4<u32>(0u), 0u);
+    var s = Packer(o * DST_CHANNELS * DST_BYTES / 4u, 0u, 0u);
     put_pixel(&s, a.a0);
     put_pixel(&s, a.a1);
     put_pixel(&s, a.a2);
