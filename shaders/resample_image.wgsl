@@ -302,17 +302,15 @@ fn pick4(v: vec4<u32>, i: u32) -> u32 {
 
 // The linear value of an sRGB code of SRC_BYTES bytes.
 fn decode(code: u32) -> f32 {
-    if (SRC_BYTES == 1u) {
-        return textureLoad(lut, vec2<u32>(code, 0u)).x;
-    }
-    return textureLoad(lut, vec2<u32>(code & 255u, 1u + (code >> 8u))).x;
+    let row = select(0u, 1u + (code >> 8u), SRC_BYTES == 2u);
+    return textureLoad(lut, vec2<u32>(code & 255u, row)).x;
 }
 
 // Sample c of the stored pixel whose first byte is byte o of texel lo (hi
 // is the next texel), as a working value before premultiplication.
 fn raw_sample(lo: vec4<u32>, hi: vec4<u32>, o: u32, c: u32, colour: bool) -> f32 {
     let b = o + c * SRC_BYTES;
-    let word = select(pick4(lo, (b / 4u) % 4u), pick4(hi, (b / 4u) % 4u), b >= 16u);
+    let word = pick4(select(lo, hi, b >= 16u), (b / 4u) % 4u);
     if (SRC_BYTES == 4u) {
         return bitcast<f32>(word);
     }
@@ -649,11 +647,11 @@ fn mac(a: ptr<function, Acc>, i: u32, w: vec4<f32>, v: vec4<f32>) {
     if (in_reach(3u, i)) { (*a).a3 = (*a).a3 + w.w * v; }
 }
 
+// One load call, not one per axis: drivers compile every inlined copy
+// before folding the dead ones, and this runs once per block pixel.
 fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {
-    if (vertical) {
-        return load(fixed, j);
-    }
-    return load(j, fixed);
+    let xy = select(vec2<i32>(j, fixed), vec2<i32>(fixed, j), vertical);
+    return load(xy.x, xy.y);
 }
 
 // The block's four sums at `fixed` (a row for pass_h4, a column for pass_v4).
