@@ -139,6 +139,45 @@ fn a_folder_with_only_other_files_beside_the_images_succeeds() {
     assert!(out.join("a.tif").is_file());
 }
 
+/// The stage times, parsed from the summary: name -> seconds.
+fn stage_times(err: &str) -> BTreeMap<String, f64> {
+    let line = err.lines().find(|l| l.starts_with("time by stage")).unwrap_or_else(|| panic!("no stage line: {err}"));
+    let list = line.split_once(": ").unwrap().1.split(';').next().unwrap();
+    list.split(", ")
+        .map(|p| {
+            let (name, secs) = p.rsplit_once(' ').unwrap();
+            (name.to_string(), secs.parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn a_batch_says_where_its_time_went_by_stage() {
+    let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let input = d.path().join("in");
+    std::fs::create_dir_all(&input).unwrap();
+    for (i, name) in ["coffee.png", "chelsea.png", "retina.jpg"].iter().enumerate() {
+        let ext = name.rsplit_once('.').unwrap().1;
+        std::fs::copy(common::asset(name), input.join(format!("{i}.{ext}"))).unwrap();
+    }
+    let out = d.path().join("gpu");
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "64", "--format", "jpg"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let t = stage_times(&err);
+    for stage in ["decode", "upload", "setup", "GPU", "readback", "encode"] {
+        assert!(t.contains_key(stage), "{stage} missing: {err}");
+    }
+    assert!(t["decode"] > 0.0 && t["GPU"] > 0.0, "{err}");
+    let out = d.path().join("cpu");
+    let o = nyquist(&["batch", s(&input), "-o", s(&out), "--width", "64", "--backend", "cpu"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let t = stage_times(&err);
+    assert!(t.contains_key("decode") && t.contains_key("resample (host)"), "{err}");
+    assert!(!t.contains_key("GPU") && !t.contains_key("upload"), "the CPU engine has no GPU stages: {err}");
+}
+
 #[test]
 fn reruns_resume_overwrite_redoes_and_dry_run_writes_nothing() {
     let d = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();

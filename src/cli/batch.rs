@@ -106,6 +106,7 @@ enum Status {
 
 /// Shared counters, the log and the progress display.
 struct Report {
+    stages: Mutex<Stages>,
     done: AtomicUsize,
     skipped: AtomicUsize,
     failed: AtomicUsize,
@@ -116,7 +117,49 @@ struct Report {
     start: Instant,
 }
 
+/// Where a batch's time went, in ms summed over the threads of each stage.
+#[derive(Debug, Default)]
+struct Stages {
+    decode: f64,
+    upload: f64,
+    setup: f64,
+    gpu: f64,
+    readback: f64,
+    /// Resampling outside the GPU's stages: the CPU engine, or the host's
+    /// share of a GPU job (relayouts, output images).
+    host: f64,
+    encode: f64,
+}
+
+impl Stages {
+    /// One line for the summary: each stage's seconds and how many times
+    /// the wall time the stages kept busy (their overlap).
+    fn line(&self, wall_s: f64) -> String {
+        let parts = [
+            ("decode", self.decode),
+            ("upload", self.upload),
+            ("setup", self.setup),
+            ("GPU", self.gpu),
+            ("readback", self.readback),
+            ("resample (host)", self.host),
+            ("encode", self.encode),
+        ];
+        let total: f64 = parts.iter().map(|p| p.1).sum();
+        let list: Vec<String> =
+            parts.iter().filter(|p| p.1 > 0.0).map(|(n, ms)| format!("{n} {:.3}", ms / 1e3)).collect();
+        format!(
+            "time by stage (s, summed over threads): {}; {:.1}x the wall time",
+            list.join(", "),
+            total / 1e3 / wall_s.max(1e-9)
+        )
+    }
+}
+
 impl Report {
+    fn stage(&self, f: impl FnOnce(&mut Stages)) {
+        f(&mut self.stages.lock().unwrap_or_else(|p| p.into_inner()));
+    }
+
     /// A line for the user that is not a file's outcome.
     fn note(&self, what: &str) {
         match &self.bar {
@@ -309,6 +352,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         b
     });
     let report = Arc::new(Report {
+        stages: Mutex::new(Stages::default()),
         done: AtomicUsize::new(0),
         skipped: AtomicUsize::new(0),
         failed: AtomicUsize::new(0),
@@ -399,6 +443,9 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         done as f64 / secs.max(1e-9),
         mpix / secs.max(1e-9)
     );
+    if done > 0 {
+        eprintln!("{}", report.stages.lock().unwrap_or_else(|p| p.into_inner()).line(secs));
+    }
     if STOP.load(Ordering::SeqCst) {
         std::process::exit(130);
     }
@@ -433,6 +480,7 @@ fn decode_worker(
                         reason: "internal error while decoding".into(),
                     })
                 });
+        report.stage(|t| t.decode += started.elapsed().as_secs_f64() * 1e3);
         match decoded {
             Ok(loaded) => {
                 if let Some(note) = &loaded.note {
@@ -503,6 +551,7 @@ fn resample_stage(
             }
         };
         let untouched = geometry.untouched(full);
+        let resampling = Instant::now();
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             if untouched {
                 // --only-shrink on an image the size would not shrink:
@@ -513,6 +562,18 @@ fn resample_stage(
             }
         }))
         .unwrap_or_else(|_| Err("internal error while resampling".into()));
+        let total = resampling.elapsed().as_secs_f64() * 1e3;
+        report.stage(|t| match gpu.filter(|_| !untouched) {
+            Some(g) => {
+                let s = g.last_stage_times();
+                t.upload += s.upload;
+                t.setup += s.setup;
+                t.gpu += s.gpu;
+                t.readback += s.readback;
+                t.host += (total - s.upload - s.setup - s.gpu - s.readback).max(0.0);
+            }
+            None => t.host += total,
+        });
         let image = match result {
             Ok(i) => i,
             Err(e) => {
@@ -550,6 +611,7 @@ fn encode_worker(rx: &Mutex<Receiver<Resampled>>, report: &Report, manifest: &Ma
             report.file(&r.job, Status::Failed, &format!("cannot update the manifest: {e}"), ms(), 0);
             continue;
         }
+        let encoding_started = Instant::now();
         let saved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             image_io::save(&r.image, &r.job.output, format, encoding)
         }))
@@ -559,6 +621,7 @@ fn encode_worker(rx: &Mutex<Receiver<Resampled>>, report: &Report, manifest: &Ma
                 reason: "internal error while encoding".into(),
             })
         });
+        report.stage(|t| t.encode += encoding_started.elapsed().as_secs_f64() * 1e3);
         match saved {
             Ok(()) => {
                 if let Err(e) = manifest.record(&r.job.rel, &r.key) {

@@ -4,7 +4,9 @@
 
 use std::collections::HashMap;
 use std::hash::Hash;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use super::GpuError;
 
 /// Device tables a route keeps, most recent last: a batch reuses one or two
 /// sizes, and a changing size every call stays bounded.
@@ -24,6 +26,66 @@ impl<K: Hash + Eq> Pipelines<K> {
     pub fn get(&self, key: K, build: impl FnOnce() -> wgpu::ComputePipeline) -> wgpu::ComputePipeline {
         let mut map = self.map.lock().unwrap_or_else(|p| p.into_inner());
         map.entry(key).or_insert_with(build).clone()
+    }
+}
+
+/// [`Pipelines`] whose builds run on threads of their own.
+pub(crate) struct SpawnedPipelines<K> {
+    map: Mutex<HashMap<K, Pending>>,
+}
+
+/// A pipeline that is built, or being built on a thread of its own: a job
+/// that needs two new pipelines compiles them at once (on lavapipe each
+/// takes a core for a tenth of a second or more).
+#[derive(Debug, Clone)]
+pub(crate) struct Pending(Arc<OnceLock<Result<wgpu::ComputePipeline, String>>>);
+
+impl Pending {
+    /// Waits for the build; one that panicked (a validation error) gives
+    /// its message.
+    pub fn wait(&self) -> Result<(), GpuError> {
+        match self.0.wait() {
+            Ok(_) => Ok(()),
+            Err(m) => Err(GpuError::Wgpu { stage: "building a pipeline", message: m.clone() }),
+        }
+    }
+
+    /// The pipeline, if its build has finished and succeeded.
+    pub fn ready(&self) -> Option<&wgpu::ComputePipeline> {
+        self.0.get().and_then(|r| r.as_ref().ok())
+    }
+}
+
+impl<K: Hash + Eq> SpawnedPipelines<K> {
+    pub fn new() -> SpawnedPipelines<K> {
+        SpawnedPipelines { map: Mutex::new(HashMap::new()) }
+    }
+
+    /// The pipeline of `key`, its build started on a new thread the first
+    /// time; [`Pending::wait`] before use.
+    pub fn spawn(&self, key: K, build: impl FnOnce() -> wgpu::ComputePipeline + Send + 'static) -> Pending {
+        let mut map = self.map.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = map.get(&key) {
+            return p.clone();
+        }
+        let pending = Pending(Arc::new(OnceLock::new()));
+        map.insert(key, pending.clone());
+        let cell = pending.clone();
+        let run = move || {
+            let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(build)).map_err(|e| {
+                e.downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "the pipeline build panicked".into())
+            });
+            let _ = cell.0.set(built);
+        };
+        // Where no thread can be started, the build runs here.
+        let cell = pending.clone();
+        if let Err(e) = std::thread::Builder::new().name("nyquist pipeline".into()).spawn(run) {
+            let _ = cell.0.set(Err(format!("cannot start a thread to build a pipeline: {e}")));
+        }
+        pending
     }
 }
 
@@ -65,6 +127,26 @@ impl<K: PartialEq, V: Clone> Tables<K, V> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_pipeline_build_that_panics_is_an_error_not_a_hang_and_runs_once() {
+        let p: SpawnedPipelines<u32> = SpawnedPipelines::new();
+        let builds = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let b = builds.clone();
+        let first = p.spawn(7, move || {
+            b.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            panic!("no entry point pass_x")
+        });
+        let again = p.spawn(7, || unreachable!("a key is built once"));
+        for pending in [first, again] {
+            match pending.wait() {
+                Err(GpuError::Wgpu { message, .. }) => assert!(message.contains("pass_x"), "{message}"),
+                other => panic!("expected the build's message, got {other:?}"),
+            }
+            assert!(pending.ready().is_none());
+        }
+        assert_eq!(builds.load(std::sync::atomic::Ordering::SeqCst), 1);
+    }
 
     #[test]
     fn tables_keep_the_most_recently_used_and_build_each_once() {

@@ -17,6 +17,7 @@ mod tuning;
 pub mod zoneplate;
 
 pub use context::GpuContext;
+pub use image_pass::StageTimes;
 pub use resample::{DeviceJob, DeviceSource, GpuResampler, PreparedJob, TileLimits};
 pub use texture::{TextureParams, TextureResampler};
 pub use tuning::{RowSync, Tuning};

@@ -3,7 +3,7 @@
 //! of the same shape.
 
 use super::job::{padded_stride, record, Input, Step};
-use super::{raw_size, Conv, Dest, ImageJob, ImagePasses, Source};
+use super::{raw_size, Conv, Dest, ImageJob, ImagePasses, Source, StageTimes};
 use crate::gpu::host_copy::{copy_run, par_copy, upload_rows, PixelOp, Scanned};
 use crate::gpu::host_image::HostImage;
 use crate::gpu::limits::TileLimits;
@@ -91,6 +91,7 @@ impl ImagePasses {
         conv: Conv,
         limits: &TileLimits,
     ) -> Result<(), GpuError> {
+        let started = std::time::Instant::now();
         let (sw, sh) = plan.spec.src;
         // The source texture: working values, or the stored bytes as they
         // are, in whole 16-byte texels per row.
@@ -218,6 +219,7 @@ impl ImagePasses {
             Dest::Stored(_, l) => Some(*l),
             Dest::F32(_) => None,
         };
+        let uploaded = std::time::Instant::now();
         let job = self.prepare_input(plan, input, dst_layout, conv, nonfinite, limits)?;
         let new_encoder =
             || device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample_image") });
@@ -228,6 +230,7 @@ impl ImagePasses {
             names.insert(0, "copy");
         }
         *self.last_steps.lock().unwrap_or_else(|p| p.into_inner()) = names;
+        let prepared = std::time::Instant::now();
         job.encode_split(&mut encoder, limits.max_work, |e| {
             let full = std::mem::replace(e, new_encoder());
             queue.submit([full.finish()]);
@@ -251,6 +254,7 @@ impl ImagePasses {
         queue.submit([encoder.finish()]);
         let mapped = readback.as_ref().unwrap_or(&job.out);
         self.ctx.map_and_wait(mapped, wgpu::MapMode::Read)?;
+        let computed = std::time::Instant::now();
         {
             let view = mapped
                 .get_mapped_range(..)
@@ -281,6 +285,13 @@ impl ImagePasses {
             }
         }
         mapped.unmap();
+        let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
+        *self.last_times.lock().unwrap_or_else(|p| p.into_inner()) = StageTimes {
+            upload: ms(started, uploaded),
+            setup: ms(uploaded, prepared),
+            gpu: ms(prepared, computed),
+            readback: ms(computed, std::time::Instant::now()),
+        };
         let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
         keep.push(out_buf);
         keep.extend(readback);

@@ -5,6 +5,7 @@ use super::kernel::{Kernel, Key};
 use super::tables::{block_span, input_rows, schedule_table, table_width, whole_blocks, MAX_SPAN};
 use super::{Conv, ImagePasses, Params, TableKind, BAND_ALIGN, WG};
 use crate::fused::{Schedule, SEGMENT_ROWS};
+use crate::gpu::cache::Pending;
 use crate::gpu::limits::TileLimits;
 use crate::gpu::GpuError;
 use crate::image_io::{Depth, Layout};
@@ -26,18 +27,8 @@ pub(super) enum Input<'a> {
 /// One recorded step of a job.
 #[derive(Debug)]
 pub(super) enum Step {
-    Dispatch {
-        pipeline: wgpu::ComputePipeline,
-        bind: wgpu::BindGroup,
-        groups: (u32, u32),
-        work: u64,
-        name: &'static str,
-    },
-    Copy {
-        buffer: wgpu::Buffer,
-        stride_bytes: u32,
-        texture: wgpu::Texture,
-    },
+    Dispatch { pipeline: Pending, bind: wgpu::BindGroup, groups: (u32, u32), work: u64, name: &'static str },
+    Copy { buffer: wgpu::Buffer, stride_bytes: u32, texture: wgpu::Texture },
 }
 
 /// A job bound to device resources: the source texture in, `out` written.
@@ -61,6 +52,16 @@ pub struct ImageJob {
 }
 
 impl ImageJob {
+    /// The job once every pipeline it dispatches is built.
+    fn resolved(self) -> Result<ImageJob, GpuError> {
+        for step in &self.steps {
+            if let Step::Dispatch { pipeline, .. } = step {
+                pipeline.wait()?;
+            }
+        }
+        Ok(self)
+    }
+
     /// Records every pass and copy of the job into `encoder`, in order.
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
         self.encode_split(encoder, u64::MAX, |_| {});
@@ -115,9 +116,12 @@ pub(super) fn record(step: &Step, encoder: &mut wgpu::CommandEncoder) {
                 label: Some("resample_image"),
                 timestamp_writes: None,
             });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, bind, &[]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
+            // Jobs are resolved before they are handed out: always ready.
+            if let Some(p) = pipeline.ready() {
+                pass.set_pipeline(p);
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(groups.0, groups.1, 1);
+            }
         }
         Step::Copy { buffer, stride_bytes, texture } => {
             encoder.copy_buffer_to_texture(
@@ -233,7 +237,7 @@ impl ImagePasses {
             return Err(GpuError::Unsupported("an identity plan has no passes".into()));
         }
         if let Some(job) = self.prepare_fused(plan, src, dst, conv, nonfinite, limits) {
-            return Ok(job);
+            return job.resolved();
         }
         let src_layout = match src {
             Input::Raw(_, l) => Some(l),
@@ -374,7 +378,7 @@ impl ImagePasses {
             (w, h) = (nw, nh);
         }
         let out = out.ok_or_else(|| GpuError::Unsupported("no pass ran".into()))?;
-        Ok(ImageJob { steps, out, size: (dw, dh), stride: out_stride, dst, keep, textures })
+        ImageJob { steps, out, size: (dw, dh), stride: out_stride, dst, keep, textures }.resolved()
     }
 
     /// Appends pass_pack's dispatches: the working values in `src` (rows

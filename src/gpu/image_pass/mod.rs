@@ -44,7 +44,7 @@ use std::sync::Mutex;
 
 use wgpu::util::DeviceExt;
 
-use super::cache::{Pipelines, Tables};
+use super::cache::{Pending, SpawnedPipelines, Tables};
 use super::context::{buffer_entry, compute_pipeline, storage_entry, texture_descriptor};
 use super::host_image::HostImage;
 use super::{GpuContext, Tuning};
@@ -197,6 +197,22 @@ pub enum Dest<'a> {
     Stored(&'a mut Vec<u8>, Layout),
 }
 
+/// Where the host's clock saw a job's time go, in ms, for the stage times
+/// `nyquist batch` reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Copying the source's bytes up (into a mapped texture or a staging
+    /// buffer).
+    pub upload: f64,
+    /// Building the job: its pipelines (the first time a batch needs
+    /// them), tables and bind groups.
+    pub setup: f64,
+    /// From the first submission until the output maps: the device's work.
+    pub gpu: f64,
+    /// Copying the output out of the mapped buffer.
+    pub readback: f64,
+}
+
 /// Pipelines, cached tables and placeholder resources of the image path on
 /// one device.
 pub struct ImagePasses {
@@ -204,7 +220,7 @@ pub struct ImagePasses {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Pipelines<Key>,
+    pipelines: SpawnedPipelines<Key>,
     tables: Tables<(u64, TableKind), wgpu::Texture>,
     lut: wgpu::Texture,
     dummy_f32: wgpu::Texture,
@@ -226,6 +242,7 @@ pub struct ImagePasses {
     fusable: bool,
     /// The steps of the last [`run`](Self::run), upload copy included.
     last_steps: Mutex<Vec<&'static str>>,
+    last_times: Mutex<StageTimes>,
     /// The last job's buffers and textures, kept for a next job of the same
     /// shape: fresh allocations of hundreds of MiB cost more in page faults
     /// than the passes themselves on a CPU adapter.
@@ -342,7 +359,7 @@ impl ImagePasses {
             module,
             layout,
             pipeline_layout,
-            pipelines: Pipelines::new(),
+            pipelines: SpawnedPipelines::new(),
             tables: Tables::new(),
             lut,
             dummy_f32,
@@ -353,6 +370,7 @@ impl ImagePasses {
             tuning,
             fusable,
             last_steps: Mutex::new(Vec::new()),
+            last_times: Mutex::new(StageTimes::default()),
             pool: Mutex::new(Pool::default()),
         }
     }
@@ -366,6 +384,11 @@ impl ImagePasses {
     /// with its row barriers.
     pub fn last_steps(&self) -> Vec<&'static str> {
         self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
+    }
+
+    /// The stage times of the last job [`run`](Self::run) ran.
+    pub fn last_times(&self) -> StageTimes {
+        *self.last_times.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     /// The block kernels' shape for table `t`, whose [`block_span`] is
@@ -409,10 +432,12 @@ impl ImagePasses {
         *pool = Pool { buffers, textures, host_images };
     }
 
-    fn pipeline(&self, key: Key) -> wgpu::ComputePipeline {
-        self.pipelines.get(key, || {
-            compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, key.entry_point(), &key.constants())
-        })
+    /// The pipeline of `key`, building on its own thread if new: the job
+    /// waits for all of its pipelines at once ([`ImageJob::resolved`]).
+    fn pipeline(&self, key: Key) -> Pending {
+        let (device, layout, module) = (self.ctx.device.clone(), self.pipeline_layout.clone(), self.module.clone());
+        self.pipelines
+            .spawn(key, move || compute_pipeline(&device, &layout, &module, key.entry_point(), &key.constants()))
     }
 
     /// A table as an `Rgba32Uint` texture (layouts in the shader header):

@@ -202,6 +202,12 @@ impl GpuResampler {
         }
     }
 
+    /// Where the last image job's time went (upload, setup, GPU,
+    /// readback), as the host's clock saw it.
+    pub fn last_stage_times(&self) -> super::image_pass::StageTimes {
+        self.image.last_times()
+    }
+
     /// How many whole tables are cached on the device (both paths).
     pub fn cached_tables(&self) -> usize {
         self.tables.len() + self.image.cached_tables()
