@@ -164,3 +164,154 @@ fn random_command_lines_never_panic() {
         }
     }
 }
+
+/// Small seeds in each format the long run covers, made by nyquist's own
+/// encoders from a bundled photo: PNG (grey, RGB, 16-bit RGBA), JPEG
+/// (colour and grey), TIFF (8- and 16-bit) and EXR.
+fn format_seeds() -> Vec<(&'static str, Vec<u8>)> {
+    use image::DynamicImage as D;
+    use nyquist::image_io::{encode, Encoding, OutFormat};
+    let photo = nyquist::image_io::load(&common::asset("chelsea.png")).unwrap();
+    let small = photo.resize_exact(40, 24, image::imageops::FilterType::Triangle);
+    let variants: [(&str, OutFormat, D); 8] = [
+        ("png", OutFormat::Png, D::ImageLuma8(small.to_luma8())),
+        ("png", OutFormat::Png, D::ImageRgb8(small.to_rgb8())),
+        ("png", OutFormat::Png, D::ImageRgba16(small.to_rgba16())),
+        ("jpg", OutFormat::Jpeg, D::ImageRgb8(small.to_rgb8())),
+        ("jpg", OutFormat::Jpeg, D::ImageLuma8(small.to_luma8())),
+        ("tif", OutFormat::Tiff, D::ImageRgb8(small.to_rgb8())),
+        ("tif", OutFormat::Tiff, D::ImageRgba16(small.to_rgba16())),
+        ("exr", OutFormat::Exr, D::ImageRgb32F(small.to_rgb32f())),
+    ];
+    variants
+        .into_iter()
+        .map(|(ext, format, img)| {
+            let mut out = std::io::Cursor::new(Vec::new());
+            encode(&img, format, Encoding::default(), &mut out).unwrap();
+            (ext, out.into_inner())
+        })
+        .collect()
+}
+
+/// The peak resident memory of this process, in bytes (Linux).
+fn peak_rss() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let kb =
+        status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().split(' ').next()?.parse().ok());
+    kb.unwrap_or(0u64) * 1024
+}
+
+/// The long run: `NYQUIST_FUZZ_ITERS=1000000` feeds a million mutated
+/// PNG, JPEG, TIFF and EXR files through decode (with shrink-on-load at
+/// each scale) and the device path, with no time limit; without it, CI
+/// runs a slice of at most 90 s. A mutation that runs a minute is a hang:
+/// the run stops with its bytes kept.
+#[test]
+fn mutated_files_survive_decode_shrink_on_load_and_the_device_path() {
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    use std::sync::{Arc, Mutex};
+    let long = std::env::var_os("NYQUIST_FUZZ_ITERS").is_some();
+    let n_iters = iters(3000);
+    let seeds = format_seeds();
+    let gpu = common::gpu();
+    let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
+    let start = Instant::now();
+    let deadline = (!long).then(|| start + Duration::from_secs(90));
+    // The watchdog: the iteration in flight and when it started (ms since
+    // `start`), and its bytes.
+    let current = Arc::new((AtomicU64::new(0), AtomicU64::new(0), Mutex::new(Vec::<u8>::new())));
+    let finished = Arc::new(AtomicBool::new(false));
+    let keep = dir.path().join("hang.bin");
+    let watchdog = {
+        let (current, finished, keep) = (current.clone(), finished.clone(), keep.clone());
+        std::thread::spawn(move || {
+            while !finished.load(Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_millis(500));
+                let since = current.1.load(Ordering::SeqCst);
+                if start.elapsed().as_millis() as u64 > since + 60_000 && !finished.load(Ordering::SeqCst) {
+                    let bytes = current.2.lock().map(|b| b.clone()).unwrap_or_default();
+                    let _ = std::fs::write(&keep, bytes);
+                    eprintln!(
+                        "mutation {} ran over a minute (kept at {})",
+                        current.0.load(Ordering::SeqCst),
+                        keep.display()
+                    );
+                    std::process::abort();
+                }
+            }
+        })
+    };
+    let mut rng = Rng::new(2027);
+    let (mut decoded, mut refused, mut shrunk, mut device_ok, mut device_err) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    let mut per_format = std::collections::BTreeMap::<&str, u64>::new();
+    let mut n = 0;
+    while n < n_iters && deadline.is_none_or(|d| Instant::now() < d) {
+        let (ext, seed) = &seeds[(rng.next_u64() as usize) % seeds.len()];
+        let data = mutate(&mut rng, seed);
+        current.0.store(n as u64, Ordering::SeqCst);
+        current.1.store(start.elapsed().as_millis() as u64, Ordering::SeqCst);
+        if let Ok(mut b) = current.2.lock() {
+            b.clone_from(&data);
+        }
+        *per_format.entry(ext).or_default() += 1;
+        let denom = [1u32, 2, 4, 8][(rng.next_u64() % 4) as usize];
+        let light =
+            if rng.next_u64() % 2 == 0 { nyquist::image_io::Light::Linear } else { nyquist::image_io::Light::Srgb };
+        let name = PathBuf::from(format!("m{n}.{ext}"));
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let loaded = nyquist::image_io::load_bytes(data.clone(), &name, &|_| denom)?;
+            let img = &loaded.image;
+            let (w, h) = (img.width() as usize, img.height() as usize);
+            let mut on_device = None;
+            if w * h <= 1 << 20 {
+                // Down to a third, or up to twice for the smallest.
+                let dst = if w * h < 256 { (2 * w, 2 * h) } else { (w.div_ceil(3), h.div_ceil(3)) };
+                let spec = nyquist::ResizeSpec::new(nyquist::Filter::MITCHELL, (w, h), dst);
+                let plan = nyquist::Plan::new(&spec).expect("sizes from a decoded image are valid");
+                let layout = nyquist::image_io::Layout::of(img);
+                let out = nyquist::resize::resize_stored(img, &plan, light, layout, nyquist::resize::Engine::Gpu(gpu));
+                if let Ok(o) = &out {
+                    assert_eq!((o.width() as usize, o.height() as usize), dst, "the device gives the size asked for");
+                }
+                on_device = Some(out.is_ok());
+            }
+            Ok::<_, nyquist::image_io::ImageIoError>((loaded.shrink > 1, on_device))
+        }));
+        match r {
+            Ok(Ok((s, dev))) => {
+                decoded += 1;
+                shrunk += u64::from(s);
+                match dev {
+                    Some(true) => device_ok += 1,
+                    Some(false) => device_err += 1,
+                    None => {}
+                }
+            }
+            Ok(Err(e)) => {
+                refused += 1;
+                let msg = e.to_string();
+                assert!(!msg.contains('\n') && msg.contains(&*name.to_string_lossy()), "mutation {n}: {msg:?}");
+            }
+            Err(_) => {
+                let kept = dir.path().join(format!("panic-{n}.{ext}"));
+                std::fs::write(&kept, &data).unwrap();
+                let _ = dir.keep();
+                panic!("mutation {n} panicked (input kept at {})", kept.display());
+            }
+        }
+        n += 1;
+    }
+    finished.store(true, Ordering::SeqCst);
+    watchdog.join().unwrap();
+    let peak = peak_rss();
+    eprintln!(
+        "{n} mutations ({per_format:?}) in {:.1} s: {decoded} decoded ({shrunk} shrunk on load), {refused} refused; \
+         device path {device_ok} ok, {device_err} errors; no panic, no hang; peak RSS {} MiB",
+        start.elapsed().as_secs_f64(),
+        peak >> 20
+    );
+    assert!(refused > 0 && decoded > 0 && device_ok > 0 && shrunk > 0, "the slice reached every stage");
+    // The decoders' limits bound what a file can make nyquist allocate:
+    // 2^29 pixels of 3 bytes, with the device's own memory on top.
+    assert!(peak < 4 << 30, "peak RSS {} MiB", peak >> 20);
+}

@@ -133,7 +133,7 @@ pub struct Loaded {
 /// largest denominator the job allows ([`shrink_for`]; 1 decodes exactly).
 pub fn load_shrunk(path: &Path, allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, ImageIoError> {
     let bytes = std::fs::read(path).map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
-    decode(bytes, path, allow)
+    load_bytes(bytes, path, allow)
 }
 
 /// What standard input is called in messages.
@@ -151,13 +151,18 @@ pub fn load_stdin(allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, Image
         .lock()
         .read_to_end(&mut bytes)
         .map_err(|source| ImageIoError::Read { path: path.to_path_buf(), source })?;
-    decode(bytes, path, allow)
+    load_bytes(bytes, path, allow)
 }
 
-/// Decodes a whole file's bytes; `path` names it in messages (and its
-/// extension names a format that has no signature).
-fn decode(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, ImageIoError> {
-    let decode_err = |e: image::ImageError| ImageIoError::Decode { path: path.to_path_buf(), reason: e.to_string() };
+/// [`load_shrunk`] of a whole file's bytes, already in memory; `path`
+/// names it in messages (and its extension names a format that has no
+/// signature).
+pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) -> u32) -> Result<Loaded, ImageIoError> {
+    // Some decoders end their messages with a newline: errors are one line.
+    let decode_err = |e: image::ImageError| ImageIoError::Decode {
+        path: path.to_path_buf(),
+        reason: e.to_string().trim_end().into(),
+    };
     if bytes.is_empty() {
         return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "empty file".into() });
     }
