@@ -55,6 +55,54 @@ pub fn relayout(img: &DynamicImage, light: Light, out_layout: Layout) -> Dynamic
     from_working(&to_working::<f64>(img, light), out_layout, linear)
 }
 
+/// The device memory a band of a stored job aims at: its source rows,
+/// intermediate and output. Above it a job runs in bands of output rows,
+/// so that memory follows the stored image instead of growing to several
+/// times it (on a CPU adapter the device's buffers are host memory).
+pub const BAND_BYTES: usize = 64 << 20;
+
+/// Output rows per band of a stored job, from [`BAND_BYTES`]: all of them
+/// where the whole job fits.
+pub fn band_rows(plan: &Plan, in_layout: Layout, out_layout: Layout) -> usize {
+    let ((sw, sh), (dw, dh)) = (plan.spec.src, plan.spec.dst);
+    // Per output row: its share of source rows, an intermediate row of
+    // working values (the wider order's) and the output row.
+    let per_row =
+        sh.div_ceil(dh.max(1)) * sw * in_layout.bytes_per_pixel() + 16 * sw.max(dw) + dw * out_layout.bytes_per_pixel();
+    let most = (BAND_BYTES / per_row.max(1)).max(64);
+    // Bands of equal size (the last overlaps the one before by under four
+    // rows a band), whole blocks of four rows.
+    let bands = dh.max(1).div_ceil(most);
+    dh.max(1).div_ceil(bands).next_multiple_of(4).min(dh.max(1))
+}
+
+/// The device's stored path, in bands of [`band_rows`] where the job is
+/// large; `None` where the plan does not take that path.
+fn run_stored_in_bands(
+    gpu: &GpuResampler,
+    plan: &Plan,
+    src: &[u8],
+    in_layout: Layout,
+    out_layout: Layout,
+    conv: Conv,
+) -> Option<Result<Vec<u8>, GpuError>> {
+    let rows = band_rows(plan, in_layout, out_layout);
+    if rows >= plan.spec.dst.1 {
+        return gpu.run_stored(plan, src, in_layout, out_layout, conv);
+    }
+    let row_bytes = plan.spec.src.0 * in_layout.bytes_per_pixel();
+    let r = crate::stream::resample_stored_bands(plan, src, row_bytes, rows, |band, rows| {
+        gpu.run_stored(band, rows, in_layout, out_layout, conv).ok_or(None)?.map_err(Some)
+    });
+    match r {
+        Ok(out) => Some(Ok(out)),
+        Err(Some(e)) => Some(Err(e)),
+        // A band the stored path does not take: the whole job goes the
+        // working-values way.
+        Err(None) => None,
+    }
+}
+
 /// Resamples a stored image and returns it in `out_layout`.
 pub fn resize_stored(
     img: &DynamicImage,
@@ -70,7 +118,7 @@ pub fn resize_stored(
     // little-endian, as every GPU's are).
     if let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) {
         let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
-        if let Some(r) = gpu.run_stored(plan, img.as_bytes(), in_layout, out_layout, conv) {
+        if let Some(r) = run_stored_in_bands(gpu, plan, img.as_bytes(), in_layout, out_layout, conv) {
             let (w, h) = plan.spec.dst;
             return from_stored_bytes(w as u32, h as u32, out_layout, r?)
                 .ok_or_else(|| GpuError::Unsupported("the device returned a short image".into()));

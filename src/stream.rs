@@ -231,11 +231,14 @@ pub fn resample_tiled<T: Sample, E>(
 /// The job of one output tile over one input chunk: windows of both
 /// tables, on the gathered input, with edges that need no mapping.
 fn tile_plan(plan: &Plan, (xs, cols): (&Range<usize>, &Range<i64>), (ys, rows): (&Range<usize>, &Range<i64>)) -> Plan {
-    let h = plan.h.window(xs.clone(), cols.clone());
-    let v = plan.v.window(ys.clone(), rows.clone());
+    sub_plan(plan, plan.h.window(xs.clone(), cols.clone()), plan.v.window(ys.clone(), rows.clone()))
+}
+
+/// A plan over tables `h` and `v` (windows, or the plan's own).
+fn sub_plan(plan: &Plan, h: crate::weights::WeightTable, v: crate::weights::WeightTable) -> Plan {
     let spec = ResizeSpec {
         src: (h.n_in, v.n_in),
-        dst: (xs.len(), ys.len()),
+        dst: (h.rows.len(), v.rows.len()),
         crop: None,
         shift: (0.0, 0.0),
         // Zero if either window cut a row: the channel choice must then
@@ -246,6 +249,59 @@ fn tile_plan(plan: &Plan, (xs, cols): (&Range<usize>, &Range<i64>), (ys, rows): 
     // A window of an identity table is an identity again (skipped), unless
     // a chunk cut it.
     Plan::from_tables(spec, h, v)
+}
+
+/// Runs `plan` on a stored image (`src`, rows of `row_bytes`) in bands of
+/// `band_rows` output rows, so that an engine's buffers hold a band's
+/// source rows, intermediate and output rather than the whole image's.
+/// Every band has the same shape, so that an engine reuses its buffers:
+/// the last one overlaps the one before (its repeated rows are dropped),
+/// and each reads the same number of source rows, those its taps reach
+/// and more (a slice of `src` where they lie inside it, else gathered
+/// through the edge mode). Columns are the whole width, mapped by the
+/// engine. `engine(band_plan, rows)` returns a band's stored output rows,
+/// which are joined in order.
+pub fn resample_stored_bands<E>(
+    plan: &Plan,
+    src: &[u8],
+    row_bytes: usize,
+    band_rows: usize,
+    mut engine: impl FnMut(&Plan, &[u8]) -> Result<Vec<u8>, E>,
+) -> Result<Vec<u8>, E> {
+    let sh = plan.spec.src.1 as i64;
+    let dh = plan.spec.dst.1;
+    let rows = band_rows.clamp(1, dh.max(1));
+    let mut starts: Vec<usize> = (0..dh).step_by(rows).collect();
+    if let Some(last) = starts.last_mut() {
+        *last = dh - rows;
+    }
+    let spans: Vec<(i64, i64)> = starts.iter().map(|&y0| nonempty(plan.v.span(y0..y0 + rows))).collect();
+    let n = spans.iter().map(|(lo, hi)| hi - lo).max().unwrap_or(1);
+    let out_bytes = |band: &[u8]| band.len() / rows;
+    let mut out = Vec::new();
+    let mut done = 0;
+    let mut gathered = Vec::new();
+    for (&y0, &(lo, hi)) in starts.iter().zip(&spans) {
+        // n rows from lo, moved up to stay inside the image where the span
+        // does.
+        let lo = if lo >= 0 && hi <= sh && n <= sh { lo.min(sh - n) } else { lo };
+        let input = if lo >= 0 && lo + n <= sh {
+            &src[lo as usize * row_bytes..(lo + n) as usize * row_bytes]
+        } else {
+            gathered.clear();
+            for j in lo..lo + n {
+                let y = mapped(plan.v.edge, j, sh as usize);
+                gathered.extend_from_slice(&src[y * row_bytes..(y + 1) * row_bytes]);
+            }
+            &gathered[..]
+        };
+        let band = sub_plan(plan, plan.h.clone(), plan.v.window(y0..y0 + rows, lo..lo + n));
+        let result = engine(&band, input)?;
+        let skip = done - y0;
+        out.extend_from_slice(&result[skip * out_bytes(&result)..]);
+        done = y0 + rows;
+    }
+    Ok(out)
 }
 
 /// A span with at least one index (an all-empty band still gathers one).

@@ -399,6 +399,17 @@ impl WeightTable {
     /// row; a row with no tap in `cols` gets none (its partial sum is 0).
     /// A window that cuts a row has the [`EdgeMode::Zero`] edge.
     pub fn window(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<i64>) -> WeightTable {
+        // The same window of the same table has the same identity (so
+        // that each band of a batch's images uploads its table once); the
+        // top bit keeps it apart from the counter's.
+        let id = if self.id == 0 {
+            0
+        } else {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            (self.id, rows.start, rows.end, cols.start, cols.end).hash(&mut h);
+            h.finish() | 1 << 63
+        };
         let mut out_rows = Vec::with_capacity(rows.len());
         let mut weights = Vec::new();
         let mut cut = false;
@@ -427,7 +438,7 @@ impl WeightTable {
             weights,
             guarded_rows: Vec::new(),
             outside_rows: Vec::new(),
-            id: 0,
+            id,
         }
     }
 

@@ -634,3 +634,64 @@ fn a_20000_squared_rgba_f32_image_streams_in_bounded_memory() {
         .expect("the child reports its peak");
     assert!(peak <= HUGE_PEAK_MIB, "peak resident memory {peak} MiB > {HUGE_PEAK_MIB} MiB");
 }
+
+/// Resident memory of this process now (VmRSS), in MiB.
+fn rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmRSS in /proc/self/status");
+    kb / 1024.0
+}
+
+#[test]
+#[ignore = "run in a process of its own by a_96_megapixel_rgb_image_resizes_in_memory_near_its_stored_size"]
+fn big_stored_child() {
+    use nyquist::image_io::{Layout, Light};
+    use nyquist::resize::{resize_stored, Engine};
+    // The device, its pipelines and tables first: the base the image adds to.
+    let small =
+        image::DynamicImage::ImageRgb8(image::RgbImage::from_fn(400, 300, |x, y| image::Rgb([x as u8, y as u8, 7])));
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (400, 300), (100, 75))).unwrap();
+    let layout = Layout::of(&small);
+    resize_stored(&small, &plan, Light::Linear, layout, Engine::Gpu(gpu())).unwrap();
+    let base = rss_mib();
+    let (w, h) = (12_000u32, 8_000u32);
+    let img = image::DynamicImage::ImageRgb8(image::RgbImage::from_fn(w, h, |x, y| {
+        let [r, g, b, _] = huge_pixel(x as usize, y as usize);
+        image::Rgb([(r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8])
+    }));
+    let stored = img.as_bytes().len() as f64 / (1 << 20) as f64;
+    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (w as usize, h as usize), (3000, 2000))).unwrap();
+    let started = std::time::Instant::now();
+    let out = resize_stored(&img, &plan, Light::Linear, layout, Engine::Gpu(gpu())).unwrap();
+    assert_eq!((out.width(), out.height()), (3000, 2000));
+    eprintln!(
+        "MEASURED 12000x8000 RGB8 -> 3000x2000 in {:.1} s: stored {stored:.0} MiB, base {base:.0} MiB, peak {:.0} MiB",
+        started.elapsed().as_secs_f64(),
+        peak_rss_mib()
+    );
+}
+
+#[test]
+fn a_96_megapixel_rgb_image_resizes_in_memory_near_its_stored_size() {
+    // The case: 288 MB stored, resized to 25 %. The device path
+    // runs it in bands (resize::band_rows), so the job adds at most half
+    // the stored size on top of the image and the process's base.
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["big_stored_child", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the child failed:\n{log}");
+    let line = log.lines().find(|l| l.starts_with("MEASURED 12000x8000")).expect("the child reports");
+    eprintln!("{line}");
+    let num = |key: &str| -> f64 {
+        let rest = &line[line.find(key).unwrap() + key.len()..];
+        rest.trim_start().split(' ').next().unwrap().parse().unwrap()
+    };
+    let (stored, base, peak) = (num("stored"), num("base"), num("peak"));
+    assert!(peak - base <= 1.5 * stored, "peak {peak} MiB over a base of {base} MiB: more than 1.5x {stored} MiB");
+}

@@ -158,3 +158,62 @@ fn stored_bytes_round_trip_through_their_layout() {
         assert!(from_stored_bytes(13, 4, layout, img.as_bytes().to_vec()).is_none(), "a short buffer");
     }
 }
+
+#[test]
+fn jobs_run_in_bands_of_output_rows_match_the_whole_job_and_the_reference() {
+    // Large jobs run band by band (resize::band_rows): each band reads the
+    // source rows its taps reach, gathered through the edge mode at the
+    // top and bottom. Small bands here, for every edge mode, down and up.
+    let gpu = common::gpu();
+    let jobs = [((203, 151), (81, 61)), ((61, 45), (130, 97))];
+    let edges = [EdgeMode::Clamp, EdgeMode::Reflect, EdgeMode::Wrap, EdgeMode::Zero];
+    let layouts = [(Channels::Rgb, Depth::U8), (Channels::La, Depth::U16), (Channels::Rgba, Depth::F32)];
+    for (channels, depth) in layouts {
+        let layout = Layout { channels, depth };
+        for edge in edges {
+            for &(src, dst) in &jobs {
+                let img = picture(layout, src);
+                let spec =
+                    ResizeSpec { edge, ..ResizeSpec::new(Filter::LANCZOS3, (src.0 as usize, src.1 as usize), dst) };
+                let plan = Plan::new(&spec).unwrap();
+                let conv = Conv::between(layout, layout, Light::Linear, edge == EdgeMode::Zero);
+                let whole = gpu.run_stored(&plan, img.as_bytes(), layout, layout, conv).unwrap().unwrap();
+                let row_bytes = src.0 as usize * layout.bytes_per_pixel();
+                for band_rows in [12, 32] {
+                    let banded = nyquist::stream::resample_stored_bands(
+                        &plan,
+                        img.as_bytes(),
+                        row_bytes,
+                        band_rows,
+                        |b, rows| gpu.run_stored(b, rows, layout, layout, conv).unwrap(),
+                    )
+                    .unwrap();
+                    let (w, h) = (dst.0 as u32, dst.1 as u32);
+                    let banded = from_stored_bytes(w, h, layout, banded).unwrap();
+                    let whole = from_stored_bytes(w, h, layout, whole.clone()).unwrap();
+                    let want = resize_stored(&img, &plan, Light::Linear, layout, Engine::Cpu).unwrap();
+                    let what = format!("{layout:?} {edge:?} {src:?} -> {dst:?} in bands of {band_rows}");
+                    let bound = if depth == Depth::F32 { 1e-4 } else { 1.0 };
+                    assert!(worst(&banded, &whole, depth) <= bound, "{what}: banded against whole");
+                    assert!(worst(&banded, &want, depth) <= bound, "{what}: banded against the reference");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn large_jobs_are_cut_into_bands_that_hold_a_bounded_share() {
+    let layout = Layout { channels: Channels::Rgb, depth: Depth::U8 };
+    let big = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (12000, 8000), (3000, 2000))).unwrap();
+    let rows = nyquist::resize::band_rows(&big, layout, layout);
+    assert!(rows < 2000 && rows % 4 == 0, "{rows}");
+    // A band's source rows, intermediate and output stay near BAND_BYTES.
+    let per_row = 4 * 12000 * 3 + 16 * 12000 + 3000 * 3;
+    assert!(rows * per_row <= nyquist::resize::BAND_BYTES + 64 * per_row, "{rows} rows");
+    // Equal bands: a 6 MP photo at half size in two of 500 rows.
+    let photo = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (3000, 2000), (1500, 1000))).unwrap();
+    assert_eq!(nyquist::resize::band_rows(&photo, layout, layout), 500);
+    let small = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (1000, 800), (500, 400))).unwrap();
+    assert_eq!(nyquist::resize::band_rows(&small, layout, layout), 400, "a small job runs whole");
+}

@@ -565,7 +565,7 @@ fn resample_stage(
         let total = resampling.elapsed().as_secs_f64() * 1e3;
         report.stage(|t| match gpu.filter(|_| !untouched) {
             Some(g) => {
-                let s = g.last_stage_times();
+                let s = g.take_stage_times();
                 t.upload += s.upload;
                 t.setup += s.setup;
                 t.gpu += s.gpu;

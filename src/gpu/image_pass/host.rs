@@ -286,12 +286,14 @@ impl ImagePasses {
         }
         mapped.unmap();
         let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
-        *self.last_times.lock().unwrap_or_else(|p| p.into_inner()) = StageTimes {
-            upload: ms(started, uploaded),
-            setup: ms(uploaded, prepared),
-            gpu: ms(prepared, computed),
-            readback: ms(computed, std::time::Instant::now()),
+        let mut times = self.times.lock().unwrap_or_else(|p| p.into_inner());
+        *times = StageTimes {
+            upload: times.upload + ms(started, uploaded),
+            setup: times.setup + ms(uploaded, prepared),
+            gpu: times.gpu + ms(prepared, computed),
+            readback: times.readback + ms(computed, std::time::Instant::now()),
         };
+        drop(times);
         let ImageJob { out: out_buf, mut keep, mut textures, .. } = job;
         keep.push(out_buf);
         keep.extend(readback);

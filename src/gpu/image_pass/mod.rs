@@ -242,7 +242,7 @@ pub struct ImagePasses {
     fusable: bool,
     /// The steps of the last [`run`](Self::run), upload copy included.
     last_steps: Mutex<Vec<&'static str>>,
-    last_times: Mutex<StageTimes>,
+    times: Mutex<StageTimes>,
     /// The last job's buffers and textures, kept for a next job of the same
     /// shape: fresh allocations of hundreds of MiB cost more in page faults
     /// than the passes themselves on a CPU adapter.
@@ -370,7 +370,7 @@ impl ImagePasses {
             tuning,
             fusable,
             last_steps: Mutex::new(Vec::new()),
-            last_times: Mutex::new(StageTimes::default()),
+            times: Mutex::new(StageTimes::default()),
             pool: Mutex::new(Pool::default()),
         }
     }
@@ -386,9 +386,10 @@ impl ImagePasses {
         self.last_steps.lock().map_or_else(|p| p.into_inner().clone(), |g| g.clone())
     }
 
-    /// The stage times of the last job [`run`](Self::run) ran.
-    pub fn last_times(&self) -> StageTimes {
-        *self.last_times.lock().unwrap_or_else(|p| p.into_inner())
+    /// The stage times of the jobs [`run`](Self::run) ran since the last
+    /// call (a job cut into bands runs several), summed; resets them.
+    pub fn take_times(&self) -> StageTimes {
+        std::mem::take(&mut *self.times.lock().unwrap_or_else(|p| p.into_inner()))
     }
 
     /// The block kernels' shape for table `t`, whose [`block_span`] is

@@ -202,10 +202,10 @@ impl GpuResampler {
         }
     }
 
-    /// Where the last image job's time went (upload, setup, GPU,
-    /// readback), as the host's clock saw it.
-    pub fn last_stage_times(&self) -> super::image_pass::StageTimes {
-        self.image.last_times()
+    /// Where the image jobs' time went (upload, setup, GPU, readback) since
+    /// the last call, as the host's clock saw it; resets it.
+    pub fn take_stage_times(&self) -> super::image_pass::StageTimes {
+        self.image.take_times()
     }
 
     /// How many whole tables are cached on the device (both paths).
