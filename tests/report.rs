@@ -57,7 +57,9 @@ fn the_quick_report_runs_and_obeys_the_physics() {
     assert!(rows.len() > 40, "only {} rows", rows.len());
     for r in &rows {
         assert!(num(r, "run_ms") > 0.0 && num(r, "rmse").is_finite(), "{r:?}");
-        if r["engine"] == "gpu" {
+        // The shrink scene times whole files (decode included) by the
+        // wall clock.
+        if r["engine"] == "gpu" && r["kind"] != "shrink" {
             assert_eq!(r["timing"], "gpu timestamps", "lavapipe has timestamp queries");
         }
     }
@@ -87,9 +89,22 @@ fn the_quick_report_runs_and_obeys_the_physics() {
         assert!(rmse(&format!("{e} catmull-rom")) < rmse(&format!("{e} bspline")), "{e}");
     }
 
-    // The CPU and GPU rows of one setting agree in error to 1e-5.
+    // Shrink-on-load: at least 50 dB against the f64 resize of the whole
+    // decode; the whole decode itself within 1 LSB on the GPU.
+    let shrink: Vec<_> = rows.iter().filter(|r| r["kind"] == "shrink").collect();
+    assert!(shrink.iter().any(|r| r["setting"].ends_with("1/2")), "the quick JPEG decodes at 1/2 for 256 wide");
+    for r in &shrink {
+        if r["method"].ends_with("shrink-on-load") {
+            assert!(num(r, "psnr_db") >= 50.0, "{} {}: {} dB", r["method"], r["setting"], r["psnr_db"]);
+        } else {
+            assert!(num(r, "max_abs") <= 1.0 / 255.0 + 1e-9, "{} {}: {}", r["method"], r["setting"], r["max_abs"]);
+        }
+    }
+
+    // The CPU and GPU rows of one setting agree in error to 1e-5 (the
+    // shrink scene's outputs are 8-bit, within the bounds above).
     let mut pairs = 0;
-    for g in rows.iter().filter(|r| r["engine"] == "gpu") {
+    for g in rows.iter().filter(|r| r["engine"] == "gpu" && r["kind"] != "shrink") {
         let twin = g["method"].replacen("gpu ", "cpu ", 1);
         if let Some(c) =
             rows.iter().find(|c| c["method"] == twin && c["setting"] == g["setting"] && c["scene"] == g["scene"])
@@ -119,7 +134,7 @@ fn the_quick_report_runs_and_obeys_the_physics() {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "png"))
         .collect();
-    assert_eq!(plots.len(), 3, "{plots:?}");
+    assert_eq!(plots.len(), 4, "{plots:?}");
     for p in plots {
         let img = image::open(&p).unwrap().into_rgb8();
         let dark = img.pixels().filter(|px| px.0.iter().all(|&v| v < 100)).count();

@@ -10,6 +10,7 @@
 mod measure;
 pub mod plot;
 pub mod scene;
+mod shrink;
 pub mod signal;
 pub mod text;
 mod write;
@@ -44,6 +45,7 @@ pub const DEFAULT_SCENES: &[(&str, &str)] = &[
     ("assets/scenes/reconstruction.toml", include_str!("../../assets/scenes/reconstruction.toml")),
     ("assets/scenes/reconstruction-blob.toml", include_str!("../../assets/scenes/reconstruction-blob.toml")),
     ("assets/scenes/downsample.toml", include_str!("../../assets/scenes/downsample.toml")),
+    ("assets/scenes/shrink.toml", include_str!("../../assets/scenes/shrink.toml")),
 ];
 
 /// The reduced set of `--quick` (under a minute on lavapipe).
@@ -51,6 +53,7 @@ pub const QUICK_SCENES: &[(&str, &str)] = &[
     ("assets/scenes/quick/zoneplate.toml", include_str!("../../assets/scenes/quick/zoneplate.toml")),
     ("assets/scenes/quick/reconstruction.toml", include_str!("../../assets/scenes/quick/reconstruction.toml")),
     ("assets/scenes/quick/downsample.toml", include_str!("../../assets/scenes/quick/downsample.toml")),
+    ("assets/scenes/quick/shrink.toml", include_str!("../../assets/scenes/quick/shrink.toml")),
 ];
 
 /// Parses a bundled set.
@@ -212,6 +215,7 @@ fn steps(s: &Scene) -> u64 {
                 + r.convergence.as_ref().map_or(0, |c| c.sizes.len() * c.cubics.len())
         }
         Scene::Downsample(d) => d.filters.len() * d.engines.len() + 1,
+        Scene::Shrink(k) => k.widths.len() * k.engines.len() * 2 + 1,
     };
     n as u64
 }
@@ -222,6 +226,7 @@ pub fn run(scenes: &[Scene], out: &Path, show_progress: bool) -> Result<Report, 
         Scene::Zoneplate(z) => z.engines.contains(&EngineName::Gpu),
         Scene::Reconstruction(r) => r.engines.contains(&EngineName::Gpu),
         Scene::Downsample(d) => d.engines.contains(&EngineName::Gpu),
+        Scene::Shrink(k) => k.engines.contains(&EngineName::Gpu),
     });
     let gpu = if wants_gpu {
         let ctx = GpuContext::new()?;
@@ -238,6 +243,7 @@ pub fn run(scenes: &[Scene], out: &Path, show_progress: bool) -> Result<Report, 
             Scene::Zoneplate(z) => zoneplate_scene(s, z, gpu.as_ref(), &dir, &progress)?,
             Scene::Reconstruction(r) => reconstruction_scene(s, r, gpu.as_ref(), &dir, &progress)?,
             Scene::Downsample(d) => downsample_scene(s, d, gpu.as_ref(), &dir, &progress)?,
+            Scene::Shrink(k) => shrink::shrink_scene(s, k, gpu.as_ref(), &dir, &progress)?,
         };
         results.push(r);
     }
@@ -292,6 +298,13 @@ mod tests {
         assert!(e.unwrap_err().to_string().contains("x.toml"));
         let e = Scene::parse("kind = \"downsample\"\nname = \"d\"\nsize = 8\nfactor = 1\nfine_filter = \"box\"\nfine_spp = 4\nfilters = []", p);
         assert!(e.unwrap_err().to_string().contains("factor"));
+        let shrink = |extra: &str| Scene::parse(&format!("kind = \"shrink\"\nname = \"s\"\n{extra}"), p);
+        assert!(shrink("size = [3000, 2000]\nwidths = [256]").is_ok());
+        let e = shrink("size = [3000, 2000]\nwidths = [4000]").unwrap_err().to_string();
+        assert!(e.contains("widths must be 1 to the JPEG's width 3000"), "{e}");
+        let e = shrink("size = [3000, 2000]\nwidths = [256]\nphoto = \"nope.png\"").unwrap_err().to_string();
+        assert!(e.contains("nope.png") && e.contains("chelsea.png"), "{e}");
+        assert!(shrink("size = [8, 8]\nwidths = [4]").unwrap_err().to_string().contains("16 to 12000"));
     }
 
     #[test]

@@ -92,6 +92,40 @@ pub enum Scene {
     Reconstruction(ReconstructionScene),
     /// A fine zone plate downscaled, against the exact coarse one.
     Downsample(DownsampleScene),
+    /// A camera-sized JPEG resized with and without shrink-on-load.
+    Shrink(ShrinkScene),
+}
+
+fn default_photo() -> String {
+    "chelsea.png".into()
+}
+
+fn default_filter() -> String {
+    "mitchell".into()
+}
+
+/// `kind = "shrink"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShrinkScene {
+    /// Title.
+    pub name: String,
+    /// The bundled photo the JPEG is made from.
+    #[serde(default = "default_photo")]
+    pub photo: String,
+    /// The JPEG's width and height.
+    pub size: [usize; 2],
+    /// Output widths (the height keeps the aspect).
+    pub widths: Vec<usize>,
+    /// The resize filter, by CLI name.
+    #[serde(default = "default_filter")]
+    pub filter: String,
+    /// Engines (default both).
+    #[serde(default = "default_engines")]
+    pub engines: Vec<EngineName>,
+    /// Timed runs per setting after one warm-up.
+    #[serde(default = "default_runs")]
+    pub runs: usize,
 }
 
 /// `kind = "zoneplate"`.
@@ -211,6 +245,7 @@ impl Scene {
             Scene::Zoneplate(s) => &s.name,
             Scene::Reconstruction(s) => &s.name,
             Scene::Downsample(s) => &s.name,
+            Scene::Shrink(s) => &s.name,
         }
     }
 
@@ -220,6 +255,7 @@ impl Scene {
             Scene::Zoneplate(_) => "zoneplate",
             Scene::Reconstruction(_) => "reconstruction",
             Scene::Downsample(_) => "downsample",
+            Scene::Shrink(_) => "shrink",
         }
     }
 
@@ -304,6 +340,24 @@ impl Scene {
                 crate::zoneplate::pattern::Pattern::Sobol
                     .check_spp(u64::from(s.fine_spp))
                     .map_err(|e| bad(e.to_string()))?;
+                s.runs
+            }
+            Scene::Shrink(s) => {
+                let [w, h] = s.size;
+                if !(16..=12000).contains(&w) || !(16..=12000).contains(&h) {
+                    return Err(bad(format!("size must be 16 to 12000 a side, got {w}x{h}")));
+                }
+                if s.widths.is_empty() || s.widths.iter().any(|&x| x == 0 || x > w) {
+                    return Err(bad(format!("widths must be 1 to the JPEG's width {w}, got {:?}", s.widths)));
+                }
+                if !super::shrink::has_photo(&s.photo) {
+                    return Err(bad(format!(
+                        "photo '{}' is not bundled; one of: {}",
+                        s.photo,
+                        super::shrink::photo_names()
+                    )));
+                }
+                filter(&s.filter).map_err(bad)?;
                 s.runs
             }
         };
