@@ -193,14 +193,6 @@ fn format_seeds() -> Vec<(&'static str, Vec<u8>)> {
         .collect()
 }
 
-/// The peak resident memory of this process, in bytes (Linux).
-fn peak_rss() -> u64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    let kb =
-        status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().split(' ').next()?.parse().ok());
-    kb.unwrap_or(0u64) * 1024
-}
-
 /// The long run: `NYQUIST_FUZZ_ITERS=1000000` feeds a million mutated
 /// PNG, JPEG, TIFF and EXR files through decode (with shrink-on-load at
 /// each scale) and the device path, with no time limit; without it, CI
@@ -303,15 +295,14 @@ fn mutated_files_survive_decode_shrink_on_load_and_the_device_path() {
     }
     finished.store(true, Ordering::SeqCst);
     watchdog.join().unwrap();
-    let peak = peak_rss();
+    let peak = common::status_mib("VmHWM");
     eprintln!(
         "{n} mutations ({per_format:?}) in {:.1} s: {decoded} decoded ({shrunk} shrunk on load), {refused} refused; \
-         device path {device_ok} ok, {device_err} errors; no panic, no hang; peak RSS {} MiB",
+         device path {device_ok} ok, {device_err} errors; no panic, no hang; peak RSS {peak:.0} MiB",
         start.elapsed().as_secs_f64(),
-        peak >> 20
     );
     assert!(refused > 0 && decoded > 0 && device_ok > 0 && shrunk > 0, "the slice reached every stage");
     // The decoders' limits bound what a file can make nyquist allocate:
     // 2^29 pixels of 3 bytes, with the device's own memory on top.
-    assert!(peak < 4 << 30, "peak RSS {} MiB", peak >> 20);
+    assert!(peak < 4096.0, "peak RSS {peak:.0} MiB");
 }

@@ -550,13 +550,7 @@ fn huge_pixel(x: usize, y: usize) -> [f32; 4] {
 
 /// Peak resident memory of this process (VmHWM), in MiB.
 fn peak_rss_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
-    let kb: f64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmHWM in /proc/self/status");
-    kb / 1024.0
+    common::status_mib("VmHWM")
 }
 
 #[test]
@@ -635,17 +629,6 @@ fn a_20000_squared_rgba_f32_image_streams_in_bounded_memory() {
     assert!(peak <= HUGE_PEAK_MIB, "peak resident memory {peak} MiB > {HUGE_PEAK_MIB} MiB");
 }
 
-/// Resident memory of this process now (VmRSS), in MiB.
-fn rss_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
-    let kb: f64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmRSS in /proc/self/status");
-    kb / 1024.0
-}
-
 #[test]
 #[ignore = "run in a process of its own by a_96_megapixel_rgb_image_resizes_in_memory_near_its_stored_size"]
 fn big_stored_child() {
@@ -657,7 +640,7 @@ fn big_stored_child() {
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (400, 300), (100, 75))).unwrap();
     let layout = Layout::of(&small);
     resize_stored(&small, &plan, Light::Linear, layout, Engine::Gpu(gpu())).unwrap();
-    let base = rss_mib();
+    let base = common::status_mib("VmRSS");
     let (w, h) = (12_000u32, 8_000u32);
     let img = image::DynamicImage::ImageRgb8(image::RgbImage::from_fn(w, h, |x, y| {
         let [r, g, b, _] = huge_pixel(x as usize, y as usize);

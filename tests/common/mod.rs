@@ -103,3 +103,16 @@ pub fn dump_failure(name: &str, cpu: &Image<f64>, gpu: &Image<f64>) -> PathBuf {
 pub fn asset(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets").join(name)
 }
+
+/// A memory figure of this process from /proc/self/status (`VmHWM`, the
+/// peak, or `VmRSS`, now), in MiB (Linux).
+#[allow(dead_code)]
+pub fn status_mib(key: &str) -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix(key)?.strip_prefix(':'))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or_else(|| panic!("{key} in /proc/self/status"));
+    kb / 1024.0
+}
