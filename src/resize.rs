@@ -76,23 +76,28 @@ pub fn band_rows(plan: &Plan, in_layout: Layout, out_layout: Layout) -> usize {
     dh.max(1).div_ceil(bands).next_multiple_of(4).min(dh.max(1))
 }
 
-/// The device's stored path, in bands of [`band_rows`] where the job is
-/// large; `None` where the plan does not take that path.
-fn run_stored_in_bands(
+/// The device's stored path ([`GpuResampler::run_stored`]) in bands of
+/// `rows` output rows ([`band_rows`] chooses them); `None` where the plan
+/// does not take that path. A refused non-finite value is reported at its
+/// pixel in the image.
+pub fn run_stored_in_bands(
     gpu: &GpuResampler,
     plan: &Plan,
-    src: &[u8],
-    in_layout: Layout,
+    (src, in_layout): (&[u8], Layout),
     out_layout: Layout,
     conv: Conv,
+    rows: usize,
 ) -> Option<Result<Vec<u8>, GpuError>> {
-    let rows = band_rows(plan, in_layout, out_layout);
     if rows >= plan.spec.dst.1 {
         return gpu.run_stored(plan, src, in_layout, out_layout, conv);
     }
     let row_bytes = plan.spec.src.0 * in_layout.bytes_per_pixel();
-    let r = crate::stream::resample_stored_bands(plan, src, row_bytes, rows, |band, rows| {
-        gpu.run_stored(band, rows, in_layout, out_layout, conv).ok_or(None)?.map_err(Some)
+    let r = crate::stream::resample_stored_bands(plan, src, row_bytes, rows, |band, rows, lo| {
+        gpu.run_stored(band, rows, in_layout, out_layout, conv).ok_or(None)?.map_err(|e| match e {
+            // The band's row, as the image's.
+            GpuError::NonFinite(x, y) => Some(GpuError::NonFinite(x, crate::stream::band_source_row(plan, lo, y))),
+            e => Some(e),
+        })
     });
     match r {
         Ok(out) => Some(Ok(out)),
@@ -118,7 +123,8 @@ pub fn resize_stored(
     // little-endian, as every GPU's are).
     if let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) {
         let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
-        if let Some(r) = run_stored_in_bands(gpu, plan, img.as_bytes(), in_layout, out_layout, conv) {
+        let rows = band_rows(plan, in_layout, out_layout);
+        if let Some(r) = run_stored_in_bands(gpu, plan, (img.as_bytes(), in_layout), out_layout, conv, rows) {
             let (w, h) = plan.spec.dst;
             return from_stored_bytes(w as u32, h as u32, out_layout, r?)
                 .ok_or_else(|| GpuError::Unsupported("the device returned a short image".into()));

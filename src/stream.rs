@@ -259,14 +259,15 @@ fn sub_plan(plan: &Plan, h: crate::weights::WeightTable, v: crate::weights::Weig
 /// and each reads the same number of source rows, those its taps reach
 /// and more (a slice of `src` where they lie inside it, else gathered
 /// through the edge mode). Columns are the whole width, mapped by the
-/// engine. `engine(band_plan, rows)` returns a band's stored output rows,
-/// which are joined in order.
+/// engine. `engine(band_plan, rows, lo)` returns a band's stored output
+/// rows, which are joined in order; its row `i` is source row
+/// [`band_source_row`]`(plan, lo, i)`.
 pub fn resample_stored_bands<E>(
     plan: &Plan,
     src: &[u8],
     row_bytes: usize,
     band_rows: usize,
-    mut engine: impl FnMut(&Plan, &[u8]) -> Result<Vec<u8>, E>,
+    mut engine: impl FnMut(&Plan, &[u8], i64) -> Result<Vec<u8>, E>,
 ) -> Result<Vec<u8>, E> {
     let sh = plan.spec.src.1 as i64;
     let dh = plan.spec.dst.1;
@@ -295,13 +296,20 @@ pub fn resample_stored_bands<E>(
             }
             &gathered[..]
         };
-        let band = sub_plan(plan, plan.h.clone(), plan.v.window(y0..y0 + rows, lo..lo + n));
-        let result = engine(&band, input)?;
+        let band = sub_plan(plan, plan.h.clone(), plan.v.band(y0..y0 + rows, lo..lo + n));
+        let result = engine(&band, input, lo)?;
+        out.reserve_exact((dh - done) * out_bytes(&result));
         let skip = done - y0;
         out.extend_from_slice(&result[skip * out_bytes(&result)..]);
         done = y0 + rows;
     }
     Ok(out)
+}
+
+/// The source row that row `i` of a band from `lo` reads
+/// ([`resample_stored_bands`]).
+pub fn band_source_row(plan: &Plan, lo: i64, i: usize) -> usize {
+    mapped(plan.v.edge, lo + i as i64, plan.spec.src.1)
 }
 
 /// A span with at least one index (an all-empty band still gathers one).

@@ -339,7 +339,9 @@ impl WeightTable {
 
     /// This table's identity: equal for a table and its clones, distinct
     /// for tables built separately; 0 for [windows](Self::window), which
-    /// are built per tile and never worth caching.
+    /// are built per tile and never worth caching, and derived from the
+    /// parent's for [bands](Self::band), which each image of a batch
+    /// repeats.
     pub fn id(&self) -> u64 {
         self.id
     }
@@ -399,9 +401,14 @@ impl WeightTable {
     /// row; a row with no tap in `cols` gets none (its partial sum is 0).
     /// A window that cuts a row has the [`EdgeMode::Zero`] edge.
     pub fn window(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<i64>) -> WeightTable {
-        // The same window of the same table has the same identity (so
-        // that each band of a batch's images uploads its table once); the
-        // top bit keeps it apart from the counter's.
+        self.window_with_id(rows, cols, 0)
+    }
+
+    /// [`window`](Self::window) for the bands of a banded job: the same
+    /// band of the same table has the same identity (so that each band of
+    /// a batch's images uploads its table once); the top bit keeps it
+    /// apart from the counter's.
+    pub fn band(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<i64>) -> WeightTable {
         let id = if self.id == 0 {
             0
         } else {
@@ -410,6 +417,10 @@ impl WeightTable {
             (self.id, rows.start, rows.end, cols.start, cols.end).hash(&mut h);
             h.finish() | 1 << 63
         };
+        self.window_with_id(rows, cols, id)
+    }
+
+    fn window_with_id(&self, rows: std::ops::Range<usize>, cols: std::ops::Range<i64>, id: u64) -> WeightTable {
         let mut out_rows = Vec::with_capacity(rows.len());
         let mut weights = Vec::new();
         let mut cut = false;

@@ -213,6 +213,15 @@ fn mutated_files_survive_decode_shrink_on_load_and_the_device_path() {
     // `start`), and its bytes.
     let current = Arc::new((AtomicU64::new(0), AtomicU64::new(0), Mutex::new(Vec::<u8>::new())));
     let finished = Arc::new(AtomicBool::new(false));
+    // Set however the test ends, so that a real failure is not followed by
+    // a false hang.
+    struct Done(Arc<AtomicBool>);
+    impl Drop for Done {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::SeqCst);
+        }
+    }
+    let _done = Done(finished.clone());
     let keep = dir.path().join("hang.bin");
     let watchdog = {
         let (current, finished, keep) = (current.clone(), finished.clone(), keep.clone());
@@ -301,7 +310,9 @@ fn mutated_files_survive_decode_shrink_on_load_and_the_device_path() {
          device path {device_ok} ok, {device_err} errors; no panic, no hang; peak RSS {peak:.0} MiB",
         start.elapsed().as_secs_f64(),
     );
-    assert!(refused > 0 && decoded > 0 && device_ok > 0 && shrunk > 0, "the slice reached every stage");
+    assert!(refused > 0 && decoded > 0 && device_ok > 0, "the slice reached every stage");
+    // Shrink-on-load is libjpeg-turbo's.
+    assert!(shrunk > 0 || !cfg!(feature = "turbojpeg"), "no JPEG was shrunk on load");
     // The decoders' limits bound what a file can make nyquist allocate:
     // 2^29 pixels of 3 bytes, with the device's own memory on top.
     assert!(peak < 4096.0, "peak RSS {peak:.0} MiB");

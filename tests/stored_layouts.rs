@@ -166,7 +166,7 @@ fn jobs_run_in_bands_of_output_rows_match_the_whole_job_and_the_reference() {
     // top and bottom. Small bands here, for every edge mode, down and up.
     let gpu = common::gpu();
     let jobs = [((203, 151), (81, 61)), ((61, 45), (130, 97))];
-    let edges = [EdgeMode::Clamp, EdgeMode::Reflect, EdgeMode::Wrap, EdgeMode::Zero];
+    let edges = [EdgeMode::Renormalise, EdgeMode::Clamp, EdgeMode::Reflect, EdgeMode::Wrap, EdgeMode::Zero];
     let layouts = [(Channels::Rgb, Depth::U8), (Channels::La, Depth::U16), (Channels::Rgba, Depth::F32)];
     for (channels, depth) in layouts {
         let layout = Layout { channels, depth };
@@ -178,15 +178,16 @@ fn jobs_run_in_bands_of_output_rows_match_the_whole_job_and_the_reference() {
                 let plan = Plan::new(&spec).unwrap();
                 let conv = Conv::between(layout, layout, Light::Linear, edge == EdgeMode::Zero);
                 let whole = gpu.run_stored(&plan, img.as_bytes(), layout, layout, conv).unwrap().unwrap();
-                let row_bytes = src.0 as usize * layout.bytes_per_pixel();
                 for band_rows in [12, 32] {
-                    let banded = nyquist::stream::resample_stored_bands(
+                    let banded = nyquist::resize::run_stored_in_bands(
+                        gpu,
                         &plan,
-                        img.as_bytes(),
-                        row_bytes,
+                        (img.as_bytes(), layout),
+                        layout,
+                        conv,
                         band_rows,
-                        |b, rows| gpu.run_stored(b, rows, layout, layout, conv).unwrap(),
                     )
+                    .unwrap()
                     .unwrap();
                     let (w, h) = (dst.0 as u32, dst.1 as u32);
                     let banded = from_stored_bytes(w, h, layout, banded).unwrap();
@@ -216,4 +217,27 @@ fn large_jobs_are_cut_into_bands_that_hold_a_bounded_share() {
     assert_eq!(nyquist::resize::band_rows(&photo, layout, layout), 500);
     let small = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (1000, 800), (500, 400))).unwrap();
     assert_eq!(nyquist::resize::band_rows(&small, layout, layout), 400, "a small job runs whole");
+}
+
+#[test]
+fn a_refused_nan_in_a_banded_job_is_named_at_its_pixel_in_the_image() {
+    let gpu = common::gpu();
+    let layout = Layout { channels: Channels::Rgba, depth: Depth::F32 };
+    let (w, h) = (64u32, 96u32);
+    let mut img = picture(layout, (w, h)).to_rgba32f();
+    img.put_pixel(17, 70, image::Rgba([f32::NAN, 0.0, 0.0, 1.0]));
+    let img = DynamicImage::ImageRgba32F(img);
+    for edge in [EdgeMode::Clamp, EdgeMode::Reflect] {
+        let spec = ResizeSpec {
+            edge,
+            nonfinite: nyquist::plan::NonFinite::Error,
+            ..ResizeSpec::new(Filter::MITCHELL, (w as usize, h as usize), (32, 48))
+        };
+        let plan = Plan::new(&spec).unwrap();
+        let conv = Conv::between(layout, layout, Light::Linear, false);
+        let e = nyquist::resize::run_stored_in_bands(gpu, &plan, (img.as_bytes(), layout), layout, conv, 8)
+            .unwrap()
+            .unwrap_err();
+        assert!(matches!(e, nyquist::gpu::GpuError::NonFinite(17, 70)), "{edge:?}: {e}");
+    }
 }

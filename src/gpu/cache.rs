@@ -70,8 +70,11 @@ impl<K: Hash + Eq> SpawnedPipelines<K> {
         }
         let pending = Pending(Arc::new(OnceLock::new()));
         map.insert(key, pending.clone());
-        let cell = pending.clone();
-        let run = move || {
+        // The build sits in a slot that the thread takes; where no thread
+        // can be started, it is still there and runs here.
+        let slot = Arc::new(Mutex::new(Some(build)));
+        let run = |slot: &Mutex<Option<_>>, cell: &Pending| {
+            let Some(build) = slot.lock().unwrap_or_else(|p| p.into_inner()).take() else { return };
             let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(build)).map_err(|e| {
                 e.downcast_ref::<String>()
                     .cloned()
@@ -80,10 +83,10 @@ impl<K: Hash + Eq> SpawnedPipelines<K> {
             });
             let _ = cell.0.set(built);
         };
-        // Where no thread can be started, the build runs here.
-        let cell = pending.clone();
-        if let Err(e) = std::thread::Builder::new().name("nyquist pipeline".into()).spawn(run) {
-            let _ = cell.0.set(Err(format!("cannot start a thread to build a pipeline: {e}")));
+        let (theirs, cell) = (slot.clone(), pending.clone());
+        let spawned = std::thread::Builder::new().name("nyquist pipeline".into()).spawn(move || run(&theirs, &cell));
+        if spawned.is_err() {
+            run(&slot, &pending);
         }
         pending
     }

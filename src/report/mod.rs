@@ -215,7 +215,11 @@ fn steps(s: &Scene) -> u64 {
                 + r.convergence.as_ref().map_or(0, |c| c.sizes.len() * c.cubics.len())
         }
         Scene::Downsample(d) => d.filters.len() * d.engines.len() + 1,
-        Scene::Shrink(k) => k.widths.len() * k.engines.len() * 2 + 1,
+        Scene::Shrink(k) => {
+            // One decode per width, two where the rule allows a shrink.
+            let decodes: usize = k.widths.iter().map(|&w| 1 + usize::from(shrink::shrinks(k, w))).sum();
+            decodes * k.engines.len() + 1
+        }
     };
     n as u64
 }

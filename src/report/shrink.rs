@@ -48,6 +48,13 @@ pub(super) fn has_photo(photo: &str) -> bool {
     PHOTOS.iter().any(|(n, _)| *n == photo)
 }
 
+/// Whether the rule shrinks the scene's JPEG on load for `width`.
+pub(super) fn shrinks(d: &scene::ShrinkScene, width: usize) -> bool {
+    let [w, h] = d.size;
+    let height = ((h as f64 * width as f64 / w as f64).round() as usize).max(1);
+    scene::filter(&d.filter).is_ok_and(|f| ResizeSpec::new(f, (w, h), (width, height)).shrink_allowed() > 1)
+}
+
 /// A stored 8-bit output as a plane of values in [0, 1], all channels.
 fn values(img: &DynamicImage) -> Vec<f64> {
     img.to_rgb8().as_raw().iter().map(|&v| f64::from(v) / 255.0).collect()
@@ -106,17 +113,19 @@ pub(super) fn shrink_scene(
             };
             for &(denom, how) in &decodes {
                 progress.step(&format!("{}: {} {width} wide, {how}", d.name, engine.name()));
-                let job = || -> Result<DynamicImage, ReportError> {
+                // The output and the scale the decoder used (without
+                // libjpeg-turbo, always the whole).
+                let job = || -> Result<(DynamicImage, u32), ReportError> {
                     let loaded = decode(denom)?;
                     let decoded = (loaded.image.width() as usize, loaded.image.height() as usize);
                     let plan = Plan::new(&spec.shrunk(loaded.shrink, decoded)).map_err(|e| scene_err(e.to_string()))?;
-                    Ok(resize_stored(&loaded.image, &plan, Light::Linear, layout, run_engine)?)
+                    Ok((resize_stored(&loaded.image, &plan, Light::Linear, layout, run_engine)?, loaded.shrink))
                 };
                 let t = Instant::now();
                 let first = job()?;
                 let setup_ms = t.elapsed().as_secs_f64() * 1e3;
                 let runs = if engine == EngineName::Cpu { d.runs.min(CPU_MAX_RUNS) } else { d.runs };
-                let (out, run_ms) = wall_median(runs, job)?;
+                let ((out, denom), run_ms) = wall_median(runs, job)?;
                 drop(first);
                 if engine == EngineName::Gpu {
                     let path = dir.join(format!("{}.png", slug(&format!("gpu {width} {how}"))));

@@ -116,12 +116,9 @@ pub(super) fn record(step: &Step, encoder: &mut wgpu::CommandEncoder) {
                 label: Some("resample_image"),
                 timestamp_writes: None,
             });
-            // Jobs are resolved before they are handed out: always ready.
-            if let Some(p) = pipeline.ready() {
-                pass.set_pipeline(p);
-                pass.set_bind_group(0, bind, &[]);
-                pass.dispatch_workgroups(groups.0, groups.1, 1);
-            }
+            pass.set_pipeline(pipeline.ready().expect("jobs are resolved before they are handed out"));
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
         }
         Step::Copy { buffer, stride_bytes, texture } => {
             encoder.copy_buffer_to_texture(
