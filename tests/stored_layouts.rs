@@ -241,3 +241,34 @@ fn a_refused_nan_in_a_banded_job_is_named_at_its_pixel_in_the_image() {
         assert!(matches!(e, nyquist::gpu::GpuError::NonFinite(17, 70)), "{edge:?}: {e}");
     }
 }
+
+#[test]
+fn banded_jobs_with_a_crop_and_a_shift_match_the_whole_job() {
+    // The bands' tables are windows of the plan's, whatever window of the
+    // source the plan reads: a crop off the top and a sub-pixel shift.
+    let gpu = common::gpu();
+    let layout = Layout { channels: Channels::Rgb, depth: Depth::U8 };
+    let img = picture(layout, (180, 140));
+    for edge in [EdgeMode::Clamp, EdgeMode::Reflect] {
+        let spec = ResizeSpec {
+            edge,
+            crop: Some([10.0, 23.5, 150.0, 100.0]),
+            shift: (0.25, -0.4),
+            ..ResizeSpec::new(Filter::LANCZOS3, (180, 140), (70, 47))
+        };
+        let plan = Plan::new(&spec).unwrap();
+        let conv = Conv::between(layout, layout, Light::Linear, false);
+        let whole = gpu.run_stored(&plan, img.as_bytes(), layout, layout, conv).unwrap().unwrap();
+        for band_rows in [8, 20] {
+            let banded =
+                nyquist::resize::run_stored_in_bands(gpu, &plan, (img.as_bytes(), layout), layout, conv, band_rows)
+                    .unwrap()
+                    .unwrap();
+            let (a, b) = (
+                from_stored_bytes(70, 47, layout, banded).unwrap(),
+                from_stored_bytes(70, 47, layout, whole.clone()).unwrap(),
+            );
+            assert!(worst(&a, &b, Depth::U8) <= 1.0, "{edge:?} in bands of {band_rows}");
+        }
+    }
+}
