@@ -36,7 +36,7 @@ pub(crate) struct SpawnedPipelines<K> {
 
 /// A pipeline that is built, or being built on a thread of its own: a job
 /// that needs two new pipelines compiles them at once (on lavapipe each
-/// takes a core for a tenth of a second or more).
+/// build keeps a core busy).
 #[derive(Debug, Clone)]
 pub(crate) struct Pending(Arc<OnceLock<Result<wgpu::ComputePipeline, String>>>);
 

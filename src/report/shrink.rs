@@ -51,22 +51,22 @@ pub(super) fn has_photo(photo: &str) -> bool {
 /// Whether the rule shrinks the scene's JPEG on load for `width`.
 pub(super) fn shrinks(d: &scene::ShrinkScene, width: usize) -> bool {
     let [w, h] = d.size;
-    let height = ((h as f64 * width as f64 / w as f64).round() as usize).max(1);
+    let height = height_for(d, width);
     scene::filter(&d.filter).is_ok_and(|f| ResizeSpec::new(f, (w, h), (width, height)).shrink_allowed() > 1)
 }
 
-/// A stored 8-bit output as a plane of values in [0, 1], all channels.
-fn values(img: &DynamicImage) -> Vec<f64> {
-    img.to_rgb8().as_raw().iter().map(|&v| f64::from(v) / 255.0).collect()
+/// A stored 8-bit output as a plane of values in [0, 1], its channels
+/// side by side, for [`Plane`]'s metrics.
+fn values(img: &DynamicImage) -> Plane {
+    let rgb = img.to_rgb8();
+    let data = rgb.as_raw().iter().map(|&v| f64::from(v) / 255.0).collect();
+    Plane { width: 3 * rgb.width() as usize, height: rgb.height() as usize, data }
 }
 
-fn rmse_max(a: &[f64], b: &[f64]) -> (f64, f64) {
-    let (mut sq, mut max) = (0.0, 0.0f64);
-    for (x, y) in a.iter().zip(b) {
-        sq += (x - y) * (x - y);
-        max = max.max((x - y).abs());
-    }
-    ((sq / a.len().max(1) as f64).sqrt(), max)
+/// The output height for `width`, keeping the scene's aspect.
+fn height_for(d: &scene::ShrinkScene, width: usize) -> usize {
+    let [w, h] = d.size;
+    ((h as f64 * width as f64 / w as f64).round() as usize).max(1)
 }
 
 pub(super) fn shrink_scene(
@@ -93,7 +93,7 @@ pub(super) fn shrink_scene(
     )];
     let mut rows = Vec::new();
     for &width in &d.widths {
-        let height = ((h as f64 * width as f64 / w as f64).round() as usize).max(1);
+        let height = height_for(d, width);
         let spec = ResizeSpec::new(filter, (w, h), (width, height));
         let plan = Plan::new(&spec).map_err(|e| scene_err(e.to_string()))?;
         let t = Instant::now();
@@ -131,7 +131,8 @@ pub(super) fn shrink_scene(
                     let path = dir.join(format!("{}.png", slug(&format!("gpu {width} {how}"))));
                     out.save(&path).map_err(|e| ReportError::Write { path, message: e.to_string() })?;
                 }
-                let (rmse, max_abs) = rmse_max(&values(&out), &reference);
+                let got = values(&out);
+                let (rmse, max_abs) = (got.rmse(&reference), got.max_abs_diff(&reference));
                 rows.push(Row {
                     scene: d.name.clone(),
                     kind: s.kind(),
