@@ -37,11 +37,18 @@ fn intervals(filter: &Filter) -> usize {
 /// |K(f)| / K(0) at frequency `f` in cycles per pixel: the kernels are even,
 /// so K(f) = 2∫₀^R k(x) cos(2πfx) dx.
 pub fn frequency_response(filter: &Filter, f: f64) -> f64 {
+    frequency_responses(filter, &[f])[0]
+}
+
+/// [`frequency_response`] at each of `freqs`, with K(0) integrated once.
+pub fn frequency_responses(filter: &Filter, freqs: &[f64]) -> Vec<f64> {
     let r = filter.support();
     let m = intervals(filter);
     let k0 = 2.0 * simpson(r, m, |x| filter.eval(x));
-    let kf = 2.0 * simpson(r, m, |x| filter.eval(x) * (std::f64::consts::TAU * f * x).cos());
-    (kf / k0).abs()
+    freqs
+        .iter()
+        .map(|&f| (2.0 * simpson(r, m, |x| filter.eval(x) * (std::f64::consts::TAU * f * x).cos()) / k0).abs())
+        .collect()
 }
 
 /// The facts the viewer prints under the plots.

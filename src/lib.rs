@@ -63,6 +63,7 @@ pub mod report;
 pub mod resize;
 mod resizer;
 pub mod shaders;
+pub mod spectrum;
 pub mod stream;
 #[doc(hidden)]
 pub mod timing;

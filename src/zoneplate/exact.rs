@@ -221,6 +221,34 @@ pub fn exact_plane(zp: &ZonePlate, filter: &Filter, method: Method) -> Plane {
     Plane { width: zp.width, height: zp.height, data }
 }
 
+/// The chirp `e^{iku²}` with its spectrum cut to `|f| ≤ b` cycles per
+/// pixel, at `u`, as `(re, im)`: completing the square turns the cut into
+/// one Fresnel integral, so the band-limited plate the explorer measures
+/// displays against needs no FFT.
+pub fn band_limited_chirp(k: f64, b: f64, u: f64) -> (f64, f64) {
+    // g_B(u) = √(π/k)·e^{iπ/4}·e^{iku²}·∫_{−b−ku/π}^{b−ku/π} e^{−i(π²/k)t²} dt.
+    let kt = PI * PI / k;
+    let centre = k * u / PI;
+    let (s, c) = fresnel_box(kt, -b - centre, b - centre);
+    let amp = (PI / k).sqrt();
+    let (sp, cp) = (k * u * u + PI / 4.0).sin_cos();
+    // amp·(cp + i·sp)·(c − i·s)
+    (amp * (cp * c + sp * s), amp * (sp * c - cp * s))
+}
+
+/// The plate with its spectrum cut to the box `|fx|, |fy| ≤ b` cycles per
+/// pixel, at the grid `xs × ys` (pixel coordinates): the continuous signal a
+/// display with that Nyquist limit could show at best.
+pub fn band_limited_plane(zp: &ZonePlate, b: f64, xs: &[f64], ys: &[f64]) -> Plane {
+    let (cx, cy) = zp.centre();
+    let gx: Vec<(f64, f64)> = xs.iter().map(|&x| band_limited_chirp(zp.k, b, x - cx)).collect();
+    let gy: Vec<(f64, f64)> = ys.iter().map(|&y| band_limited_chirp(zp.k, b, y - cy)).collect();
+    // z = ½ + ½·Im(g(dx)·g(dy)), the constant term inside any band.
+    let data =
+        gy.iter().flat_map(|&(yr, yi)| gx.iter().map(move |&(xr, xi)| 0.5 + 0.5 * (xr * yi + xi * yr))).collect();
+    Plane { width: xs.len(), height: ys.len(), data }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -245,5 +273,60 @@ mod tests {
         let (s1, c1) = fresnel(1.5 - 1e-12, PI / 2.0 * (1.5f64 - 1e-12).powi(2));
         let (s2, c2) = fresnel(1.5, PI / 2.0 * 2.25);
         assert!((s1 - s2).abs() < 1e-11 && (c1 - c2).abs() < 1e-11);
+    }
+
+    #[test]
+    fn the_band_limited_chirp_is_the_integral_of_its_cut_spectrum() {
+        // ∫_{−b}^{b} G(f)·e^{2πifu} df with G(f) = √(π/k)·e^{iπ/4}·e^{−iπ²f²/k},
+        // by Simpson's rule on a fine grid.
+        let (k, b) = (PI / 300.0, 0.5);
+        for u in [0.0, 17.3, 80.0, 149.0, 151.0, 220.0, -95.5] {
+            let n = 200_000;
+            let h = 2.0 * b / n as f64;
+            let (mut re, mut im) = (0.0, 0.0);
+            for i in 0..=n {
+                let f = -b + i as f64 * h;
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let ph = PI / 4.0 - PI * PI * f * f / k + 2.0 * PI * f * u;
+                re += w * ph.cos();
+                im += w * ph.sin();
+            }
+            let amp = (PI / k).sqrt() * h / 3.0;
+            let (gr, gi) = band_limited_chirp(k, b, u);
+            assert!(
+                (gr - amp * re).abs() < 1e-8 && (gi - amp * im).abs() < 1e-8,
+                "u {u}: {gr},{gi} vs {},{}",
+                amp * re,
+                amp * im
+            );
+        }
+    }
+
+    #[test]
+    fn the_band_limited_plate_keeps_low_frequencies_and_drops_high_ones() {
+        let zp = ZonePlate::with(512, 512, PI / 512.0, None).unwrap();
+        // Local frequency k·r/π: 0.1 at r = 51, 0.9 at r = 461.
+        let near: Vec<f64> = (0..8).map(|i| 256.0 + 40.0 + i as f64 * 0.37).collect();
+        let far: Vec<f64> = (0..8).map(|i| 256.0 + 461.0 + i as f64 * 0.37).collect();
+        let mid = [256.0];
+        let low = band_limited_plane(&zp, 0.5, &near, &mid);
+        for (i, x) in near.iter().enumerate() {
+            assert!((low.data[i] - zp.z(*x, 256.0)).abs() < 0.02, "x {x}: {} vs {}", low.data[i], zp.z(*x, 256.0));
+        }
+        let high = band_limited_plane(&zp, 0.5, &far, &mid);
+        for v in &high.data {
+            assert!((v - 0.5).abs() < 0.05, "above the cut the plate is its mean: {v}");
+        }
+        // A band past every frequency in play gives the plate itself.
+        let all = band_limited_plane(&zp, 50.0, &far, &mid);
+        for (i, x) in far.iter().enumerate() {
+            assert!((all.data[i] - zp.z(*x, 256.0)).abs() < 0.01);
+        }
     }
 }
