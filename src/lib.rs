@@ -51,6 +51,7 @@ pub mod bench;
 pub mod cli;
 pub mod color;
 pub mod cpu;
+pub mod explorer;
 pub mod filter;
 pub mod fused;
 pub mod geometry;

@@ -105,22 +105,47 @@ fn fft_rows(planner: &mut FftPlanner<f64>, data: &mut [Complex<f64>], n: usize) 
     }
 }
 
-/// The periodic Hann window's value at sample `i` of `n`.
-fn hann(i: usize, n: usize) -> f64 {
-    0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos()
+/// A taper applied before the 2-D DFT.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Window {
+    /// None: the image's edges leak along the axes.
+    Rectangular,
+    /// Flat over the middle 80 % of each side, cosine tapers on the outer
+    /// tenths: the edges' leakage goes, and a zone plate's high
+    /// frequencies (which live near its edges) stay. A Hann window would
+    /// hide the very aliasing the panel is there to show.
+    Tukey,
 }
 
-/// |DFT| of a `width × height` image (row-major), mean removed, and with a
-/// separable Hann window when `window` is set (it keeps the leakage of the
-/// image's edges out of the picture).
-pub fn spectrum_2d(values: &[f32], width: usize, height: usize, window: bool) -> Spectrum2 {
+impl Window {
+    /// The weight of sample `i` of `n`.
+    fn weight(self, i: usize, n: usize) -> f64 {
+        const TAPER: f64 = 0.1;
+        match self {
+            Window::Rectangular => 1.0,
+            Window::Tukey => {
+                let t = (i as f64 + 0.5) / n as f64;
+                let edge = t.min(1.0 - t);
+                if edge >= TAPER {
+                    1.0
+                } else {
+                    0.5 - 0.5 * (PI * edge / TAPER).cos()
+                }
+            }
+        }
+    }
+}
+
+/// |DFT| of a `width × height` image (row-major), mean removed, tapered by
+/// a separable `window`.
+pub fn spectrum_2d(values: &[f32], width: usize, height: usize, window: Window) -> Spectrum2 {
     assert_eq!(values.len(), width * height, "spectrum_2d: {} values for {width}x{height}", values.len());
     let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / values.len().max(1) as f64;
     let mut data: Vec<Complex<f64>> = values
         .iter()
         .enumerate()
         .map(|(i, &v)| {
-            let w = if window { hann(i % width, width) * hann(i / width, height) } else { 1.0 };
+            let w = window.weight(i % width, width) * window.weight(i / width, height);
             Complex::new((f64::from(v) - mean) * w, 0.0)
         })
         .collect();
@@ -158,6 +183,10 @@ pub fn centre_slice(values: &[f32], width: usize, height: usize) -> Slice {
     Slice { f0: -((width / 2) as f64) / width as f64, df: 1.0 / width as f64, magnitude, periodic: true }
 }
 
+/// Spacing of the pixel filter's response in [`zone_plate_slice`], cycles
+/// per pixel.
+const RESPONSE_STEP: f64 = 0.005;
+
 /// Most points the continuous slice is sampled at.
 const MAX_POINTS: usize = 1 << 21;
 
@@ -187,13 +216,20 @@ pub fn zone_plate_slice(zp: &ZonePlate, pixel: &Filter, reach: f64) -> Slice {
     FftPlanner::new().plan_fft_forward(padded).process(&mut data);
     let df = per_px as f64 / padded as f64;
     let bins = ((reach / df).ceil() as usize).min(padded / 2 - 1);
-    let freqs: Vec<f64> = (0..=bins).map(|i| i as f64 * df).collect();
-    let response = frequency_responses(pixel, &freqs);
+    // The pixel filter's response is smooth: a grid of RESPONSE_STEP,
+    // interpolated, costs a few thousand integrals instead of one per bin.
+    let grid = (reach / RESPONSE_STEP).ceil() as usize + 1;
+    let response = frequency_responses(pixel, &(0..=grid).map(|i| i as f64 * RESPONSE_STEP).collect::<Vec<_>>());
+    let at = |f: f64| {
+        let t = f / RESPONSE_STEP;
+        let i = (t.floor() as usize).min(grid - 1);
+        response[i] + (response[i + 1] - response[i]) * (t - i as f64)
+    };
     // Bins −bins..=bins; the plate is real, so |X(−f)| = |X(f)|.
     let magnitude = (0..=2 * bins)
         .map(|j| {
             let i = j.abs_diff(bins);
-            data[i].norm() * response[i]
+            data[i].norm() * at(i as f64 * df)
         })
         .collect();
     Slice { f0: -(bins as f64) * df, df, magnitude, periodic: false }
@@ -208,7 +244,7 @@ mod tests {
         let (w, h) = (64, 32);
         let f = 5.0 / 64.0;
         let img: Vec<f32> = (0..w * h).map(|i| (2.0 * PI * f * (i % w) as f64).cos() as f32).collect();
-        let s = spectrum_2d(&img, w, h, false);
+        let s = spectrum_2d(&img, w, h, Window::Rectangular);
         let peak = s.peak_in((f - 0.001, f + 0.001), (-0.001, 0.001));
         assert!((f64::from(peak) / ((w * h) as f64 / 2.0) - 1.0).abs() < 1e-5, "{peak}");
         assert!(s.peak_in((0.2, 0.3), (0.1, 0.2)) < 1e-6);

@@ -5,11 +5,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
+use crate::explorer::{DisplayMode, Panel, MAGNIFY, SIGMA};
 
 /// Arguments of `nyquist view`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Drag the point in the B/C plane (or the sliders) and the view updates in the same frame. Scroll over the image to zoom (nearest, pixel-exact), drag to pan.\n\nExamples:\n  nyquist view\n  nyquist view photo.png --scale 0.25 --split\n  nyquist view --screenshot shot.png --frames 20 --b 0 --c 0.5 --heatmap\n  xvfb-run -s '-screen 0 1600x1000x24' nyquist view --sweep --frames 60 --size 1024"
+    after_help = "Drag the point in the B/C plane (or the sliders) and the view updates in the same frame. The view opens fitted to its pane; scroll over it for integer zoom steps (nearest, pixel-exact), double-click to fit again, drag to pan, click to place the magnifier (--panel display).\n\nExamples:\n  nyquist view\n  nyquist view photo.png --scale 0.25 --split\n  nyquist view --screenshot shot.png --frames 20 --b 0 --c 0.5 --heatmap\n  nyquist view --panel spectrum --k 0.01\n  nyquist view --panel display --display gaussian --sigma 0.6 --magnify 16\n  xvfb-run -s '-screen 0 1600x1000x24' nyquist view --sweep --frames 60 --size 1024"
 )]
 pub struct ViewArgs {
     /// An image to open (any format `resize` reads); default: the zone plate.
@@ -54,6 +55,18 @@ pub struct ViewArgs {
     /// Change B every frame, as a drag does, and print frame times at the end.
     #[arg(long)]
     pub sweep: bool,
+    /// The right-hand panel: the kernel, the spectra, or the display magnifier.
+    #[arg(long, value_enum, default_value_t = Panel::Kernel)]
+    pub panel: Panel,
+    /// The display the magnifier measures (all three are shown side by side).
+    #[arg(long, value_enum, default_value_t = DisplayMode::Filter)]
+    pub display: DisplayMode,
+    /// The magnifier's factor, 8 to 32 (each view pixel becomes N×N).
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub magnify: u32,
+    /// The Gaussian display's σ in view pixels (0.2 to 1.5).
+    #[arg(long, default_value_t = 0.5)]
+    pub sigma: f64,
 }
 
 #[cfg(feature = "viewer")]
@@ -70,6 +83,12 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     }
     if !(64..=4096).contains(&args.size) {
         return Err(usage(format!("--size must be 64 to 4096, got {}", args.size)));
+    }
+    if !(MAGNIFY.0..=MAGNIFY.1).contains(&args.magnify) {
+        return Err(usage(format!("--magnify must be {} to {}, got {}", MAGNIFY.0, MAGNIFY.1, args.magnify)));
+    }
+    if !(args.sigma.is_finite() && (SIGMA.0..=SIGMA.1).contains(&args.sigma)) {
+        return Err(usage(format!("--sigma must be {} to {} (view pixels), got {}", SIGMA.0, SIGMA.1, args.sigma)));
     }
     let scale = args.scale.unwrap_or(0.5);
     if !(scale.is_finite() && (0.1..=4.0).contains(&scale)) {
@@ -114,6 +133,10 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
         split: args.split,
         heatmap: args.heatmap,
         sweep: args.sweep,
+        panel: args.panel,
+        display: args.display,
+        magnify: args.magnify,
+        sigma: args.sigma,
     };
     crate::viewer::run(opts).map_err(|e| CliError::Runtime(e.to_string()))
 }

@@ -29,8 +29,11 @@ pub struct View {
     pub texture: wgpu::Texture,
     /// Its view.
     pub view: wgpu::TextureView,
-    /// The egui id it is registered under.
+    /// The egui id it is registered under (nearest: pixel-exact zoom).
     pub id: egui::TextureId,
+    /// The same texture registered with linear filtering, for the fitted,
+    /// non-integer zoom.
+    pub linear_id: egui::TextureId,
 }
 
 /// The source image on the device, in two forms: a texture for the views
@@ -40,8 +43,9 @@ pub struct Source {
     pub size: (usize, usize),
     /// `Rgba32Float` texture of the (premultiplied) working values.
     pub view: wgpu::TextureView,
-    /// The grey values as f32, for error jobs (zone plates only).
-    pub grey: Option<wgpu::Buffer>,
+    /// The grey values as f32 (a photo's luminance), for the error jobs
+    /// and the spectra.
+    pub grey: wgpu::Buffer,
 }
 
 /// The exact zone plate at the view's size, on the device, for RMSE jobs.
@@ -108,8 +112,9 @@ impl ViewGpu {
         self.timer.is_some()
     }
 
-    /// Uploads a working image (premultiplied RGBA) as the source.
-    pub fn upload(&self, img: &Image<f32>, grey: bool) -> Source {
+    /// Uploads a working image (premultiplied RGBA) as the source; returns
+    /// its grey values too.
+    pub fn upload(&self, img: &Image<f32>) -> (Source, Vec<f32>) {
         let (w, h) = (img.width, img.height);
         let texture = crate::gpu::texture::upload_rgba32f(
             &self.ctx.device,
@@ -118,21 +123,25 @@ impl ViewGpu {
             (w as u32, h as u32),
             &img.pixels,
         );
-        let grey = grey.then(|| {
-            let v: Vec<f32> = img.pixels.iter().map(|p| p[0]).collect();
-            self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("view source grey"),
-                contents: bytemuck::cast_slice(&v),
-                usage: wgpu::BufferUsages::STORAGE,
-            })
+        // A grey pixel keeps its value exactly (the zone plate's RMSE).
+        let values: Vec<f32> = img
+            .pixels
+            .iter()
+            .map(|p| if p[0] == p[1] && p[1] == p[2] { p[0] } else { 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2] })
+            .collect();
+        let grey = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("view source grey"),
+            contents: bytemuck::cast_slice(&values),
+            usage: wgpu::BufferUsages::STORAGE,
         });
-        Source { size: (w, h), view: texture.create_view(&Default::default()), grey }
+        (Source { size: (w, h), view: texture.create_view(&Default::default()), grey }, values)
     }
 
     /// An output texture of `size`, registered with egui's renderer.
     pub fn view(&self, renderer: &mut egui_wgpu::Renderer, size: (usize, usize), old: Option<View>) -> View {
         if let Some(v) = old {
             renderer.free_texture(&v.id);
+            renderer.free_texture(&v.linear_id);
         }
         let texture = self.ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("view output"),
@@ -146,7 +155,8 @@ impl ViewGpu {
         });
         let view = texture.create_view(&Default::default());
         let id = renderer.register_native_texture(&self.ctx.device, &view, wgpu::FilterMode::Nearest);
-        View { texture, view, id }
+        let linear_id = renderer.register_native_texture(&self.ctx.device, &view, wgpu::FilterMode::Linear);
+        View { texture, view, id, linear_id }
     }
 
     fn mark(&self, encoder: &mut wgpu::CommandEncoder, index: u32) {
@@ -155,13 +165,15 @@ impl ViewGpu {
         }
     }
 
-    /// Records the resampling of `src` into each view with its filter,
-    /// between two timestamps, into `encoder` (the frame's).
+    /// Records the resampling of `src` into each view with its filter, then
+    /// each of `then` (a view read as the source of another: the
+    /// magnifier), between two timestamps, into `encoder` (the frame's).
     pub fn encode_views(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         src: &Source,
         views: &[(&View, Filter)],
+        then: &[(&View, &View, TextureParams)],
     ) -> Result<(), GpuError> {
         let timing = self.timer.as_ref().is_some_and(|t| t.state.load(Ordering::Acquire) == IDLE);
         if timing {
@@ -169,6 +181,9 @@ impl ViewGpu {
         }
         for (v, f) in views {
             self.buffers.encode_texture(encoder, &src.view, &v.view, &TextureParams::new(*f))?;
+        }
+        for (from, to, params) in then {
+            self.buffers.encode_texture(encoder, &from.view, &to.view, params)?;
         }
         if let (true, Some(t)) = (timing, &self.timer) {
             self.mark(encoder, 1);
@@ -235,9 +250,7 @@ impl ViewGpu {
     /// intermediates stay bounded however many filters there are); only the
     /// partial sums come back.
     pub fn rmse_many(&self, src: &Source, reference: &Reference, filters: &[Filter]) -> Result<Vec<f64>, GpuError> {
-        let Some(grey) = &src.grey else {
-            return Err(GpuError::Unsupported("RMSE needs a zone plate source".into()));
-        };
+        let grey = &src.grey;
         let d = &self.ctx.device;
         let n = reference.size.0 * reference.size.1;
         let (refbuf, out) = (&reference.exact, &reference.out);
@@ -269,5 +282,49 @@ impl ViewGpu {
             }));
         }
         Ok(result)
+    }
+
+    /// The grey source resampled by `first` (the view's grey values), then
+    /// that result resampled by each of `then` (the magnifier's displays),
+    /// in one submission; every result is read back, `first`'s first.
+    pub fn grey_chain(&self, src: &Source, first: &ResizeSpec, then: &[ResizeSpec]) -> Result<Vec<Vec<f32>>, GpuError> {
+        let d = &self.ctx.device;
+        let buffer = |n: usize| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("view grey chain"),
+                size: crate::gpu::context::buffer_size((n * 4) as u64),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let plan = |spec: &ResizeSpec| Plan::new(spec).map_err(|e| GpuError::Unsupported(e.to_string()));
+        let lens: Vec<usize> = std::iter::once(first).chain(then).map(|s| s.dst.0 * s.dst.1).collect();
+        let all = buffer(lens.iter().sum());
+        let mid = buffer(lens[0]);
+        let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view grey chain") });
+        let mut jobs = vec![self
+            .buffers
+            .prepare(&plan(first)?, DeviceSource::Buffer { channels: 1, src: &src.grey, dst: &mid })?];
+        jobs[0].encode(&mut encoder);
+        encoder.copy_buffer_to_buffer(&mid, 0, &all, 0, (lens[0] * 4) as u64);
+        let mut offset = lens[0];
+        for (spec, &n) in then.iter().zip(&lens[1..]) {
+            let out = buffer(n);
+            let job = self.buffers.prepare(&plan(spec)?, DeviceSource::Buffer { channels: 1, src: &mid, dst: &out })?;
+            job.encode(&mut encoder);
+            encoder.copy_buffer_to_buffer(&out, 0, &all, (offset * 4) as u64, (n * 4) as u64);
+            offset += n;
+            jobs.push(job);
+        }
+        let values: Vec<f32> = self.ctx.read_buffer(encoder, &all, offset)?;
+        let mut rest = values.as_slice();
+        Ok(lens
+            .iter()
+            .map(|&n| {
+                let (head, tail) = rest.split_at(n);
+                rest = tail;
+                head.to_vec()
+            })
+            .collect())
     }
 }

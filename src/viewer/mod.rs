@@ -7,15 +7,23 @@
 use eframe::egui;
 
 pub mod bcplane;
+mod browser;
+mod canvas;
 pub mod gpu;
+mod magnifier;
 pub mod plots;
+mod script;
 mod setting;
+mod spectrum_panel;
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use egui::{Color32, Vec2};
+
+use crate::explorer::{DisplayMode, Panel};
+use crate::plan::ResizeSpec;
 
 use crate::analysis::{facts, KernelFacts};
 use crate::cpu::zoneplate::{RenderSpec, Spp};
@@ -26,8 +34,12 @@ use crate::zoneplate::exact::{exact_plane, Method};
 use crate::zoneplate::pattern::Pattern;
 use crate::zoneplate::ZonePlate;
 use bcplane::HeatMap;
+use canvas::Zoom;
 use gpu::{Source, View, ViewGpu};
+use magnifier::Magnifier;
+use script::Scripted;
 use setting::Setting;
+use spectrum_panel::SpectrumPanel;
 
 /// Errors of the viewer (start-up and screenshots).
 #[derive(Debug, thiserror::Error)]
@@ -99,6 +111,14 @@ pub struct Options {
     pub heatmap: bool,
     /// Move B every frame (as a drag would) and print frame times.
     pub sweep: bool,
+    /// The right-hand panel.
+    pub panel: Panel,
+    /// The display the magnifier's readouts single out.
+    pub display: DisplayMode,
+    /// The magnifier's factor.
+    pub magnify: u32,
+    /// The Gaussian display's σ in view pixels.
+    pub sigma: f64,
 }
 
 /// The scene being resampled.
@@ -116,51 +136,9 @@ const ZP_FILTERS: [(&str, Filter); 4] = [
 ];
 const PATTERNS: [Pattern; 3] = [Pattern::Grid, Pattern::Jitter, Pattern::Sobol];
 
-/// Records the views into the frame's encoder.
-struct EncodeViews {
-    gpu: Arc<ViewGpu>,
-    src: Arc<Source>,
-    jobs: Vec<(Arc<View>, Filter)>,
-    error: Arc<Mutex<Option<String>>>,
-}
-
-impl egui_wgpu::CallbackTrait for EncodeViews {
-    fn prepare(
-        &self,
-        _device: &wgpu::Device,
-        _queue: &wgpu::Queue,
-        _screen: &egui_wgpu::ScreenDescriptor,
-        encoder: &mut wgpu::CommandEncoder,
-        _resources: &mut egui_wgpu::CallbackResources,
-    ) -> Vec<wgpu::CommandBuffer> {
-        let views: Vec<(&View, Filter)> = self.jobs.iter().map(|(v, f)| (v.as_ref(), *f)).collect();
-        if let Err(e) = self.gpu.encode_views(encoder, &self.src, &views) {
-            *self.error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.to_string());
-        }
-        Vec::new()
-    }
-
-    fn paint(
-        &self,
-        _info: egui::PaintCallbackInfo,
-        _pass: &mut wgpu::RenderPass<'static>,
-        _res: &egui_wgpu::CallbackResources,
-    ) {
-    }
-}
-
-/// Screenshot and sweep bookkeeping.
-struct Scripted {
-    path: Option<PathBuf>,
-    frames: u32,
-    frame: u32,
-    sweep: bool,
-    requested: bool,
-    done: Arc<Mutex<Option<Result<(), ViewerError>>>>,
-    frame_ms: Vec<f64>,
-    gpu_ms: Vec<f64>,
-    last: Option<Instant>,
-}
+/// The right panel's starting width, in points: room for the spectrum
+/// pictures side by side and the magnifier's three panes.
+const RIGHT_WIDTH: f32 = 440.0;
 
 struct App {
     gpu: Arc<ViewGpu>,
@@ -175,7 +153,10 @@ struct App {
     b: Setting,
     split: bool,
     scale: f64,
-    zoom: f32,
+    zoom: Zoom,
+    /// The factor the views were last drawn at, and whether it was
+    /// pixel-exact.
+    shown_zoom: (f32, bool),
     pan: Vec2,
     views: [Option<Arc<View>>; 2],
     view_size: (usize, usize),
@@ -184,7 +165,16 @@ struct App {
     heat: Option<HeatMap>,
     want_heat: bool,
     facts: Vec<(Filter, KernelFacts, Vec<f64>)>,
-    fitted: bool,
+    panel: Panel,
+    spectrum: SpectrumPanel,
+    magnifier: Magnifier,
+    /// The magnifier's panes need recording (a setting or its window moved).
+    mag_dirty: bool,
+    /// The right panel's width last frame (the magnifier's layout).
+    right_width: f32,
+    /// The plate in view pixels (zone plates only), for the band-limited
+    /// reference of the magnifier's readouts.
+    view_plate: Option<ZonePlate>,
     /// An image is still to be resampled to fit its pane.
     fit_image: bool,
     path_text: String,
@@ -270,7 +260,8 @@ impl App {
             b: Setting::cubic(0.0, 0.5),
             split: o.split,
             scale: o.scale,
-            zoom: 1.0,
+            zoom: Zoom::Fit,
+            shown_zoom: (1.0, true),
             pan: Vec2::ZERO,
             views: [None, None],
             view_size: (0, 0),
@@ -279,7 +270,12 @@ impl App {
             heat: None,
             want_heat: o.heatmap,
             facts: Vec::new(),
-            fitted: false,
+            panel: o.panel,
+            spectrum: SpectrumPanel::default(),
+            magnifier: Magnifier::new(o.display, o.sigma, o.magnify),
+            mag_dirty: true,
+            right_width: RIGHT_WIDTH,
+            view_plate: None,
             fit_image: o.fit_image,
             browser: None,
             status: String::new(),
@@ -321,7 +317,9 @@ impl App {
                         height: *size,
                         pixels: plane.data.iter().map(|&v| [v as f32, v as f32, v as f32, 1.0]).collect(),
                     };
-                    self.source = Some(Arc::new(self.gpu.upload(&img, true)));
+                    let (source, grey) = self.gpu.upload(&img);
+                    self.spectrum.set_source(&grey, (*size, *size), Some((&zp, &f)));
+                    self.source = Some(Arc::new(source));
                 }
                 Scene::Image(path) => {
                     let dynimg = match self.decoded.take() {
@@ -340,7 +338,9 @@ impl App {
                     let mut img = crate::image_io::to_working::<f32>(&dynimg, Light::Srgb);
                     img.premultiply();
                     self.render_rmse = None;
-                    self.source = Some(Arc::new(self.gpu.upload(&img, false)));
+                    let (source, grey) = self.gpu.upload(&img);
+                    self.spectrum.set_source(&grey, (img.width, img.height), None);
+                    self.source = Some(Arc::new(source));
                 }
             }
         }
@@ -355,9 +355,13 @@ impl App {
             Scene::ZonePlate { k, .. } => {
                 let s = size.0 as f64 / w as f64;
                 let zp = ZonePlate::with(size.0, size.1, k / (s * s), None).map_err(|e| e.to_string())?;
+                self.view_plate = Some(zp);
                 Some(self.gpu.reference(&exact_plane(&zp, &Filter::Box, Method::Best)))
             }
-            Scene::Image(_) => None,
+            Scene::Image(_) => {
+                self.view_plate = None;
+                None
+            }
         };
         if size != self.view_size || self.views[0].is_none() {
             let mut r = self.renderer.write();
@@ -367,8 +371,9 @@ impl App {
             }
             self.view_size = size;
             self.heat = None;
-            self.fitted = false;
         }
+        self.mag_dirty = true;
+        self.magnifier.errors = None;
         self.built = Some((self.scene.clone(), self.scale));
         self.dirty = true;
         Ok(())
@@ -480,20 +485,43 @@ impl App {
 
     fn right_panel(&mut self, ui: &mut egui::Ui) {
         let filters = self.filters();
-        ui.heading("Kernel");
-        plots::kernel(ui, &filters, Vec2::new(360.0, 200.0));
-        let curves: Vec<Vec<f64>> =
-            filters.iter().filter_map(|f| self.facts.iter().find(|(g, ..)| g == f).map(|(.., c)| c.clone())).collect();
-        plots::response(ui, &curves, Vec2::new(360.0, 200.0));
+        ui.horizontal(|ui| {
+            for (panel, name) in [(Panel::Kernel, "kernel"), (Panel::Spectrum, "spectrum"), (Panel::Display, "display")]
+            {
+                if ui.selectable_value(&mut self.panel, panel, name).changed() {
+                    self.mag_dirty = true;
+                }
+            }
+        });
+        match self.panel {
+            Panel::Kernel => {
+                ui.heading("Kernel");
+                plots::kernel(ui, &filters, Vec2::new(360.0, 200.0));
+                let curves: Vec<Vec<f64>> = filters
+                    .iter()
+                    .filter_map(|f| self.facts.iter().find(|(g, ..)| g == f).map(|(.., c)| c.clone()))
+                    .collect();
+                plots::response(ui, &curves, Vec2::new(360.0, 200.0));
+            }
+            Panel::Spectrum => {
+                ui.heading("Spectrum");
+                self.spectrum.ui(ui, &filters, self.view_scale());
+            }
+            Panel::Display => {
+                ui.heading("Display reconstruction");
+                if self.magnifier.ui(ui) {
+                    self.mag_dirty = true;
+                    self.magnifier.errors = None;
+                }
+            }
+        }
         ui.separator();
         ui.heading("Readouts");
         match self.gpu.last_update_ms() {
             Some(ms) if self.gpu.has_timestamps() => ui.label(format!("GPU time per update: {ms:.2} ms (timestamps)")),
             _ => ui.label("GPU time per update: no timestamp queries on this adapter"),
         };
-        if let Some(e) = self.render_rmse {
-            ui.label(format!("zone plate render vs exact: RMSE {e:.3e}"));
-        }
+        self.aliasing_readouts(ui);
         for (i, f) in filters.iter().enumerate() {
             let name = if i == 0 { "A" } else { "B" };
             ui.colored_label(
@@ -513,9 +541,13 @@ impl App {
                 ));
             }
         }
+        let (z, exact) = self.shown_zoom;
         ui.label(format!(
-            "view {}x{}, zoom {}x (scroll to zoom, drag to pan)",
-            self.view_size.0, self.view_size.1, self.zoom
+            "view {}×{}, shown at {}× ({}); scroll: integer zoom, double-click: fit, drag: pan",
+            self.view_size.0,
+            self.view_size.1,
+            canvas::short(z),
+            if exact { "pixel-exact" } else { "fitted, linear" }
         ));
         if !self.status.is_empty() {
             ui.separator();
@@ -523,181 +555,85 @@ impl App {
         }
     }
 
-    fn image_area(&mut self, ui: &mut egui::Ui) {
-        let avail = ui.available_size();
-        let (rect, resp) = ui.allocate_exact_size(avail, egui::Sense::drag());
-        if resp.dragged() {
-            self.pan += resp.drag_delta();
-            self.pan = self.pan.round();
+    /// The view's size over the source's: the resampling's rate.
+    fn view_scale(&self) -> f64 {
+        self.source.as_ref().map_or(self.scale, |s| self.view_size.0 as f64 / s.size.0 as f64)
+    }
+
+    /// The error split in two: sampling (pre-aliasing) and reconstruction
+    /// (post-aliasing), with what the spectrum says the filter lets in.
+    fn aliasing_readouts(&self, ui: &mut egui::Ui) {
+        if let Some(e) = self.render_rmse {
+            ui.label(format!("sampling (pre-aliasing): rendered pixels vs their exact values, RMSE {e:.3e}"));
         }
-        if resp.hovered() {
-            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-            if scroll > 1.0 {
-                self.zoom = (self.zoom * 2.0).min(32.0);
-            } else if scroll < -1.0 {
-                self.zoom = (self.zoom / 2.0).max(0.125);
+        if let (Panel::Spectrum, Some(l)) = (self.panel, self.spectrum.leaks) {
+            if let Some(a) = l.above_view {
+                ui.label(format!("A passes {:.2} % (energy) from above the view's Nyquist: it aliases", 100.0 * a));
             }
-        }
-        let (Some(src), Some(a)) = (self.source.clone(), self.views[0].clone()) else { return };
-        let panes: Vec<(Arc<View>, Filter, &str)> = if self.split {
-            vec![(a, self.a.filter(), "A"), (self.views[1].clone().expect("made with A"), self.b.filter(), "B")]
-        } else {
-            vec![(a, self.a.filter(), "A")]
-        };
-        if self.dirty {
-            let jobs = panes.iter().map(|(v, f, _)| (v.clone(), *f)).collect();
-            ui.painter().add(egui_wgpu::Callback::new_paint_callback(
-                rect,
-                EncodeViews { gpu: self.gpu.clone(), src, jobs, error: self.gpu_error.clone() },
+            ui.label(format!("A passes {:.2} % from the copies past ½ cycle/px (imaging)", 100.0 * l.images));
+            ui.small(format!(
+                "spectra: {:.0} ms per source, {:.1} ms per update (rustfft)",
+                self.spectrum.ms.0, self.spectrum.ms.1
             ));
         }
-        let w = rect.width() / panes.len() as f32;
-        if self.fit_image && matches!(self.scene, Scene::Image(_)) && self.view_size.0 > 0 {
-            // A photo opens resampled by the filter to fit its pane, at zoom
-            // 1, rather than magnified with nearest sampling.
-            self.fit_image = false;
-            let (sw, sh) = self.source.as_ref().map_or((1.0, 1.0), |s| (s.size.0 as f64, s.size.1 as f64));
-            // A margin beyond the zoom's own, so that the fitted view is
-            // shown at zoom 1.
-            let fit = ((f64::from(w) - 16.0) / sw).min((f64::from(rect.height()) - 16.0) / sh).clamp(0.1, 4.0);
-            if (fit - self.scale).abs() > 1e-3 {
-                self.scale = fit;
-                return; // rebuilt at the new scale next frame
+        if let (Panel::Display, Some(errors)) = (self.panel, self.magnifier.errors) {
+            ui.label(format!(
+                "reconstruction (post-aliasing) at {}×: RMSE against the plate band-limited to the view's Nyquist",
+                self.magnifier.factor
+            ));
+            for (mode, e) in DisplayMode::ALL.iter().zip(errors) {
+                let text = format!("  {}: {e:.3e}", mode.name());
+                if *mode == self.magnifier.mode {
+                    ui.colored_label(Color32::YELLOW, text);
+                } else {
+                    ui.label(text);
+                }
             }
-        }
-        if !self.fitted && self.view_size.0 > 0 {
-            // Start at the largest power-of-two zoom (or reduction) that fits.
-            let fit = ((w - 8.0) / self.view_size.0 as f32).min((rect.height() - 8.0) / self.view_size.1 as f32);
-            self.zoom = 2f32.powf(fit.log2().floor()).clamp(0.125, 32.0);
-            self.fitted = true;
-        }
-        for (i, (v, f, name)) in panes.iter().enumerate() {
-            let pane =
-                egui::Rect::from_min_size(rect.min + Vec2::new(w * i as f32, 0.0), Vec2::new(w - 4.0, rect.height()));
-            let painter = ui.painter_at(pane);
-            painter.rect_filled(pane, 0.0, Color32::from_gray(10));
-            let size = Vec2::new(self.view_size.0 as f32, self.view_size.1 as f32) * self.zoom;
-            // Whole physical pixels: a half-pixel offset would make nearest
-            // sampling drop or double a column (a stripe on a zone plate).
-            let ppp = ui.ctx().pixels_per_point();
-            let min = ((pane.center() + self.pan - size / 2.0) * ppp).round() / ppp;
-            let img = egui::Rect::from_min_size(min, size);
-            painter.image(
-                v.id,
-                img,
-                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                Color32::WHITE,
-            );
-            painter.text(
-                pane.left_top() + Vec2::new(6.0, 6.0),
-                egui::Align2::LEFT_TOP,
-                format!("{name}: {f}"),
-                egui::FontId::proportional(14.0),
-                Color32::YELLOW,
-            );
         }
     }
 
-    fn browser_window(&mut self, ctx: &egui::Context) {
-        let Some(dir) = self.browser.clone() else { return };
-        let mut open = true;
-        let mut next = None;
-        egui::Window::new("Open an image").open(&mut open).show(ctx, |ui| {
-            ui.label(dir.display().to_string());
-            egui::ScrollArea::vertical().max_height(400.0).show(ui, |ui| {
-                if let Some(parent) = dir.parent() {
-                    if ui.button("..").clicked() {
-                        next = Some(parent.to_path_buf());
+    /// The work of the right panel that reads the view back: the view's
+    /// spectrum, and the magnifier's readouts (zone plates only).
+    fn analyse(&mut self, ctx: &egui::Context) {
+        let Some(src) = self.source.clone() else { return };
+        let first = ResizeSpec::new(self.a.filter(), src.size, self.view_size);
+        match self.panel {
+            Panel::Spectrum if self.dirty || self.spectrum.wants_view() => {
+                let filters = self.filters();
+                let scale = self.view_scale();
+                match self.gpu.grey_chain(&src, &first, &[]) {
+                    Ok(out) => self.spectrum.update(ctx, &filters, scale, Some((&out[0], self.view_size))),
+                    Err(e) => self.status = format!("spectrum: {e}"),
+                }
+            }
+            Panel::Spectrum => {
+                let (filters, scale) = (self.filters(), self.view_scale());
+                self.spectrum.update(ctx, &filters, scale, None);
+            }
+            Panel::Display => {
+                let mut renderer = self.renderer.write();
+                // On a zone plate, where the rings run at 0.3 cycles per view
+                // pixel: fine enough to tell the displays apart, below Nyquist.
+                let (w, h) = (self.view_size.0 as f64, self.view_size.1 as f64);
+                let centre = self.view_plate.map_or((w / 2.0, h / 2.0), |p| {
+                    let (cx, cy) = p.centre();
+                    (cx + 0.3 * std::f64::consts::PI / p.k, cy)
+                });
+                if self.magnifier.layout(&self.gpu, &mut renderer, self.right_width - 20.0, self.view_size, centre) {
+                    self.mag_dirty = true;
+                }
+                drop(renderer);
+                if let (Some(plate), None) = (self.view_plate, self.magnifier.errors) {
+                    let specs = self.magnifier.specs(self.a.filter(), self.view_size);
+                    match self.gpu.grey_chain(&src, &first, &specs) {
+                        Ok(out) => self.magnifier.measure(&out[1..], &plate),
+                        Err(e) => self.status = format!("magnifier: {e}"),
                     }
                 }
-                let mut entries: Vec<PathBuf> =
-                    std::fs::read_dir(&dir).map(|r| r.flatten().map(|e| e.path()).collect()).unwrap_or_default();
-                entries.sort();
-                for p in entries {
-                    let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-                    let image = crate::image_io::is_image_name(&p);
-                    if p.is_dir() && ui.button(format!("{name}/")).clicked() {
-                        next = Some(p.clone());
-                    } else if image && ui.button(&name).clicked() {
-                        self.path_text = p.display().to_string();
-                        self.scene = Scene::Image(p.clone());
-                        self.browser = None;
-                    }
-                }
-            });
-        });
-        if let Some(n) = next {
-            self.browser = Some(n);
-        } else if !open {
-            self.browser = None;
+            }
+            Panel::Kernel => {}
         }
     }
-
-    fn scripted(&mut self, ctx: &egui::Context) {
-        if self.script.path.is_none() && !self.script.sweep {
-            return;
-        }
-        let now = Instant::now();
-        if let Some(last) = self.script.last {
-            self.script.frame_ms.push(now.duration_since(last).as_secs_f64() * 1e3);
-            if let Some(ms) = self.gpu.last_update_ms() {
-                self.script.gpu_ms.push(ms);
-            }
-        }
-        self.script.last = Some(now);
-        self.script.frame += 1;
-        if self.script.sweep {
-            // As a drag would: a new B every frame.
-            self.a.b = 0.1 + 0.8 * f64::from(self.script.frame % 40) / 40.0;
-            self.dirty = true;
-        }
-        ctx.request_repaint();
-        if self.script.frame >= self.script.frames && !self.script.requested {
-            self.script.requested = true;
-            let done = self.script.done.clone();
-            let mut report = frame_report(&self.script.frame_ms, &self.script.gpu_ms, self.view_size);
-            report.push_str(&format!(", zoom {}x", self.zoom));
-            if let Some((b, c, e)) = self.heat.as_ref().and_then(HeatMap::best) {
-                report.push_str(&format!("; heat map best B = {b:.3}, C = {c:.3}, RMSE {e:.3e}"));
-            }
-            match self.script.path.clone() {
-                Some(path) => {
-                    let ctx2 = ctx.clone();
-                    ctx.request_screenshot(move |img| {
-                        let r = save_screenshot(&path, &img);
-                        if r.is_ok() {
-                            eprintln!("{report}");
-                        }
-                        let r = r.map_err(|message| ViewerError::Screenshot { path: path.clone(), message });
-                        *done.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
-                        ctx2.send_viewport_cmd(egui::ViewportCommand::Close);
-                    });
-                }
-                None => {
-                    eprintln!("{report}");
-                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-                }
-            }
-        }
-    }
-}
-
-fn frame_report(frames: &[f64], gpu: &[f64], size: (usize, usize)) -> String {
-    format!(
-        "view {}x{}: {} frames, median frame time {:.1} ms, median GPU update {:.2} ms",
-        size.0,
-        size.1,
-        frames.len(),
-        crate::timing::median(frames),
-        crate::timing::median(gpu)
-    )
-}
-
-fn save_screenshot(path: &std::path::Path, img: &egui::ColorImage) -> Result<(), String> {
-    let [w, h] = img.size;
-    let raw: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
-    let buf = image::RgbaImage::from_raw(w as u32, h as u32, raw).ok_or("screenshot size")?;
-    buf.save(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 impl eframe::App for App {
@@ -753,15 +689,22 @@ impl eframe::App for App {
                 }
             }
         }
-        egui::Panel::right("readouts").default_size(380.0).show(ui, |ui| {
+        if self.dirty {
+            self.magnifier.errors = None;
+            self.mag_dirty = true;
+        }
+        self.analyse(&ctx);
+        let right = egui::Panel::right("readouts").default_size(RIGHT_WIDTH).show(ui, |ui| {
             let always = egui::scroll_area::ScrollBarVisibility::AlwaysVisible;
             egui::ScrollArea::vertical()
                 .id_salt("readouts")
                 .scroll_bar_visibility(always)
                 .show(ui, |ui| self.right_panel(ui));
         });
+        self.right_width = right.response.rect.width();
         egui::CentralPanel::default_margins().show(ui, |ui| self.image_area(ui));
         self.dirty = false;
+        self.mag_dirty = false;
         self.browser_window(&ctx);
     }
 }
