@@ -65,21 +65,15 @@ const ZOOM: (f32, f32) = (1.0 / 8.0, 32.0);
 
 impl Zoom {
     /// The factor shown in a pane that fits `fit`, and whether it is
-    /// pixel-exact (a fit within 5 % of a whole factor is shown at it).
+    /// pixel-exact (a fit up to 5 % above a step is shown at the step).
     pub(super) fn shown(self, fit: f32) -> (f32, bool) {
         match self {
             Zoom::Step(z) => (z, true),
             Zoom::Fit => {
-                let whole = fit.round();
-                if whole >= 1.0 && (fit - whole).abs() < 0.05 * fit {
-                    (whole, true)
-                } else if fit < 1.0 {
-                    let step = 2f32.powf(fit.log2().floor()).max(ZOOM.0);
-                    if (fit - step).abs() < 0.05 * fit {
-                        (step, true)
-                    } else {
-                        (fit, false)
-                    }
+                // Only down to a step, so that the view still fits.
+                let step = if fit >= 1.0 { fit.floor() } else { 2f32.powf(fit.log2().floor()).max(ZOOM.0) };
+                if fit - step < 0.05 * fit {
+                    (step, true)
                 } else {
                     (fit, false)
                 }
@@ -205,4 +199,28 @@ impl App {
 pub(super) fn short(z: f32) -> String {
     let s = format!("{z:.2}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Zoom;
+
+    #[test]
+    fn a_fit_near_a_whole_factor_is_shown_pixel_exact_and_steps_are_whole() {
+        assert_eq!(Zoom::Fit.shown(2.29), (2.29, false));
+        assert_eq!(Zoom::Fit.shown(2.04), (2.0, true));
+        assert_eq!(Zoom::Fit.shown(1.97), (1.97, false));
+        assert_eq!(Zoom::Fit.shown(0.52), (0.5, true));
+        assert_eq!(Zoom::Fit.shown(0.7), (0.7, false));
+        // From a fit of 2.29: in to 3, out to 2; then whole steps, and
+        // powers of two below one.
+        assert_eq!(Zoom::step(2.29, true), Zoom::Step(3.0));
+        assert_eq!(Zoom::step(2.29, false), Zoom::Step(2.0));
+        assert_eq!(Zoom::step(1.0, false), Zoom::Step(0.5));
+        assert_eq!(Zoom::step(0.5, true), Zoom::Step(1.0));
+        assert_eq!(Zoom::step(0.7, false), Zoom::Step(0.5));
+        assert_eq!(Zoom::step(32.0, true), Zoom::Step(32.0));
+        assert_eq!(Zoom::step(0.125, false), Zoom::Step(0.125));
+        assert_eq!(Zoom::Step(3.0).shown(2.29), (3.0, true));
+    }
 }

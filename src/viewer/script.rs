@@ -99,8 +99,11 @@ impl App {
         out.push_str(&format!(", panel {:?}", self.panel).to_lowercase());
         if let (crate::explorer::Panel::Spectrum, Some(l)) = (self.panel, self.spectrum.leaks) {
             out.push_str(&format!(
-                ", spectrum source {:.1} ms, update {:.1} ms, images {:.4}",
-                self.spectrum.ms.0, self.spectrum.ms.1, l.images
+                ", spectrum source {:.1} ms, update {:.1} ms, above view {:.4}, images {:.4}",
+                self.spectrum.ms.0,
+                self.spectrum.ms.1,
+                l.above_view.unwrap_or(0.0),
+                l.images
             ));
         }
         if let (crate::explorer::Panel::Display, Some(e)) = (self.panel, self.magnifier.errors) {
