@@ -95,6 +95,8 @@ pub(super) fn zoneplate_scene(
                         engine,
                         filter: filter.to_string(),
                         pattern: pattern.name().to_string(),
+                        panel: fname.to_string(),
+                        series: if is_adaptive { "adaptive".into() } else { pattern.name().to_string() },
                         setting: if is_adaptive { format!("target {}", maps[j].0) } else { format!("{n} spp") },
                         spp: Some(placed),
                         work: stats.samples,
@@ -258,6 +260,15 @@ pub(super) fn channel_note(c: u32) -> String {
     )
 }
 
+/// The plot panel a resampling filter is drawn in: one per family.
+fn family(filter: &crate::filter::Filter) -> &'static str {
+    match filter {
+        crate::filter::Filter::Cubic { .. } => "cubics (B, C)",
+        crate::filter::Filter::WindowedSinc { .. } => "windowed sinc",
+        _ => "box, triangle, Gaussian",
+    }
+}
+
 pub(super) fn cubic_label(b: f64, c: f64) -> String {
     format!("cubic(B={b},C={c})")
 }
@@ -302,6 +313,8 @@ pub(super) fn reconstruction_scene(
                 engine,
                 filter: label.clone(),
                 pattern: String::new(),
+                panel: family(filter).into(),
+                series: label.clone(),
                 setting: format!("{}x upscale of {}²", r.scale, r.size),
                 spp: None,
                 work: plan.taps_evaluated() as u64 * u64::from(c),
@@ -437,6 +450,8 @@ pub(super) fn downsample_scene(
                 engine,
                 filter: filter.to_string(),
                 pattern: String::new(),
+                panel: family(&filter).into(),
+                series: fname.clone(),
                 setting: format!("{big}² -> {}²", d.size),
                 spp: None,
                 work: plan.taps_evaluated() as u64 * u64::from(c),

@@ -80,6 +80,12 @@ pub struct Row {
     pub filter: String,
     /// Sample pattern (zone plates) or empty.
     pub pattern: String,
+    /// The plot panel it is drawn in: the pixel filter (zone plates), the
+    /// filter's family, or the output width (shrink-on-load).
+    pub panel: String,
+    /// Its series within the panel, which the colour stands for: the
+    /// pattern, the filter, or the decode.
+    pub series: String,
     /// The swept setting, readable.
     pub setting: String,
     /// Mean samples per pixel (zone plates).

@@ -140,6 +140,8 @@ pub(super) fn shrink_scene(
                     engine,
                     filter: filter.to_string(),
                     pattern: String::new(),
+                    panel: format!("{width} wide"),
+                    series: how.to_string(),
                     setting: format!("{w}x{h} -> {width} wide, decoded at 1/{denom}"),
                     spp: None,
                     work: (w as u64 * h as u64) / u64::from(denom * denom),

@@ -108,8 +108,17 @@ pub fn write(report: &Report, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
         let name = sr.scene.name();
         md.push_str(&format!("## {name} ({})\n\n", sr.scene.kind()));
         let plot_name = format!("plot-{}.png", slug(name));
-        let points: Vec<plot::Point> =
-            sr.rows.iter().map(|r| plot::Point { method: r.method.clone(), ms: r.run_ms, error: r.rmse }).collect();
+        let points: Vec<plot::Point> = sr
+            .rows
+            .iter()
+            .map(|r| plot::Point {
+                panel: r.panel.clone(),
+                series: r.series.clone(),
+                gpu: r.engine == EngineName::Gpu,
+                ms: r.run_ms,
+                error: r.rmse,
+            })
+            .collect();
         let front = plot::pareto_front(&points);
         if points.iter().any(|p| p.ms > 0.0 && p.error > 0.0 && p.error.is_finite()) {
             let path = out.join(&plot_name);
