@@ -60,10 +60,32 @@ const COLOURS: [RGBColor; 10] = [
 ];
 
 /// The colour of series `i` and its marker (0 circle, 1 triangle, 2
-/// cross), the shape changing once the colours run out: distinct for 30
+/// square), the shape changing once the colours run out: distinct for 30
 /// series.
 pub fn series_style(i: usize) -> (RGBColor, usize) {
     (COLOURS[i % COLOURS.len()], (i / COLOURS.len()) % 3)
+}
+
+/// Draws marker `shape` (0 circle, 1 triangle, 2 square) at `at` on
+/// `area`, filled or hollow as `style` says.
+fn marker<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
+    at: CT::From,
+    shape: usize,
+    style: ShapeStyle,
+) -> Result<(), String>
+where
+    CT::From: Clone + 'static,
+{
+    let base = EmptyElement::at(at);
+    match shape {
+        0 => area.draw(&(base + Circle::new((0, 0), 4, style))),
+        // plotters fills every polygon: a hollow one is a closed path.
+        1 if style.filled => area.draw(&(base + Polygon::new(vec![(0, -6), (5, 3), (-5, 3)], style))),
+        1 => area.draw(&(base + PathElement::new(vec![(0, -6), (5, 3), (-5, 3), (0, -6)], style))),
+        _ => area.draw(&(base + Rectangle::new([(-4, -4), (4, 4)], style))),
+    }
+    .map_err(|e| e.to_string())
 }
 
 /// (dash, gap) of the CPU's lines.
@@ -172,7 +194,7 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
                 chart.draw_series(grid((x0, v), (x1, v))).map_err(|e| err(e.to_string()))?;
             }
             for (i, name) in series.iter().enumerate() {
-                let (colour, marker) = series_style(i);
+                let (colour, shape) = series_style(i);
                 for gpu in [true, false] {
                     // In sweep order (the order of the rows), not time order:
                     // short runs are noisy and would zig-zag.
@@ -193,14 +215,9 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
                             .draw_series(DashedLineSeries::new(line.clone(), on, off, style))
                             .map_err(|e| err(e.to_string()))?;
                     }
-                    let fill = if gpu { colour.filled() } else { colour.stroke_width(2) };
+                    let fill = if gpu { colour.filled() } else { colour.stroke_width(1) };
                     for &(x, y) in &line {
-                        match marker {
-                            0 => chart.draw_series([Circle::new((x, y), 4, fill)]),
-                            1 => chart.draw_series([TriangleMarker::new((x, y), 5, fill)]),
-                            _ => chart.draw_series([Cross::new((x, y), 4, colour.stroke_width(2))]),
-                        }
-                        .map_err(|e| err(e.to_string()))?;
+                        marker(chart.plotting_area(), (x, y), shape, fill).map_err(err)?;
                     }
                 }
             }
@@ -223,17 +240,12 @@ pub fn error_vs_time(path: &Path, title: &str, points: &[Point]) -> Result<(), R
         let row = row_px as i32;
         let text_x = chart_w as f32 + 40.0;
         for (i, name) in series.iter().enumerate() {
-            let (colour, marker) = series_style(i);
+            let (colour, shape) = series_style(i);
             let y = 60 + row * i as i32;
             legend
                 .draw(&PathElement::new(vec![(6, y), (30, y)], colour.stroke_width(3)))
                 .map_err(|e| err(e.to_string()))?;
-            match marker {
-                0 => legend.draw(&Circle::new((18, y), 4, colour.filled())),
-                1 => legend.draw(&TriangleMarker::new((18, y), 5, colour.filled())),
-                _ => legend.draw(&Cross::new((18, y), 4, colour.stroke_width(2))),
-            }
-            .map_err(|e| err(e.to_string()))?;
+            marker(&legend, (18, y), shape, colour.filled()).map_err(err)?;
             labels.push((name.to_string(), (text_x, y as f32), 13.0, Anchor::Left));
         }
         let y = 60 + row * series.len() as i32 + 10;

@@ -183,11 +183,11 @@ impl App {
                 );
                 painter.rect_stroke(r, 0.0, egui::Stroke::new(1.5, Color32::YELLOW), egui::StrokeKind::Outside);
             }
-            let how = if exact { "pixel-exact" } else { "fitted, linear" };
+            let how = if exact { "" } else { ", linear" };
             painter.text(
                 pane.left_top() + Vec2::new(6.0, 6.0),
                 egui::Align2::LEFT_TOP,
-                format!("{name}: {f}   {}×{} at {}× ({how})", self.view_size.0, self.view_size.1, short(zoom)),
+                format!("{name}: {f}  {}×{} at {}×{how}", self.view_size.0, self.view_size.1, short(zoom)),
                 egui::FontId::proportional(14.0),
                 Color32::YELLOW,
             );

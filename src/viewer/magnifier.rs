@@ -128,18 +128,26 @@ impl Magnifier {
     }
 
     /// The same upscales as [`Self::passes`], for the grey values behind
-    /// the readouts.
-    pub fn specs(&self, chosen: Filter, view: (usize, usize)) -> Vec<ResizeSpec> {
+    /// the readouts: the part of a `view`-sized view they read (the window
+    /// and the kernels' reach around it, `[x, y, w, h]`), and the upscales
+    /// of that part.
+    pub fn specs(&self, chosen: Filter, view: (usize, usize)) -> ([usize; 4], Vec<ResizeSpec>) {
         let m = self.factor as usize;
-        DisplayMode::ALL
+        let [x0, y0, w, h] = self.window;
+        let reach = DisplayMode::ALL.iter().map(|&d| self.kernel(d, chosen).support()).fold(1.0, f64::max);
+        let margin = reach.ceil() as usize + 1;
+        let (px, py) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+        let part = [px, py, (x0 + w + margin).min(view.0) - px, (y0 + h + margin).min(view.1) - py];
+        let specs = DisplayMode::ALL
             .iter()
             .map(|&mode| {
-                let mut s = ResizeSpec::new(self.kernel(mode, chosen), view, (self.window[2] * m, self.window[3] * m));
+                let mut s = ResizeSpec::new(self.kernel(mode, chosen), (part[2], part[3]), (w * m, h * m));
                 s.edge = EdgeMode::Clamp;
-                s.crop = Some(self.crop());
+                s.crop = Some([(x0 - px) as f64, (y0 - py) as f64, w as f64, h as f64]);
                 s
             })
-            .collect()
+            .collect();
+        (part, specs)
     }
 
     /// Measures each display's grey output against `plate` (the plate in
@@ -235,10 +243,12 @@ mod tests {
     /// pixels, through the CPU twin of the GPU passes.
     fn magnified(mag: &Magnifier, plate: &ZonePlate, mode: DisplayMode, shift: f64) -> Vec<f32> {
         let view = exact_plane(plate, &Filter::Box, Method::Best);
-        let img = Image { width: view.width, height: view.height, pixels: view.data.iter().map(|&v| [v; 4]).collect() };
-        let mut spec = mag.specs(Filter::CATMULL_ROM, (view.width, view.height))
-            [DisplayMode::ALL.iter().position(|&m| m == mode).unwrap()]
-        .clone();
+        let (part, specs) = mag.specs(Filter::CATMULL_ROM, (view.width, view.height));
+        let [px, py, pw, ph] = part;
+        let pixels = (py..py + ph).flat_map(|y| (px..px + pw).map(move |x| (x, y)));
+        let img =
+            Image { width: pw, height: ph, pixels: pixels.map(|(x, y)| [view.data[y * view.width + x]; 4]).collect() };
+        let mut spec = specs[DisplayMode::ALL.iter().position(|&m| m == mode).unwrap()].clone();
         spec.shift = (shift, 0.0);
         let out = crate::cpu::resample::resample(&Plan::new(&spec).unwrap(), &img);
         out.pixels.iter().map(|p| p[0] as f32).collect()

@@ -136,6 +136,10 @@ const ZP_FILTERS: [(&str, Filter); 4] = [
 ];
 const PATTERNS: [Pattern; 3] = [Pattern::Grid, Pattern::Jitter, Pattern::Sobol];
 
+/// The largest side of the view the spectrum panel transforms (its
+/// centre): a 4096² view would take seconds and gigabytes.
+const MAX_VIEW_SPECTRUM: usize = 1024;
+
 /// The right panel's starting width, in points: room for the spectrum
 /// pictures side by side and the magnifier's three panes.
 const RIGHT_WIDTH: f32 = 440.0;
@@ -592,17 +596,28 @@ impl App {
         }
     }
 
+    /// The resampling that renders the window `[x, y, w, h]` of view A
+    /// alone: the same pixels as the whole view's, without its cost.
+    fn view_part(&self, src: &Source, [x, y, w, h]: [usize; 4]) -> ResizeSpec {
+        let (sx, sy) = (src.size.0 as f64 / self.view_size.0 as f64, src.size.1 as f64 / self.view_size.1 as f64);
+        let mut spec = ResizeSpec::new(self.a.filter(), src.size, (w, h));
+        spec.crop = Some([x as f64 * sx, y as f64 * sy, w as f64 * sx, h as f64 * sy]);
+        spec
+    }
+
     /// The work of the right panel that reads the view back: the view's
-    /// spectrum, and the magnifier's readouts (zone plates only).
+    /// spectrum (of its central part, up to [`MAX_VIEW_SPECTRUM`] a side),
+    /// and the magnifier's readouts (zone plates only).
     fn analyse(&mut self, ctx: &egui::Context) {
         let Some(src) = self.source.clone() else { return };
-        let first = ResizeSpec::new(self.a.filter(), src.size, self.view_size);
         match self.panel {
             Panel::Spectrum if self.dirty || self.spectrum.wants_view() => {
-                let filters = self.filters();
-                let scale = self.view_scale();
-                match self.gpu.grey_chain(&src, &first, &[]) {
-                    Ok(out) => self.spectrum.update(ctx, &filters, scale, Some((&out[0], self.view_size))),
+                let (filters, scale) = (self.filters(), self.view_scale());
+                let (vw, vh) = self.view_size;
+                let (w, h) = (vw.min(MAX_VIEW_SPECTRUM), vh.min(MAX_VIEW_SPECTRUM));
+                let part = self.view_part(&src, [(vw - w) / 2, (vh - h) / 2, w, h]);
+                match self.gpu.grey_chain(&src, &part, &[]) {
+                    Ok(out) => self.spectrum.update(ctx, &filters, scale, Some((&out[0], (w, h)))),
                     Err(e) => self.status = format!("spectrum: {e}"),
                 }
             }
@@ -624,8 +639,8 @@ impl App {
                 }
                 drop(renderer);
                 if let (Some(plate), None) = (self.view_plate, self.magnifier.errors) {
-                    let specs = self.magnifier.specs(self.a.filter(), self.view_size);
-                    match self.gpu.grey_chain(&src, &first, &specs) {
+                    let (part, specs) = self.magnifier.specs(self.a.filter(), self.view_size);
+                    match self.gpu.grey_chain(&src, &self.view_part(&src, part), &specs) {
                         Ok(out) => self.magnifier.measure(&out[1..], &plate),
                         Err(e) => self.status = format!("magnifier: {e}"),
                     }

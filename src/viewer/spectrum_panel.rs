@@ -17,6 +17,9 @@ use crate::zoneplate::ZonePlate;
 /// The slice spans ±this many cycles per source pixel (the copies at ±1
 /// and half of those at ±2).
 const SLICE_REACH: f64 = 1.5;
+/// The largest source side analysed (a larger one, at its centre): a
+/// 4096² DFT would take more than a second per scene.
+const MAX_SOURCE: usize = 2048;
 /// Cells across the slice plot (its envelope's resolution).
 const SLICE_CELLS: usize = 360;
 /// Side of the samples' spectrum picture, covering ±1 cycle per pixel.
@@ -106,12 +109,22 @@ fn responses(filter: &Filter, scale: f64, freqs: &[f64]) -> Vec<f64> {
 impl SpectrumPanel {
     /// Analyses a new source: `values` are its grey pixels; `plate` is the
     /// zone plate and the pixel filter it was rendered with, when it is one.
+    /// A source past [`MAX_SOURCE`] a side is analysed at its centre.
     pub fn set_source(&mut self, values: &[f32], size: (usize, usize), plate: Option<(&ZonePlate, &Filter)>) {
         let t = Instant::now();
+        let (w, h) = (size.0.min(MAX_SOURCE), size.1.min(MAX_SOURCE));
+        let (x0, y0) = ((size.0 - w) / 2, (size.1 - h) / 2);
+        let part: Vec<f32> =
+            (y0..y0 + h).flat_map(|y| values[y * size.0 + x0..y * size.0 + x0 + w].iter().copied()).collect();
+        // The same plate over the part, its centre where it was.
+        let plate = plate.and_then(|(zp, f)| {
+            let (cx, cy) = zp.centre();
+            ZonePlate::with(w, h, zp.k, Some((cx - x0 as f64, cy - y0 as f64))).ok().map(|p| (p, *f))
+        });
         self.source = Some(SourceSpectra {
-            plane: spectrum_2d(values, size.0, size.1, Window::Tukey),
-            slice: centre_slice(values, size.0, size.1),
-            continuous: plate.map(|(zp, f)| zone_plate_slice(zp, f, SLICE_REACH + 2.0)),
+            plane: spectrum_2d(&part, w, h, Window::Tukey),
+            slice: centre_slice(&part, w, h),
+            continuous: plate.map(|(zp, f)| zone_plate_slice(&zp, &f, SLICE_REACH + 2.0)),
         });
         self.ms.0 = t.elapsed().as_secs_f64() * 1e3;
         self.key = None;
