@@ -25,6 +25,14 @@ pub enum FilterError {
         /// The offending value.
         value: f64,
     },
+    /// A parameter was given that the named filter does not take.
+    #[error("{name} does not apply to --filter {filter}")]
+    Unused {
+        /// Parameter name as the CLI spells it.
+        name: &'static str,
+        /// The filter named.
+        filter: String,
+    },
     /// A parameter lies outside its documented range.
     #[error("filter parameter {name} = {value} is out of range: expected {expected}")]
     OutOfRange {
@@ -259,9 +267,41 @@ impl Filter {
         Filter::Cubic { b: 0.0, c: -a }
     }
 
+    /// The filter that `name` (or, when none is named, what the parameters
+    /// imply: cubic for B or C, keys for a, windowed for a window; else
+    /// `default`) and `p` describe, refusing a parameter the filter does
+    /// not take: one rule for the CLI and the Python API.
+    pub fn resolve(name: Option<&str>, p: &FilterParams, default: &str) -> Result<Filter, FilterError> {
+        let name = match name {
+            Some(n) => n.to_string(),
+            None if p.b.is_some() || p.c.is_some() => "cubic".into(),
+            None if p.a.is_some() => "keys".into(),
+            None if p.window.is_some() => "windowed".into(),
+            None => default.into(),
+        };
+        let f = Filter::from_name(&name, p)?;
+        let unused = |flag: &'static str, given: bool, used: bool| -> Result<(), FilterError> {
+            if given && !used {
+                Err(FilterError::Unused { name: flag, filter: name.clone() })
+            } else {
+                Ok(())
+            }
+        };
+        let lname = name.to_ascii_lowercase();
+        let is_cubic_bc = matches!(lname.as_str(), "cubic" | "bicubic");
+        unused("--b", p.b.is_some(), is_cubic_bc)?;
+        unused("--c", p.c.is_some(), is_cubic_bc)?;
+        unused("--a", p.a.is_some(), lname == "keys")?;
+        unused("--lobes", p.lobes.is_some(), matches!(f, Filter::Sinc { .. } | Filter::WindowedSinc { .. }))?;
+        unused("--window", p.window.is_some(), matches!(lname.as_str(), "windowed" | "windowed-sinc"))?;
+        unused("--beta", p.beta.is_some(), matches!(f, Filter::WindowedSinc { window: Window::Kaiser { .. }, .. }))?;
+        unused("--sigma", p.sigma.is_some(), matches!(f, Filter::Gaussian { .. }))?;
+        Ok(f)
+    }
+
     /// Builds a filter from its CLI name and optional parameters, checking
-    /// every value. Parameters a filter does not use are ignored here (the
-    /// CLI rejects them).
+    /// every value. Parameters a filter does not use are ignored here
+    /// ([`Filter::resolve`] rejects them).
     ///
     /// ```
     /// use nyquist::filter::{Filter, FilterParams};

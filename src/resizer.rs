@@ -184,6 +184,17 @@ impl Resizer {
         Ok(Resizer::with_context(&GpuContext::new()?))
     }
 
+    /// The GPU at PCI bus id `bus` (as a cluster's scheduler names it):
+    /// an error where no adapter sits there.
+    pub fn on_pci_bus(bus: &str) -> Result<Resizer, GpuError> {
+        Ok(Resizer::with_context(&GpuContext::on_pci_bus(bus)?))
+    }
+
+    /// The device this resizer runs on, if a GPU.
+    pub fn context(&self) -> Option<&GpuContext> {
+        self.gpu.as_ref().map(|g| g.context())
+    }
+
     /// The f64 CPU reference: slow, and exact to f64.
     pub fn cpu() -> Resizer {
         Resizer { gpu: None }

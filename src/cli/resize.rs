@@ -72,13 +72,6 @@ impl FilterArgs {
     /// The filter these options describe, with `default` when none is named
     /// and no parameter implies one.
     pub fn filter_or(&self, default: &str) -> Result<Filter, CliError> {
-        let name = match &self.filter {
-            Some(n) => n.clone(),
-            None if self.b.is_some() || self.c.is_some() => "cubic".into(),
-            None if self.a.is_some() => "keys".into(),
-            None if self.window.is_some() => "windowed".into(),
-            None => default.into(),
-        };
         let params = FilterParams {
             b: self.b,
             c: self.c,
@@ -88,29 +81,7 @@ impl FilterArgs {
             beta: self.beta,
             sigma: self.sigma,
         };
-        let f = Filter::from_name(&name, &params).map_err(|e| CliError::Usage(e.to_string()))?;
-        // A parameter the filter ignores is almost always a mistake.
-        let unused = |flag: &str, given: bool, used: bool| -> Result<(), CliError> {
-            if given && !used {
-                Err(CliError::Usage(format!("{flag} does not apply to --filter {name}")))
-            } else {
-                Ok(())
-            }
-        };
-        let lname = name.to_ascii_lowercase();
-        let is_cubic_bc = matches!(lname.as_str(), "cubic" | "bicubic");
-        unused("--b", self.b.is_some(), is_cubic_bc)?;
-        unused("--c", self.c.is_some(), is_cubic_bc)?;
-        unused("--a", self.a.is_some(), lname == "keys")?;
-        unused("--lobes", self.lobes.is_some(), matches!(f, Filter::Sinc { .. } | Filter::WindowedSinc { .. }))?;
-        unused("--window", self.window.is_some(), matches!(lname.as_str(), "windowed" | "windowed-sinc"))?;
-        unused(
-            "--beta",
-            self.beta.is_some(),
-            matches!(f, Filter::WindowedSinc { window: crate::filter::Window::Kaiser { .. }, .. }),
-        )?;
-        unused("--sigma", self.sigma.is_some(), matches!(f, Filter::Gaussian { .. }))?;
-        Ok(f)
+        Filter::resolve(self.filter.as_deref(), &params, default).map_err(|e| CliError::Usage(e.to_string()))
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use crate::explorer::{DisplayMode, Panel, MAGNIFY, SIGMA};
+use crate::explorer::{DisplayMode, Panel};
 
 /// Arguments of `nyquist view`.
 #[derive(Debug, Args)]
@@ -71,6 +71,7 @@ pub struct ViewArgs {
 
 #[cfg(feature = "viewer")]
 pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
+    use crate::explorer::{MAGNIFY, SIGMA};
     use crate::filter::Filter;
     use crate::zoneplate::pattern::Pattern;
     let usage = CliError::Usage;

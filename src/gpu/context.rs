@@ -24,14 +24,44 @@ impl GpuContext {
     /// the adapter's limits (lavapipe's 128 MiB storage bindings, say) and
     /// timestamp queries where offered.
     pub fn new() -> Result<GpuContext, GpuError> {
-        pollster::block_on(Self::new_async())
+        pollster::block_on(Self::new_async(None))
     }
 
-    async fn new_async() -> Result<GpuContext, GpuError> {
+    /// Opens a device on the adapter at PCI bus id `bus` (`0000:3b:00.0`;
+    /// nvidia-smi's `00000000:3B:00.0` matches too): how a cluster's
+    /// scheduler, which names GPUs for CUDA, is mapped onto Vulkan.
+    pub fn on_pci_bus(bus: &str) -> Result<GpuContext, GpuError> {
+        pollster::block_on(Self::new_async(Some(bus)))
+    }
+
+    async fn new_async(bus: Option<&str>) -> Result<GpuContext, GpuError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
-        let adapter = match std::env::var("WGPU_ADAPTER_NAME") {
-            Ok(wanted) if !wanted.is_empty() => {
+        let by_name = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|w| !w.is_empty() && bus.is_none());
+        let adapter = match (bus, by_name) {
+            (Some(bus), _) => {
+                let adapters = instance.enumerate_adapters(backends).await;
+                let listed: Vec<String> = adapters
+                    .iter()
+                    .map(|a| {
+                        let i = a.get_info();
+                        let at = if i.device_pci_bus_id.is_empty() { "no bus id" } else { &i.device_pci_bus_id };
+                        format!("{} ({:?}, {at})", i.name, i.backend)
+                    })
+                    .collect();
+                // Vulkan first where a device shows on several backends.
+                let mut found: Vec<wgpu::Adapter> =
+                    adapters.into_iter().filter(|a| same_pci_bus(&a.get_info().device_pci_bus_id, bus)).collect();
+                found.sort_by_key(|a| a.get_info().backend != wgpu::Backend::Vulkan);
+                match found.into_iter().next() {
+                    Some(a) => a,
+                    None => {
+                        let available = if listed.is_empty() { "none".into() } else { listed.join(", ") };
+                        return Err(GpuError::NoAdapterOnBus { wanted: bus.to_string(), available });
+                    }
+                }
+            }
+            (None, Some(wanted)) => {
                 let adapters = instance.enumerate_adapters(backends).await;
                 let lw = wanted.to_lowercase();
                 let names: Vec<String> =
@@ -44,7 +74,7 @@ impl GpuContext {
                     None => return Err(GpuError::AdapterNotFound { wanted, available: names.join(", ") }),
                 }
             }
-            _ => instance
+            (None, None) => instance
                 .request_adapter(&wgpu::RequestAdapterOptions {
                     power_preference: wgpu::PowerPreference::from_env()
                         .unwrap_or(wgpu::PowerPreference::HighPerformance),
@@ -191,6 +221,28 @@ impl GpuContext {
     }
 }
 
+/// Whether two PCI bus ids name the same device: `domain:bus:device.function`
+/// in hex, compared as numbers (nvidia-smi writes an eight-digit domain in
+/// capitals, Vulkan four digits in lower case).
+pub fn same_pci_bus(a: &str, b: &str) -> bool {
+    fn parse(s: &str) -> Option<[u32; 4]> {
+        let (rest, function) = s.trim().rsplit_once('.')?;
+        let mut parts = rest.split(':').rev();
+        let device = parts.next()?;
+        let bus = parts.next()?;
+        let domain = parts.next().unwrap_or("0");
+        if parts.next().is_some() {
+            return None;
+        }
+        let hex = |p: &str| u32::from_str_radix(p, 16).ok();
+        Some([hex(domain)?, hex(bus)?, hex(device)?, hex(function)?])
+    }
+    match (parse(a), parse(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
 /// Records an empty compute pass that writes timestamp `index` of `set` as
 /// it begins. On lavapipe the begin and end timestamps of a pass that
 /// dispatches do not bracket its execution; such markers, around the work,
@@ -266,5 +318,20 @@ pub(crate) fn texture_descriptor(
         format,
         usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::same_pci_bus;
+
+    #[test]
+    fn bus_ids_match_across_nvidia_smi_and_vulkan_spellings() {
+        assert!(same_pci_bus("00000000:3B:00.0", "0000:3b:00.0"));
+        assert!(same_pci_bus("3b:00.0", "0000:3b:00.0"));
+        assert!(!same_pci_bus("0000:3b:00.0", "0000:3c:00.0"));
+        assert!(!same_pci_bus("0000:3b:00.0", "0000:3b:00.1"));
+        assert!(!same_pci_bus("", "0000:3b:00.0"));
+        assert!(!same_pci_bus("nonsense", "nonsense"));
     }
 }

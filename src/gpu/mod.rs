@@ -39,6 +39,14 @@ pub enum GpuError {
         "no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu: apt-get install mesa-vulkan-drivers, which provides lavapipe), or use the CPU reference (--backend cpu)"
     )]
     NoAdapter(String),
+    /// No adapter sits on the PCI bus asked for.
+    #[error("no adapter on PCI bus {wanted}; available: {available}")]
+    NoAdapterOnBus {
+        /// The bus id asked for.
+        wanted: String,
+        /// The adapters that exist, with their bus ids.
+        available: String,
+    },
     /// `WGPU_ADAPTER_NAME` names no adapter.
     #[error("WGPU_ADAPTER_NAME={wanted} matches no adapter; available: {available}")]
     AdapterNotFound {
