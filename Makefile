@@ -6,7 +6,7 @@ CARGO ?= cargo
 # wgpu/Mesa warn when this is unset; any private directory will do.
 export XDG_RUNTIME_DIR ?= /tmp/nyquist-xdg-$(shell id -u)
 
-.PHONY: demo test build build-deps vulkan deps fmt clippy unit shaders clean-out
+.PHONY: demo test build build-deps vulkan deps fmt clippy unit python pytest shaders clean-out
 
 demo: vulkan build
 	@bash scripts/demo.sh
@@ -33,13 +33,35 @@ fmt:
 	$(CARGO) fmt --check
 
 clippy:
-	$(CARGO) clippy --all-targets -- -D warnings
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
 unit:
 	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
 	$(CARGO) test
 
-test: deps fmt clippy unit
+test: deps fmt clippy unit pytest
+
+# The Python package (python/): a venv under target/ filled from PyPI
+# (maturin, numpy, pytest, Pillow, Ray Data), and the extension module built
+# into it by `maturin develop` (the same dev profile and target dir as cargo).
+PYTHON ?= python3
+TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
+VENV ?= $(TARGET_DIR)/python-venv
+PY_DEPS := "maturin>=1.16,<2" "numpy>=1.21" pytest pillow "ray[data]>=2.60,<2.62"
+
+$(VENV)/.ready: Makefile
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check $(PY_DEPS)
+	touch $@
+
+python: build-deps $(VENV)/.ready
+	cd python && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --quiet
+
+# The pytest suite, against the CLI binary `cargo test` built.
+pytest: python
+	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
+	$(CARGO) build --bin nyquist
+	NYQUIST_BIN=$(abspath $(TARGET_DIR)/debug/nyquist) $(VENV)/bin/python -m pytest python/tests -q
 
 # Regenerates shaders/*.wgsl from shaders/src/ (tests/shader_sources.rs is
 # the generator; `make test` fails while a generated file is stale).

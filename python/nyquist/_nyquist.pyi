@@ -1,0 +1,115 @@
+"""Type stubs of the extension module (see nyquist/__init__.py)."""
+
+from os import PathLike
+from typing import Any, Iterable, Literal, Optional, Tuple, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+Array = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32]]
+Path = Union[str, PathLike]
+Edge = Literal["renormalise", "renormalize", "clamp", "reflect", "mirror", "wrap", "periodic", "zero"]
+
+class NyquistError(Exception):
+    """A device or I/O failure, with the CLI's one-line message."""
+
+class FilterInfo(TypedDict):
+    name: str
+    params: str
+    about: str
+
+def resize(
+    img: Array,
+    *,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    scale: Optional[float] = None,
+    fit: Optional[Tuple[int, int]] = None,
+    filter: Optional[str] = None,
+    b: Optional[float] = None,
+    c: Optional[float] = None,
+    a: Optional[float] = None,
+    lobes: Optional[int] = None,
+    window: Optional[str] = None,
+    beta: Optional[float] = None,
+    sigma: Optional[float] = None,
+    edge: Edge = "renormalise",
+    light: Literal["linear", "srgb"] = "linear",
+    only_shrink: bool = False,
+) -> Array:
+    """``img`` resized: the same dtype and channels come back. Width alone
+    (or height alone) keeps the aspect ratio; both give exactly that size;
+    ``fit`` is the largest size inside the box. The filter defaults to
+    Mitchell (cubic when b or c is given), edges to renormalise, light to
+    linear (sRGB is decoded first for uint8 and uint16)."""
+
+def resize_file(
+    input: Path,
+    output: Path,
+    *,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    scale: Optional[float] = None,
+    fit: Optional[Tuple[int, int]] = None,
+    filter: Optional[str] = None,
+    b: Optional[float] = None,
+    c: Optional[float] = None,
+    a: Optional[float] = None,
+    lobes: Optional[int] = None,
+    window: Optional[str] = None,
+    beta: Optional[float] = None,
+    sigma: Optional[float] = None,
+    edge: Edge = "renormalise",
+    light: Literal["linear", "srgb"] = "linear",
+    only_shrink: bool = False,
+    quality: int = 90,
+    png_compression: Literal["fast", "default", "best"] = "fast",
+    exact_decode: bool = False,
+) -> None:
+    """Reads ``input``, resizes it and writes ``output`` (its extension
+    picks the format) with the CLI's codecs; a JPEG is decoded at 1/2, 1/4
+    or 1/8 scale where twice the output remains (``exact_decode`` turns
+    that off)."""
+
+class Resizer:
+    """Holds a device (or the f64 CPU reference), its pipelines and its
+    weight tables from call to call; safe to share between threads."""
+
+    def __init__(self, device: Literal["auto", "gpu", "cpu"] = "auto", *, pci_bus_id: Optional[str] = None) -> None: ...
+    @property
+    def device(self) -> str: ...
+    @property
+    def is_gpu(self) -> bool: ...
+    def resize(self, img: Array, **options: Any) -> Array:
+        """As :func:`resize`, on this resizer."""
+    def resize_many(self, images: Iterable[Array], **options: Any) -> list[Array]:
+        """Each array resized with the same options (they may differ in size,
+        dtype and channels), spread over the cores in one call."""
+    def resize_file(self, input: Path, output: Path, **options: Any) -> None:
+        """As :func:`resize_file`, on this resizer."""
+
+def zoneplate(
+    width: int,
+    height: Optional[int] = None,
+    *,
+    spp: int = 16,
+    pattern: Literal["grid", "jitter", "sobol"] = "sobol",
+    filter: str = "gaussian",
+    k: Optional[float] = None,
+    seed: int = 0,
+) -> npt.NDArray[np.float32]:
+    """A supersampled zone plate ½ + ½·sin(k r²), float32 (H, W)."""
+
+def filters() -> list[FilterInfo]:
+    """Every filter name ``filter=`` accepts."""
+
+def info() -> dict[str, Any]:
+    """The version and the device the module-level functions use."""
+
+def imread(path: Path) -> Array:
+    """An image file as an array (the CLI's decoders)."""
+
+def imwrite(path: Path, img: Array) -> None:
+    """An array written to an image file; the extension picks the format."""

@@ -1,0 +1,306 @@
+//! nyquist from Python: numpy arrays in and out, with the CLI's filters,
+//! options, defaults and messages. The work runs with the GIL released.
+//!
+//! The Python package (`python/nyquist`) wraps this module with explicit
+//! signatures and docstrings; the keywords are parsed here, once, so that
+//! every entry point takes the same ones.
+
+mod array;
+mod options;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock};
+
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use nyquist::cpu::zoneplate::{RenderSpec, Spp};
+use nyquist::gpu::GpuZonePlate;
+use nyquist::zoneplate::pattern::Pattern;
+use nyquist::zoneplate::ZonePlate;
+use nyquist::{ResizeError, Resizer};
+
+use array::Images;
+
+// Named for the package, which re-exports it, so that it pickles (Ray
+// sends exceptions between processes) as `nyquist.NyquistError`.
+pyo3::create_exception!(
+    nyquist,
+    NyquistError,
+    PyException,
+    "A device or I/O failure, with the CLI's one-line message."
+);
+
+/// A [`ResizeError`] as the exception its kind calls for: bad arguments
+/// are `ValueError`, the device and files `NyquistError`.
+fn error(e: ResizeError) -> PyErr {
+    match e {
+        ResizeError::Options(_) | ResizeError::Plan(_) => PyValueError::new_err(options::pythonic(&e.to_string())),
+        ResizeError::Gpu(_) | ResizeError::Io(_) => NyquistError::new_err(e.to_string()),
+    }
+}
+
+/// The resizer behind the module-level functions, made at first use.
+fn shared() -> &'static Resizer {
+    static SHARED: OnceLock<Resizer> = OnceLock::new();
+    SHARED.get_or_init(Resizer::new)
+}
+
+/// Resizes every image of `images` with `resizer`, on as many threads as
+/// there are cores (the device is shared; decode-free conversions and the
+/// GPU's work overlap), keeping their order.
+fn resize_all(resizer: &Resizer, images: &Images, opts: &nyquist::ResizeOptions) -> Result<Images, ResizeError> {
+    let n = images.count();
+    let threads = std::thread::available_parallelism().map_or(1, |p| p.get()).min(n).max(1);
+    let next = AtomicUsize::new(0);
+    let out: Vec<Mutex<Option<Result<image::DynamicImage, ResizeError>>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= n {
+                    break;
+                }
+                let r = resizer.resize(&images.image(i), opts);
+                *out[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+            });
+        }
+    });
+    let mut done = Vec::with_capacity(n);
+    for slot in out {
+        done.push(slot.into_inner().unwrap_or_else(|p| p.into_inner()).expect("every index was taken")?);
+    }
+    Ok(images.with_results(done))
+}
+
+fn resize_with(
+    py: Python<'_>,
+    resizer: &Resizer,
+    img: &Bound<'_, PyAny>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Py<PyAny>> {
+    let opts = options::resize_options(kwargs, false)?;
+    let images = Images::from_array(img)?;
+    let out = py.detach(|| resize_all(resizer, &images, &opts.resize)).map_err(error)?;
+    out.into_array(py)
+}
+
+/// `img` resized: a uint8, uint16 or float32 array of shape (H, W),
+/// (H, W, C) with C from 1 to 4, or (N, H, W, C); the same dtype and
+/// channels come back.
+#[pyfunction]
+#[pyo3(signature = (img, **kwargs))]
+fn resize(py: Python<'_>, img: &Bound<'_, PyAny>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<PyAny>> {
+    let resizer = py.detach(shared);
+    resize_with(py, resizer, img, kwargs)
+}
+
+/// Reads `input`, resizes it and writes `output` (its extension picks the
+/// format), with the CLI's codecs and shrink-on-load.
+#[pyfunction]
+#[pyo3(signature = (input, output, **kwargs))]
+fn resize_file(py: Python<'_>, input: PathBuf, output: PathBuf, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+    let opts = options::resize_options(kwargs, true)?;
+    py.detach(|| shared().resize_file(&input, &output, &opts.resize)).map_err(error)
+}
+
+/// Holds a device (or the f64 CPU reference), its pipelines and its
+/// weight tables from call to call; safe to share between threads.
+#[pyclass(frozen, name = "Resizer", module = "nyquist")]
+struct PyResizer {
+    inner: Resizer,
+}
+
+#[pymethods]
+impl PyResizer {
+    /// `device`: "auto" (the GPU, else the CPU reference), "gpu" (an error
+    /// without one) or "cpu"; `pci_bus_id` picks the GPU on that bus.
+    #[new]
+    #[pyo3(signature = (device = "auto", *, pci_bus_id = None))]
+    fn new(py: Python<'_>, device: &str, pci_bus_id: Option<String>) -> PyResult<PyResizer> {
+        let failed = |e: nyquist::gpu::GpuError| NyquistError::new_err(e.to_string());
+        let inner = match (device, pci_bus_id) {
+            ("cpu", Some(_)) => {
+                return Err(PyValueError::new_err("pci_bus_id picks a GPU: it does not go with device='cpu'"))
+            }
+            ("auto" | "gpu", Some(bus)) => py.detach(|| Resizer::on_pci_bus(&bus)).map_err(failed)?,
+            ("auto", None) => py.detach(Resizer::new),
+            ("gpu", None) => py.detach(Resizer::gpu).map_err(failed)?,
+            ("cpu", None) => Resizer::cpu(),
+            (other, _) => return Err(PyValueError::new_err(format!("device must be auto, gpu or cpu, got '{other}'"))),
+        };
+        Ok(PyResizer { inner })
+    }
+
+    /// Where the work runs, in words.
+    #[getter]
+    fn device(&self) -> String {
+        self.inner.describe()
+    }
+
+    /// Whether the work runs on a GPU adapter.
+    #[getter]
+    fn is_gpu(&self) -> bool {
+        self.inner.is_gpu()
+    }
+
+    /// As `nyquist.resize`, on this resizer.
+    #[pyo3(signature = (img, **kwargs))]
+    fn resize(
+        &self,
+        py: Python<'_>,
+        img: &Bound<'_, PyAny>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Py<PyAny>> {
+        resize_with(py, &self.inner, img, kwargs)
+    }
+
+    /// Each array of `images` resized with the same options (they may
+    /// differ in size, dtype and channels), in one call: the images are
+    /// spread over the cores and share the device.
+    #[pyo3(signature = (images, **kwargs))]
+    fn resize_many(
+        &self,
+        py: Python<'_>,
+        images: &Bound<'_, PyAny>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Py<PyList>> {
+        let opts = options::resize_options(kwargs, false)?;
+        let arrays: Vec<Images> = images
+            .try_iter()
+            .map_err(|_| PyValueError::new_err("images must be an iterable of arrays"))?
+            .map(|a| Images::from_array(&a?))
+            .collect::<PyResult<_>>()?;
+        let all = Images::concat_for_batch(&arrays);
+        let out = py.detach(|| resize_all(&self.inner, &all, &opts.resize)).map_err(error)?;
+        let list = PyList::empty(py);
+        for one in out.split_like(&arrays) {
+            list.append(one.into_array(py)?)?;
+        }
+        Ok(list.unbind())
+    }
+
+    /// As `nyquist.resize_file`, on this resizer.
+    #[pyo3(signature = (input, output, **kwargs))]
+    fn resize_file(
+        &self,
+        py: Python<'_>,
+        input: PathBuf,
+        output: PathBuf,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let opts = options::resize_options(kwargs, true)?;
+        py.detach(|| self.inner.resize_file(&input, &output, &opts.resize)).map_err(error)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("nyquist.Resizer({})", self.inner.describe())
+    }
+}
+
+/// A supersampled zone plate `½ + ½·sin(k r²)` as float32 (H, W), rendered
+/// on the GPU where there is one (the CPU twin otherwise).
+#[pyfunction]
+#[pyo3(signature = (width, height = None, *, spp = 16, pattern = "sobol", filter = "gaussian", k = None, seed = 0))]
+#[allow(clippy::too_many_arguments)] // one per Python keyword
+fn zoneplate(
+    py: Python<'_>,
+    width: usize,
+    height: Option<usize>,
+    spp: u32,
+    pattern: &str,
+    filter: &str,
+    k: Option<f64>,
+    seed: u32,
+) -> PyResult<Py<PyAny>> {
+    let height = height.unwrap_or(width);
+    let value = |e: String| PyValueError::new_err(options::pythonic(&e));
+    let plate = match k {
+        Some(k) => ZonePlate::with(width, height, k, None),
+        None => ZonePlate::new(width, height),
+    }
+    .map_err(|e| value(e.to_string()))?;
+    let pattern = Pattern::parse(pattern).map_err(|e| value(e.to_string()))?;
+    let n = pattern.check_spp(u64::from(spp)).map_err(|e| value(e.to_string()))?;
+    let filter = options::filter_named(filter)?;
+    let spec = RenderSpec { plate, filter, pattern, seed, spp: Spp::Uniform(n) };
+    let plane = py.detach(|| match shared().context() {
+        Some(ctx) => GpuZonePlate::new(ctx).render(&spec).map(|(p, _)| p).map_err(|e| e.to_string()),
+        None => Ok(nyquist::cpu::zoneplate::render(&spec).0),
+    });
+    let plane = plane.map_err(NyquistError::new_err)?;
+    let values: Vec<f32> = plane.data.iter().map(|&v| v as f32).collect();
+    array::to_numpy(py, values, &[height, width])
+}
+
+/// Every filter name `filter=` accepts: dicts of name, params and about.
+#[pyfunction]
+fn filters(py: Python<'_>) -> PyResult<Py<PyList>> {
+    let list = PyList::empty(py);
+    for f in nyquist::filter::FILTERS {
+        let d = PyDict::new(py);
+        d.set_item("name", f.name)?;
+        d.set_item("params", options::pythonic(f.params))?;
+        d.set_item("about", f.about)?;
+        list.append(d)?;
+    }
+    Ok(list.unbind())
+}
+
+/// The version and the device the module-level functions use.
+#[pyfunction]
+fn info(py: Python<'_>) -> PyResult<Py<PyDict>> {
+    let r = py.detach(shared);
+    let d = PyDict::new(py);
+    d.set_item("version", env!("CARGO_PKG_VERSION"))?;
+    d.set_item("device", r.describe())?;
+    d.set_item("gpu", r.is_gpu())?;
+    if let Some(ctx) = r.context() {
+        d.set_item("adapter", &ctx.info.name)?;
+        d.set_item("backend", format!("{:?}", ctx.info.backend))?;
+        d.set_item("driver", format!("{} {}", ctx.info.driver, ctx.info.driver_info).trim().to_string())?;
+        d.set_item("pci_bus_id", &ctx.info.device_pci_bus_id)?;
+    }
+    Ok(d.unbind())
+}
+
+/// Reads an image file as an array (the CLI's decoders): uint8, uint16 or
+/// float32, (H, W) for grey and (H, W, C) otherwise.
+#[pyfunction]
+fn imread(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
+    let img = py.detach(|| nyquist::image_io::load(&path)).map_err(|e| NyquistError::new_err(e.to_string()))?;
+    Images::single(img).into_array(py)
+}
+
+/// Writes an array to an image file; the extension picks the format.
+#[pyfunction]
+fn imwrite(py: Python<'_>, path: PathBuf, img: &Bound<'_, PyAny>) -> PyResult<()> {
+    let images = Images::from_array(img)?;
+    if images.count() != 1 {
+        return Err(PyValueError::new_err("imwrite takes one image, not a batch (N, H, W, C)"));
+    }
+    let img = images.image(0);
+    py.detach(|| {
+        let format = nyquist::image_io::OutFormat::from_path(&path)?;
+        nyquist::image_io::save(&img, &path, format, nyquist::image_io::Encoding::default())
+    })
+    .map_err(|e| NyquistError::new_err(e.to_string()))
+}
+
+/// The extension module.
+#[pymodule]
+fn _nyquist(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("NyquistError", m.py().get_type::<NyquistError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<PyResizer>()?;
+    m.add_function(wrap_pyfunction!(resize, m)?)?;
+    m.add_function(wrap_pyfunction!(resize_file, m)?)?;
+    m.add_function(wrap_pyfunction!(zoneplate, m)?)?;
+    m.add_function(wrap_pyfunction!(filters, m)?)?;
+    m.add_function(wrap_pyfunction!(info, m)?)?;
+    m.add_function(wrap_pyfunction!(imread, m)?)?;
+    m.add_function(wrap_pyfunction!(imwrite, m)?)?;
+    Ok(())
+}

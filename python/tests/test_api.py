@@ -1,0 +1,214 @@
+"""The Python API against the CLI, bit for bit, and its errors."""
+
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import nyquist
+
+
+def run(cli, *args):
+    r = subprocess.run([cli, *map(str, args)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r
+
+
+def layouts(photo):
+    """The photo as every dtype and channel count the API takes."""
+    rgb = nyquist.imread(photo)
+    if rgb.ndim == 2:
+        rgb = np.stack([rgb] * 3, axis=-1)
+    rgb = rgb[..., :3].astype(np.uint8)
+    h, w = rgb.shape[:2]
+    grey = (rgb.astype(np.uint16).sum(axis=-1) // 3).astype(np.uint8)
+    alpha = np.linspace(0, 255, w, dtype=np.float64)[None, :].repeat(h, 0).astype(np.uint8)
+    u8 = {
+        1: grey,
+        2: np.stack([grey, alpha], axis=-1),
+        3: rgb,
+        4: np.concatenate([rgb, alpha[..., None]], axis=-1),
+    }
+    out = []
+    for c, a in u8.items():
+        out.append((f"u8-{c}", a, ".png"))
+        # 16 bits with low bytes that carry information.
+        a16 = a.astype(np.uint16) * 257 + (np.arange(a.size, dtype=np.uint16).reshape(a.shape) % 7)
+        out.append((f"u16-{c}", a16, ".png"))
+        out.append((f"f32-{c}", (a.astype(np.float32) / 255.0) ** 2.2, ".tif"))
+    return out
+
+
+@pytest.mark.parametrize(
+    "cli_args,kwargs",
+    [
+        (["--width", "100"], {"width": 100}),
+        (
+            ["--width", "90", "--height", "70", "--filter", "cubic", "--b", "0.2", "--c", "0.4", "--edge", "clamp",
+             "--light", "srgb"],
+            {"width": 90, "height": 70, "filter": "cubic", "b": 0.2, "c": 0.4, "edge": "clamp", "light": "srgb"},
+        ),
+        (["--scale", "1.7", "--filter", "lanczos3"], {"scale": 1.7, "filter": "lanczos3"}),
+    ],
+)
+def test_the_api_matches_the_cli_bit_for_bit(tmp_path, nyquist_bin, photos, cli_args, kwargs):
+    photo = next(p for p in photos if p.name == "chelsea.png")
+    for name, arr, ext in layouts(photo):
+        src, dst = tmp_path / f"{name}-in{ext}", tmp_path / f"{name}-out{ext}"
+        nyquist.imwrite(src, arr)
+        run(nyquist_bin, "resize", src, "-o", dst, *cli_args)
+        want = nyquist.imread(dst)
+        got = nyquist.resize(arr, **kwargs)
+        assert got.dtype == arr.dtype, name
+        if arr.dtype == np.float32 and arr.ndim == 2:
+            # A float TIFF holds grey as colour: the channels are equal.
+            assert np.array_equal(want[..., 0], want[..., 1]) and np.array_equal(want[..., 0], want[..., 2])
+            want = want[..., 0]
+        elif arr.dtype == np.float32 and arr.shape[-1] == 2:
+            want = want[..., [0, 3]]
+        assert got.shape == want.shape, name
+        assert np.array_equal(got, want), f"{name}: max difference {np.abs(got.astype(float) - want).max()}"
+
+
+def test_resize_file_is_the_cli(tmp_path, nyquist_bin, photos):
+    for photo in photos:
+        a, b = tmp_path / f"api-{photo.stem}.png", tmp_path / f"cli-{photo.stem}.png"
+        nyquist.resize_file(photo, a, width=77)
+        run(nyquist_bin, "resize", photo, "-o", b, "--width", "77")
+        assert a.read_bytes() == b.read_bytes(), photo.name
+
+
+def test_batches_and_strided_arrays_give_what_single_images_do():
+    rng = np.random.default_rng(1)
+    batch = rng.integers(0, 256, size=(3, 40, 50, 3), dtype=np.uint8)
+    out = nyquist.resize(batch, width=20)
+    assert out.shape == (3, 16, 20, 3)
+    for i in range(3):
+        assert np.array_equal(out[i], nyquist.resize(batch[i], width=20))
+    strided = np.asfortranarray(batch[0])[::2, ::-1]
+    assert not strided.flags.c_contiguous
+    assert np.array_equal(nyquist.resize(strided, width=10), nyquist.resize(np.ascontiguousarray(strided), width=10))
+
+
+def test_resize_many_handles_mixed_sizes_and_dtypes():
+    rng = np.random.default_rng(2)
+    images = [
+        rng.integers(0, 256, size=(30, 40), dtype=np.uint8),
+        rng.integers(0, 65536, size=(50, 20, 4), dtype=np.uint16),
+        rng.random((25, 25, 3), dtype=np.float32),
+        rng.integers(0, 256, size=(2, 10, 10, 2), dtype=np.uint8),
+    ]
+    r = nyquist.Resizer()
+    outs = r.resize_many(images, width=16)
+    assert len(outs) == len(images)
+    for a, b in zip(images, outs):
+        assert b.dtype == a.dtype
+        assert np.array_equal(b, r.resize(a, width=16))
+
+
+def test_four_threads_can_share_one_resizer():
+    rng = np.random.default_rng(3)
+    r = nyquist.Resizer()
+    images = [rng.integers(0, 256, size=(64 + 8 * i, 48, 3), dtype=np.uint8) for i in range(4)]
+    want = [r.resize(a, width=24) for a in images]
+    errors = []
+
+    def work(i):
+        try:
+            for _ in range(5):
+                assert np.array_equal(r.resize(images[i], width=24), want[i])
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors, errors
+
+
+def test_the_gil_is_released_while_resizing():
+    big = np.zeros((2048, 2048, 4), np.uint8)
+    big[::3] = 255
+    r = nyquist.Resizer()
+    r.resize(big, width=512)  # pipelines and tables built
+    ticks = 0
+    t = threading.Thread(target=lambda: [r.resize(big, width=511) for _ in range(3)])
+    t.start()
+    while t.is_alive():
+        ticks += 1
+    t.join()
+    # Holding the GIL through the work would leave this loop a handful of
+    # turns at the thread switches around it.
+    assert ticks > 10_000, ticks
+
+
+@pytest.mark.parametrize(
+    "args,kwargs,message",
+    [
+        ((np.zeros((4, 4), np.float64),), {"width": 2}, "uint8, uint16 or float32, got float64"),
+        ((np.zeros((4, 4), np.int32),), {"width": 2}, "got int32"),
+        (([[1, 2], [3, 4]],), {"width": 2}, "not an array"),
+        ((np.zeros((4, 4, 5), np.uint8),), {"width": 2}, "C from 1 to 4"),
+        ((np.zeros((0, 4), np.uint8),), {"width": 2}, "at least 1"),
+        ((np.zeros(4, np.uint8),), {"width": 2}, "shape"),
+        ((np.zeros((4, 4), np.uint8),), {}, "give the output size"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 0}, "width must be a positive integer, got 0"),
+        ((np.zeros((4, 4), np.uint8),), {"width": -3}, "width must be a positive integer"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2.5}, "width must be a positive integer"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "scale": 0.5}, "not more than one"),
+        ((np.zeros((4, 4), np.uint8),), {"scale": -1.0}, "scale must be a positive number"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "sharpest"}, "unknown filter 'sharpest'"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "box", "b": 0.5}, "b does not apply to filter=box"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "edge": "fold"}, "edge must be"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "light": "log"}, "light must be linear or srgb"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "lobes": 0, "filter": "lanczos"}, "lobes"),
+    ],
+)
+def test_bad_arguments_are_value_errors_with_the_clis_message(args, kwargs, message):
+    with pytest.raises(ValueError) as e:
+        nyquist.resize(*args, **kwargs)
+    assert message in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+def test_an_unknown_keyword_is_a_type_error():
+    with pytest.raises(TypeError, match="unexpected keyword argument 'widht'"):
+        nyquist.resize(np.zeros((4, 4), np.uint8), widht=2)
+
+
+def test_file_failures_are_nyquist_errors_naming_the_file(tmp_path):
+    missing = tmp_path / "missing.png"
+    with pytest.raises(nyquist.NyquistError, match="missing.png"):
+        nyquist.resize_file(missing, tmp_path / "out.png", width=4)
+    bad = tmp_path / "bad.jpg"
+    bad.write_bytes(b"\xff\xd8 not a jpeg")
+    with pytest.raises(nyquist.NyquistError, match="bad.jpg"):
+        nyquist.resize_file(bad, tmp_path / "out.png", width=4)
+    with pytest.raises(nyquist.NyquistError):
+        nyquist.imread(bad)
+    with pytest.raises(ValueError, match="pci_bus_id"):
+        nyquist.Resizer("cpu", pci_bus_id="0000:01:00.0")
+    with pytest.raises(nyquist.NyquistError, match="no adapter on PCI bus"):
+        nyquist.Resizer(pci_bus_id="0000:ee:1f.7")
+
+
+def test_the_zone_plate_filters_and_info():
+    plate = nyquist.zoneplate(64, 48, spp=4, pattern="grid")
+    assert plate.shape == (48, 64) and plate.dtype == np.float32
+    assert 0.0 <= plate.min() and plate.max() <= 1.0 and abs(plate.mean() - 0.5) < 0.1
+    names = [f["name"] for f in nyquist.filters()]
+    assert "mitchell" in names and "lanczos" in " ".join(names)
+    i = nyquist.info()
+    assert i["version"] == nyquist.__version__ and i["device"]
+    with pytest.raises(ValueError):
+        nyquist.zoneplate(0)
+    with pytest.raises(ValueError):
+        nyquist.zoneplate(8, pattern="spiral")
+
+
+def test_a_gpu_is_found_where_the_tests_run():
+    # make test runs on lavapipe at least: a missing adapter fails loudly.
+    assert nyquist.Resizer("gpu").is_gpu, nyquist.info()

@@ -1,0 +1,96 @@
+"""nyquist.ray on a local Ray cluster: ragged batches, the folder job
+against `nyquist batch`, bad files, a worker killed mid-run, and reruns."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nyquist
+import nyquist.ray as nr
+
+import ray  # make test installs it: a missing Ray fails, never skips
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, ignore_reinit_error=True, logging_level="ERROR")
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture
+def mixed(tmp_path, photos):
+    """Photos of different sizes in nested folders, and two corrupt files."""
+    src = tmp_path / "in"
+    (src / "sub").mkdir(parents=True)
+    for i, p in enumerate(photos):
+        shutil.copy(p, (src / "sub" if i % 2 else src) / p.name)
+    (src / "broken.jpg").write_bytes(b"\xff\xd8\xff\xe0 truncated")
+    png = photos[0].read_bytes()
+    (src / "sub" / "cut.png").write_bytes(png[: len(png) // 3])
+    return src
+
+
+def test_map_batches_resizes_ragged_batches(local_ray):
+    rng = np.random.default_rng(4)
+    images = [rng.integers(0, 256, size=(20 + 7 * i, 30 + 3 * i, 3), dtype=np.uint8) for i in range(6)]
+    ds = ray.data.from_items([{"image": a, "i": i} for i, a in enumerate(images)])
+    out = ds.map_batches(nr.NyquistResize, fn_constructor_kwargs={"width": 16}, concurrency=1, batch_size=4)
+    rows = sorted(out.take_all(), key=lambda r: r["i"])
+    assert len(rows) == len(images)
+    for row, a in zip(rows, images):
+        assert np.array_equal(row["image"], nyquist.resize(a, width=16))
+
+
+def test_the_folder_job_matches_nyquist_batch_and_reports_bad_files(local_ray, mixed, tmp_path, nyquist_bin):
+    out = tmp_path / "ray-out"
+    summary = nr.resize_images(mixed, out, width=96, concurrency=2)
+    failed = sorted(Path(p).name for p, _ in summary.failed)
+    assert failed == ["broken.jpg", "cut.png"], summary
+    for p, e in summary.failed:
+        assert Path(p).name in e, e
+    want = tmp_path / "batch-out"
+    r = subprocess.run([nyquist_bin, "batch", str(mixed), "-o", str(want), "--width", "96"], capture_output=True, text=True)
+    assert "broken.jpg" in r.stderr and "cut.png" in r.stderr, r.stderr
+    made = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
+    expected = sorted(p.relative_to(want) for p in want.rglob("*") if p.is_file() and not p.name.startswith("."))
+    assert made == expected and len(made) == summary.done
+    for rel in made:
+        assert np.array_equal(nyquist.imread(out / rel), nyquist.imread(want / rel)), rel
+    # A rerun finds everything done.
+    again = nr.resize_images(mixed, out, width=96, concurrency=2)
+    assert again.done == 0 and again.skipped == summary.done and len(again.failed) == 2
+
+
+def test_a_worker_killed_mid_run_leaves_every_output_whole(local_ray, mixed, tmp_path):
+    out = tmp_path / "killed"
+    marker = tmp_path / "died"
+    summary = nr.resize_images(
+        mixed, out, width=64, concurrency=1, batch_size=2, _worker_env={"NYQUIST_RAY_DIE_AFTER": f"1:{marker}"}
+    )
+    assert marker.exists(), "the worker was meant to die once"
+    files = [p for p in out.rglob("*") if p.is_file()]
+    assert not [p for p in files if nr.TMP_SUFFIX in p.name], "temporary files were left"
+    good = len([p for p in mixed.rglob("*") if p.is_file()]) - 2
+    assert len(files) == good and summary.done + summary.skipped == good, summary
+    for p in files:
+        nyquist.imread(p)  # whole: decodes
+    rerun = nr.resize_images(mixed, out, width=64, concurrency=1)
+    assert rerun.done == 0 and rerun.skipped == good
+
+
+def test_the_command_line_module_runs_and_says_what_it_did(mixed, tmp_path):
+    out = tmp_path / "cli-out"
+    r = subprocess.run(
+        [sys.executable, "-m", "nyquist.ray", str(mixed), str(out), "--width", "48", "--concurrency", "1"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert r.returncode == 1, r.stderr  # the two corrupt files
+    assert "resized" in r.stdout and "broken.jpg" in r.stdout, r.stdout
+    r = subprocess.run([sys.executable, "-m", "nyquist.ray", str(tmp_path / "nowhere"), str(out), "--width", "48"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 2 and "no such file or folder" in r.stderr, r.stderr
