@@ -116,20 +116,65 @@ pub fn resize_stored(
     out_layout: Layout,
     engine: Engine<'_>,
 ) -> Result<DynamicImage, GpuError> {
-    let in_layout = Layout::of(img);
-    let linear = working_is_linear(in_layout.depth, light);
+    match resize_stored_on_device(img.as_bytes(), Layout::of(img), plan, light, out_layout, engine) {
+        Some(r) => r,
+        None => resize_working(img, plan, light, out_layout, engine),
+    }
+}
+
+/// [`resize_stored`] of an image held as `bytes` in `in_layout` (of
+/// `plan`'s source size), read in place: a caller's buffer (a numpy
+/// array) needs no copy on the device path.
+pub fn resize_stored_bytes(
+    bytes: &[u8],
+    in_layout: Layout,
+    plan: &Plan,
+    light: Light,
+    out_layout: Layout,
+    engine: Engine<'_>,
+) -> Result<DynamicImage, GpuError> {
+    if let Some(r) = resize_stored_on_device(bytes, in_layout, plan, light, out_layout, engine) {
+        return r;
+    }
+    let (w, h) = plan.spec.src;
+    let img = from_stored_bytes(w as u32, h as u32, in_layout, bytes.to_vec()).ok_or_else(|| {
+        GpuError::Unsupported(format!("{} bytes do not hold a {w}x{h} {in_layout:?} image", bytes.len()))
+    })?;
+    resize_working(&img, plan, light, out_layout, engine)
+}
+
+/// The device path of the stored bytes, or `None` where it does not apply.
+fn resize_stored_on_device(
+    bytes: &[u8],
+    in_layout: Layout,
+    plan: &Plan,
+    light: Light,
+    out_layout: Layout,
+    engine: Engine<'_>,
+) -> Option<Result<DynamicImage, GpuError>> {
     // On the image path the stored samples go up as they are and come back
     // stored: the device converts both ways (the words it reads are
     // little-endian, as every GPU's are).
-    if let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) {
-        let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
-        let rows = band_rows(plan, in_layout, out_layout);
-        if let Some(r) = run_stored_in_bands(gpu, plan, (img.as_bytes(), in_layout), out_layout, conv, rows) {
-            let (w, h) = plan.spec.dst;
-            return from_stored_bytes(w as u32, h as u32, out_layout, r?)
-                .ok_or_else(|| GpuError::Unsupported("the device returned a short image".into()));
-        }
-    }
+    let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) else { return None };
+    let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
+    let rows = band_rows(plan, in_layout, out_layout);
+    let r = run_stored_in_bands(gpu, plan, (bytes, in_layout), out_layout, conv, rows)?;
+    let (w, h) = plan.spec.dst;
+    Some(r.and_then(|out| {
+        from_stored_bytes(w as u32, h as u32, out_layout, out)
+            .ok_or_else(|| GpuError::Unsupported("the device returned a short image".into()))
+    }))
+}
+
+/// The working-values path: the image expanded to f32 (GPU) or f64 (CPU).
+fn resize_working(
+    img: &DynamicImage,
+    plan: &Plan,
+    light: Light,
+    out_layout: Layout,
+    engine: Engine<'_>,
+) -> Result<DynamicImage, GpuError> {
+    let linear = working_is_linear(Layout::of(img).depth, light);
     Ok(match engine {
         Engine::Gpu(gpu) => from_working(&resample_gpu(gpu, plan, to_working::<f32>(img, light))?, out_layout, linear),
         Engine::Cpu => {

@@ -224,6 +224,34 @@ impl Resizer {
         self.resize_to(img, options, Layout::of(img))
     }
 
+    /// [`resize`](Self::resize) of an image held as `bytes` (`size`
+    /// pixels in `layout`, rows packed), read in place on the device path:
+    /// for callers with their own buffers (numpy arrays).
+    pub fn resize_bytes(
+        &self,
+        bytes: &[u8],
+        layout: Layout,
+        size: (usize, usize),
+        options: &ResizeOptions,
+    ) -> Result<DynamicImage, ResizeError> {
+        let wrong = || {
+            ResizeError::Options(format!("{} bytes do not hold a {}x{} {layout:?} image", bytes.len(), size.0, size.1))
+        };
+        if bytes.len() as u64 != size.0 as u64 * size.1 as u64 * layout.bytes_per_pixel() as u64 {
+            return Err(wrong());
+        }
+        let Some(plan) = options.plan(size)? else {
+            let img =
+                image_io::from_stored_bytes(size.0 as u32, size.1 as u32, layout, bytes.to_vec()).ok_or_else(wrong)?;
+            return Ok(crate::resize::relayout(&img, options.light, layout));
+        };
+        let engine = match &self.gpu {
+            Some(g) => Engine::Gpu(g),
+            None => Engine::Cpu,
+        };
+        Ok(crate::resize::resize_stored_bytes(bytes, layout, &plan, options.light, layout, engine)?)
+    }
+
     /// [`resize`](Self::resize), returning `out_layout`.
     pub fn resize_to(
         &self,

@@ -132,3 +132,25 @@ fn fit_fill_and_only_shrink_give_the_clis_bits() {
     let same = r.resize(&img, &ResizeOptions::fit(4000, 4000).only_shrink()).unwrap();
     assert_eq!(same.to_rgba8().as_raw(), img.to_rgba8().as_raw());
 }
+
+#[test]
+fn a_callers_buffer_resizes_as_the_image_it_holds_on_the_gpu_and_the_cpu() {
+    use nyquist::image_io::Layout;
+    let photo = image::open(asset("chelsea.png")).unwrap();
+    let layouts = [photo.to_luma8().into(), photo.to_rgba16().into(), photo.to_rgb32f().into()];
+    for resizer in [Resizer::gpu().expect("a GPU adapter (lavapipe at least)"), Resizer::cpu()] {
+        for img in &layouts {
+            let img: &image::DynamicImage = img;
+            let options = ResizeOptions::width(97);
+            let want = resizer.resize(img, &options).unwrap();
+            let size = (img.width() as usize, img.height() as usize);
+            let got = resizer.resize_bytes(img.as_bytes(), Layout::of(img), size, &options).unwrap();
+            assert_eq!(got, want, "{:?} on {}", Layout::of(img), resizer.describe());
+        }
+        // A buffer that does not hold the size is refused, not read past.
+        let img = &layouts[0];
+        let short = &img.as_bytes()[1..];
+        let e = resizer.resize_bytes(short, Layout::of(img), (451, 300), &ResizeOptions::width(9)).unwrap_err();
+        assert!(e.to_string().contains("bytes do not hold a 451x300"), "{e}");
+    }
+}

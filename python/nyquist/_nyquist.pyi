@@ -89,6 +89,9 @@ class Resizer:
         dtype and channels), spread over the cores in one call."""
     def resize_file(self, input: Path, output: Path, **options: Any) -> None:
         """As :func:`resize_file`, on this resizer."""
+    def resize_files(self, inputs: list[Path], outputs: list[Path], **options: Any) -> list[Optional[str]]:
+        """Each input resized into its output with the same options, spread
+        over the cores in one call; per file, None or the one-line error."""
 
 def zoneplate(
     width: int,

@@ -143,10 +143,14 @@ def _tmp_name(dst: Path) -> Path:
 
 class _FileResizer:
     """The actor behind ``resize_images``: resizes each (src, dst) row to a
-    temporary file and renames it into place."""
+    temporary file and renames it into place. Its options are a class
+    attribute (see ``resize_images``), not constructor arguments, which Ray
+    would keep in the object store for restarts."""
 
-    def __init__(self, options: Dict[str, Any]):
-        self.options = options
+    OPTIONS: Dict[str, Any] = {}
+
+    def __init__(self):
+        self.options = dict(self.OPTIONS)
         self.resizer = actor_resizer()
         self.done = 0
         # A test hook: the worker dies (as a killed node would) after this
@@ -162,37 +166,36 @@ class _FileResizer:
             os._exit(1)
 
     def __call__(self, batch: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
-        status, errors, seconds = [], [], []
-        for src, dst in zip(batch["src"], batch["dst"]):
-            dst_path = Path(str(dst))
-            t = time.perf_counter()
-            if dst_path.exists():
-                status.append("skipped")
-                errors.append("")
-                seconds.append(0.0)
-                continue
-            dst_path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = _tmp_name(dst_path)
-            try:
-                self.resizer.resize_file(str(src), str(tmp), **self.options)
-                os.replace(tmp, dst_path)
-                status.append("done")
-                errors.append("")
-            except (NyquistError, ValueError) as e:
-                status.append("failed")
-                errors.append(str(e))
-            finally:
-                if tmp.exists():
-                    tmp.unlink()
-            seconds.append(time.perf_counter() - t)
+        srcs = [str(s) for s in batch["src"]]
+        dsts = [Path(str(d)) for d in batch["dst"]]
+        status = ["skipped" if d.exists() else "" for d in dsts]
+        errors = [""] * len(dsts)
+        todo = [i for i, s in enumerate(status) if not s]
+        tmps = {i: _tmp_name(dsts[i]) for i in todo}
+        for i in todo:
+            dsts[i].parent.mkdir(parents=True, exist_ok=True)
+        t = time.perf_counter()
+        # The whole batch in one call: its files spread over the cores.
+        results = self.resizer.resize_files([srcs[i] for i in todo], [str(tmps[i]) for i in todo], **self.options)
+        seconds = time.perf_counter() - t
+        for i, err in zip(todo, results):
+            if err is None:
+                os.replace(tmps[i], dsts[i])
+                status[i] = "done"
+            else:
+                status[i] = "failed"
+                errors[i] = err
+            if tmps[i].exists():
+                tmps[i].unlink()
             self.done += 1
             self._maybe_die()
+        share = seconds / max(1, len(todo))
         return {
             "src": batch["src"],
             "dst": batch["dst"],
             "status": np.array(status, dtype=object),
             "error": np.array(errors, dtype=object),
-            "seconds": np.array(seconds, dtype=np.float64),
+            "seconds": np.array([share if i in tmps else 0.0 for i in range(len(dsts))], dtype=np.float64),
         }
 
 
@@ -244,6 +247,15 @@ def _remove_temporaries(output_dir: Path) -> int:
     return n
 
 
+def _default_actors(ray: Any, num_gpus: float) -> int:
+    """One actor per GPU share where GPUs are asked for, else one per node:
+    each actor spreads its batches over its node's cores itself."""
+    resources = ray.cluster_resources()
+    if num_gpus:
+        return max(1, int(resources.get("GPU", 0) / num_gpus))
+    return max(1, len([n for n in ray.nodes() if n.get("Alive")]))
+
+
 def resize_images(
     input: "str | os.PathLike",
     output_dir: "str | os.PathLike",
@@ -251,7 +263,7 @@ def resize_images(
     format: Optional[str] = None,
     num_gpus: float = 0.0,
     concurrency: Optional[int] = None,
-    batch_size: int = 8,
+    batch_size: int = 64,
     address: Optional[str] = None,
     _worker_env: Optional[Dict[str, str]] = None,
     **options: Any,
@@ -261,7 +273,8 @@ def resize_images(
     ``format`` ("png", "jpeg", ...) changes the outputs' extension; by
     default each keeps its input's. ``num_gpus`` is each actor's share of a
     GPU (0 on a machine whose GPU Ray does not know, such as lavapipe);
-    ``concurrency`` the number of actors (default: Ray's CPUs, at most 4).
+    ``concurrency`` the number of actors (default: one per GPU share, or one
+    per node without GPUs; each spreads its batches over its node's cores).
     ``address`` joins a running cluster; otherwise a local Ray starts.
     The other keywords are ``nyquist.resize_file``'s.
     """
@@ -284,13 +297,13 @@ def resize_images(
     if todo:
         if not ray.is_initialized():
             ray.init(address=address, ignore_reinit_error=True, logging_level=logging.WARNING)
-        n = concurrency or max(1, min(4, int(ray.available_resources().get("CPU", 1))))
+        n = concurrency or _default_actors(ray, num_gpus)
+        actor = type("FileResizer", (_FileResizer,), {"OPTIONS": dict(options)})
         ds = ray.data.from_items([{"src": s, "dst": d} for s, d in todo])
         ds = ds.map_batches(
-            _FileResizer,
-            fn_constructor_kwargs={"options": options},
+            actor,
             batch_size=batch_size,
-            concurrency=n,
+            compute=ray.data.ActorPoolStrategy(size=n),
             num_gpus=num_gpus or None,
             runtime_env={"env_vars": _worker_env} if _worker_env else None,
         )
@@ -325,7 +338,7 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     p.add_argument("--quality", type=int)
     p.add_argument("--exact-decode", action="store_true")
     p.add_argument("--num-gpus", type=float, default=0.0, help="GPU share per actor (default 0)")
-    p.add_argument("--concurrency", type=int, help="actors (default: CPUs, at most 4)")
+    p.add_argument("--concurrency", type=int, help="actors (default: one per GPU share, or per node)")
     p.add_argument("--address", help="a running Ray cluster to join (default: start a local one)")
     a = p.parse_args(None if argv is None else list(argv))
     options = {

@@ -35,7 +35,7 @@ pyo3::create_exception!(
 
 /// A [`ResizeError`] as the exception its kind calls for: bad arguments
 /// are `ValueError`, the device and files `NyquistError`.
-fn error(e: ResizeError) -> PyErr {
+pub(crate) fn error(e: ResizeError) -> PyErr {
     match e {
         ResizeError::Options(_) | ResizeError::Plan(_) => PyValueError::new_err(options::pythonic(&e.to_string())),
         ResizeError::Gpu(_) | ResizeError::Io(_) => NyquistError::new_err(e.to_string()),
@@ -48,14 +48,13 @@ fn shared() -> &'static Resizer {
     SHARED.get_or_init(Resizer::new)
 }
 
-/// Resizes every image of `images` with `resizer`, on as many threads as
-/// there are cores (the device is shared; decode-free conversions and the
-/// GPU's work overlap), keeping their order.
-fn resize_all(resizer: &Resizer, images: &Images, opts: &nyquist::ResizeOptions) -> Result<Images, ResizeError> {
-    let n = images.count();
+/// `job(i)` for every `i < n`, on as many threads as there are cores (the
+/// device is shared: conversions, codecs and the GPU's work overlap), the
+/// results in order.
+fn parallel<T: Send>(n: usize, job: impl Fn(usize) -> T + Sync) -> Vec<T> {
     let threads = std::thread::available_parallelism().map_or(1, |p| p.get()).min(n).max(1);
     let next = AtomicUsize::new(0);
-    let out: Vec<Mutex<Option<Result<image::DynamicImage, ResizeError>>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let out: Vec<Mutex<Option<T>>> = (0..n).map(|_| Mutex::new(None)).collect();
     std::thread::scope(|s| {
         for _ in 0..threads {
             s.spawn(|| loop {
@@ -63,16 +62,20 @@ fn resize_all(resizer: &Resizer, images: &Images, opts: &nyquist::ResizeOptions)
                 if i >= n {
                     break;
                 }
-                let r = resizer.resize(&images.image(i), opts);
+                let r = job(i);
                 *out[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
             });
         }
     });
-    let mut done = Vec::with_capacity(n);
-    for slot in out {
-        done.push(slot.into_inner().unwrap_or_else(|p| p.into_inner()).expect("every index was taken")?);
-    }
-    Ok(images.with_results(done))
+    out.into_iter()
+        .map(|slot| slot.into_inner().unwrap_or_else(|p| p.into_inner()).expect("every index was taken"))
+        .collect()
+}
+
+/// Resizes every image of `images` with `resizer`, keeping their order.
+fn resize_all(resizer: &Resizer, images: &Images, opts: &nyquist::ResizeOptions) -> Result<Images, ResizeError> {
+    let done = parallel(images.count(), |i| resizer.resize(images.image(i), opts));
+    Ok(images.with_results(done.into_iter().collect::<Result<Vec<_>, _>>()?))
 }
 
 fn resize_with(
@@ -82,6 +85,9 @@ fn resize_with(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Py<PyAny>> {
     let opts = options::resize_options(kwargs, false)?;
+    if let Some(out) = array::resize_in_place(py, resizer, img, &opts.resize) {
+        return out;
+    }
     let images = Images::from_array(img)?;
     let out = py.detach(|| resize_all(resizer, &images, &opts.resize)).map_err(error)?;
     out.into_array(py)
@@ -173,13 +179,41 @@ impl PyResizer {
             .map_err(|_| PyValueError::new_err("images must be an iterable of arrays"))?
             .map(|a| Images::from_array(&a?))
             .collect::<PyResult<_>>()?;
-        let all = Images::concat_for_batch(&arrays);
+        let (all, parts) = Images::concat(arrays);
         let out = py.detach(|| resize_all(&self.inner, &all, &opts.resize)).map_err(error)?;
         let list = PyList::empty(py);
-        for one in out.split_like(&arrays) {
+        for one in out.split(&parts) {
             list.append(one.into_array(py)?)?;
         }
         Ok(list.unbind())
+    }
+
+    /// Each `inputs[i]` resized into `outputs[i]` with the same options, on
+    /// as many threads as there are cores (decoding and encoding overlap
+    /// around the shared device); returns, per file, None or the one-line
+    /// error. A bad file does not stop the others.
+    #[pyo3(signature = (inputs, outputs, **kwargs))]
+    fn resize_files(
+        &self,
+        py: Python<'_>,
+        inputs: Vec<PathBuf>,
+        outputs: Vec<PathBuf>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Vec<Option<String>>> {
+        if inputs.len() != outputs.len() {
+            return Err(PyValueError::new_err(format!(
+                "{} inputs for {} outputs: give one output per input",
+                inputs.len(),
+                outputs.len()
+            )));
+        }
+        let opts = options::resize_options(kwargs, true)?;
+        let results = py.detach(|| {
+            parallel(inputs.len(), |i| {
+                self.inner.resize_file(&inputs[i], &outputs[i], &opts.resize).err().map(|e| e.to_string())
+            })
+        });
+        Ok(results)
     }
 
     /// As `nyquist.resize_file`, on this resizer.
@@ -282,9 +316,9 @@ fn imwrite(py: Python<'_>, path: PathBuf, img: &Bound<'_, PyAny>) -> PyResult<()
         return Err(PyValueError::new_err("imwrite takes one image, not a batch (N, H, W, C)"));
     }
     let img = images.image(0);
-    py.detach(|| {
+    py.detach(move || {
         let format = nyquist::image_io::OutFormat::from_path(&path)?;
-        nyquist::image_io::save(&img, &path, format, nyquist::image_io::Encoding::default())
+        nyquist::image_io::save(img, &path, format, nyquist::image_io::Encoding::default())
     })
     .map_err(|e| NyquistError::new_err(e.to_string()))
 }
