@@ -224,9 +224,20 @@ def _inputs(input: Path, output_dir: Path, suffix: Optional[str]) -> List[tuple]
     if input.is_file():
         files = [(input, Path(input.name))]
     elif input.is_dir():
-        files = sorted(
-            (p, p.relative_to(input)) for p in input.rglob("*") if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES
-        )
+        # As nyquist batch walks: hidden entries and an output folder inside
+        # the tree are left out, so that a rerun never reads its own outputs.
+        out = output_dir.resolve()
+
+        def wanted(p: Path) -> bool:
+            rel = p.relative_to(input)
+            return (
+                p.is_file()
+                and p.suffix.lower() in IMAGE_SUFFIXES
+                and not any(part.startswith(".") for part in rel.parts)
+                and out not in p.resolve().parents
+            )
+
+        files = sorted((p, p.relative_to(input)) for p in input.rglob("*") if wanted(p))
     else:
         raise FileNotFoundError(f"{input}: no such file or folder")
     out = []

@@ -83,6 +83,18 @@ def test_a_worker_killed_mid_run_leaves_every_output_whole(local_ray, mixed, tmp
     assert rerun.done == 0 and rerun.skipped == good
 
 
+def test_hidden_files_and_an_output_folder_inside_the_input_are_left_out(local_ray, tmp_path, photos):
+    src = tmp_path / "in"
+    (src / ".cache").mkdir(parents=True)
+    shutil.copy(photos[0], src / photos[0].name)
+    shutil.copy(photos[0], src / ".cache" / photos[0].name)
+    shutil.copy(photos[0], src / ".hidden.png")
+    first = nr.resize_images(src, src / "thumbs", width=32)
+    again = nr.resize_images(src, src / "thumbs", width=32)
+    assert (first.done, again.done, again.skipped) == (1, 0, 1), (first, again)
+    assert [p.name for p in (src / "thumbs").rglob("*") if p.is_file()] == [photos[0].name]
+
+
 def test_the_command_line_module_runs_and_says_what_it_did(mixed, tmp_path):
     out = tmp_path / "cli-out"
     r = subprocess.run(
