@@ -57,10 +57,12 @@ $(VENV)/.ready: Makefile
 python: build-deps $(VENV)/.ready
 	cd python && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --quiet
 
-# The pytest suite, against the CLI binary `cargo test` built.
+# The pytest suite, against the CLI binary `cargo test` built (built here
+# only when missing: `cargo build` after `cargo test` would recompile the
+# dependencies whose features the dev-dependencies change).
 pytest: python
 	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
-	$(CARGO) build --bin nyquist
+	test -x $(TARGET_DIR)/debug/nyquist || $(CARGO) build --bin nyquist
 	NYQUIST_BIN=$(abspath $(TARGET_DIR)/debug/nyquist) $(VENV)/bin/python -m pytest python/tests -q
 
 # Regenerates shaders/*.wgsl from shaders/src/ (tests/shader_sources.rs is
