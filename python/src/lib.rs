@@ -85,11 +85,11 @@ fn resize_with(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Py<PyAny>> {
     let opts = options::resize_options(kwargs, false)?;
-    if let Some(out) = array::resize_in_place(py, resizer, img, &opts.resize) {
+    if let Some(out) = array::resize_in_place(py, resizer, img, &opts) {
         return out;
     }
     let images = Images::from_array(img)?;
-    let out = py.detach(|| resize_all(resizer, &images, &opts.resize)).map_err(error)?;
+    let out = py.detach(|| resize_all(resizer, &images, &opts)).map_err(error)?;
     out.into_array(py)
 }
 
@@ -108,8 +108,19 @@ fn resize(py: Python<'_>, img: &Bound<'_, PyAny>, kwargs: Option<&Bound<'_, PyDi
 #[pyfunction]
 #[pyo3(signature = (input, output, **kwargs))]
 fn resize_file(py: Python<'_>, input: PathBuf, output: PathBuf, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+    let resizer = py.detach(shared);
+    resize_file_with(py, resizer, input, output, kwargs)
+}
+
+fn resize_file_with(
+    py: Python<'_>,
+    resizer: &Resizer,
+    input: PathBuf,
+    output: PathBuf,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<()> {
     let opts = options::resize_options(kwargs, true)?;
-    py.detach(|| shared().resize_file(&input, &output, &opts.resize)).map_err(error)
+    py.detach(|| resizer.resize_file(&input, &output, &opts)).map_err(error)
 }
 
 /// Holds a device (or the f64 CPU reference), its pipelines and its
@@ -180,7 +191,7 @@ impl PyResizer {
             .map(|a| Images::from_array(&a?))
             .collect::<PyResult<_>>()?;
         let (all, parts) = Images::concat(arrays);
-        let out = py.detach(|| resize_all(&self.inner, &all, &opts.resize)).map_err(error)?;
+        let out = py.detach(|| resize_all(&self.inner, &all, &opts)).map_err(error)?;
         let list = PyList::empty(py);
         for one in out.split(&parts) {
             list.append(one.into_array(py)?)?;
@@ -210,7 +221,7 @@ impl PyResizer {
         let opts = options::resize_options(kwargs, true)?;
         let results = py.detach(|| {
             parallel(inputs.len(), |i| {
-                self.inner.resize_file(&inputs[i], &outputs[i], &opts.resize).err().map(|e| e.to_string())
+                self.inner.resize_file(&inputs[i], &outputs[i], &opts).err().map(|e| e.to_string())
             })
         });
         Ok(results)
@@ -225,8 +236,7 @@ impl PyResizer {
         output: PathBuf,
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<()> {
-        let opts = options::resize_options(kwargs, true)?;
-        py.detach(|| self.inner.resize_file(&input, &output, &opts.resize)).map_err(error)
+        resize_file_with(py, &self.inner, input, output, kwargs)
     }
 
     fn __repr__(&self) -> String {

@@ -30,12 +30,6 @@ const RESIZE_KEYS: &[&str] = &[
 /// Keywords of the file functions only.
 const FILE_KEYS: &[&str] = &["quality", "png_compression", "exact_decode"];
 
-/// Parsed keywords.
-pub struct Parsed {
-    /// The options, as `nyquist resize` would build them.
-    pub resize: ResizeOptions,
-}
-
 /// A CLI message in Python's words: `--b` is the keyword `b`, `--filter
 /// X` is `filter=X`.
 pub fn pythonic(message: &str) -> String {
@@ -81,8 +75,9 @@ pub fn filter_named(name: &str) -> PyResult<Filter> {
     Filter::from_name(name, &FilterParams::default()).map_err(|e| value_error(pythonic(&e.to_string())))
 }
 
-/// Reads `kwargs` into options; `file` allows the encoders' keywords.
-pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResult<Parsed> {
+/// Reads `kwargs` into the options `nyquist resize` would build; `file`
+/// allows the encoders' keywords.
+pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResult<ResizeOptions> {
     if let Some(k) = kwargs {
         for key in k.keys() {
             let key: String = key.extract()?;
@@ -152,5 +147,5 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         };
     }
     resize.exact_decode = get::<bool>(kwargs, "exact_decode", "True or False")?.unwrap_or(false);
-    Ok(Parsed { resize })
+    Ok(resize)
 }

@@ -611,7 +611,7 @@ impl App {
     fn analyse(&mut self, ctx: &egui::Context) {
         let Some(src) = self.source.clone() else { return };
         match self.panel {
-            Panel::Spectrum if self.dirty || self.spectrum.wants_view() => {
+            Panel::Spectrum if self.spectrum.wants_view() => {
                 let (filters, scale) = (self.filters(), self.view_scale());
                 let (vw, vh) = self.view_size;
                 let (w, h) = (vw.min(MAX_VIEW_SPECTRUM), vh.min(MAX_VIEW_SPECTRUM));
@@ -707,6 +707,7 @@ impl eframe::App for App {
         if self.dirty {
             self.magnifier.errors = None;
             self.mag_dirty = true;
+            self.spectrum.view_changed();
         }
         self.analyse(&ctx);
         let right = egui::Panel::right("readouts").default_size(RIGHT_WIDTH).show(ui, |ui| {

@@ -5,7 +5,7 @@ use eframe::egui;
 
 use egui::{Color32, Pos2, Rect, Stroke, Vec2};
 
-use crate::analysis::{frequency_response, kernel_curve};
+use crate::analysis::{frequency_responses, kernel_curve};
 use crate::filter::Filter;
 
 const COLOURS: [Color32; 2] = [Color32::from_rgb(255, 90, 200), Color32::from_rgb(80, 200, 255)];
@@ -69,7 +69,8 @@ const F_STEPS: u32 = 120;
 /// |K(f)|/K(0) at the plotted frequencies (numerical integrals: compute it
 /// once per filter change, not per frame).
 pub fn response_curve(filter: &Filter) -> Vec<f64> {
-    (0..=F_STEPS).map(|k| frequency_response(filter, F_MAX * f64::from(k) / f64::from(F_STEPS))).collect()
+    let freqs: Vec<f64> = (0..=F_STEPS).map(|k| F_MAX * f64::from(k) / f64::from(F_STEPS)).collect();
+    frequency_responses(filter, &freqs)
 }
 
 /// |K(f)|/K(0) in dB from 0 to 1.5 cycles per pixel, from [`response_curve`]s.

@@ -177,6 +177,12 @@ impl SpectrumPanel {
         self.source.is_some() && self.output.is_none()
     }
 
+    /// The view changed (B, C, scale): its spectrum is to be computed
+    /// again, even if the panel is not shown now.
+    pub fn view_changed(&mut self) {
+        self.output = None;
+    }
+
     /// Draws the panel.
     pub fn ui(&self, ui: &mut egui::Ui, filters: &[Filter], scale: f64) {
         let (Some(src), Some(samples)) = (&self.source, &self.samples) else {
