@@ -137,7 +137,7 @@ const ZP_FILTERS: [(&str, Filter); 4] = [
 const PATTERNS: [Pattern; 3] = [Pattern::Grid, Pattern::Jitter, Pattern::Sobol];
 
 /// The largest side of the view the spectrum panel transforms (its
-/// centre): a 4096² view would take seconds and gigabytes.
+/// centre): a transform of a 4096² view would hold gigabytes.
 const MAX_VIEW_SPECTRUM: usize = 1024;
 
 /// The right panel's starting width, in points: room for the spectrum

@@ -18,7 +18,7 @@ use crate::zoneplate::ZonePlate;
 /// and half of those at ±2).
 const SLICE_REACH: f64 = 1.5;
 /// The largest source side analysed (a larger one, at its centre): a
-/// 4096² DFT would take more than a second per scene.
+/// DFT grows past interactive cost (docs/performance.md).
 const MAX_SOURCE: usize = 2048;
 /// Cells across the slice plot (its envelope's resolution).
 const SLICE_CELLS: usize = 360;
