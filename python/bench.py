@@ -9,7 +9,7 @@ one machine:
    JPEG files to 256 wide, in files/s, with Ray's own overhead: start-up,
    and the time outside nyquist's work.
 
-Usage: python python/bench.py [--runs 7] [--files DIR] [--copies 5]
+Usage: python python/bench.py [--runs 7] [--files DIR] [--copies 5[,50]]
 DIR holds JPEGs (scripts/bench-files.py makes camera-sized ones in
 /tmp/nyquist-bench-files/jpeg); by default the bundled photos are used.
 """
@@ -61,6 +61,9 @@ class PythonApi:
 
 
 def files_job(src_dir, copies, runs, nyquist_bin):
+    """Median seconds of `nyquist batch`, `python -m nyquist.ray` (a local Ray
+    started and stopped) and `resize_images` on a running Ray, taking turns,
+    on `copies` copies of each photo."""
     work = Path(tempfile.mkdtemp(prefix="nyquist-bench-"))
     src = work / "in"
     src.mkdir()
@@ -71,42 +74,44 @@ def files_job(src_dir, copies, runs, nyquist_bin):
         for p in photos:
             shutil.copy(p, src / f"{p.stem}-{k}{p.suffix}")
     n = len(photos) * copies
-    batch, ray_cold, ray_warm, work_s = [], [], [], []
+    batch, cold, warm, work_s = [], [], [], []
     import nyquist.ray as nr
     import ray
 
+    def timed(argv, out):
+        shutil.rmtree(out, ignore_errors=True)
+        t = time.perf_counter()
+        subprocess.run(argv, check=True, capture_output=True)
+        return time.perf_counter() - t
+
     for _ in range(runs):
-        out = work / "batch"
-        shutil.rmtree(out, ignore_errors=True)
-        t = time.perf_counter()
-        subprocess.run([nyquist_bin, "batch", str(src), "-o", str(out), "--width", "256"], check=True,
-                       capture_output=True)
-        batch.append(time.perf_counter() - t)
-        out = work / "ray-cold"
-        shutil.rmtree(out, ignore_errors=True)
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "nyquist.ray", str(src), str(out), "--width", "256"], check=True,
-                       capture_output=True)
-        ray_cold.append(time.perf_counter() - t)
+        batch.append(timed([nyquist_bin, "batch", str(src), "-o", str(work / "batch"), "--width", "256"], work / "batch"))
+        cold.append(timed([sys.executable, "-m", "nyquist.ray", str(src), str(work / "cold"), "--width", "256"],
+                          work / "cold"))
     ray.init(include_dashboard=False, logging_level="ERROR")
     try:
         for _ in range(runs):
-            out = work / "ray-warm"
+            out = work / "warm"
             shutil.rmtree(out, ignore_errors=True)
             s = nr.resize_images(src, out, width=256)
-            ray_warm.append(s.seconds)
+            warm.append(s.seconds)
             work_s.append(s.work_seconds)
+        # nyquist batch again, on the same machine state as the warm runs.
+        batch += [timed([nyquist_bin, "batch", str(src), "-o", str(work / "batch"), "--width", "256"], work / "batch")
+                  for _ in range(runs)]
     finally:
         ray.shutdown()
     shutil.rmtree(work, ignore_errors=True)
-    return n, batch, ray_cold, ray_warm, work_s
+    med = statistics.median
+    return n, med(batch), med(cold), med(warm), med(work_s)
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=7)
     p.add_argument("--files", default=str(ROOT / "assets"))
-    p.add_argument("--copies", type=int, default=5)
+    p.add_argument("--copies", type=lambda v: [int(c) for c in v.split(",")], default=[5],
+                   help="copies of each photo, one job per comma-separated count (10,50)")
     a = p.parse_args()
     med = statistics.median
     api = PythonApi()
@@ -118,12 +123,16 @@ def main():
     print(f"4096² RGBA8 -> 2048 wide: Rust API median {med(rust):.1f} ms, nyquist.resize median {med(py):.1f} ms:"
           f" {med(py) / med(rust):.3f}x the Rust time")
     nyquist_bin = os.environ.get("NYQUIST_BIN", str(ROOT / "target" / "debug" / "nyquist"))
-    n, batch, cold, warm, work_s = files_job(a.files, a.copies, max(1, a.runs // 2), nyquist_bin)
-    print(f"{n} JPEGs to 256 wide: nyquist batch {n / med(batch):.1f} files/s; "
-          f"python -m nyquist.ray {n / med(cold):.1f} files/s with start-up ({med(batch) / med(cold):.2f}x batch), "
-          f"{n / med(warm):.1f} files/s on a running Ray ({med(batch) / med(warm):.2f}x batch)")
-    print(f"Ray's overhead: start-up and shutdown {med(cold) - med(warm):.1f} s; on a running Ray, "
-          f"{med(warm):.2f} s of wall time for {med(work_s):.2f} s of nyquist work summed over actors")
+    for copies in a.copies:
+        n, batch, cold, warm, work_s = files_job(a.files, copies, max(1, a.runs // 2), nyquist_bin)
+        print(f"{n} JPEGs to 256 wide: nyquist batch {n / batch:.1f} files/s; "
+              f"python -m nyquist.ray {n / cold:.1f} files/s with start-up ({batch / cold:.2f}x batch), "
+              f"{n / warm:.1f} files/s on a running Ray ({batch / warm:.2f}x batch)")
+        fixed = cold - warm
+        # Files at which a cold run reaches 0.7x: n / (n / r + fixed) = 0.7 r, r = batch's files/s.
+        print(f"  Ray's overhead: {fixed:.1f} s to start and stop a local Ray; on a running Ray, {warm:.2f} s of"
+              f" wall time for {work_s:.2f} s of nyquist work summed over threads; a cold run reaches 0.7x batch"
+              f" from about {0.7 / 0.3 * fixed * n / batch:.0f} files")
 
 
 if __name__ == "__main__":

@@ -45,6 +45,10 @@ def resize(
     Mitchell (cubic when b or c is given), edges to renormalise, light to
     linear (sRGB is decoded first for uint8 and uint16)."""
 
+def check_options(options: dict[str, Any], file: bool) -> None:
+    """Raises what :func:`resize` (with ``file``, :func:`resize_file`) would
+    raise for these options (ValueError, TypeError), without opening a device."""
+
 def resize_file(
     input: Path,
     output: Path,

@@ -31,13 +31,15 @@ import subprocess
 import sys
 import time
 import uuid
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Optional
+from typing import Any, Callable, Dict, Iterable, List, Optional
 
 import numpy as np
 
 from . import NyquistError, Resizer
+from ._nyquist import check_options
 
 log = logging.getLogger("nyquist.ray")
 
@@ -49,12 +51,6 @@ TMP_SUFFIX = ".nyquist-tmp"
 IMAGE_SUFFIXES = {
     ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".exr", ".webp", ".gif", ".bmp",
     ".pnm", ".ppm", ".pgm", ".pbm", ".pam", ".tga", ".qoi",
-}
-
-#: The keywords ``Resizer.resize_file`` takes besides the paths.
-OPTION_KEYS = {
-    "width", "height", "scale", "fit", "filter", "b", "c", "a", "lobes", "window", "beta", "sigma",
-    "edge", "light", "only_shrink", "quality", "png_compression", "exact_decode",
 }
 
 
@@ -117,9 +113,7 @@ class NyquistResize:
     """
 
     def __init__(self, column: str = "image", **options: Any):
-        unknown = set(options) - OPTION_KEYS
-        if unknown:
-            raise TypeError(f"unexpected keyword arguments {sorted(unknown)}")
+        check_options(options, False)
         self.column = column
         self.options = options
         self.resizer = actor_resizer()
@@ -142,20 +136,19 @@ def _tmp_name(dst: Path) -> Path:
 
 
 class _FileResizer:
-    """The actor behind ``resize_images``: resizes each (src, dst) row to a
-    temporary file and renames it into place. Its options are a class
-    attribute (see ``resize_images``), not constructor arguments, which Ray
-    would keep in the object store for restarts."""
+    """The actor behind ``resize_images``: resizes each (src, dst) pair to a
+    temporary file and renames it into place. It runs two calls at once, so
+    that one batch's start and drain overlap the other's work."""
 
-    OPTIONS: Dict[str, Any] = {}
-
-    def __init__(self):
-        self.options = dict(self.OPTIONS)
+    def __init__(self, options: Dict[str, Any]):
+        self.options = dict(options)
         self.resizer = actor_resizer()
         self.done = 0
-        # A test hook: the worker dies (as a killed node would) after this
-        # many files, once per marker file.
+        # Test hooks: the worker dies (as a killed node would) after this
+        # many files, once per marker file; or whenever a batch holds a file
+        # of this name (as a decoder crash would).
         self.die_after = os.environ.get("NYQUIST_RAY_DIE_AFTER")
+        self.die_on = os.environ.get("NYQUIST_RAY_DIE_ON")
 
     def _maybe_die(self) -> None:
         if not self.die_after:
@@ -165,38 +158,32 @@ class _FileResizer:
             Path(marker).write_text(str(os.getpid()))
             os._exit(1)
 
-    def __call__(self, batch: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
-        srcs = [str(s) for s in batch["src"]]
-        dsts = [Path(str(d)) for d in batch["dst"]]
-        status = ["skipped" if d.exists() else "" for d in dsts]
-        errors = [""] * len(dsts)
-        todo = [i for i, s in enumerate(status) if not s]
+    def run(self, pairs: List[tuple]) -> List[tuple]:
+        """(src, dst) pairs in, (src, status, error, seconds) out; status is
+        "done", "skipped" (the output exists) or "failed"."""
+        if self.die_on and any(Path(src).name == self.die_on for src, _ in pairs):
+            os._exit(1)
+        dsts = [Path(d) for _, d in pairs]
+        todo = [i for i, d in enumerate(dsts) if not d.exists()]
         tmps = {i: _tmp_name(dsts[i]) for i in todo}
         for i in todo:
             dsts[i].parent.mkdir(parents=True, exist_ok=True)
         t = time.perf_counter()
         # The whole batch in one call: its files spread over the cores.
-        results = self.resizer.resize_files([srcs[i] for i in todo], [str(tmps[i]) for i in todo], **self.options)
-        seconds = time.perf_counter() - t
+        results = self.resizer.resize_files([pairs[i][0] for i in todo], [str(tmps[i]) for i in todo], **self.options)
+        share = (time.perf_counter() - t) / max(1, len(todo))
+        out = [(src, "skipped", "", 0.0) for src, _ in pairs]
         for i, err in zip(todo, results):
             if err is None:
                 os.replace(tmps[i], dsts[i])
-                status[i] = "done"
+                out[i] = (pairs[i][0], "done", "", share)
             else:
-                status[i] = "failed"
-                errors[i] = err
+                out[i] = (pairs[i][0], "failed", err, share)
             if tmps[i].exists():
                 tmps[i].unlink()
             self.done += 1
             self._maybe_die()
-        share = seconds / max(1, len(todo))
-        return {
-            "src": batch["src"],
-            "dst": batch["dst"],
-            "status": np.array(status, dtype=object),
-            "error": np.array(errors, dtype=object),
-            "seconds": np.array([share if i in tmps else 0.0 for i in range(len(dsts))], dtype=np.float64),
-        }
+        return out
 
 
 @dataclass
@@ -267,6 +254,91 @@ def _default_actors(ray: Any, num_gpus: float) -> int:
     return max(1, len([n for n in ray.nodes() if n.get("Alive")]))
 
 
+#: Batches queued on each actor: its two running calls and one waiting, so
+#: that it never waits for the driver between batches.
+IN_FLIGHT = 3
+
+#: Times one file may take its worker down, running alone, before it is
+#: reported as failed: once could be a node lost under it.
+SOLO_DEATHS = 2
+
+
+def _start_actors(ray: Any, n: int, num_gpus: float, options: Dict[str, Any], env: Optional[Dict[str, str]]) -> list:
+    cls = ray.remote(_FileResizer).options(
+        num_gpus=num_gpus or 0,
+        max_concurrency=2,
+        max_restarts=-1,
+        max_task_retries=0,  # _run_batches retries, knowing which batch killed the worker
+        scheduling_strategy="SPREAD",
+        runtime_env={"env_vars": env} if env else None,
+    )
+    actors = [cls.remote(options) for _ in range(n)]
+    try:
+        ray.get([a.__ray_ready__.remote() for a in actors])
+    except ray.exceptions.RayError as e:
+        raise NyquistError(f"the Ray workers could not start nyquist: {_last_line(e)}") from None
+    return actors
+
+
+def _last_line(e: BaseException) -> str:
+    lines = [line.strip() for line in str(e).splitlines() if line.strip()]
+    return lines[-1] if lines else type(e).__name__
+
+
+def _run_batches(ray: Any, actors: list, batches: List[List[tuple]]) -> Iterable[tuple]:
+    """Each finished file's (src, status, error, seconds), as batches finish.
+
+    Batches go to whichever actor has room, so a slow node takes fewer. When
+    a worker dies, Ray restarts it; the batches it held become suspects and
+    run again one at a time on an otherwise idle actor, so that a death is
+    blamed on the batch that caused it. A suspect that kills its worker is
+    split into single files, and a file that does so ``SOLO_DEATHS`` times
+    is reported as failed."""
+    queue = deque(batches)
+    suspects: deque = deque()  # (batch, deaths while running alone)
+    pending: Dict[Any, tuple] = {}  # ref -> (actor, batch, solo deaths or None)
+    load = {id(a): 0 for a in actors}
+
+    def submit(actor: Any, batch: List[tuple], solo: Optional[int]) -> None:
+        pending[actor.run.remote(batch)] = (actor, batch, solo)
+        load[id(actor)] += 1 if solo is None else IN_FLIGHT
+
+    def fill(actor: Any) -> None:
+        if suspects:
+            if load[id(actor)] == 0:
+                submit(actor, *suspects.popleft())
+            return
+        while queue and load[id(actor)] < IN_FLIGHT:
+            submit(actor, queue.popleft(), None)
+
+    for actor in actors:
+        fill(actor)
+    while pending:
+        (ref,), _ = ray.wait(list(pending), num_returns=1)
+        actor, batch, solo = pending.pop(ref)
+        load[id(actor)] -= 1 if solo is None else IN_FLIGHT
+        try:
+            yield from ray.get(ref)
+        except ray.exceptions.RayTaskError as e:
+            # The call raised: nothing a file does, so every batch would.
+            cause = getattr(e, "cause", None)
+            if isinstance(cause, (ValueError, TypeError, NyquistError)):
+                raise cause from None
+            raise NyquistError(f"a Ray task failed: {_last_line(e)}") from None
+        except ray.exceptions.RayError as e:
+            if solo is None:
+                suspects.append((batch, 0))
+            elif len(batch) > 1:
+                suspects.extend(([pair], 0) for pair in batch)
+            elif solo + 1 < SOLO_DEATHS:
+                suspects.append((batch, solo + 1))
+            else:
+                src = batch[0][0]
+                yield src, "failed", f"{src}: the worker died resizing it, {SOLO_DEATHS} times ({_last_line(e)})", 0.0
+        for a in actors:
+            fill(a)
+
+
 def resize_images(
     input: "str | os.PathLike",
     output_dir: "str | os.PathLike",
@@ -274,8 +346,9 @@ def resize_images(
     format: Optional[str] = None,
     num_gpus: float = 0.0,
     concurrency: Optional[int] = None,
-    batch_size: int = 64,
+    batch_size: int = 32,
     address: Optional[str] = None,
+    progress: Optional[Callable[[int, int], None]] = None,
     _worker_env: Optional[Dict[str, str]] = None,
     **options: Any,
 ) -> Summary:
@@ -286,14 +359,17 @@ def resize_images(
     GPU (0 on a machine whose GPU Ray does not know, such as lavapipe);
     ``concurrency`` the number of actors (default: one per GPU share, or one
     per node without GPUs; each spreads its batches over its node's cores).
-    ``address`` joins a running cluster; otherwise a local Ray starts.
-    The other keywords are ``nyquist.resize_file``'s.
+    ``batch_size`` is the files per Ray task. ``address`` joins a running
+    cluster; otherwise a local Ray starts. ``progress(finished, total)`` is
+    called as batches finish. The other keywords are
+    ``nyquist.resize_file``'s.
     """
     import ray
 
-    unknown = set(options) - OPTION_KEYS
-    if unknown:
-        raise TypeError(f"unexpected keyword arguments {sorted(unknown)}")
+    # Bad options fail here, in a moment, rather than in every Ray task.
+    check_options(options, True)
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be at least 1, not {batch_size}")
     input, output_dir = Path(input), Path(output_dir)
     suffix = None
     if format:
@@ -307,28 +383,46 @@ def resize_images(
     summary.skipped = len(rows) - len(todo)
     if todo:
         if not ray.is_initialized():
-            ray.init(address=address, ignore_reinit_error=True, logging_level=logging.WARNING)
+            # No dashboard: it costs a second or two of start-up and is not
+            # needed for a job that reports its own summary.
+            ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, logging_level=logging.WARNING)
         n = concurrency or _default_actors(ray, num_gpus)
-        actor = type("FileResizer", (_FileResizer,), {"OPTIONS": dict(options)})
-        ds = ray.data.from_items([{"src": s, "dst": d} for s, d in todo])
-        ds = ds.map_batches(
-            actor,
-            batch_size=batch_size,
-            compute=ray.data.ActorPoolStrategy(size=n),
-            num_gpus=num_gpus or None,
-            runtime_env={"env_vars": _worker_env} if _worker_env else None,
-        )
-        for row in ds.iter_rows():
-            if row["status"] == "done":
-                summary.done += 1
-            elif row["status"] == "skipped":
-                summary.skipped += 1
-            else:
-                summary.failed.append((row["src"], row["error"]))
-            summary.work_seconds += float(row["seconds"])
+        actors = _start_actors(ray, min(n, len(todo)), num_gpus, options, _worker_env)
+        batches = [todo[i : i + batch_size] for i in range(0, len(todo), batch_size)]
+        try:
+            for finished, (src, status, error, seconds) in enumerate(_run_batches(ray, actors, batches), 1):
+                if status == "done":
+                    summary.done += 1
+                elif status == "skipped":
+                    summary.skipped += 1
+                else:
+                    summary.failed.append((src, error))
+                summary.work_seconds += seconds
+                if progress:
+                    progress(finished, len(todo))
+        except BaseException:
+            for actor in actors:
+                ray.kill(actor)
+            raise
+        # Dropping the handles ends the actors once their calls return.
+        del actors
     _remove_temporaries(output_dir)
     summary.seconds = time.perf_counter() - started
     return summary
+
+
+def _progress_line() -> Callable[[int, int], None]:
+    """A progress line on the terminal, redrawn at most ten times a second."""
+    last = [0.0]
+
+    def show(finished: int, total: int) -> None:
+        now = time.monotonic()
+        if finished == total or now - last[0] > 0.1:
+            last[0] = now
+            end = "\n" if finished == total else ""
+            print(f"\r{finished}/{total} files", end=end, file=sys.stderr, flush=True)
+
+    return show
 
 
 def main(argv: Optional[Iterable[str]] = None) -> int:
@@ -350,6 +444,7 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     p.add_argument("--exact-decode", action="store_true")
     p.add_argument("--num-gpus", type=float, default=0.0, help="GPU share per actor (default 0)")
     p.add_argument("--concurrency", type=int, help="actors (default: one per GPU share, or per node)")
+    p.add_argument("--batch-size", type=int, default=32, help="files per Ray task (default 32)")
     p.add_argument("--address", help="a running Ray cluster to join (default: start a local one)")
     a = p.parse_args(None if argv is None else list(argv))
     options = {
@@ -365,9 +460,10 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     try:
         summary = resize_images(
             a.input, a.outdir, format=a.format, num_gpus=a.num_gpus, concurrency=a.concurrency,
-            address=a.address, **options,
+            address=a.address, batch_size=a.batch_size, progress=_progress_line() if sys.stderr.isatty() else None,
+            **options,
         )
-    except (ValueError, TypeError, FileNotFoundError, NyquistError) as e:
+    except (ValueError, TypeError, OSError, NyquistError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(summary)

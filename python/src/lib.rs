@@ -112,6 +112,14 @@ fn resize_file(py: Python<'_>, input: PathBuf, output: PathBuf, kwargs: Option<&
     resize_file_with(py, resizer, input, output, kwargs)
 }
 
+/// Raises what `resize` (or, with `file`, `resize_file`) would raise for
+/// these options, without a device: `nyquist.ray` checks a job's options
+/// before it starts Ray or its actors.
+#[pyfunction]
+fn check_options(options: &Bound<'_, PyDict>, file: bool) -> PyResult<()> {
+    options::resize_options(Some(options), file).map(drop)
+}
+
 fn resize_file_with(
     py: Python<'_>,
     resizer: &Resizer,
@@ -341,6 +349,7 @@ fn _nyquist(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyResizer>()?;
     m.add_function(wrap_pyfunction!(resize, m)?)?;
     m.add_function(wrap_pyfunction!(resize_file, m)?)?;
+    m.add_function(wrap_pyfunction!(check_options, m)?)?;
     m.add_function(wrap_pyfunction!(zoneplate, m)?)?;
     m.add_function(wrap_pyfunction!(filters, m)?)?;
     m.add_function(wrap_pyfunction!(info, m)?)?;

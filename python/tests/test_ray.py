@@ -48,7 +48,11 @@ def test_map_batches_resizes_ragged_batches(local_ray):
 
 def test_the_folder_job_matches_nyquist_batch_and_reports_bad_files(local_ray, mixed, tmp_path, nyquist_bin):
     out = tmp_path / "ray-out"
-    summary = nr.resize_images(mixed, out, width=96, concurrency=2)
+    seen = []
+    summary = nr.resize_images(mixed, out, width=96, concurrency=2, batch_size=3,
+                               progress=lambda done, total: seen.append((done, total)))
+    files = len([p for p in mixed.rglob("*") if p.is_file()])
+    assert [d for d, _ in seen] == list(range(1, files + 1)) and {t for _, t in seen} == {files}, seen
     failed = sorted(Path(p).name for p, _ in summary.failed)
     assert failed == ["broken.jpg", "cut.png"], summary
     for p, e in summary.failed:
@@ -81,6 +85,36 @@ def test_a_worker_killed_mid_run_leaves_every_output_whole(local_ray, mixed, tmp
         nyquist.imread(p)  # whole: decodes
     rerun = nr.resize_images(mixed, out, width=64, concurrency=1)
     assert rerun.done == 0 and rerun.skipped == good
+
+
+def test_a_file_that_kills_its_worker_every_time_is_reported_and_the_rest_are_done(local_ray, mixed, tmp_path):
+    out = tmp_path / "poisoned"
+    poison = next(p for p in sorted(mixed.rglob("*.png")) if p.name != "cut.png")
+    summary = nr.resize_images(mixed, out, width=32, concurrency=1, batch_size=3,
+                               _worker_env={"NYQUIST_RAY_DIE_ON": poison.name})
+    failed = {Path(p).name: e for p, e in summary.failed}
+    assert sorted(failed) == sorted(["broken.jpg", "cut.png", poison.name]), summary
+    assert "the worker died" in failed[poison.name] and str(poison) in failed[poison.name]
+    good = len([p for p in mixed.rglob("*") if p.is_file()]) - 3
+    files = [p for p in out.rglob("*") if p.is_file()]
+    assert len(files) == good == summary.done + summary.skipped, summary
+    assert not [p for p in files if nr.TMP_SUFFIX in p.name]
+
+
+def test_bad_options_fail_at_once_without_starting_ray(tmp_path, mixed, monkeypatch):
+    def started(*args, **kwargs):
+        raise AssertionError("Ray was started")
+
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    monkeypatch.setattr(ray, "init", started)
+    with pytest.raises(ValueError, match="give the output size"):
+        nr.resize_images(mixed, tmp_path / "o")
+    with pytest.raises(ValueError, match="filter"):
+        nr.resize_images(mixed, tmp_path / "o", width=8, filter="nope")
+    with pytest.raises(TypeError, match="colour"):
+        nr.resize_images(mixed, tmp_path / "o", width=8, colour="red")
+    with pytest.raises(ValueError, match="batch_size"):
+        nr.resize_images(mixed, tmp_path / "o", width=8, batch_size=0)
 
 
 def test_hidden_files_and_an_output_folder_inside_the_input_are_left_out(local_ray, tmp_path, photos):
