@@ -6,7 +6,7 @@ CARGO ?= cargo
 # wgpu/Mesa warn when this is unset; any private directory will do.
 export XDG_RUNTIME_DIR ?= /tmp/nyquist-xdg-$(shell id -u)
 
-.PHONY: demo test build build-deps vulkan deps fmt clippy unit python pytest shaders clean-out
+.PHONY: demo test build build-deps vulkan deps fmt clippy unit python wheel pytest shaders clean-out
 
 demo: vulkan build
 	@bash scripts/demo.sh
@@ -56,6 +56,13 @@ $(VENV)/.ready: Makefile
 
 python: build-deps $(VENV)/.ready
 	cd python && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --quiet
+
+# An abi3 wheel for Python >= 3.9 in target/wheels, optimised, with the
+# shared libraries it links (libturbojpeg) copied in by maturin's repair:
+# pip install target/wheels/nyquist-*.whl
+wheel: build-deps $(VENV)/.ready
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check patchelf
+	cd python && PATH=$(abspath $(VENV))/bin:$$PATH $(abspath $(VENV))/bin/maturin build --release --quiet --out $(abspath $(TARGET_DIR))/wheels
 
 # The pytest suite, against the CLI binary `cargo test` built (built here
 # only when missing: `cargo build` after `cargo test` would recompile the
