@@ -11,7 +11,8 @@ encode, against the peers found on this machine in the same run:
   half-png  RGBA PNG and 16-bit PNG -> 50 % PNG   vips resize, Pillow (RGBA only)
 
 Every peer runs with as many processes as there are cores (nyquist batch
-uses them itself). Each job runs --runs times; the median is reported.
+uses them itself). Each job runs --runs times, nyquist and its peers
+taking turns; the median is reported.
 
 Usage: scripts/bench-files.py [--jpegs 40] [--pngs 12] [--runs 3] [--dir DIR]
 Needs Pillow (to make the files); nyquist is built with `cargo build`
@@ -90,16 +91,19 @@ def run(cmd, **kw):
         sys.exit(f"error: {' '.join(map(str, cmd))} failed:\n{r.stderr[-2000:]}")
 
 
-def timed(make_cmd, out, runs):
-    """Median wall time of a job over runs, its output dir emptied first."""
-    times = []
+def timed(cmds, out, runs):
+    """Median wall time of each job over runs, taking turns (nyquist, then
+    each peer, then again), so that a machine that drifts hits all alike;
+    the output dir is emptied before each."""
+    times = [[] for _ in cmds]
     for _ in range(runs):
-        shutil.rmtree(out, ignore_errors=True)
-        out.mkdir(parents=True)
-        t = time.perf_counter()
-        make_cmd()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+        for cmd, ts in zip(cmds, times):
+            shutil.rmtree(out, ignore_errors=True)
+            out.mkdir(parents=True)
+            t = time.perf_counter()
+            cmd()
+            ts.append(time.perf_counter() - t)
+    return [statistics.median(ts) for ts in times]
 
 
 def parallel(cmd_for, files, out):
@@ -188,12 +192,12 @@ def main():
     print("|---|---|---|---|---|---|")
     for name, src, nyq_cmd, peers in jobs:
         n = len(images(src))
-        t = timed(nyq_cmd, out, a.runs)
-        for peer, ok, cmd in peers:
+        found_peers = [(peer, cmd) for peer, ok, cmd in peers if ok]
+        t, *tps = timed([nyq_cmd] + [cmd for _, cmd in found_peers], out, a.runs)
+        for peer, ok, _ in peers:
             if not ok:
                 print(f"| {name} | {n} | {n / t:.1f} | {peer} | not installed | |")
-                continue
-            tp = timed(cmd, out, a.runs)
+        for (peer, _), tp in zip(found_peers, tps):
             print(f"| {name} | {n} | {n / t:.1f} | {peer} | {n / tp:.1f} | {tp / t:.2f}x |")
         sys.stdout.flush()
     shutil.rmtree(out, ignore_errors=True)
