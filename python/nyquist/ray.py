@@ -466,6 +466,9 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     except (ValueError, TypeError, OSError, NyquistError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted: the finished outputs are kept, and a rerun goes on from them", file=sys.stderr)
+        return 130
     print(summary)
     return 1 if summary.failed else 0
 

@@ -2,8 +2,10 @@
 against `nyquist batch`, bad files, a worker killed mid-run, and reruns."""
 
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -140,3 +142,31 @@ def test_the_command_line_module_runs_and_says_what_it_did(mixed, tmp_path):
     r = subprocess.run([sys.executable, "-m", "nyquist.ray", str(tmp_path / "nowhere"), str(out), "--width", "48"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "no such file or folder" in r.stderr, r.stderr
+
+
+def test_an_interrupted_command_keeps_its_finished_outputs_and_a_rerun_completes(tmp_path, photos):
+    src = tmp_path / "many"
+    src.mkdir()
+    for k in range(60):
+        for p in photos:
+            shutil.copy(p, src / f"{p.stem}-{k}{p.suffix}")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "nyquist.ray", str(src), str(out), "--width", "48", "--concurrency", "1",
+           "--batch-size", "4"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not (out.exists() and any(p.suffix != "" and nr.TMP_SUFFIX not in p.name for p in out.iterdir())):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    total = len(list(src.iterdir()))
+    made = [p for p in out.iterdir() if nr.TMP_SUFFIX not in p.name]
+    assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err)
+    assert 0 < len(made) < total, len(made)
+    for p in made:
+        nyquist.imread(p)  # whole
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert f"{total - len(made)} resized, {len(made)} skipped" in r.stdout, r.stdout
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in src.iterdir())
