@@ -8,6 +8,7 @@ encode, against the peers found on this machine in the same run:
 
   thumbs    JPEG -> 256 wide JPEG   vipsthumbnail, Pillow Image.thumbnail
   half-jpeg JPEG -> 50 % JPEG       vips resize --kernel mitchell, Pillow BICUBIC
+            (and again with nyquist in sRGB light, as the peers filter)
   half-png  RGBA PNG and 16-bit PNG -> 50 % PNG   vips resize, Pillow (RGBA only)
 
 Every peer runs with as many processes as there are cores (nyquist batch
@@ -167,17 +168,21 @@ def main():
         files = list(map(str, images(src)))
         return lambda: run([sys.executable, "-c", PILLOW, job, str(out), *files])
 
+    half_jpeg_peers = [
+        ("vips resize", have["vips"],
+         lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o) + "[Q=90]", "0.5", "--kernel", "mitchell"], images(jdir), out)),
+        ("Pillow BICUBIC", have["pillow"], pil("half", jdir)),
+    ]
     jobs = [
         ("thumbs: JPEG -> 256 wide", jdir, nyq(jdir, "--width", "256"), [
             ("vipsthumbnail", have["vipsthumbnail"],
              lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "-o", str(o) + "[Q=90]"], images(jdir), out)),
             ("Pillow thumbnail", have["pillow"], pil("thumbs", jdir)),
         ]),
-        ("half-jpeg: JPEG -> 50 %", jdir, nyq(jdir, "--scale", "50%"), [
-            ("vips resize", have["vips"],
-             lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o) + "[Q=90]", "0.5", "--kernel", "mitchell"], images(jdir), out)),
-            ("Pillow BICUBIC", have["pillow"], pil("half", jdir)),
-        ]),
+        ("half-jpeg: JPEG -> 50 %", jdir, nyq(jdir, "--scale", "50%"), half_jpeg_peers),
+        # The peers filter the stored sRGB values; nyquist's default is
+        # linear light. This row runs nyquist as they do.
+        ("half-jpeg, sRGB light: JPEG -> 50 %", jdir, nyq(jdir, "--scale", "50%", "--light", "srgb"), half_jpeg_peers),
         ("half-png: RGBA PNG -> 50 %", pdir, nyq(pdir, "--scale", "50%"), [
             ("vips resize", have["vips"],
              lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], images(pdir), out)),
