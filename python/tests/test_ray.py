@@ -153,16 +153,20 @@ def test_an_interrupted_command_keeps_its_finished_outputs_and_a_rerun_completes
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "nyquist.ray", str(src), str(out), "--width", "48", "--concurrency", "1",
            "--batch-size", "4"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT at its default in the child: a shell without job control (CI's
+    # background `make test`) starts its jobs ignoring it, and Python keeps
+    # an ignored SIGINT ignored.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 300
     while not (out.exists() and any(p.suffix != "" and nr.TMP_SUFFIX not in p.name for p in out.iterdir())):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=300)
+    stdout, err = proc.communicate(timeout=300)
     total = len(list(src.iterdir()))
     made = [p for p in out.iterdir() if nr.TMP_SUFFIX not in p.name]
-    assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err)
+    assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err, stdout)
     assert 0 < len(made) < total, len(made)
     for p in made:
         nyquist.imread(p)  # whole
