@@ -84,21 +84,21 @@ def files_job(src_dir, copies, runs, nyquist_bin):
         subprocess.run(argv, check=True, capture_output=True)
         return time.perf_counter() - t
 
+    batch_argv = [nyquist_bin, "batch", str(src), "-o", str(work / "batch"), "--width", "256"]
     for _ in range(runs):
-        batch.append(timed([nyquist_bin, "batch", str(src), "-o", str(work / "batch"), "--width", "256"], work / "batch"))
+        batch.append(timed(batch_argv, work / "batch"))
         cold.append(timed([sys.executable, "-m", "nyquist.ray", str(src), str(work / "cold"), "--width", "256"],
                           work / "cold"))
     ray.init(include_dashboard=False, logging_level="ERROR")
     try:
         for _ in range(runs):
+            # nyquist batch again, taking turns with the runs on a running Ray.
+            batch.append(timed(batch_argv, work / "batch"))
             out = work / "warm"
             shutil.rmtree(out, ignore_errors=True)
             s = nr.resize_images(src, out, width=256)
             warm.append(s.seconds)
             work_s.append(s.work_seconds)
-        # nyquist batch again, on the same machine state as the warm runs.
-        batch += [timed([nyquist_bin, "batch", str(src), "-o", str(work / "batch"), "--width", "256"], work / "batch")
-                  for _ in range(runs)]
     finally:
         ray.shutdown()
     shutil.rmtree(work, ignore_errors=True)

@@ -11,9 +11,10 @@ INPUT OUTDIR --width 256``) resizes every image file under ``input`` with the
 CLI's codecs and shrink-on-load, and writes each output at its relative path:
 - every output goes to a temporary file in its folder and is renamed into
   place, so a reader never sees a partial file;
-- a task that Ray retries after its worker died rewrites the same name, so
-  nothing is left half-written or duplicated, and temporary files of dead
-  workers are removed at the end;
+- a batch whose worker died runs again (alone, then file by file, so that
+  only a file that kills its worker is reported); outputs already renamed
+  are skipped, so nothing is left half-written or duplicated, and
+  temporary files of dead workers are removed at the end;
 - a rerun skips the outputs that exist;
 - a bad file is reported with its path, and the run goes on.
 
@@ -254,6 +255,9 @@ def _default_actors(ray: Any, num_gpus: float) -> int:
     return max(1, len([n for n in ray.nodes() if n.get("Alive")]))
 
 
+#: Files per Ray task, unless ``batch_size`` says otherwise.
+BATCH_SIZE = 32
+
 #: Batches queued on each actor: its two running calls and one waiting, so
 #: that it never waits for the driver between batches.
 IN_FLIGHT = 3
@@ -346,7 +350,7 @@ def resize_images(
     format: Optional[str] = None,
     num_gpus: float = 0.0,
     concurrency: Optional[int] = None,
-    batch_size: int = 32,
+    batch_size: int = BATCH_SIZE,
     address: Optional[str] = None,
     progress: Optional[Callable[[int, int], None]] = None,
     _worker_env: Optional[Dict[str, str]] = None,
@@ -383,8 +387,8 @@ def resize_images(
     summary.skipped = len(rows) - len(todo)
     if todo:
         if not ray.is_initialized():
-            # No dashboard: it costs a second or two of start-up and is not
-            # needed for a job that reports its own summary.
+            # No dashboard: a job that prints its own summary does not need
+            # it, and it is one more process to start.
             ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, logging_level=logging.WARNING)
         n = concurrency or _default_actors(ray, num_gpus)
         actors = _start_actors(ray, min(n, len(todo)), num_gpus, options, _worker_env)
@@ -444,7 +448,7 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     p.add_argument("--exact-decode", action="store_true")
     p.add_argument("--num-gpus", type=float, default=0.0, help="GPU share per actor (default 0)")
     p.add_argument("--concurrency", type=int, help="actors (default: one per GPU share, or per node)")
-    p.add_argument("--batch-size", type=int, default=32, help="files per Ray task (default 32)")
+    p.add_argument("--batch-size", type=int, default=BATCH_SIZE, help=f"files per Ray task (default {BATCH_SIZE})")
     p.add_argument("--address", help="a running Ray cluster to join (default: start a local one)")
     a = p.parse_args(None if argv is None else list(argv))
     options = {
