@@ -43,34 +43,21 @@
 
 #![warn(missing_docs)]
 
-pub mod analysis;
-pub mod batch;
-#[doc(hidden)]
-pub mod bench;
-#[doc(hidden)]
-pub mod cli;
 pub mod color;
 pub mod cpu;
-pub mod explorer;
+pub mod file_job;
 pub mod filter;
 pub mod fused;
 pub mod geometry;
 pub mod gpu;
 pub mod image;
 pub mod image_io;
+pub mod options;
 pub mod plan;
-#[doc(hidden)]
-pub mod report;
 pub mod resize;
 mod resizer;
 pub mod shaders;
-pub mod spectrum;
 pub mod stream;
-#[doc(hidden)]
-pub mod timing;
-#[cfg(feature = "viewer")]
-#[doc(hidden)]
-pub mod viewer;
 pub mod weights;
 pub mod zoneplate;
 
@@ -78,5 +65,7 @@ pub use filter::{Filter, Window};
 pub use geometry::{Gravity, SizeRequest};
 pub use image_io::Light;
 pub use plan::{Plan, ResizeSpec};
-pub use resizer::{ResizeError, ResizeOptions, Resizer};
+pub use file_job::{FileJob, FileReport, Sink, Source};
+pub use options::{Backend, OptionError, OptionName, ResizeOptions};
+pub use resizer::{Ran, ResizeError, Resizer};
 pub use weights::EdgeMode;

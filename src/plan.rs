@@ -26,8 +26,10 @@ pub struct ResizeSpec {
     pub shift: (f64, f64),
     /// What pixels outside the input read.
     pub edge: EdgeMode,
-    /// Run both passes even when a table is the identity (for tests that
-    /// must exercise both).
+    /// Apply the filter on every axis and run both passes, even where an
+    /// axis's output grid is its input grid (`--filter-identity`; tests and
+    /// the explorer). By default such an axis is copied, and a pass whose
+    /// table is the identity is skipped.
     pub force_both_passes: bool,
     /// What a NaN or infinity in float input does.
     pub nonfinite: NonFinite,
@@ -199,9 +201,12 @@ impl Plan {
             return Err(PlanError::TooLarge(dw, dh));
         }
         let (ax, ay) = spec.axes();
-        let h = WeightTable::new(&spec.filter, &ax, spec.edge)
+        // An axis on the input's grid is copied: a one-tap box table, the
+        // identity (a skipped pass) where the window is the whole axis.
+        let kernel = |a: &AxisSpec| if !spec.force_both_passes && a.is_copy() { Filter::Box } else { spec.filter };
+        let h = WeightTable::new(&kernel(&ax), &ax, spec.edge)
             .map_err(|source| PlanError::Weights { axis: "horizontal", source })?;
-        let v = WeightTable::new(&spec.filter, &ay, spec.edge)
+        let v = WeightTable::new(&kernel(&ay), &ay, spec.edge)
             .map_err(|source| PlanError::Weights { axis: "vertical", source })?;
         Ok(Plan::from_tables(spec.clone(), h, v))
     }

@@ -125,6 +125,13 @@ impl AxisSpec {
         AxisSpec { n_in, n_out, crop_start: 0.0, crop_len: n_in as f64, shift: 0.0 }
     }
 
+    /// Whether every output centre falls on an input pixel centre, one
+    /// pixel apart: the axis is a copy of a whole-pixel window, whatever the
+    /// kernel (Pillow, libvips and ImageMagick leave such an axis alone).
+    pub fn is_copy(&self) -> bool {
+        self.crop_len == self.n_out as f64 && (self.crop_start + self.shift).fract() == 0.0
+    }
+
     /// Input pixels per output pixel.
     pub fn ratio(&self) -> f64 {
         self.crop_len / self.n_out as f64

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
-use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -29,16 +29,29 @@ use array::Images;
 pyo3::create_exception!(
     nyquist,
     NyquistError,
-    PyException,
+    PyOSError,
     "A device or I/O failure, with the CLI's one-line message."
 );
 
 /// A [`ResizeError`] as the exception its kind calls for: bad arguments
-/// are `ValueError`, the device and files `NyquistError`.
+/// are `ValueError`, a missing input `FileNotFoundError`, the device and
+/// other file errors `NyquistError` (an `OSError`).
 pub(crate) fn error(e: ResizeError) -> PyErr {
+    use nyquist::image_io::ImageIoError;
     match e {
-        ResizeError::Options(_) | ResizeError::Plan(_) => PyValueError::new_err(options::pythonic(&e.to_string())),
-        ResizeError::Gpu(_) | ResizeError::Io(_) => NyquistError::new_err(e.to_string()),
+        ResizeError::Options(o) => {
+            PyValueError::new_err(format!("{}: {}", o.option.keyword(), options::pythonic(&o.reason)))
+        }
+        ResizeError::ReplacesInput(p) => {
+            PyValueError::new_err(format!("{}: is the input; pass overwrite=True to replace it", p.display()))
+        }
+        ResizeError::Plan(_) | ResizeError::Bytes { .. } | ResizeError::Io(ImageIoError::UnsupportedOutput { .. }) => {
+            PyValueError::new_err(options::pythonic(&e.to_string()))
+        }
+        ResizeError::Io(ImageIoError::Read { ref source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
+            PyFileNotFoundError::new_err(e.to_string())
+        }
+        ResizeError::NoGpu(_) | ResizeError::Gpu(_) | ResizeError::Io(_) => NyquistError::new_err(e.to_string()),
     }
 }
 
@@ -128,7 +141,8 @@ fn resize_file_with(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<()> {
     let opts = options::resize_options(kwargs, true)?;
-    py.detach(|| resizer.resize_file(&input, &output, &opts)).map_err(error)
+    let job = nyquist::FileJob::new(&input, &output).overwrite(options::overwrite(kwargs)?);
+    py.detach(|| resizer.run_file(&job, &opts)).map(drop).map_err(error)
 }
 
 /// Holds a device (or the f64 CPU reference), its pipelines and its

@@ -6,8 +6,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use nyquist::filter::{Filter, FilterParams};
-use nyquist::image_io::{Light, PngCompression};
-use nyquist::{EdgeMode, ResizeOptions, SizeRequest};
+use nyquist::image_io::{Light, OutDepth, PngCompression};
+use nyquist::plan::NonFinite;
+use nyquist::{Backend, EdgeMode, Gravity, ResizeOptions, SizeRequest};
 
 /// Keywords of every resize.
 const RESIZE_KEYS: &[&str] = &[
@@ -15,6 +16,12 @@ const RESIZE_KEYS: &[&str] = &[
     "height",
     "scale",
     "fit",
+    "size",
+    "fill",
+    "gravity",
+    "crop",
+    "box",
+    "shift",
     "filter",
     "b",
     "c",
@@ -26,9 +33,12 @@ const RESIZE_KEYS: &[&str] = &[
     "edge",
     "light",
     "only_shrink",
+    "filter_identity",
+    "nonfinite",
+    "backend",
 ];
 /// Keywords of the file functions only.
-const FILE_KEYS: &[&str] = &["quality", "png_compression", "exact_decode"];
+const FILE_KEYS: &[&str] = &["quality", "png_compression", "exact_decode", "depth", "overwrite"];
 
 /// A CLI message in Python's words: `--b` is the keyword `b`, `--filter
 /// X` is `filter=X`.
@@ -88,23 +98,54 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
     }
     let (width, height) = (side(kwargs, "width")?, side(kwargs, "height")?);
     let scale = get::<f64>(kwargs, "scale", "a positive number")?;
-    let fit = get::<(i64, i64)>(kwargs, "fit", "a (width, height) pair of positive integers")?;
-    let size = match (width, height, scale, fit) {
-        (Some(w), Some(h), None, None) => SizeRequest::Both(w, h),
-        (Some(w), None, None, None) => SizeRequest::Width(w),
-        (None, Some(h), None, None) => SizeRequest::Height(h),
-        (None, None, Some(s), None) if s.is_finite() && s > 0.0 => SizeRequest::Scale(s),
-        (None, None, Some(s), None) => return Err(value_error(format!("scale must be a positive number, got {s}"))),
-        (None, None, None, Some((w, h))) if w >= 1 && h >= 1 => SizeRequest::Fit(w as usize, h as usize),
-        (None, None, None, Some((w, h))) => {
-            return Err(value_error(format!("fit must be a (width, height) pair of positive integers, got ({w}, {h})")))
+    let pair = "a (width, height) pair of positive integers";
+    let boxed = |key: &str| -> PyResult<Option<(usize, usize)>> {
+        match get::<(i64, i64)>(kwargs, key, pair)? {
+            Some((w, h)) if w >= 1 && h >= 1 => Ok(Some((w as usize, h as usize))),
+            Some((w, h)) => Err(value_error(format!("{key} must be {pair}, got ({w}, {h})"))),
+            None => Ok(None),
         }
-        (None, None, None, None) => {
-            return Err(value_error("give the output size: width=, height=, both, scale= or fit=(w, h)".into()))
-        }
+    };
+    let (fit, exact, fill) = (boxed("fit")?, boxed("size")?, boxed("fill")?);
+    let gravity = match get::<String>(kwargs, "gravity", "a gravity name")? {
+        None => Gravity::Centre,
+        Some(_) if fill.is_none() => return Err(value_error("gravity= goes with fill=(w, h)".into())),
+        Some(g) => Gravity::parse(&g).ok_or_else(|| {
+            let names: Vec<&str> = Gravity::ALL.iter().map(|(_, n)| *n).collect();
+            value_error(format!("gravity must be one of {}, got '{g}'", names.join(", ")))
+        })?,
+    };
+    let crop = match (
+        get::<(f64, f64, f64, f64)>(kwargs, "crop", "an (x, y, width, height) tuple of numbers")?,
+        get::<(f64, f64, f64, f64)>(kwargs, "box", "an (x0, y0, x1, y1) tuple of numbers")?,
+    ) {
+        (Some(_), Some(_)) => return Err(value_error("give crop= or box= (the same window), not both".into())),
+        (Some((x, y, w, h)), None) => Some([x, y, w, h]),
+        // Pillow's spelling: the corners.
+        (None, Some((x0, y0, x1, y1))) => Some([x0, y0, x1 - x0, y1 - y0]),
+        (None, None) => None,
+    };
+    let shift = get::<(f64, f64)>(kwargs, "shift", "a (dx, dy) pair of numbers")?;
+    let given = [width.is_some() || height.is_some(), scale.is_some(), fit.is_some(), exact.is_some(), fill.is_some()];
+    if given.iter().filter(|g| **g).count() > 1 {
+        return Err(value_error(
+            "give width= and/or height=, or scale=, fit=, size= or fill=: not more than one of these".into(),
+        ));
+    }
+    let size = match (width, height, scale, fit, exact, fill) {
+        (Some(w), Some(h), ..) => SizeRequest::Both(w, h),
+        (Some(w), None, ..) => SizeRequest::Width(w),
+        (None, Some(h), ..) => SizeRequest::Height(h),
+        (_, _, Some(s), ..) if s.is_finite() && s > 0.0 => SizeRequest::Scale(s),
+        (_, _, Some(s), ..) => return Err(value_error(format!("scale must be a positive number, got {s}"))),
+        (_, _, _, Some((w, h)), ..) => SizeRequest::Fit(w, h),
+        (_, _, _, _, Some((w, h)), _) => SizeRequest::Both(w, h),
+        (_, _, _, _, _, Some((w, h))) => SizeRequest::Fill(w, h, gravity),
+        // A window or a shift alone keeps its own size.
+        _ if crop.is_some() || shift.is_some() => SizeRequest::Scale(1.0),
         _ => {
             return Err(value_error(
-                "give width= and/or height=, or scale=, or fit=: not more than one of these".into(),
+                "give the output size: width=, height=, both, scale=, fit=(w, h), size=(w, h) or fill=(w, h)".into(),
             ))
         }
     };
@@ -131,7 +172,32 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         Some(other) => return Err(value_error(format!("light must be linear or srgb, got '{other}'"))),
     };
     let mut resize = ResizeOptions::new(size).filter(filter).edge(edge).light(light);
+    resize.crop = crop;
+    resize.shift = shift.unwrap_or((0.0, 0.0));
     resize.only_shrink = get::<bool>(kwargs, "only_shrink", "True or False")?.unwrap_or(false);
+    resize.filter_identity = get::<bool>(kwargs, "filter_identity", "True or False")?.unwrap_or(false);
+    resize.nonfinite = match get::<String>(kwargs, "nonfinite", "propagate, zero or error")?.as_deref() {
+        None | Some("propagate") => NonFinite::Propagate,
+        Some("zero") => NonFinite::Zero,
+        Some("error") => NonFinite::Error,
+        Some(other) => return Err(value_error(format!("nonfinite must be propagate, zero or error, got '{other}'"))),
+    };
+    resize.backend = match get::<String>(kwargs, "backend", "auto, gpu or cpu")?.as_deref() {
+        None | Some("auto") => Backend::Auto,
+        Some("gpu") => Backend::Gpu,
+        Some("cpu") => Backend::Cpu,
+        Some(other) => return Err(value_error(format!("backend must be auto, gpu or cpu, got '{other}'"))),
+    };
+    if let Some(d) = kwargs.map(|k| k.get_item("depth")).transpose()?.flatten().filter(|d| !d.is_none()) {
+        let shown = d.str().map(|r| r.to_string()).unwrap_or_default();
+        resize.depth = match shown.as_str() {
+            "keep" => OutDepth::Keep,
+            "8" => OutDepth::U8,
+            "16" => OutDepth::U16,
+            "f32" | "float32" => OutDepth::F32,
+            _ => return Err(value_error(format!("depth must be 'keep', 8, 16 or 'f32', got {shown}"))),
+        };
+    }
     if let Some(q) = get::<i64>(kwargs, "quality", "an integer from 1 to 100")? {
         resize.jpeg_quality = u8::try_from(q)
             .ok()
@@ -147,5 +213,11 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         };
     }
     resize.exact_decode = get::<bool>(kwargs, "exact_decode", "True or False")?.unwrap_or(false);
+    resize.check().map_err(|e| value_error(format!("{}: {}", e.option.keyword(), pythonic(&e.reason))))?;
     Ok(resize)
+}
+
+/// Whether `kwargs` allow the output to replace the input (`overwrite=`).
+pub fn overwrite(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<bool> {
+    Ok(get::<bool>(kwargs, "overwrite", "True or False")?.unwrap_or(false))
 }

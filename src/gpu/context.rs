@@ -260,7 +260,7 @@ pub fn timestamp_marker(encoder: &mut wgpu::CommandEncoder, set: &wgpu::QuerySet
 
 /// Device buffers must not be empty and must be a multiple of 16 bytes
 /// (one RGBA f32 pixel, and wgpu's copy alignment).
-pub(crate) fn buffer_size(bytes: u64) -> u64 {
+pub fn buffer_size(bytes: u64) -> u64 {
     bytes.max(16).next_multiple_of(16)
 }
 

@@ -99,9 +99,20 @@ pub fn dump_failure(name: &str, cpu: &Image<f64>, gpu: &Image<f64>) -> PathBuf {
     dir
 }
 
+/// The repository's root: this package's directory, or its parent for the
+/// command's package (app/), whose tests share these helpers.
+pub fn repo_root() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    if here.join("assets").is_dir() {
+        here
+    } else {
+        here.parent().expect("app/ has a parent").to_path_buf()
+    }
+}
+
 /// Path of a bundled asset.
 pub fn asset(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets").join(name)
+    repo_root().join("assets").join(name)
 }
 
 /// A memory figure of this process from /proc/self/status (`VmHWM`, the

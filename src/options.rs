@@ -1,0 +1,357 @@
+//! What a resize does: [`ResizeOptions`], every option of `nyquist resize`
+//! as typed values, checked in one place for the CLI, the library and
+//! Python alike, and the job ([`ResizeSpec`]) they give for an input size.
+
+use crate::filter::Filter;
+use crate::geometry::{Gravity, Resolved, SizeRequest};
+use crate::image_io::{self, Light, OutDepth, PngCompression};
+use crate::plan::{NonFinite, Plan, ResizeSpec};
+use crate::resizer::ResizeError;
+use crate::weights::EdgeMode;
+
+/// Largest |shift| and crop coordinate accepted, in pixels: f64 keeps
+/// sub-pixel accuracy far beyond it.
+pub const MAX_COORDINATE: f64 = 1e9;
+
+/// Where the filtering runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum Backend {
+    /// Where the job finishes first: the f64 CPU reference for a job
+    /// smaller than the cost of opening a device and building its
+    /// pipelines, the GPU otherwise (and for batches).
+    #[default]
+    Auto,
+    /// The GPU (wgpu; lavapipe counts), in f32.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+impl Backend {
+    /// The name the CLI and Python use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Gpu => "gpu",
+            Backend::Cpu => "cpu",
+        }
+    }
+}
+
+/// An option of [`ResizeOptions`], named so that each front end can word
+/// its errors in its own spelling (`--shift` on the command line, `shift=`
+/// in Python).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum OptionName {
+    /// [`ResizeOptions::size`].
+    Size,
+    /// [`ResizeOptions::crop`].
+    Crop,
+    /// [`ResizeOptions::shift`].
+    Shift,
+    /// [`ResizeOptions::filter`] and its parameters.
+    Filter,
+    /// [`ResizeOptions::jpeg_quality`].
+    Quality,
+    /// [`ResizeOptions::depth`].
+    Depth,
+}
+
+impl OptionName {
+    /// The command line's flag for it.
+    pub fn flag(self) -> &'static str {
+        match self {
+            OptionName::Size => "the output size",
+            OptionName::Crop => "--crop",
+            OptionName::Shift => "--shift",
+            OptionName::Filter => "--filter",
+            OptionName::Quality => "--quality",
+            OptionName::Depth => "--depth",
+        }
+    }
+
+    /// The keyword Python takes for it.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            OptionName::Size => "size",
+            OptionName::Crop => "crop",
+            OptionName::Shift => "shift",
+            OptionName::Filter => "filter",
+            OptionName::Quality => "quality",
+            OptionName::Depth => "depth",
+        }
+    }
+}
+
+/// A value of [`ResizeOptions`] that describes no job, with the option it
+/// is about; its message names no front end's spelling.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {reason}", option.keyword())]
+pub struct OptionError {
+    /// The option.
+    pub option: OptionName,
+    /// Why the value is refused, without the option's name.
+    pub reason: String,
+}
+
+impl OptionError {
+    /// An error about `option`.
+    pub fn new(option: OptionName, reason: impl Into<String>) -> OptionError {
+        OptionError { option, reason: reason.into() }
+    }
+}
+
+/// What a resize does, with the defaults of `nyquist resize`: mitchell,
+/// renormalised edges, linear light, NaN propagated, JPEG quality 90, the
+/// backend where the job finishes first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResizeOptions {
+    /// The output size (a [`SizeRequest::Fill`] carries its gravity).
+    pub size: SizeRequest,
+    /// Leave an image the size would not shrink as it is (ImageMagick's
+    /// `>`, `nyquist resize --only-shrink`).
+    pub only_shrink: bool,
+    /// The source window `[x, y, w, h]` in input pixels, fractions allowed
+    /// (`--crop`); `None` is the whole image. The size applies to it.
+    pub crop: Option<[f64; 4]>,
+    /// Sub-pixel shift `(dx, dy)` of the output grid, in input pixels.
+    pub shift: (f64, f64),
+    /// The reconstruction filter.
+    pub filter: Filter,
+    /// Apply the filter on an axis whose output grid is its input grid,
+    /// which is otherwise copied (`--filter-identity`).
+    pub filter_identity: bool,
+    /// What pixels outside the input read.
+    pub edge: EdgeMode,
+    /// Which values are filtered: linear light (correct) or stored sRGB.
+    pub light: Light,
+    /// What a NaN or infinity in float input does.
+    pub nonfinite: NonFinite,
+    /// Where the filtering runs.
+    pub backend: Backend,
+    /// JPEG quality, 1 to 100, for files.
+    pub jpeg_quality: u8,
+    /// PNG compression, for files.
+    pub png_compression: PngCompression,
+    /// Decode JPEGs at full size, never at 1/2, 1/4 or 1/8 scale
+    /// (shrink-on-load, the default).
+    pub exact_decode: bool,
+    /// Sample depth of a file's output: by default the input's, where the
+    /// format holds it.
+    pub depth: OutDepth,
+}
+
+impl ResizeOptions {
+    /// Options for `size`, the rest at their defaults.
+    pub fn new(size: SizeRequest) -> ResizeOptions {
+        ResizeOptions {
+            size,
+            only_shrink: false,
+            crop: None,
+            shift: (0.0, 0.0),
+            filter: Filter::MITCHELL,
+            filter_identity: false,
+            edge: EdgeMode::default(),
+            light: Light::Linear,
+            nonfinite: NonFinite::default(),
+            backend: Backend::Auto,
+            jpeg_quality: image_io::DEFAULT_JPEG_QUALITY,
+            png_compression: PngCompression::Fast,
+            exact_decode: false,
+            depth: OutDepth::Keep,
+        }
+    }
+
+    /// `width` pixels wide; the height keeps the aspect ratio.
+    pub fn width(width: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Width(width))
+    }
+
+    /// `height` pixels high; the width keeps the aspect ratio.
+    pub fn height(height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Height(height))
+    }
+
+    /// Exactly `width × height` (the aspect ratio may change).
+    pub fn size(width: usize, height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Both(width, height))
+    }
+
+    /// Each side scaled by `factor`, as `max(1, round(side · factor))`.
+    pub fn scale(factor: f64) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Scale(factor))
+    }
+
+    /// The largest size inside `width × height` that keeps the aspect ratio.
+    pub fn fit(width: usize, height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Fit(width, height))
+    }
+
+    /// `width × height` exactly, covered with the aspect ratio kept and the
+    /// overflow cropped at the centre ([`gravity`](Self::gravity) moves it).
+    pub fn fill(width: usize, height: usize) -> ResizeOptions {
+        ResizeOptions::new(SizeRequest::Fill(width, height, Gravity::Centre))
+    }
+
+    /// The source window `[x, y, w, h]` at its own size (a crop, or with
+    /// fractions a sub-pixel window).
+    pub fn cropped(window: [f64; 4]) -> ResizeOptions {
+        ResizeOptions { crop: Some(window), ..ResizeOptions::scale(1.0) }
+    }
+
+    /// The same options, leaving images the size would not shrink alone.
+    pub fn only_shrink(self) -> ResizeOptions {
+        ResizeOptions { only_shrink: true, ..self }
+    }
+
+    /// The same options with `filter`.
+    pub fn filter(self, filter: Filter) -> ResizeOptions {
+        ResizeOptions { filter, ..self }
+    }
+
+    /// The same options with `edge`.
+    pub fn edge(self, edge: EdgeMode) -> ResizeOptions {
+        ResizeOptions { edge, ..self }
+    }
+
+    /// The same options with `light`.
+    pub fn light(self, light: Light) -> ResizeOptions {
+        ResizeOptions { light, ..self }
+    }
+
+    /// The same options on `backend`.
+    pub fn backend(self, backend: Backend) -> ResizeOptions {
+        ResizeOptions { backend, ..self }
+    }
+
+    /// The same options with the source window `[x, y, w, h]`.
+    pub fn crop(self, window: [f64; 4]) -> ResizeOptions {
+        ResizeOptions { crop: Some(window), ..self }
+    }
+
+    /// The same options with the output grid shifted by `(dx, dy)`.
+    pub fn shift(self, dx: f64, dy: f64) -> ResizeOptions {
+        ResizeOptions { shift: (dx, dy), ..self }
+    }
+
+    /// The same options, a fill keeping the image at `gravity`.
+    pub fn gravity(self, gravity: Gravity) -> ResizeOptions {
+        let size = match self.size {
+            SizeRequest::Fill(w, h, _) => SizeRequest::Fill(w, h, gravity),
+            s => s,
+        };
+        ResizeOptions { size, ..self }
+    }
+
+    /// Refuses values that describe no job, naming the option: checked
+    /// before any file is read.
+    pub fn check(&self) -> Result<(), OptionError> {
+        let coord_ok = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
+        let (dx, dy) = self.shift;
+        if !coord_ok(dx) || !coord_ok(dy) {
+            return Err(OptionError::new(
+                OptionName::Shift,
+                format!("{dx},{dy}: values must be finite and within ±{MAX_COORDINATE}"),
+            ));
+        }
+        if let Some([x, y, w, h]) = self.crop {
+            if ![x, y, w, h].iter().all(|&v| coord_ok(v)) || w <= 0.0 || h <= 0.0 {
+                return Err(OptionError::new(
+                    OptionName::Crop,
+                    format!("{x},{y},{w},{h}: expected four finite numbers X,Y,W,H with W, H > 0"),
+                ));
+            }
+        }
+        self.size.check().map_err(|e| OptionError::new(OptionName::Size, e))?;
+        if !(1..=100).contains(&self.jpeg_quality) {
+            return Err(OptionError::new(
+                OptionName::Quality,
+                format!("must be 1 to 100, got {}", self.jpeg_quality),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether an image of `src` pixels is left as it is: `only_shrink`
+    /// with a size that would not shrink it, and no crop or shift.
+    pub fn leaves_alone(&self, src: (usize, usize)) -> bool {
+        self.crop.is_none() && self.shift == (0.0, 0.0) && self.size.leaves_alone(src, self.only_shrink)
+    }
+
+    /// The plan for an input of `src` pixels, or `None` where the image is
+    /// left as it is ([`leaves_alone`](Self::leaves_alone)).
+    pub fn plan(&self, src: (usize, usize)) -> Result<Option<Plan>, ResizeError> {
+        match self.spec(src)? {
+            Some(s) => Ok(Some(Plan::new(&s)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// [`plan`](Self::plan)'s job, before its weight tables are built: the
+    /// size applies to the crop window, and a fill crops inside it.
+    pub fn spec(&self, src: (usize, usize)) -> Result<Option<ResizeSpec>, OptionError> {
+        self.check()?;
+        if self.leaves_alone(src) {
+            return Ok(None);
+        }
+        let window = self.crop.unwrap_or([0.0, 0.0, src.0 as f64, src.1 as f64]);
+        let Resolved { dst, crop } = self
+            .size
+            .resolve_with((window[2], window[3]), self.only_shrink)
+            .map_err(|e| OptionError::new(OptionName::Size, e))?;
+        let crop = match crop {
+            Some(c) => Some([window[0] + c[0], window[1] + c[1], c[2], c[3]]),
+            None => self.crop,
+        };
+        Ok(Some(ResizeSpec {
+            crop,
+            shift: self.shift,
+            edge: self.edge,
+            force_both_passes: self.filter_identity,
+            nonfinite: self.nonfinite,
+            ..ResizeSpec::new(self.filter, src, dst)
+        }))
+    }
+
+    /// How far a JPEG of `full` pixels may shrink in its IDCT for this job
+    /// (1: not at all, for an exact decode or an image left as it is).
+    pub fn shrink_allowed(&self, full: (usize, usize)) -> u32 {
+        match self.spec(full) {
+            Ok(Some(spec)) if !self.exact_decode => spec.shrink_allowed(),
+            _ => 1,
+        }
+    }
+
+    /// What decides an output's content, in canonical form: `nyquist
+    /// batch` and `python -m nyquist.ray` record it beside each output, so
+    /// that a rerun with other options redoes the file. The backend counts
+    /// (f32 and f64 may round apart); JPEG quality counts for JPEG outputs.
+    pub fn fingerprint(&self, jpeg: bool) -> String {
+        let o = self;
+        let mut s = format!(
+            "nyquist {}|{:?}|{:?}|{}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
+            env!("CARGO_PKG_VERSION"),
+            o.filter,
+            o.size,
+            o.only_shrink,
+            o.crop,
+            o.shift,
+            o.filter_identity,
+            o.edge,
+            o.light,
+            o.nonfinite,
+            o.depth,
+        );
+        s += &format!("|{}", o.backend.name());
+        if o.exact_decode {
+            s += "|exact-decode";
+        }
+        if o.png_compression != PngCompression::Fast {
+            s += &format!("|png-{:?}", o.png_compression);
+        }
+        if jpeg {
+            s += &format!("|q{}", o.jpeg_quality);
+        }
+        s
+    }
+}
