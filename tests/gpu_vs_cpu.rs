@@ -297,6 +297,9 @@ fn opaque_input_made_transparent_by_zero_edges_is_unpremultiplied() {
     let mut spec = ResizeSpec::new(Filter::MITCHELL, (30, 30), (40, 40));
     spec.edge = EdgeMode::Zero;
     spec.crop = Some([-10.0, -10.0, 40.0, 40.0]);
+    // A whole-pixel window is otherwise copied: filter it, so that the
+    // kernel reaches past the edges.
+    spec.force_both_passes = true;
     let plan = Plan::new(&spec).unwrap();
     let c = resample_cpu(&plan, img.clone());
     let g = resample_gpu(gpu(), &plan, img.convert::<f32>()).unwrap().convert::<f64>();

@@ -122,7 +122,9 @@ fn fit_fill_and_only_shrink_give_the_clis_bits() {
         (ResizeOptions::width(90).only_shrink(), vec!["--width", "90", "--only-shrink"]),
     ] {
         let out = dir.path().join("cli.png");
-        let mut args = vec!["resize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"];
+        // The same backend on both sides: under auto the CLI runs a job
+        // this small on the f64 reference, which rounds apart from f32.
+        let mut args = vec!["resize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q", "--backend", "gpu"];
         args.extend(&flags);
         cli(&args);
         let want = image::open(&out).unwrap();

@@ -11,9 +11,11 @@ __version__: str
 Array = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32]]
 Path = Union[str, PathLike]
 Edge = Literal["renormalise", "renormalize", "clamp", "reflect", "mirror", "wrap", "periodic", "zero"]
+Gravity = Literal["centre", "north", "south", "east", "west", "north-west", "north-east", "south-west", "south-east"]
 
-class NyquistError(Exception):
-    """A device or I/O failure, with the CLI's one-line message."""
+class NyquistError(OSError):
+    """A device or I/O failure, with the CLI's one-line message (a missing
+    input raises FileNotFoundError)."""
 
 class FilterInfo(TypedDict):
     name: str
@@ -27,6 +29,12 @@ def resize(
     height: Optional[int] = None,
     scale: Optional[float] = None,
     fit: Optional[Tuple[int, int]] = None,
+    size: Optional[Tuple[int, int]] = None,
+    fill: Optional[Tuple[int, int]] = None,
+    gravity: Optional[Gravity] = None,
+    crop: Optional[Tuple[float, float, float, float]] = None,
+    box: Optional[Tuple[float, float, float, float]] = None,
+    shift: Optional[Tuple[float, float]] = None,
     filter: Optional[str] = None,
     b: Optional[float] = None,
     c: Optional[float] = None,
@@ -38,10 +46,17 @@ def resize(
     edge: Edge = "renormalise",
     light: Literal["linear", "srgb"] = "linear",
     only_shrink: bool = False,
+    filter_identity: bool = False,
+    nonfinite: Literal["propagate", "zero", "error"] = "propagate",
+    backend: Literal["auto", "gpu", "cpu"] = "auto",
 ) -> Array:
     """``img`` resized: the same dtype and channels come back. Width alone
     (or height alone) keeps the aspect ratio; both give exactly that size;
-    ``fit`` is the largest size inside the box. The filter defaults to
+    ``fit`` is the largest size inside the box, ``size`` exactly that size,
+    ``fill`` covers it and crops at ``gravity``. ``crop=(x, y, w, h)`` (or
+    Pillow's ``box=(x0, y0, x1, y1)``, fractions allowed) is the source
+    window, ``shift=(dx, dy)`` moves the output grid. An axis whose output
+    grid is its input grid is copied unless ``filter_identity``. The filter defaults to
     Mitchell (cubic when b or c is given), edges to renormalise, light to
     linear (sRGB is decoded first for uint8 and uint16)."""
 
@@ -57,6 +72,12 @@ def resize_file(
     height: Optional[int] = None,
     scale: Optional[float] = None,
     fit: Optional[Tuple[int, int]] = None,
+    size: Optional[Tuple[int, int]] = None,
+    fill: Optional[Tuple[int, int]] = None,
+    gravity: Optional[Gravity] = None,
+    crop: Optional[Tuple[float, float, float, float]] = None,
+    box: Optional[Tuple[float, float, float, float]] = None,
+    shift: Optional[Tuple[float, float]] = None,
     filter: Optional[str] = None,
     b: Optional[float] = None,
     c: Optional[float] = None,
@@ -68,14 +89,19 @@ def resize_file(
     edge: Edge = "renormalise",
     light: Literal["linear", "srgb"] = "linear",
     only_shrink: bool = False,
+    filter_identity: bool = False,
+    nonfinite: Literal["propagate", "zero", "error"] = "propagate",
+    backend: Literal["auto", "gpu", "cpu"] = "auto",
     quality: int = 90,
     png_compression: Literal["fast", "default", "best"] = "fast",
     exact_decode: bool = False,
+    depth: Union[Literal["keep", "f32"], int] = "keep",
+    overwrite: bool = False,
 ) -> None:
     """Reads ``input``, resizes it and writes ``output`` (its extension
     picks the format) with the CLI's codecs; a JPEG is decoded at 1/2, 1/4
     or 1/8 scale where twice the output remains (``exact_decode`` turns
-    that off)."""
+    that off). It never replaces ``input`` unless ``overwrite``."""
 
 class Resizer:
     """Holds a device (or the f64 CPU reference), its pipelines and its
