@@ -133,7 +133,10 @@ pub struct Resampled {
 /// Plans already built, by full and decoded size, for jobs of one
 /// [`ResizeOptions`]: a batch of same-sized photos builds its tables once.
 #[derive(Debug, Default)]
-pub struct PlanCache(HashMap<((usize, usize), (usize, usize)), Plan>);
+pub struct PlanCache(HashMap<(Size, Size), Plan>);
+
+/// Width and height.
+type Size = (usize, usize);
 
 /// What [`Resizer::run_file`] did, for a summary line.
 #[derive(Debug)]
@@ -227,7 +230,8 @@ impl Resizer {
         let loaded = self.decode(&job.input, options)?;
         let decode = t.elapsed();
         let t = Instant::now();
-        let resampled = self.resample_loaded(&loaded, options, format, &job.output.name(), &mut PlanCache::default())?;
+        let resampled =
+            self.resample_loaded(&loaded, options, format, &job.output.name(), &mut PlanCache::default())?;
         let resample = t.elapsed();
         let t = Instant::now();
         self.encode(&resampled.image, &job.output, format, options)?;

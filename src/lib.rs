@@ -61,11 +61,11 @@ pub mod stream;
 pub mod weights;
 pub mod zoneplate;
 
+pub use file_job::{FileJob, FileReport, Sink, Source};
 pub use filter::{Filter, Window};
 pub use geometry::{Gravity, SizeRequest};
 pub use image_io::Light;
-pub use plan::{Plan, ResizeSpec};
-pub use file_job::{FileJob, FileReport, Sink, Source};
 pub use options::{Backend, OptionError, OptionName, ResizeOptions};
+pub use plan::{Plan, ResizeSpec};
 pub use resizer::{Ran, ResizeError, Resizer};
 pub use weights::EdgeMode;

@@ -264,10 +264,7 @@ impl ResizeOptions {
         }
         self.size.check().map_err(|e| OptionError::new(OptionName::Size, e))?;
         if !(1..=100).contains(&self.jpeg_quality) {
-            return Err(OptionError::new(
-                OptionName::Quality,
-                format!("must be 1 to 100, got {}", self.jpeg_quality),
-            ));
+            return Err(OptionError::new(OptionName::Quality, format!("must be 1 to 100, got {}", self.jpeg_quality)));
         }
         Ok(())
     }

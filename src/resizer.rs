@@ -61,16 +61,15 @@ pub enum ResizeError {
 }
 
 /// Taps a job may evaluate and still run on the CPU reference under
-/// [`Backend::Auto`] while no device is open: below it, the f64 reference
-/// finishes before a device and its pipelines are ready
-/// (docs/performance.md, "Backend auto").
+/// [`Backend::Auto`]: below it, the f64 reference finishes before a device
+/// and its pipelines are ready (docs/performance.md, "Backend auto").
 pub const AUTO_CPU_TAPS: usize = 24 << 20;
 
 /// How a [`Resizer`] comes by its device.
 #[derive(Debug)]
 enum Device {
     /// Opened on the first job that needs it; none found is the CPU.
-    Lazy(OnceLock<Result<GpuResampler, String>>),
+    Lazy(OnceLock<Result<Box<GpuResampler>, String>>),
     /// Opened already (or handed over by the caller).
     Open(Box<GpuResampler>),
     /// None: every job on the f64 reference.
@@ -162,20 +161,14 @@ impl Resizer {
     fn device_or_why(&self) -> Result<&GpuResampler, String> {
         match &self.device {
             Device::Lazy(cell) => cell
-                .get_or_init(|| GpuContext::new().map(|ctx| GpuResampler::new(&ctx)).map_err(|e| e.to_string()))
+                .get_or_init(|| {
+                    GpuContext::new().map(|ctx| Box::new(GpuResampler::new(&ctx))).map_err(|e| e.to_string())
+                })
                 .as_ref()
+                .map(|g| &**g)
                 .map_err(Clone::clone),
             Device::Open(g) => Ok(g),
             Device::None => Err("this resizer runs on the CPU reference".into()),
-        }
-    }
-
-    /// Whether a device is open already (its start-up cost paid).
-    fn device_is_open(&self) -> bool {
-        match &self.device {
-            Device::Lazy(cell) => cell.get().is_some_and(|r| r.is_ok()),
-            Device::Open(_) => true,
-            Device::None => false,
         }
     }
 
@@ -191,7 +184,9 @@ impl Resizer {
             Backend::Cpu => cpu("--backend cpu"),
             Backend::Gpu => gpu(self.device_or_why().map_err(ResizeError::NoGpu)?, "--backend gpu"),
             Backend::Auto if matches!(self.device, Device::None) => cpu("no device"),
-            Backend::Auto if !self.device_is_open() && plan.taps_evaluated() <= AUTO_CPU_TAPS => {
+            // By the job alone, so that every process and resizer picks
+            // the same backend for the same job (the same bits).
+            Backend::Auto if plan.taps_evaluated() <= AUTO_CPU_TAPS => {
                 cpu("auto: a job this small finishes before a device opens")
             }
             Backend::Auto => match self.device_or_why() {

@@ -26,7 +26,11 @@ fn the_library_depends_on_none_of_the_apps_crates() {
         .output()
         .expect("run cargo tree");
     let tree = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success() && tree.contains("wgpu"), "cargo tree failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success() && tree.contains("wgpu"),
+        "cargo tree failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let names: Vec<&str> = tree.lines().filter_map(|l| l.split_whitespace().next()).collect();
     let found: Vec<&&str> = APP_CRATES.iter().filter(|c| names.contains(c)).collect();
     assert!(found.is_empty(), "the library pulls {found:?}");

@@ -17,7 +17,9 @@ fn a_same_size_resize_returns_the_input_unchanged_with_every_filter() {
     let img = image::open(asset("astronaut.png")).unwrap();
     let (w, h) = (img.width() as usize, img.height() as usize);
     for (backend, r) in backends() {
-        for filter in [Filter::MITCHELL, Filter::CATMULL_ROM, Filter::from_name("lanczos3", &Default::default()).unwrap()] {
+        for filter in
+            [Filter::MITCHELL, Filter::CATMULL_ROM, Filter::from_name("lanczos3", &Default::default()).unwrap()]
+        {
             let o = ResizeOptions::width(w).filter(filter).backend(backend);
             let out = r.resize(&img, &o).unwrap();
             assert_eq!(out.as_bytes(), img.as_bytes(), "{backend:?} {filter}");

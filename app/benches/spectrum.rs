@@ -7,10 +7,10 @@
 
 use std::time::Instant;
 
-use nyquist_cli::analysis::frequency_responses;
 use nyquist::filter::Filter;
-use nyquist_cli::spectrum::{spectrum_2d, zone_plate_slice, Window};
 use nyquist::zoneplate::ZonePlate;
+use nyquist_cli::analysis::frequency_responses;
+use nyquist_cli::spectrum::{spectrum_2d, zone_plate_slice, Window};
 
 fn best_ms(runs: usize, mut f: impl FnMut()) -> f64 {
     (0..runs)

@@ -17,7 +17,7 @@ fn iters(default: usize) -> usize {
 }
 
 fn corpus() -> Vec<PathBuf> {
-    let d = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("tests/data");
+    let d = common::repo_root().join("tests/data");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&d)
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -53,7 +53,7 @@ fn the_corrupt_corpus_gives_clear_errors() {
     let dir = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
     for p in corpus() {
         let name = p.file_name().unwrap().to_string_lossy().to_string();
-        if name.starts_with("seed") || p.starts_with(concat!(env!("CARGO_MANIFEST_DIR"), "/..").to_string() + "/assets") {
+        if name.starts_with("seed") || p.starts_with(common::repo_root().join("assets")) {
             assert!(nyquist::image_io::load(&p).is_ok(), "{name} is a valid seed");
             continue;
         }

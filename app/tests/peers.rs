@@ -93,8 +93,21 @@ fn agree(case: &Case, name: &str, ours: &[&str], radius: f64, max_mean: f64, pee
     let a = tmp().join(format!("{}-{name}-nyquist.png", case.src));
     let b = tmp().join(format!("{}-{name}-peer.png", case.src));
     let size = format!("{w}x{h}");
-    let mut args =
-        vec!["resize", src.to_str().unwrap(), "-o", a.to_str().unwrap(), "--size", &size, "--light", "srgb", "-q"];
+    // The GPU path, whose agreement the bounds were set on (auto would run
+    // the smaller cases on the f64 reference).
+    let mut args = vec![
+        "resize",
+        src.to_str().unwrap(),
+        "-o",
+        a.to_str().unwrap(),
+        "--size",
+        &size,
+        "--light",
+        "srgb",
+        "-q",
+        "--backend",
+        "gpu",
+    ];
     args.extend(ours);
     nyquist(&args);
     peer(&src, &b);
@@ -117,12 +130,15 @@ fn catmull_rom_and_lanczos3_match_pillow_on_interior_pixels() {
 
 #[test]
 fn mitchell_and_cubic_bc_match_imagemagick_on_interior_pixels() {
+    // ImageMagick's -resize filters an axis that keeps its size (chelsea's
+    // height) where nyquist, like Pillow, copies it: --filter-identity is
+    // ImageMagick's convention.
     for case in CASES {
         let (w, h) = case.dst;
-        agree(case, "mitchell-vs-magick", &["--filter", "mitchell"], 2.0, 0.6, |src, dst| {
+        agree(case, "mitchell-vs-magick", &["--filter", "mitchell", "--filter-identity"], 2.0, 0.6, |src, dst| {
             magick(src, dst, w, h, &["-filter", "Mitchell"])
         });
-        let ours = ["--filter", "cubic", "--b", "0.2", "--c", "0.6"];
+        let ours = ["--filter", "cubic", "--b", "0.2", "--c", "0.6", "--filter-identity"];
         agree(case, "cubic-0.2-0.6-vs-magick", &ours, 2.0, 0.6, |src, dst| {
             magick(src, dst, w, h, &["-filter", "Cubic", "-define", "filter:b=0.2", "-define", "filter:c=0.6"])
         });

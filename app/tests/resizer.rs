@@ -8,7 +8,7 @@ mod common;
 use std::process::Command;
 
 use common::asset;
-use nyquist::{EdgeMode, Filter, Light, ResizeError, ResizeOptions, Resizer, SizeRequest};
+use nyquist::{Backend, EdgeMode, Filter, Light, ResizeError, ResizeOptions, Resizer, SizeRequest};
 
 fn cli(args: &[&str]) {
     let out = Command::new(env!("CARGO_BIN_EXE_nyquist")).args(args).output().expect("run nyquist");
@@ -39,7 +39,8 @@ fn the_facade_gives_the_clis_bits_on_the_gpu_and_the_cpu() {
         let input = asset(name);
         // nyquist's own decoder (libjpeg-turbo for JPEG), as the CLI reads.
         let img = nyquist::image_io::load(&input).unwrap();
-        for (engine, r) in [("gpu", &gpu), ("cpu", &cpu)] {
+        for (engine, r, backend) in [("gpu", &gpu, Backend::Gpu), ("cpu", &cpu, Backend::Cpu)] {
+            let options = options.clone().backend(backend);
             let cli_out = dir.path().join(format!("cli-{engine}-{name}.png"));
             let mut args = vec!["resize", input.to_str().unwrap(), "-o", cli_out.to_str().unwrap(), "-q"];
             args.extend(&flags);
@@ -128,7 +129,7 @@ fn fit_fill_and_only_shrink_give_the_clis_bits() {
         args.extend(&flags);
         cli(&args);
         let want = image::open(&out).unwrap();
-        let got = r.resize(&img, &options).unwrap();
+        let got = r.resize(&img, &options.backend(Backend::Gpu)).unwrap();
         assert_eq!(got.to_rgba16().as_raw(), want.to_rgba16().as_raw(), "{flags:?}");
     }
     // Left as it is: the very pixels.

@@ -26,12 +26,7 @@ use array::Images;
 
 // Named for the package, which re-exports it, so that it pickles (Ray
 // sends exceptions between processes) as `nyquist.NyquistError`.
-pyo3::create_exception!(
-    nyquist,
-    NyquistError,
-    PyOSError,
-    "A device or I/O failure, with the CLI's one-line message."
-);
+pyo3::create_exception!(nyquist, NyquistError, PyOSError, "A device or I/O failure, with the CLI's one-line message.");
 
 /// A [`ResizeError`] as the exception its kind calls for: bad arguments
 /// are `ValueError`, a missing input `FileNotFoundError`, the device and

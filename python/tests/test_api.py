@@ -179,10 +179,11 @@ def test_an_unknown_keyword_is_a_type_error():
         nyquist.resize(np.zeros((4, 4), np.uint8), widht=2)
 
 
-def test_file_failures_are_nyquist_errors_naming_the_file(tmp_path):
+def test_file_failures_are_os_errors_naming_the_file(tmp_path):
     missing = tmp_path / "missing.png"
-    with pytest.raises(nyquist.NyquistError, match="missing.png"):
+    with pytest.raises(FileNotFoundError, match="missing.png"):
         nyquist.resize_file(missing, tmp_path / "out.png", width=4)
+    assert issubclass(nyquist.NyquistError, OSError)
     bad = tmp_path / "bad.jpg"
     bad.write_bytes(b"\xff\xd8 not a jpeg")
     with pytest.raises(nyquist.NyquistError, match="bad.jpg"):
@@ -212,3 +213,70 @@ def test_the_zone_plate_filters_and_info():
 def test_a_gpu_is_found_where_the_tests_run():
     # make test runs on lavapipe at least: a missing adapter fails loudly.
     assert nyquist.Resizer("gpu").is_gpu, nyquist.info()
+
+
+@pytest.mark.parametrize(
+    "cli_args,kwargs",
+    [
+        (["--crop", "10.5,20,200,150"], {"crop": (10.5, 20, 200, 150)}),
+        (["--crop", "10.5,20,200,150", "--width", "90"], {"box": (10.5, 20, 210.5, 170), "width": 90}),
+        (["--shift", "0.25,-0.5", "--width", "120"], {"shift": (0.25, -0.5), "width": 120}),
+        (["--fill", "100x40", "--gravity", "north-east"], {"fill": (100, 40), "gravity": "north-east"}),
+        (["--size", "77x33", "--filter-identity"], {"size": (77, 33), "filter_identity": True}),
+        (["--width", "300", "--backend", "cpu"], {"width": 300, "backend": "cpu"}),
+    ],
+)
+def test_the_new_options_match_the_cli_bit_for_bit(tmp_path, nyquist_bin, photos, cli_args, kwargs):
+    photo = next(p for p in photos if p.name == "chelsea.png")
+    out = tmp_path / "cli.png"
+    run(nyquist_bin, "resize", photo, "-o", out, *cli_args)
+    got = nyquist.resize(nyquist.imread(photo), **kwargs)
+    assert np.array_equal(got, nyquist.imread(out))
+    out2 = tmp_path / "api.png"
+    nyquist.resize_file(photo, out2, **kwargs)
+    assert out2.read_bytes() == out.read_bytes()
+
+
+def test_a_same_size_resize_is_a_copy(photos):
+    img = nyquist.imread(next(p for p in photos if p.suffix == ".png"))
+    h, w = img.shape[:2]
+    assert np.array_equal(nyquist.resize(img, width=w), img)
+    assert not np.array_equal(nyquist.resize(img, width=w, filter_identity=True), img)
+
+
+def test_resize_file_never_replaces_its_input(tmp_path, photos):
+    photo = tmp_path / "a.png"
+    photo.write_bytes(next(p for p in photos if p.suffix == ".png").read_bytes())
+    before = photo.read_bytes()
+    with pytest.raises(ValueError, match="is the input; pass overwrite=True"):
+        nyquist.resize_file(photo, photo, width=10)
+    assert photo.read_bytes() == before
+    nyquist.resize_file(photo, photo, width=10, overwrite=True)
+    assert nyquist.imread(photo).shape[1] == 10
+
+
+def test_help_shows_every_keyword():
+    import inspect
+
+    params = inspect.signature(nyquist.resize).parameters
+    for key in ["width", "crop", "box", "shift", "fill", "gravity", "size", "nonfinite", "filter_identity"]:
+        assert key in params, key
+    file_params = inspect.signature(nyquist.resize_file).parameters
+    for key in ["depth", "quality", "exact_decode", "overwrite"]:
+        assert key in file_params, key
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"crop": (0, 0, 0, 5)}, "crop"),
+        ({"crop": (0, 0, 4, 4), "box": (0, 0, 4, 4)}, "not both"),
+        ({"shift": (float("nan"), 0)}, "shift"),
+        ({"fill": (4, 4), "gravity": "up"}, "gravity must be one of"),
+        ({"width": 2, "gravity": "north"}, "gravity= goes with fill"),
+        ({"width": 2, "nonfinite": "ignore"}, "nonfinite must be"),
+    ],
+)
+def test_bad_new_options_are_value_errors(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        nyquist.resize(np.zeros((8, 8), np.uint8), **kwargs)

@@ -371,6 +371,11 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         }),
         BackendArg::Cpu => Resizer::cpu(),
     };
+    // Under auto every file of a batch runs on the device it opened.
+    let options = match (args.engine.backend, resizer.resampler()) {
+        (BackendArg::Auto, Some(_)) => ResizeOptions { backend: nyquist::Backend::Gpu, ..options },
+        _ => options,
+    };
     let manifest = Arc::new(manifest);
     let queue = Arc::new(Mutex::new(todo.into_iter()));
     let (dec_tx, dec_rx) = sync_channel::<Decoded>(jobs_n);

@@ -167,7 +167,9 @@ impl GeometryArgs {
         if let Some(s) = &self.shift {
             let (dx, dy): (f64, f64) = parse_pair(s, "--shift DX,DY", &[',']).map_err(usage)?;
             if !coord_ok(dx) || !coord_ok(dy) {
-                return Err(CliError::Usage(format!("--shift {s}: values must be finite and within ±{MAX_COORDINATE}")));
+                return Err(CliError::Usage(format!(
+                    "--shift {s}: values must be finite and within ±{MAX_COORDINATE}"
+                )));
             }
             o.shift = (dx, dy);
         }
@@ -217,8 +219,7 @@ impl GeometryArgs {
             SizeRequest::Scale(_) => CliError::Usage(format!("--scale: {e}")),
             _ => CliError::Usage(e),
         })?;
-        o.edge =
-            EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
+        o.edge = EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
         o.filter_identity = self.filter_identity;
         Ok(())
     }
@@ -226,7 +227,11 @@ impl GeometryArgs {
 
 /// Every resampling option of `resize` and `batch`, parsed into the
 /// library's [`ResizeOptions`] and nothing else.
-pub fn resize_options(geometry: &GeometryArgs, filter: &FilterArgs, engine: &EngineArgs) -> Result<ResizeOptions, CliError> {
+pub fn resize_options(
+    geometry: &GeometryArgs,
+    filter: &FilterArgs,
+    engine: &EngineArgs,
+) -> Result<ResizeOptions, CliError> {
     let mut o = ResizeOptions::scale(1.0);
     geometry.apply(&mut o)?;
     o.filter = filter.filter()?;

@@ -254,7 +254,8 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
                     below = n;
                 }
                 if let Some(hi) = matched {
-                    let (a, b) = (nyquist::zoneplate::pattern::isqrt(below) + 1, nyquist::zoneplate::pattern::isqrt(hi));
+                    let (a, b) =
+                        (nyquist::zoneplate::pattern::isqrt(below) + 1, nyquist::zoneplate::pattern::isqrt(hi));
                     for m in a..b {
                         if try_n(m * m)? {
                             matched = Some(m * m);

@@ -26,12 +26,12 @@ pub use scene::{EngineName, ReportError, Scene};
 use write::{commit, utc_now};
 pub use write::{write, CSV_HEADER};
 
+use crate::timing::{gpu_median, wall_median, TIMESTAMPS, WALL_CPU, WALL_QUEUE};
 use nyquist::cpu::zoneplate::{render, RenderSpec, RenderStats, Spp};
 use nyquist::gpu::resample::{channels_needed, pack, unpack};
 use nyquist::gpu::{DeviceSource, GpuContext, GpuResampler, GpuZonePlate};
 use nyquist::image::Image;
 use nyquist::plan::{Plan, ResizeSpec};
-use crate::timing::{gpu_median, wall_median, TIMESTAMPS, WALL_CPU, WALL_QUEUE};
 use nyquist::weights::EdgeMode;
 use nyquist::zoneplate::adaptive::spp_map;
 use nyquist::zoneplate::exact::{exact_plane, Method};

@@ -10,8 +10,8 @@ use std::time::Instant;
 use egui::{Color32, ColorImage, Pos2, Rect, Stroke, TextureHandle, TextureOptions, Vec2};
 
 use crate::analysis::frequency_responses;
-use nyquist::filter::Filter;
 use crate::spectrum::{centre_slice, spectrum_2d, zone_plate_slice, Slice, Spectrum2, Window};
+use nyquist::filter::Filter;
 use nyquist::zoneplate::ZonePlate;
 
 /// The slice spans ±this many cycles per source pixel (the copies at ±1
