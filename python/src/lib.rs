@@ -236,6 +236,12 @@ impl PyResizer {
             )));
         }
         let opts = options::resize_options(kwargs, true)?;
+        // A batch, as `nyquist batch` runs one: under auto, every file on
+        // the device (the same bits as the command's batch).
+        let opts = match opts.backend {
+            nyquist::Backend::Auto if py.detach(|| self.inner.is_gpu()) => opts.backend(nyquist::Backend::Gpu),
+            _ => opts,
+        };
         let results = py.detach(|| {
             parallel(inputs.len(), |i| {
                 self.inner.resize_file(&inputs[i], &outputs[i], &opts).err().map(|e| e.to_string())
