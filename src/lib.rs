@@ -9,7 +9,7 @@
 //!
 //! ```no_run
 //! use nyquist::{ResizeOptions, Resizer};
-//! let resizer = Resizer::new(); // the GPU, or the f64 CPU reference when there is no adapter
+//! let resizer = Resizer::new(); // the GPU where a job pays for it, else the f64 CPU reference
 //! let photo = image::open("photo.jpg")?;
 //! let small = resizer.resize(&photo, &ResizeOptions::width(640))?;
 //! small.save("photo-640.png")?;
@@ -22,6 +22,8 @@
 //! * [`plan`]: which passes a job needs and in which order;
 //! * [`fused`]: the schedule that runs both passes as one;
 //! * [`cpu`] and [`gpu`]: the two backends that execute a plan;
+//! * [`options`] and [`file_job`]: what a resize does, and the one file
+//!   pipeline (decode, resample, encode) the command and Python run;
 //! * [`image`], [`color`], [`image_io`]: the working image, the sRGB
 //!   transfer, and files;
 //! * [`geometry`] and [`resize`]: output sizes, and a whole job on a
