@@ -12,7 +12,8 @@ options, defaults and messages are those of ``nyquist resize``:
 (240, 320, 3)
 
 Bad arguments raise ``ValueError`` (an unknown keyword ``TypeError``);
-device and file failures raise ``nyquist.NyquistError``. The work runs with
+device and file failures raise ``nyquist.NyquistError`` (an ``OSError``;
+a missing input is ``FileNotFoundError``). The work runs with
 the GIL released, and a ``Resizer`` may be shared between threads.
 """
 
@@ -20,6 +21,7 @@ from ._nyquist import (
     NyquistError,
     Resizer,
     __version__,
+    check_options,
     filters,
     imread,
     imwrite,
@@ -33,6 +35,7 @@ __all__ = [
     "NyquistError",
     "Resizer",
     "__version__",
+    "check_options",
     "filters",
     "imread",
     "imwrite",
