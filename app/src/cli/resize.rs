@@ -432,7 +432,6 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     let options = resize_options(&args.geometry, &args.filter, &args.engine)?;
     let input = if args.input.as_os_str() == "-" { Source::Stdin } else { Source::Path(args.input.clone()) };
     let job = FileJob { input, output, overwrite: args.overwrite };
-    job.check(&options).map_err(cli_error)?;
     let resizer = Resizer::new();
     let report = resizer.run_file(&job, &options).map_err(cli_error)?;
     if let Some(note) = &report.note {
