@@ -17,6 +17,7 @@
 //! ```
 //!
 //! The pieces below [`Resizer`], in the order data flows through them:
+//! * [`pixel`]: what a pixel is (channels, depth, light), below everything;
 //! * [`filter`]: kernels as small value types;
 //! * [`weights`]: per-axis f64 weight tables in the layout the shader reads;
 //! * [`plan`]: which passes a job needs and in which order;
@@ -55,6 +56,8 @@ pub mod gpu;
 pub mod image;
 pub mod image_io;
 pub mod options;
+mod parallel;
+pub mod pixel;
 pub mod plan;
 pub mod resize;
 mod resizer;
@@ -66,8 +69,8 @@ pub mod zoneplate;
 pub use file_job::{FileJob, FileReport, Sink, Source};
 pub use filter::{Filter, Window};
 pub use geometry::{Gravity, SizeRequest};
-pub use image_io::Light;
 pub use options::{Backend, OptionError, OptionName, ResizeOptions};
+pub use pixel::Light;
 pub use plan::{Plan, ResizeSpec};
 pub use resizer::{Ran, ResizeError, Resizer};
 pub use weights::EdgeMode;

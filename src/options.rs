@@ -5,8 +5,7 @@
 use crate::filter::Filter;
 use crate::geometry::{Gravity, Resolved, SizeRequest};
 use crate::image_io::{self, Light, OutDepth, PngCompression};
-use crate::plan::{NonFinite, Plan, ResizeSpec};
-use crate::resizer::ResizeError;
+use crate::plan::{NonFinite, ResizeSpec};
 use crate::weights::EdgeMode;
 
 /// Largest |shift| and crop coordinate accepted, in pixels: f64 keeps
@@ -275,17 +274,10 @@ impl ResizeOptions {
         self.crop.is_none() && self.shift == (0.0, 0.0) && self.size.leaves_alone(src, self.only_shrink)
     }
 
-    /// The plan for an input of `src` pixels, or `None` where the image is
-    /// left as it is ([`leaves_alone`](Self::leaves_alone)).
-    pub fn plan(&self, src: (usize, usize)) -> Result<Option<Plan>, ResizeError> {
-        match self.spec(src)? {
-            Some(s) => Ok(Some(Plan::new(&s)?)),
-            None => Ok(None),
-        }
-    }
-
-    /// [`plan`](Self::plan)'s job, before its weight tables are built: the
-    /// size applies to the crop window, and a fill crops inside it.
+    /// The job for an input of `src` pixels, before its weight tables are
+    /// built ([`Plan::new`](crate::Plan::new) builds them), or `None` where
+    /// the image is left as it is ([`leaves_alone`](Self::leaves_alone)).
+    /// The size applies to the crop window, and a fill crops inside it.
     pub fn spec(&self, src: (usize, usize)) -> Result<Option<ResizeSpec>, OptionError> {
         self.check()?;
         if self.leaves_alone(src) {

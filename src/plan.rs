@@ -11,6 +11,18 @@ pub const MAX_DIMENSION: usize = 1 << 20;
 /// still fits next to its input in this project's 24 GiB machines.
 pub const MAX_OUTPUT_PIXELS: usize = 1 << 29;
 
+/// The IDCT scales a JPEG can be decoded at: 1/1, 1/2, 1/4, 1/8.
+pub const SHRINK_DENOMINATORS: [u32; 4] = [1, 2, 4, 8];
+
+/// The largest IDCT denominator that still leaves at least twice the
+/// output on each axis, for a source window of `window` pixels resampled to
+/// `dst` (shrink-on-load, the rule libvips and Pillow's `draft` follow): a 12x downscale
+/// decodes at 1/4, a 2x one at full size.
+pub fn shrink_for(window: (f64, f64), dst: (usize, usize)) -> u32 {
+    let ratio = (window.0 / dst.0.max(1) as f64).min(window.1 / dst.1.max(1) as f64);
+    SHRINK_DENOMINATORS.into_iter().filter(|&d| f64::from(d) * 2.0 <= ratio).max().unwrap_or(1)
+}
+
 /// A resampling job, before any table is built.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResizeSpec {
@@ -102,10 +114,10 @@ impl ResizeSpec {
 
     /// The largest IDCT denominator (1, 2, 4 or 8) a JPEG source may be
     /// decoded at for this job: at least twice the output must remain on
-    /// each axis of the source window ([`crate::image_io::shrink_for`]).
+    /// each axis of the source window ([`shrink_for`]).
     pub fn shrink_allowed(&self) -> u32 {
         let [_, _, w, h] = self.window();
-        crate::image_io::shrink_for((w, h), self.dst)
+        shrink_for((w, h), self.dst)
     }
 
     /// The same job from the source decoded at 1/`d` scale (shrink-on-load),
@@ -291,5 +303,21 @@ impl Plan {
             (true, false) => "vertical pass skipped (identity)".into(),
             (false, false) => "both passes skipped (identity)".into(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shrink_leaves_at_least_twice_the_output() {
+        assert_eq!(shrink_for((3000.0, 2000.0), (256, 171)), 4, "a 12x downscale decodes at 1/4");
+        assert_eq!(shrink_for((3000.0, 2000.0), (1500, 1000)), 1, "2x: full size");
+        assert_eq!(shrink_for((3000.0, 2000.0), (750, 500)), 2);
+        assert_eq!(shrink_for((4000.0, 3000.0), (100, 75)), 8);
+        assert_eq!(shrink_for((3000.0, 2000.0), (6000, 4000)), 1, "an upscale");
+        // The tighter axis decides.
+        assert_eq!(shrink_for((3000.0, 2000.0), (100, 500)), 2);
     }
 }

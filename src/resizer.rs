@@ -216,7 +216,7 @@ impl Resizer {
         if bytes.len() as u64 != size.0 as u64 * size.1 as u64 * layout.bytes_per_pixel() as u64 {
             return Err(wrong());
         }
-        let Some(plan) = options.plan(size)? else {
+        let Some(plan) = plan_of(options, size)? else {
             let img =
                 image_io::from_stored_bytes(size.0 as u32, size.1 as u32, layout, bytes.to_vec()).ok_or_else(wrong)?;
             return Ok(crate::resize::relayout(&img, options.light, layout));
@@ -232,11 +232,20 @@ impl Resizer {
         options: &ResizeOptions,
         out_layout: Layout,
     ) -> Result<DynamicImage, ResizeError> {
-        let Some(plan) = options.plan((img.width() as usize, img.height() as usize))? else {
+        let Some(plan) = plan_of(options, (img.width() as usize, img.height() as usize))? else {
             // Left as it is: only converted to the layout asked for.
             return Ok(crate::resize::relayout(img, options.light, out_layout));
         };
         let (engine, _) = self.choose(&plan, options.backend)?;
         Ok(resize_stored(img, &plan, options.light, out_layout, engine)?)
+    }
+}
+
+/// The plan for an input of `src` pixels, or `None` where the image is left
+/// as it is ([`ResizeOptions::leaves_alone`]).
+fn plan_of(options: &ResizeOptions, src: (usize, usize)) -> Result<Option<Plan>, ResizeError> {
+    match options.spec(src)? {
+        Some(s) => Ok(Some(Plan::new(&s)?)),
+        None => Ok(None),
     }
 }

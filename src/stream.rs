@@ -20,6 +20,14 @@ use crate::image::{Image, Sample};
 use crate::plan::{NonFinite, Plan, ResizeSpec};
 use crate::weights::EdgeMode;
 
+/// Most loop iterations one invocation may run. llvmpipe (lavapipe) stops
+/// every loop of an invocation after 65535 iterations in all, silently, so
+/// the zone plate's gather runs in chunks of cell rows and sample indices,
+/// and a resampling row with more taps than this runs in
+/// chunks (this module) whose partial sums add up; other adapters get
+/// the same chunks.
+pub const LOOP_BUDGET: u64 = 32_768;
+
 /// The default budget: 2²² pixels, 64 MiB of RGBA f32 per tile buffer,
 /// half of lavapipe's largest storage binding.
 pub const DEFAULT_TILE_PIXELS: usize = 1 << 22;
@@ -64,8 +72,8 @@ impl Default for Budget {
 }
 
 impl Budget {
-    /// [`DEFAULT_TILE_PIXELS`] and the GPU's [loop budget](crate::gpu::LOOP_BUDGET).
-    pub const DEFAULT: Budget = Budget { pixels: DEFAULT_TILE_PIXELS, taps: crate::gpu::LOOP_BUDGET as usize };
+    /// [`DEFAULT_TILE_PIXELS`] and the [loop budget](LOOP_BUDGET).
+    pub const DEFAULT: Budget = Budget { pixels: DEFAULT_TILE_PIXELS, taps: LOOP_BUDGET as usize };
 
     /// A pixel budget with no tap limit (the f64 reference has none).
     pub fn with_pixels(pixels: usize) -> Budget {

@@ -1,4 +1,5 @@
-//! The library a crate user adds pulls none of the command's crates.
+//! The library a crate user adds pulls none of the command's crates, and its
+//! layers stand on the ones below.
 
 use std::process::Command;
 
@@ -34,4 +35,20 @@ fn the_library_depends_on_none_of_the_apps_crates() {
     let names: Vec<&str> = tree.lines().filter_map(|l| l.split_whitespace().next()).collect();
     let found: Vec<&&str> = APP_CRATES.iter().filter(|c| names.contains(c)).collect();
     assert!(found.is_empty(), "the library pulls {found:?}");
+}
+
+/// The layers stand on the ones below: no two sibling modules of the
+/// library, the command or the Python module name each other
+/// (`scripts/module_cycles.py` says how it reads a path).
+#[test]
+fn no_module_names_a_module_that_names_it_back() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = Command::new("python3")
+        .args(["scripts/module_cycles.py", "src", "app/src", "python/src"])
+        .current_dir(root)
+        .output()
+        .expect("run python3 scripts/module_cycles.py");
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(report.contains("src: ") && report.contains("dependencies between sibling modules"), "no report: {report}");
+    assert!(out.status.success(), "module cycles:\n{report}{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -5,7 +5,7 @@
 mod common;
 
 use common::asset;
-use nyquist::{Backend, Filter, ResizeOptions, Resizer};
+use nyquist::{Backend, Filter, Plan, ResizeOptions, Resizer};
 
 fn backends() -> [(Backend, Resizer); 2] {
     let gpu = Resizer::gpu().unwrap_or_else(|e| panic!("GPU tests need an adapter (lavapipe): {e}"));
@@ -24,7 +24,7 @@ fn a_same_size_resize_returns_the_input_unchanged_with_every_filter() {
             let out = r.resize(&img, &o).unwrap();
             assert_eq!(out.as_bytes(), img.as_bytes(), "{backend:?} {filter}");
             let o = ResizeOptions::size(w, h / 2).filter(filter).backend(backend);
-            let plan = o.plan((w, h)).unwrap().unwrap();
+            let plan = Plan::new(&o.spec((w, h)).unwrap().unwrap()).unwrap();
             assert!(!plan.run_h && plan.run_v, "{backend:?} {filter}: only the vertical axis is filtered");
         }
     }

@@ -43,7 +43,7 @@ pub fn resample_h(table: &WeightTable, src: &Image<f64>) -> Image<f64> {
 pub fn resample_h_with(table: &WeightTable, src: &Image<f64>, policy: NonFinite) -> Image<f64> {
     let (w_out, n) = (table.n_out(), src.width as i64);
     let mut dst = Image::new(w_out, src.height);
-    super::par_rows(&mut dst.pixels, w_out, |y, out_row| {
+    crate::parallel::par_rows(&mut dst.pixels, w_out, |y, out_row| {
         let in_row = &src.pixels[y * src.width..(y + 1) * src.width];
         for (x, out) in out_row.iter_mut().enumerate() {
             let row = table.rows[x];
@@ -64,7 +64,7 @@ pub fn resample_v(table: &WeightTable, src: &Image<f64>) -> Image<f64> {
 pub fn resample_v_with(table: &WeightTable, src: &Image<f64>, policy: NonFinite) -> Image<f64> {
     let (h_out, n) = (table.n_out(), src.height as i64);
     let mut dst = Image::new(src.width, h_out);
-    super::par_rows(&mut dst.pixels, src.width, |y, out_row| {
+    crate::parallel::par_rows(&mut dst.pixels, src.width, |y, out_row| {
         let row = table.rows[y];
         let ws = table.row_weights(y);
         for (x, out) in out_row.iter_mut().enumerate() {

@@ -74,7 +74,7 @@ pub fn render(spec: &RenderSpec<'_>) -> (Plane, RenderStats) {
     let mut stats = RenderStats::default();
     let rows: Vec<(Vec<f64>, RenderStats)> = {
         let mut out = vec![(Vec::new(), RenderStats::default()); zp.height];
-        super::par_rows(&mut out, 1, |j, slot| {
+        crate::parallel::par_rows(&mut out, 1, |j, slot| {
             let mut row = Vec::with_capacity(zp.width);
             let mut st = RenderStats::default();
             for i in 0..zp.width {

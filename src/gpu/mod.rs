@@ -23,13 +23,7 @@ pub use texture::{TextureParams, TextureResampler};
 pub use tuning::{RowSync, Tuning};
 pub use zoneplate::GpuZonePlate;
 
-/// Most loop iterations one invocation may run. llvmpipe (lavapipe) stops
-/// every loop of an invocation after 65535 iterations in all, silently, so
-/// the zone plate's gather runs in chunks of cell rows and sample indices,
-/// and a resampling row with more taps than this runs in
-/// [chunks](crate::stream) whose partial sums add up; other adapters get
-/// the same chunks.
-pub const LOOP_BUDGET: u64 = 32_768;
+pub use crate::stream::LOOP_BUDGET;
 
 /// Errors on the GPU boundary.
 #[derive(Debug, thiserror::Error)]

@@ -3,16 +3,10 @@
 
 use image::DynamicImage;
 
-use super::layout::{Channels, Depth, Layout, Light};
 use super::normalise;
 use crate::color::{decode_lut, linear_to_srgb, quantise, srgb_to_linear};
 use crate::image::{Image, Sample};
-
-/// Whether the working values of an image of `depth` filtered in `light`
-/// are linear (else they are the stored sRGB-encoded values).
-pub fn working_is_linear(depth: Depth, light: Light) -> bool {
-    depth == Depth::F32 || light == Light::Linear
-}
+use crate::pixel::{Channels, Depth, Layout, Light};
 
 /// Converts a stored image to the working RGBA image (not premultiplied).
 /// Grey is replicated to R, G, B; missing alpha is 1.

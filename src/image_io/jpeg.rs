@@ -6,23 +6,13 @@
 
 use image::DynamicImage;
 
+use crate::plan::SHRINK_DENOMINATORS;
+
 /// A decoded JPEG: the pixels, the oriented full size, the IDCT scale.
 pub(super) type Decoded = (DynamicImage, (usize, usize), u32);
 
 /// A pixel size.
 type Size = (usize, usize);
-
-/// The IDCT scales a JPEG can be decoded at: 1/1, 1/2, 1/4, 1/8.
-pub const SHRINK_DENOMINATORS: [u32; 4] = [1, 2, 4, 8];
-
-/// The largest IDCT denominator that still leaves at least twice the
-/// output on each axis, for a source window of `window` pixels resampled to
-/// `dst` (the rule libvips and Pillow's `draft` follow): a 12x downscale
-/// decodes at 1/4, a 2x one at full size.
-pub fn shrink_for(window: (f64, f64), dst: (usize, usize)) -> u32 {
-    let ratio = (window.0 / dst.0.max(1) as f64).min(window.1 / dst.1.max(1) as f64);
-    SHRINK_DENOMINATORS.into_iter().filter(|&d| f64::from(d) * 2.0 <= ratio).max().unwrap_or(1)
-}
 
 /// The orientation an Exif APP1 segment gives, read from the markers
 /// before the first scan (none: no rotation).
@@ -183,17 +173,6 @@ pub(super) fn encode(img: &DynamicImage, quality: u8) -> Option<Result<Vec<u8>, 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn shrink_leaves_at_least_twice_the_output() {
-        assert_eq!(shrink_for((3000.0, 2000.0), (256, 171)), 4, "a 12x downscale decodes at 1/4");
-        assert_eq!(shrink_for((3000.0, 2000.0), (1500, 1000)), 1, "2x: full size");
-        assert_eq!(shrink_for((3000.0, 2000.0), (750, 500)), 2);
-        assert_eq!(shrink_for((4000.0, 3000.0), (100, 75)), 8);
-        assert_eq!(shrink_for((3000.0, 2000.0), (6000, 4000)), 1, "an upscale");
-        // The tighter axis decides.
-        assert_eq!(shrink_for((3000.0, 2000.0), (100, 500)), 2);
-    }
 
     #[test]
     fn orientation_is_read_from_the_exif_segment() {

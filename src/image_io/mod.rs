@@ -13,11 +13,12 @@ mod layout;
 mod pnm;
 mod tiff;
 
-pub use convert::{from_stored_bytes, from_working, to_working, working_is_linear};
-pub use jpeg::{shrink_for, SHRINK_DENOMINATORS};
+pub use crate::pixel::{working_is_linear, Channels, Depth, Layout, Light};
+pub use crate::plan::{shrink_for, SHRINK_DENOMINATORS};
+pub use convert::{from_stored_bytes, from_working, to_working};
 pub use layout::{
-    is_image_name, output_extension_list, Channels, Depth, Layout, Light, OutDepth, OutFormat, PnmKind, AVIF_NOTE,
-    INPUT_EXTENSIONS, OUTPUT_EXTENSIONS, UNSUPPORTED_IMAGE_EXTENSIONS,
+    is_image_name, output_extension_list, OutDepth, OutFormat, PnmKind, AVIF_NOTE, INPUT_EXTENSIONS, OUTPUT_EXTENSIONS,
+    UNSUPPORTED_IMAGE_EXTENSIONS,
 };
 
 /// Largest input area the decoder accepts (a decompression-bomb guard).

@@ -7,7 +7,8 @@ use std::io::Write;
 
 use image::DynamicImage;
 
-use super::layout::{Channels, Depth, Layout, PnmKind};
+use super::layout::PnmKind;
+use crate::pixel::{Channels, Depth, Layout};
 
 /// Writes `img`, already in the layout [`super::OutFormat::layout_for`] chose.
 pub(super) fn write(img: &DynamicImage, kind: PnmKind, out: &mut impl Write) -> std::io::Result<()> {

@@ -207,7 +207,9 @@ pub fn exact_plane(zp: &ZonePlate, filter: &Filter, method: Method) -> Plane {
     // The W + H integrals are independent: spread them over the cores.
     let integrals = |n: usize, c: f64| -> Vec<(f64, f64)> {
         let mut out = vec![(0.0, 0.0); n];
-        crate::cpu::par_rows(&mut out, 1, |i, slot| slot[0] = integrals_1d(filter, zp.k, i as f64 + 0.5 - c, method));
+        crate::parallel::par_rows(&mut out, 1, |i, slot| {
+            slot[0] = integrals_1d(filter, zp.k, i as f64 + 0.5 - c, method)
+        });
         out
     };
     let sx = integrals(zp.width, cx);

@@ -226,6 +226,34 @@ pub struct Plane {
 }
 
 impl Plane {
+    /// The plane as an image to save, stored values with no transfer function: 8/16-bit grey PNG (or JPEG), or
+    /// f32 RGB for TIFF and EXR (the encoders take no f32 grey).
+    pub fn to_image(&self, format: crate::image_io::OutFormat, bits: u8) -> image::DynamicImage {
+        use crate::color::quantise;
+        use crate::image_io::OutFormat;
+        let (w, h) = (self.width as u32, self.height as u32);
+        let sized = "buffer length matches its dimensions";
+        match format {
+            OutFormat::Png if bits == 16 => {
+                let raw: Vec<u16> = self.data.iter().map(|&v| quantise(v, 65535.0) as u16).collect();
+                image::DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
+            }
+            OutFormat::Png
+            | OutFormat::Jpeg
+            | OutFormat::Webp
+            | OutFormat::Bmp
+            | OutFormat::Pnm(_)
+            | OutFormat::Qoi => {
+                let raw: Vec<u8> = self.data.iter().map(|&v| quantise(v, 255.0) as u8).collect();
+                image::DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
+            }
+            OutFormat::Tiff | OutFormat::Exr => {
+                let raw: Vec<f32> = self.data.iter().flat_map(|&v| [v as f32; 3]).collect();
+                image::DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
+            }
+        }
+    }
+
     /// Root-mean-square difference over the pixels `keep(x, y)` selects;
     /// NaN when it selects none.
     pub fn rmse_where(&self, other: &Plane, keep: impl Fn(usize, usize) -> bool) -> f64 {

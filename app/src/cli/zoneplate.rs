@@ -284,31 +284,9 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         }
         plane
     };
-    let img = plane_to_image(&plane, format, args.bits.unwrap_or(8));
+    let img = plane.to_image(format, args.bits.unwrap_or(8));
     image_io::save(&img, &args.output, format, image_io::Encoding { jpeg_quality: 95, ..Default::default() })
         .map_err(|e| CliError::Runtime(e.to_string()))?;
     say(format!("wrote {} in {:.1} ms total", args.output.display(), t0.elapsed().as_secs_f64() * 1e3));
     Ok(())
-}
-
-/// Stored values, no transfer function: 8/16-bit grey PNG (or JPEG), or
-/// f32 RGB for TIFF and EXR (the encoders take no f32 grey).
-pub fn plane_to_image(p: &Plane, format: OutFormat, bits: u8) -> image::DynamicImage {
-    use nyquist::color::quantise;
-    let (w, h) = (p.width as u32, p.height as u32);
-    let sized = "buffer length matches its dimensions";
-    match format {
-        OutFormat::Png if bits == 16 => {
-            let raw: Vec<u16> = p.data.iter().map(|&v| quantise(v, 65535.0) as u16).collect();
-            image::DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
-        }
-        OutFormat::Png | OutFormat::Jpeg | OutFormat::Webp | OutFormat::Bmp | OutFormat::Pnm(_) | OutFormat::Qoi => {
-            let raw: Vec<u8> = p.data.iter().map(|&v| quantise(v, 255.0) as u8).collect();
-            image::DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
-        }
-        OutFormat::Tiff | OutFormat::Exr => {
-            let raw: Vec<f32> = p.data.iter().flat_map(|&v| [v as f32; 3]).collect();
-            image::DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, raw).expect(sized))
-        }
-    }
 }

@@ -279,7 +279,7 @@ fn need_gpu(gpu: Option<&Gpu>) -> &Gpu {
 
 fn save_plane(dir: &Path, name: &str, p: &Plane) -> Result<(), ReportError> {
     let path = dir.join(format!("{}.png", slug(name)));
-    let img = crate::cli::zoneplate::plane_to_image(p, nyquist::image_io::OutFormat::Png, 8);
+    let img = p.to_image(nyquist::image_io::OutFormat::Png, 8);
     img.save(&path).map_err(|e| ReportError::Write { path, message: e.to_string() })
 }
 

@@ -8,7 +8,7 @@ use crate::gpu::host_copy::{copy_run, par_copy, upload_rows, PixelOp, Scanned};
 use crate::gpu::host_image::HostImage;
 use crate::gpu::limits::TileLimits;
 use crate::gpu::GpuError;
-use crate::image_io::{Channels, Depth, Layout};
+use crate::pixel::{Channels, Depth, Layout};
 use crate::plan::{Plan, TapGuard};
 
 /// The first pixel (x, y) of f32 samples, `channels` to a pixel and

@@ -8,7 +8,7 @@ use crate::fused::{Schedule, SEGMENT_ROWS};
 use crate::gpu::cache::Pending;
 use crate::gpu::limits::TileLimits;
 use crate::gpu::GpuError;
-use crate::image_io::{Depth, Layout};
+use crate::pixel::{Depth, Layout};
 use crate::plan::{PassOrder, Plan, TapGuard};
 use crate::weights::WeightTable;
 

@@ -5,7 +5,7 @@
 use super::tables::MAX_SPAN;
 use super::Conv;
 use crate::fused::SEGMENT_ROWS;
-use crate::image_io::Layout;
+use crate::pixel::Layout;
 use crate::plan::TapGuard;
 use crate::weights::EdgeMode;
 
@@ -152,7 +152,7 @@ mod tests {
             Kernel::Fused { shape, slots: 5, one_finish: true, row_sync: true, whole_blocks: true },
             Kernel::Pack,
         ];
-        let rgb16 = Layout { channels: crate::image_io::Channels::Rgb, depth: crate::image_io::Depth::U16 };
+        let rgb16 = Layout { channels: crate::pixel::Channels::Rgb, depth: crate::pixel::Depth::U16 };
         for kernel in kernels {
             let key = Key {
                 kernel,

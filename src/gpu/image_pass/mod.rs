@@ -49,7 +49,7 @@ use super::context::{buffer_entry, compute_pipeline, storage_entry, texture_desc
 use super::host_image::HostImage;
 use super::{GpuContext, Tuning};
 use crate::fused::SEGMENT_ROWS;
-use crate::image_io::{Depth, Layout, Light};
+use crate::pixel::{Depth, Layout, Light};
 use crate::weights::WeightTable;
 
 /// The shader source.
@@ -162,7 +162,7 @@ impl Conv {
     /// out wherever the result may not be opaque (zero edges make an opaque
     /// source partly transparent).
     pub fn between(src: Layout, dst: Layout, light: Light, zero_edges: bool) -> Conv {
-        let linear = crate::image_io::working_is_linear(src.depth, light);
+        let linear = crate::pixel::working_is_linear(src.depth, light);
         let int = |l: Layout| l.depth != Depth::F32;
         let alpha = src.channels.has_alpha();
         Conv {

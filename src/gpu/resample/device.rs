@@ -102,7 +102,7 @@ impl GpuResampler {
             }
             DeviceSource::Texture { src, rgba8_out, conv, guard } => {
                 self.check_image_path(plan)?;
-                let dst = rgba8_out.then_some(crate::image_io::Layout::RGBA8);
+                let dst = rgba8_out.then_some(crate::pixel::Layout::RGBA8);
                 let job = self.image.prepare(plan, src, dst, Conv::rgba8(conv), guard, &self.limits)?;
                 Ok(PreparedJob::Image(job, None))
             }

@@ -439,7 +439,7 @@ impl GpuResampler {
         conv: Rgba8Conv,
         dst: &mut Vec<u8>,
     ) -> Option<Result<(), GpuError>> {
-        let rgba8 = crate::image_io::Layout::RGBA8;
+        let rgba8 = crate::pixel::Layout::RGBA8;
         self.run_stored_into(plan, (src, rgba8), (dst, rgba8), Conv::rgba8(conv))
     }
 
@@ -452,8 +452,8 @@ impl GpuResampler {
         &self,
         plan: &Plan,
         src: &[u8],
-        src_layout: crate::image_io::Layout,
-        dst_layout: crate::image_io::Layout,
+        src_layout: crate::pixel::Layout,
+        dst_layout: crate::pixel::Layout,
         conv: Conv,
     ) -> Option<Result<Vec<u8>, GpuError>> {
         let mut out = Vec::new();
@@ -465,8 +465,8 @@ impl GpuResampler {
     pub fn run_stored_into(
         &self,
         plan: &Plan,
-        (src, src_layout): (&[u8], crate::image_io::Layout),
-        (dst, dst_layout): (&mut Vec<u8>, crate::image_io::Layout),
+        (src, src_layout): (&[u8], crate::pixel::Layout),
+        (dst, dst_layout): (&mut Vec<u8>, crate::pixel::Layout),
         conv: Conv,
     ) -> Option<Result<(), GpuError>> {
         if !self.takes_image_path(plan) {

@@ -1,0 +1,137 @@
+//! What a pixel is: its channels, its sample depth, and which values are
+//! filtered. The bottom of the stack: the planner, both backends and the
+//! file layer all read these, and this module reads none of them.
+
+use image::DynamicImage;
+
+/// Bits per stored sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Depth {
+    /// 8-bit, sRGB-encoded.
+    U8,
+    /// 16-bit, sRGB-encoded.
+    U16,
+    /// 32-bit float, linear.
+    F32,
+}
+
+/// The channels of a stored image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Channels {
+    /// Grey.
+    L,
+    /// Grey and alpha.
+    La,
+    /// Colour.
+    Rgb,
+    /// Colour and alpha.
+    Rgba,
+}
+
+impl Channels {
+    /// Whether the layout carries alpha.
+    pub fn has_alpha(self) -> bool {
+        matches!(self, Channels::La | Channels::Rgba)
+    }
+
+    /// Whether the layout is grey.
+    pub fn is_grey(self) -> bool {
+        matches!(self, Channels::L | Channels::La)
+    }
+
+    /// Samples per pixel.
+    pub fn count(self) -> usize {
+        match self {
+            Channels::L => 1,
+            Channels::La => 2,
+            Channels::Rgb => 3,
+            Channels::Rgba => 4,
+        }
+    }
+
+    pub(crate) fn without_alpha(self) -> Channels {
+        match self {
+            Channels::La => Channels::L,
+            Channels::Rgba => Channels::Rgb,
+            c => c,
+        }
+    }
+
+    pub(crate) fn colour(self) -> Channels {
+        match self {
+            Channels::L => Channels::Rgb,
+            Channels::La => Channels::Rgba,
+            c => c,
+        }
+    }
+}
+
+/// How a stored image is laid out; outputs keep the input's layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Layout {
+    /// Channels.
+    pub channels: Channels,
+    /// Sample depth.
+    pub depth: Depth,
+}
+
+impl Depth {
+    /// Bytes per sample.
+    pub fn bytes(self) -> usize {
+        match self {
+            Depth::U8 => 1,
+            Depth::U16 => 2,
+            Depth::F32 => 4,
+        }
+    }
+}
+
+impl Layout {
+    /// Bytes per pixel, as stored.
+    pub fn bytes_per_pixel(self) -> usize {
+        self.channels.count() * self.depth.bytes()
+    }
+
+    /// 8-bit RGBA, the layout of the image path's in-memory benchmark.
+    pub const RGBA8: Layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
+
+    /// The layout of a decoded image. Palette images arrive expanded to
+    /// RGB(A) by the decoder; other exotic layouts are converted to RGBA
+    /// f32 or 16-bit by [`crate::image_io::normalise`].
+    pub fn of(img: &DynamicImage) -> Layout {
+        use DynamicImage::*;
+        let (channels, depth) = match img {
+            ImageLuma8(_) => (Channels::L, Depth::U8),
+            ImageLumaA8(_) => (Channels::La, Depth::U8),
+            ImageRgb8(_) => (Channels::Rgb, Depth::U8),
+            ImageRgba8(_) => (Channels::Rgba, Depth::U8),
+            ImageLuma16(_) => (Channels::L, Depth::U16),
+            ImageLumaA16(_) => (Channels::La, Depth::U16),
+            ImageRgb16(_) => (Channels::Rgb, Depth::U16),
+            ImageRgba16(_) => (Channels::Rgba, Depth::U16),
+            ImageRgb32F(_) => (Channels::Rgb, Depth::F32),
+            ImageRgba32F(_) => (Channels::Rgba, Depth::F32),
+            // What `normalise` turns any other layout into.
+            _ if img.color().has_alpha() => (Channels::Rgba, Depth::F32),
+            _ => (Channels::Rgb, Depth::U16),
+        };
+        Layout { channels, depth }
+    }
+}
+
+/// Which values are filtered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Light {
+    /// Decode sRGB to linear light first (correct; the default).
+    #[default]
+    Linear,
+    /// Filter the stored sRGB-encoded values, as most peers do.
+    Srgb,
+}
+
+/// Whether the working values of an image of `depth` filtered in `light`
+/// are linear (else they are the stored sRGB-encoded values): f32 samples
+/// are stored linear, so they are linear whatever `light` says.
+pub fn working_is_linear(depth: Depth, light: Light) -> bool {
+    depth == Depth::F32 || light == Light::Linear
+}
