@@ -8,42 +8,156 @@
 use std::f64::consts::PI;
 use std::fmt;
 
-/// Errors in a filter's name or parameters.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+/// A filter's parameter: errors name it by this, and each front end spells
+/// it its own way (the CLI's `--lobes`, Python's `lobes=`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FilterParam {
+    /// The cubic's B.
+    B,
+    /// The cubic's C.
+    C,
+    /// Keys' a.
+    A,
+    /// A sinc's lobe count.
+    Lobes,
+    /// A windowed sinc's window.
+    Window,
+    /// Kaiser's β.
+    Beta,
+    /// The Gaussian's σ.
+    Sigma,
+}
+
+impl FilterParam {
+    /// Its name as a keyword (Python, scene files): `b`, `lobes`.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            FilterParam::B => "b",
+            FilterParam::C => "c",
+            FilterParam::A => "a",
+            FilterParam::Lobes => "lobes",
+            FilterParam::Window => "window",
+            FilterParam::Beta => "beta",
+            FilterParam::Sigma => "sigma",
+        }
+    }
+
+    /// Its command-line flag: `--b`, `--lobes`.
+    pub fn flag(self) -> String {
+        format!("--{}", self.keyword())
+    }
+}
+
+/// How a front end spells names in a [`FilterError`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spelling {
+    /// The command line: `--lobes`, `--filter box`, `nyquist filters`.
+    Flags,
+    /// Keywords (Python): `lobes`, `filter='box'`, `nyquist.filters()`.
+    Keywords,
+}
+
+impl Spelling {
+    fn param(self, p: FilterParam) -> String {
+        match self {
+            Spelling::Flags => p.flag(),
+            Spelling::Keywords => p.keyword().into(),
+        }
+    }
+
+    fn filter(self, name: &str) -> String {
+        match self {
+            Spelling::Flags => format!("--filter {name}"),
+            Spelling::Keywords => format!("filter='{name}'"),
+        }
+    }
+
+    fn list(self) -> &'static str {
+        match self {
+            Spelling::Flags => "run `nyquist filters` for the list",
+            Spelling::Keywords => "nyquist.filters() lists them",
+        }
+    }
+}
+
+/// Errors in a filter's name or parameters. Its `Display` spells names as
+/// keywords; [`FilterError::spelled`] words it for the command line.
+#[derive(Debug, Clone, PartialEq)]
 pub enum FilterError {
     /// The name matches no filter or preset.
-    #[error("unknown filter '{0}' (run `nyquist filters` for the list)")]
-    UnknownFilter(String),
+    UnknownFilter {
+        /// The name given.
+        name: String,
+        /// The known name nearest to it, if one is close.
+        nearest: Option<&'static str>,
+    },
     /// The name matches no window.
-    #[error("unknown window '{0}' (expected one of lanczos, hann, hamming, blackman, kaiser, welch)")]
-    UnknownWindow(String),
+    UnknownWindow {
+        /// The name given.
+        name: String,
+        /// The known window nearest to it, if one is close.
+        nearest: Option<&'static str>,
+    },
     /// A parameter is NaN or infinite.
-    #[error("filter parameter {name} must be finite, got {value}")]
     NotFinite {
-        /// Parameter name as the CLI spells it.
-        name: &'static str,
+        /// The parameter.
+        param: FilterParam,
         /// The offending value.
         value: f64,
     },
     /// A parameter was given that the named filter does not take.
-    #[error("{name} does not apply to --filter {filter}")]
     Unused {
-        /// Parameter name as the CLI spells it.
-        name: &'static str,
+        /// The parameter.
+        param: FilterParam,
         /// The filter named.
         filter: String,
     },
     /// A parameter lies outside its documented range.
-    #[error("filter parameter {name} = {value} is out of range: expected {expected}")]
     OutOfRange {
-        /// Parameter name as the CLI spells it.
-        name: &'static str,
+        /// The parameter.
+        param: FilterParam,
         /// The offending value.
         value: f64,
         /// The accepted range, in words.
         expected: &'static str,
     },
 }
+
+/// The windows `--window` (and the window-named filters) accept.
+pub const WINDOWS: &[&str] = &["lanczos", "hann", "hamming", "blackman", "kaiser", "welch"];
+
+impl FilterError {
+    /// The message, with parameter and filter names spelled as `spelling`
+    /// spells them.
+    pub fn spelled(&self, spelling: Spelling) -> String {
+        let suggest = |n: &Option<&str>| n.map_or(String::new(), |n| format!("; did you mean '{n}'?"));
+        match self {
+            FilterError::UnknownFilter { name, nearest } => {
+                format!("unknown filter '{name}'{} ({})", suggest(nearest), spelling.list())
+            }
+            FilterError::UnknownWindow { name, nearest } => {
+                format!("unknown window '{name}'{} (expected one of {})", suggest(nearest), WINDOWS.join(", "))
+            }
+            FilterError::NotFinite { param, value } => {
+                format!("filter parameter {} must be finite, got {value}", spelling.param(*param))
+            }
+            FilterError::Unused { param, filter } => {
+                format!("{} does not apply to {}", spelling.param(*param), spelling.filter(filter))
+            }
+            FilterError::OutOfRange { param, value, expected } => {
+                format!("filter parameter {} = {value} is out of range: expected {expected}", spelling.param(*param))
+            }
+        }
+    }
+}
+
+impl fmt::Display for FilterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.spelled(Spelling::Keywords))
+    }
+}
+
+impl std::error::Error for FilterError {}
 
 /// The window applied to a sinc, defined on `t = x / lobes ∈ [−1, 1]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,7 +192,15 @@ impl Window {
             "blackman" => Window::Blackman,
             "kaiser" => Window::Kaiser { beta: beta.unwrap_or(Self::DEFAULT_KAISER_BETA) },
             "welch" => Window::Welch,
-            _ => return Err(FilterError::UnknownWindow(name.to_string())),
+            _ => {
+                return Err(FilterError::UnknownWindow {
+                    name: name.to_string(),
+                    nearest: crate::names::nearest(
+                        name,
+                        WINDOWS.iter().chain(WINDOW_ALIASES.iter().map(|(a, _)| a)).copied(),
+                    ),
+                })
+            }
         })
     }
 
@@ -187,67 +309,115 @@ pub const MAX_LOBES: i64 = 64;
 pub struct FilterInfo {
     /// Name accepted by `--filter`.
     pub name: &'static str,
-    /// Parameters it accepts, with defaults.
-    pub params: &'static str,
+    /// Parameters it accepts, each with its value in words and default.
+    pub params: &'static [(FilterParam, &'static str)],
     /// What it is.
     pub about: &'static str,
 }
 
+impl FilterInfo {
+    /// The parameters as `spelling` writes them: `--lobes N (default 3)`
+    /// for the command line, `lobes=N (default 3)` for keywords.
+    pub fn params_spelled(&self, spelling: Spelling) -> String {
+        let one = |(p, v): &(FilterParam, &str)| match spelling {
+            Spelling::Flags => format!("{} {v}", p.flag()),
+            Spelling::Keywords => format!("{}={v}", p.keyword()),
+        };
+        self.params.iter().map(one).collect::<Vec<_>>().join(" ")
+    }
+}
+
 /// Every name `--filter` accepts.
 pub const FILTERS: &[FilterInfo] = &[
-    FilterInfo { name: "cubic", params: "--b B --c C (default 1/3, 1/3)", about: "Mitchell–Netravali (B, C) cubic" },
-    FilterInfo { name: "bspline", params: "", about: "cubic B=1, C=0: positive, smooth, blurry" },
-    FilterInfo { name: "hermite", params: "", about: "cubic B=0, C=0" },
+    FilterInfo {
+        name: "cubic",
+        params: &[(FilterParam::B, "B (default 1/3)"), (FilterParam::C, "C (default 1/3)")],
+        about: "Mitchell–Netravali (B, C) cubic",
+    },
+    FilterInfo { name: "bspline", params: &[], about: "cubic B=1, C=0: positive, smooth, blurry" },
+    FilterInfo { name: "hermite", params: &[], about: "cubic B=0, C=0" },
     FilterInfo {
         name: "catmull-rom",
-        params: "",
+        params: &[],
         about: "cubic B=0, C=1/2: interpolating (Pillow BICUBIC, Keys a=-0.5)",
     },
-    FilterInfo { name: "mitchell", params: "", about: "cubic B=1/3, C=1/3: the recommended compromise" },
-    FilterInfo { name: "robidoux", params: "", about: "cubic B=12/(19+9√2), C=113/(58+216√2)" },
-    FilterInfo { name: "robidoux-sharp", params: "", about: "cubic B=6/(13+7√2), C=7/(2+12√2)" },
-    FilterInfo { name: "keys", params: "--a A (default -0.5)", about: "cubic B=0, C=-a (OpenCV: a=-0.75)" },
-    FilterInfo { name: "sinc", params: "--lobes N (default 3)", about: "truncated sinc: sharp, rings" },
+    FilterInfo { name: "mitchell", params: &[], about: "cubic B=1/3, C=1/3: the recommended compromise" },
+    FilterInfo { name: "robidoux", params: &[], about: "cubic B=12/(19+9√2), C=113/(58+216√2)" },
+    FilterInfo { name: "robidoux-sharp", params: &[], about: "cubic B=6/(13+7√2), C=7/(2+12√2)" },
+    FilterInfo {
+        name: "keys",
+        params: &[(FilterParam::A, "A (default -0.5)")],
+        about: "cubic B=0, C=-a (OpenCV: a=-0.75)",
+    },
+    FilterInfo {
+        name: "sinc",
+        params: &[(FilterParam::Lobes, "N (default 3)")],
+        about: "truncated sinc: sharp, rings",
+    },
     FilterInfo {
         name: "windowed",
-        params: "--window W --lobes N (default 3) [--beta β]",
+        params: &[(FilterParam::Window, "W"), (FilterParam::Lobes, "N (default 3)"), (FilterParam::Beta, "β (kaiser)")],
         about: "windowed sinc; W is lanczos, hann, hamming, blackman, kaiser, welch",
     },
-    FilterInfo { name: "lanczos", params: "--lobes N (default 3)", about: "sinc(x)·sinc(x/N)" },
-    FilterInfo { name: "lanczos2, lanczos3, lanczos4", params: "", about: "lanczos with 2, 3 or 4 lobes" },
+    FilterInfo { name: "lanczos", params: &[(FilterParam::Lobes, "N (default 3)")], about: "sinc(x)·sinc(x/N)" },
+    FilterInfo { name: "lanczos2, lanczos3, lanczos4", params: &[], about: "lanczos with 2, 3 or 4 lobes" },
     FilterInfo {
         name: "hann, hamming, blackman, welch",
-        params: "--lobes N (default 3)",
+        params: &[(FilterParam::Lobes, "N (default 3)")],
         about: "sinc with that window",
     },
     FilterInfo {
         name: "kaiser",
-        params: "--beta β (default 6.5) --lobes N (default 3)",
+        params: &[(FilterParam::Beta, "β (default 6.5)"), (FilterParam::Lobes, "N (default 3)")],
         about: "Kaiser-windowed sinc",
     },
-    FilterInfo { name: "box", params: "", about: "1 on [-1/2, 1/2): area average / nearest" },
-    FilterInfo { name: "triangle", params: "", about: "1-|x|: bilinear" },
-    FilterInfo { name: "gaussian", params: "--sigma σ (default 0.5)", about: "exp(-x²/2σ²), cut at 4σ" },
+    FilterInfo { name: "box", params: &[], about: "1 on [-1/2, 1/2): area average / nearest" },
+    FilterInfo { name: "triangle", params: &[], about: "1-|x|: bilinear" },
+    FilterInfo {
+        name: "gaussian",
+        params: &[(FilterParam::Sigma, "σ (default 0.5)")],
+        about: "exp(-x²/2σ²), cut at 4σ",
+    },
 ];
 
 /// Other names `--filter` accepts, as (alias, canonical name).
 pub const ALIASES: &[(&str, &str)] = &[
     ("b-spline", "bspline"),
-    ("catmullrom, catrom", "catmull-rom"),
+    ("catmullrom", "catmull-rom"),
+    ("catrom", "catmull-rom"),
     ("robidouxsharp", "robidoux-sharp"),
     ("windowed-sinc", "windowed"),
     ("nearest", "box"),
-    ("linear, bilinear, tent", "triangle"),
-    ("hanning (also as --window)", "hann"),
-    ("sinc (as --window)", "lanczos"),
+    ("linear", "triangle"),
+    ("bilinear", "triangle"),
+    ("tent", "triangle"),
+    ("hanning", "hann"),
 ];
 
-fn finite(name: &'static str, v: f64) -> Result<f64, FilterError> {
+/// Other names `--window` accepts, as (alias, canonical name).
+pub const WINDOW_ALIASES: &[(&str, &str)] = &[("hanning", "hann"), ("sinc", "lanczos")];
+
+/// The aliases of the canonical filter `name`.
+pub fn aliases_of(name: &str) -> impl Iterator<Item = &'static str> + '_ {
+    ALIASES.iter().filter(move |(_, n)| *n == name).map(|(a, _)| *a)
+}
+
+fn finite(param: FilterParam, v: f64) -> Result<f64, FilterError> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(FilterError::NotFinite { name, value: v })
+        Err(FilterError::NotFinite { param, value: v })
     }
+}
+
+/// Every name `--filter` accepts, canonical names and aliases alike.
+pub fn filter_names() -> impl Iterator<Item = &'static str> {
+    FILTERS.iter().flat_map(|f| f.name.split(", ")).chain(ALIASES.iter().map(|(a, _)| *a))
+}
+
+/// The accepted filter name nearest to a mistyped one.
+fn nearest_filter(name: &str) -> Option<&'static str> {
+    crate::names::nearest(name, filter_names())
 }
 
 impl Filter {
@@ -280,22 +450,26 @@ impl Filter {
             None => default.into(),
         };
         let f = Filter::from_name(&name, p)?;
-        let unused = |flag: &'static str, given: bool, used: bool| -> Result<(), FilterError> {
+        let unused = |param: FilterParam, given: bool, used: bool| -> Result<(), FilterError> {
             if given && !used {
-                Err(FilterError::Unused { name: flag, filter: name.clone() })
+                Err(FilterError::Unused { param, filter: name.clone() })
             } else {
                 Ok(())
             }
         };
         let lname = name.to_ascii_lowercase();
         let is_cubic_bc = matches!(lname.as_str(), "cubic" | "bicubic");
-        unused("--b", p.b.is_some(), is_cubic_bc)?;
-        unused("--c", p.c.is_some(), is_cubic_bc)?;
-        unused("--a", p.a.is_some(), lname == "keys")?;
-        unused("--lobes", p.lobes.is_some(), matches!(f, Filter::Sinc { .. } | Filter::WindowedSinc { .. }))?;
-        unused("--window", p.window.is_some(), matches!(lname.as_str(), "windowed" | "windowed-sinc"))?;
-        unused("--beta", p.beta.is_some(), matches!(f, Filter::WindowedSinc { window: Window::Kaiser { .. }, .. }))?;
-        unused("--sigma", p.sigma.is_some(), matches!(f, Filter::Gaussian { .. }))?;
+        unused(FilterParam::B, p.b.is_some(), is_cubic_bc)?;
+        unused(FilterParam::C, p.c.is_some(), is_cubic_bc)?;
+        unused(FilterParam::A, p.a.is_some(), lname == "keys")?;
+        unused(FilterParam::Lobes, p.lobes.is_some(), matches!(f, Filter::Sinc { .. } | Filter::WindowedSinc { .. }))?;
+        unused(FilterParam::Window, p.window.is_some(), matches!(lname.as_str(), "windowed" | "windowed-sinc"))?;
+        unused(
+            FilterParam::Beta,
+            p.beta.is_some(),
+            matches!(f, Filter::WindowedSinc { window: Window::Kaiser { .. }, .. }),
+        )?;
+        unused(FilterParam::Sigma, p.sigma.is_some(), matches!(f, Filter::Gaussian { .. }))?;
         Ok(f)
     }
 
@@ -315,17 +489,19 @@ impl Filter {
             let n = p.lobes.unwrap_or(default);
             if !(1..=MAX_LOBES).contains(&n) {
                 return Err(FilterError::OutOfRange {
-                    name: "--lobes",
+                    param: FilterParam::Lobes,
                     value: n as f64,
                     expected: "an integer from 1 to 64",
                 });
             }
             Ok(n as u32)
         };
-        let beta = p.beta.map(|b| finite("--beta", b)).transpose()?;
+        let beta = p.beta.map(|b| finite(FilterParam::Beta, b)).transpose()?;
         if let Some(b) = beta {
             if !(0.0..=700.0).contains(&b) {
-                return Err(FilterError::OutOfRange { name: "--beta", value: b, expected: "0 ≤ β ≤ 700" });
+                return Err(FilterError::OutOfRange {
+                    param: FilterParam::Beta, value: b, expected: "0 ≤ β ≤ 700"
+                });
             }
         }
         let windowed = |w: Window, default_lobes: i64| -> Result<Filter, FilterError> {
@@ -333,8 +509,8 @@ impl Filter {
         };
         let f = match lname.as_str() {
             "cubic" => {
-                let b = finite("--b", p.b.unwrap_or(1.0 / 3.0))?;
-                let c = finite("--c", p.c.unwrap_or(1.0 / 3.0))?;
+                let b = finite(FilterParam::B, p.b.unwrap_or(1.0 / 3.0))?;
+                let c = finite(FilterParam::C, p.c.unwrap_or(1.0 / 3.0))?;
                 Filter::Cubic { b, c }
             }
             "bspline" | "b-spline" => Filter::BSPLINE,
@@ -349,7 +525,7 @@ impl Filter {
                 let (b, c) = robidoux_sharp_bc();
                 Filter::Cubic { b, c }
             }
-            "keys" => Filter::keys(finite("--a", p.a.unwrap_or(-0.5))?),
+            "keys" => Filter::keys(finite(FilterParam::A, p.a.unwrap_or(-0.5))?),
             "sinc" => Filter::Sinc { lobes: lobes(3)? },
             "windowed" | "windowed-sinc" => {
                 let w = Window::parse(p.window.as_deref().unwrap_or("lanczos"), beta)?;
@@ -360,9 +536,9 @@ impl Filter {
                 let n = i64::from(lname.as_bytes()[7] - b'0');
                 if p.lobes.is_some_and(|l| l != n) {
                     return Err(FilterError::OutOfRange {
-                        name: "--lobes",
+                        param: FilterParam::Lobes,
                         value: p.lobes.unwrap_or(n) as f64,
-                        expected: "nothing, or the lobe count in the name (use --filter lanczos --lobes N)",
+                        expected: "nothing, or the lobe count in the name (lanczos takes any lobe count)",
                     });
                 }
                 Filter::WindowedSinc { window: Window::Lanczos, lobes: n as u32 }
@@ -371,15 +547,17 @@ impl Filter {
             "box" | "nearest" => Filter::Box,
             "triangle" | "linear" | "bilinear" | "tent" => Filter::Triangle,
             "gaussian" => {
-                let sigma = finite("--sigma", p.sigma.unwrap_or(0.5))?;
+                let sigma = finite(FilterParam::Sigma, p.sigma.unwrap_or(0.5))?;
                 if !(0.05..=1000.0).contains(&sigma) {
                     return Err(FilterError::OutOfRange {
-                        name: "--sigma", value: sigma, expected: "0.05 ≤ σ ≤ 1000"
+                        param: FilterParam::Sigma,
+                        value: sigma,
+                        expected: "0.05 ≤ σ ≤ 1000",
                     });
                 }
                 Filter::Gaussian { sigma }
             }
-            _ => return Err(FilterError::UnknownFilter(name.to_string())),
+            _ => return Err(FilterError::UnknownFilter { name: name.to_string(), nearest: nearest_filter(name) }),
         };
         Ok(f)
     }

@@ -55,6 +55,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod image;
 pub mod image_io;
+pub mod names;
 pub mod options;
 mod parallel;
 pub mod pixel;

@@ -108,6 +108,41 @@ pub fn run_stored_in_bands(
     }
 }
 
+/// Why a job on a stored image failed, on either engine.
+#[derive(Debug, thiserror::Error)]
+pub enum ResampleError {
+    /// A non-finite input value under [`NonFinite::Error`](crate::plan::NonFinite::Error),
+    /// at its pixel in the image: both engines refuse it before filtering.
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the nonfinite policy error")]
+    NonFinite(usize, usize),
+    /// The bytes given do not hold the image the plan describes.
+    #[error("{len} bytes do not hold a {width}x{height} {layout:?} image")]
+    Bytes {
+        /// Bytes given.
+        len: usize,
+        /// Width described.
+        width: usize,
+        /// Height described.
+        height: usize,
+        /// Layout described.
+        layout: Layout,
+    },
+    /// The device failed.
+    #[error(transparent)]
+    Gpu(GpuError),
+}
+
+impl From<GpuError> for ResampleError {
+    /// The device's refusal of a non-finite value is the same refusal as the
+    /// reference's.
+    fn from(e: GpuError) -> ResampleError {
+        match e {
+            GpuError::NonFinite(x, y) => ResampleError::NonFinite(x, y),
+            e => ResampleError::Gpu(e),
+        }
+    }
+}
+
 /// Resamples a stored image and returns it in `out_layout`.
 pub fn resize_stored(
     img: &DynamicImage,
@@ -115,9 +150,9 @@ pub fn resize_stored(
     light: Light,
     out_layout: Layout,
     engine: Engine<'_>,
-) -> Result<DynamicImage, GpuError> {
+) -> Result<DynamicImage, ResampleError> {
     match resize_stored_on_device(img.as_bytes(), Layout::of(img), plan, light, out_layout, engine) {
-        Some(r) => r,
+        Some(r) => Ok(r?),
         None => resize_working(img, plan, light, out_layout, engine),
     }
 }
@@ -132,14 +167,13 @@ pub fn resize_stored_bytes(
     light: Light,
     out_layout: Layout,
     engine: Engine<'_>,
-) -> Result<DynamicImage, GpuError> {
+) -> Result<DynamicImage, ResampleError> {
     if let Some(r) = resize_stored_on_device(bytes, in_layout, plan, light, out_layout, engine) {
-        return r;
+        return Ok(r?);
     }
-    let (w, h) = plan.spec.src;
-    let img = from_stored_bytes(w as u32, h as u32, in_layout, bytes.to_vec()).ok_or_else(|| {
-        GpuError::Unsupported(format!("{} bytes do not hold a {w}x{h} {in_layout:?} image", bytes.len()))
-    })?;
+    let (width, height) = plan.spec.src;
+    let img = from_stored_bytes(width as u32, height as u32, in_layout, bytes.to_vec())
+        .ok_or(ResampleError::Bytes { len: bytes.len(), width, height, layout: in_layout })?;
     resize_working(&img, plan, light, out_layout, engine)
 }
 
@@ -173,7 +207,7 @@ fn resize_working(
     light: Light,
     out_layout: Layout,
     engine: Engine<'_>,
-) -> Result<DynamicImage, GpuError> {
+) -> Result<DynamicImage, ResampleError> {
     let linear = working_is_linear(Layout::of(img).depth, light);
     Ok(match engine {
         Engine::Gpu(gpu) => from_working(&resample_gpu(gpu, plan, to_working::<f32>(img, light))?, out_layout, linear),
@@ -181,7 +215,7 @@ fn resize_working(
             // The GPU path refuses non-finite input itself (it scans anyway).
             let work = to_working::<f64>(img, light);
             if let (crate::plan::NonFinite::Error, Some((x, y))) = (plan.spec.nonfinite, work.first_nonfinite()) {
-                return Err(GpuError::NonFinite(x, y));
+                return Err(ResampleError::NonFinite(x, y));
             }
             from_working(&resample_cpu(plan, work), out_layout, linear)
         }

@@ -22,7 +22,7 @@ use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image_io::{self, ImageIoError, Layout};
 use crate::options::{Backend, OptionError, ResizeOptions};
 use crate::plan::{Plan, PlanError};
-use crate::resize::{resize_stored, Engine};
+use crate::resize::{resize_stored, Engine, ResampleError};
 
 /// Errors of [`Resizer`], each one line naming what failed.
 #[derive(Debug, thiserror::Error)]
@@ -52,12 +52,32 @@ pub enum ResizeError {
     /// [`Backend::Gpu`] was asked of a resizer without a device.
     #[error("no GPU for this job: {0}")]
     NoGpu(String),
+    /// A non-finite input value, refused at its pixel under
+    /// [`NonFinite::Error`](crate::plan::NonFinite::Error) (either backend).
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the nonfinite policy error")]
+    NonFinite(usize, usize),
     /// The device failed.
     #[error(transparent)]
-    Gpu(#[from] GpuError),
+    Gpu(GpuError),
     /// A file could not be read or written.
     #[error(transparent)]
     Io(#[from] ImageIoError),
+}
+
+impl From<GpuError> for ResizeError {
+    fn from(e: GpuError) -> ResizeError {
+        ResampleError::from(e).into()
+    }
+}
+
+impl From<ResampleError> for ResizeError {
+    fn from(e: ResampleError) -> ResizeError {
+        match e {
+            ResampleError::NonFinite(x, y) => ResizeError::NonFinite(x, y),
+            ResampleError::Bytes { len, width, height, layout } => ResizeError::Bytes { len, width, height, layout },
+            ResampleError::Gpu(e) => ResizeError::Gpu(e),
+        }
+    }
 }
 
 /// Taps a job may evaluate and still run on the CPU reference under

@@ -199,7 +199,7 @@ fn bad_filter_parameters_are_typed_errors() {
         f(&mut p);
         p
     };
-    assert!(matches!(Filter::from_name("nope", &FilterParams::default()), Err(FilterError::UnknownFilter(_))));
+    assert!(matches!(Filter::from_name("nope", &FilterParams::default()), Err(FilterError::UnknownFilter { .. })));
     assert!(matches!(Filter::from_name("sinc", &p(|p| p.lobes = Some(0))), Err(FilterError::OutOfRange { .. })));
     assert!(matches!(Filter::from_name("lanczos", &p(|p| p.lobes = Some(-3))), Err(FilterError::OutOfRange { .. })));
     assert!(matches!(Filter::from_name("cubic", &p(|p| p.b = Some(f64::NAN))), Err(FilterError::NotFinite { .. })));
@@ -209,7 +209,7 @@ fn bad_filter_parameters_are_typed_errors() {
     ));
     assert!(matches!(
         Filter::from_name("windowed", &p(|p| p.window = Some("square".into()))),
-        Err(FilterError::UnknownWindow(_))
+        Err(FilterError::UnknownWindow { .. })
     ));
     assert!(matches!(Filter::from_name("gaussian", &p(|p| p.sigma = Some(0.0))), Err(FilterError::OutOfRange { .. })));
 }

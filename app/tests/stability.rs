@@ -555,11 +555,15 @@ fn peak_rss_mib() -> f64 {
 }
 
 #[test]
-#[ignore = "run in a process of its own by a_20000_squared_rgba_f32_image_streams_in_bounded_memory"]
+#[ignore = "run in a process of its own by a_multi_gigabyte_rgba_f32_image_streams_in_bounded_memory"]
 fn huge_streaming_child() {
     use std::cell::RefCell;
-    let n = 20_000;
-    for (name, dst) in [("20000² -> 10000²", (10_000, 10_000)), ("10000x in both axes, 20000² -> 2²", (2, 2))] {
+    // 20000² is 6.4 GB as RGBA f32 (NYQUIST_LONG_TESTS=1); CI's 10000² is
+    // 1.6 GB, still past the peak bound, so it too cannot be held whole.
+    let n = common::long_or(20_000, 10_000);
+    for (name, dst) in
+        [(format!("{n}² -> {}²", n / 2), (n / 2, n / 2)), (format!("{}x in both axes, {n}² -> 2²", n / 2), (2, 2))]
+    {
         let started = std::time::Instant::now();
         let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (n, n), dst)).unwrap();
         let budget = stream::Budget::DEFAULT;
@@ -608,11 +612,12 @@ fn huge_streaming_child() {
 
 /// The bound the test asserts on the child's peak resident memory: the
 /// budget's buffers (64 MiB each, a few copies in f32 and f64), the
-/// device's copies, and the driver. The image itself is 6.4 GB.
+/// device's copies, and the driver. The image itself is 1.6 GB (6.4 GB in
+/// the long run).
 const HUGE_PEAK_MIB: f64 = 1024.0;
 
 #[test]
-fn a_20000_squared_rgba_f32_image_streams_in_bounded_memory() {
+fn a_multi_gigabyte_rgba_f32_image_streams_in_bounded_memory() {
     let out = std::process::Command::new(std::env::current_exe().unwrap())
         .args(["huge_streaming_child", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
         .output()

@@ -5,10 +5,14 @@ from typing import Any, Iterable, Literal, Optional, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Unpack
 
 __version__: str
 
 Array = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32]]
+# What an image argument takes: an array, or anything numpy can view as one
+# (a PIL image, __array__, a buffer).
+ImageLike = Union[Array, npt.ArrayLike]
 Path = Union[str, PathLike]
 Edge = Literal["renormalise", "renormalize", "clamp", "reflect", "mirror", "wrap", "periodic", "zero"]
 Gravity = Literal["centre", "north", "south", "east", "west", "north-west", "north-east", "south-west", "south-east"]
@@ -19,37 +23,39 @@ class NyquistError(OSError):
 
 class FilterInfo(TypedDict):
     name: str
+    aliases: list[str]
     params: str
     about: str
 
-def resize(
-    img: Array,
-    *,
-    width: Optional[int] = None,
-    height: Optional[int] = None,
-    scale: Optional[float] = None,
-    fit: Optional[Tuple[int, int]] = None,
-    size: Optional[Tuple[int, int]] = None,
-    fill: Optional[Tuple[int, int]] = None,
-    gravity: Optional[Gravity] = None,
-    crop: Optional[Tuple[float, float, float, float]] = None,
-    box: Optional[Tuple[float, float, float, float]] = None,
-    shift: Optional[Tuple[float, float]] = None,
-    filter: Optional[str] = None,
-    b: Optional[float] = None,
-    c: Optional[float] = None,
-    a: Optional[float] = None,
-    lobes: Optional[int] = None,
-    window: Optional[str] = None,
-    beta: Optional[float] = None,
-    sigma: Optional[float] = None,
-    edge: Edge = "renormalise",
-    light: Literal["linear", "srgb"] = "linear",
-    only_shrink: bool = False,
-    filter_identity: bool = False,
-    nonfinite: Literal["propagate", "zero", "error"] = "propagate",
-    backend: Literal["auto", "gpu", "cpu"] = "auto",
-) -> Array:
+class ResizeOptions(TypedDict, total=False):
+    """The keywords of :func:`resize`, as ``nyquist resize``'s options (defaults: docs/python.md)."""
+
+    width: Optional[int]
+    height: Optional[int]
+    scale: Optional[float]
+    fit: Optional[Tuple[int, int]]
+    size: Optional[Tuple[int, int]]
+    fill: Optional[Tuple[int, int]]
+    gravity: Optional[Gravity]
+    crop: Optional[Tuple[float, float, float, float]]
+    box: Optional[Tuple[float, float, float, float]]
+    shift: Optional[Tuple[float, float]]
+    filter: Optional[str]
+    b: Optional[float]
+    c: Optional[float]
+    a: Optional[float]
+    lobes: Optional[int]
+    window: Optional[str]
+    beta: Optional[float]
+    sigma: Optional[float]
+    edge: Edge
+    light: Literal["linear", "srgb"]
+    only_shrink: bool
+    filter_identity: bool
+    nonfinite: Literal["propagate", "zero", "error"]
+    backend: Literal["auto", "gpu", "cpu"]
+
+def resize(img: ImageLike, **options: Unpack[ResizeOptions]) -> Array:
     """``img`` resized: the same dtype and channels come back. Width alone
     (or height alone) keeps the aspect ratio; both give exactly that size;
     ``fit`` is the largest size inside the box, ``size`` exactly that size,
@@ -64,40 +70,16 @@ def check_options(options: dict[str, Any], file: bool) -> None:
     """Raises what :func:`resize` (with ``file``, :func:`resize_file`) would
     raise for these options (ValueError, TypeError), without opening a device."""
 
-def resize_file(
-    input: Path,
-    output: Path,
-    *,
-    width: Optional[int] = None,
-    height: Optional[int] = None,
-    scale: Optional[float] = None,
-    fit: Optional[Tuple[int, int]] = None,
-    size: Optional[Tuple[int, int]] = None,
-    fill: Optional[Tuple[int, int]] = None,
-    gravity: Optional[Gravity] = None,
-    crop: Optional[Tuple[float, float, float, float]] = None,
-    box: Optional[Tuple[float, float, float, float]] = None,
-    shift: Optional[Tuple[float, float]] = None,
-    filter: Optional[str] = None,
-    b: Optional[float] = None,
-    c: Optional[float] = None,
-    a: Optional[float] = None,
-    lobes: Optional[int] = None,
-    window: Optional[str] = None,
-    beta: Optional[float] = None,
-    sigma: Optional[float] = None,
-    edge: Edge = "renormalise",
-    light: Literal["linear", "srgb"] = "linear",
-    only_shrink: bool = False,
-    filter_identity: bool = False,
-    nonfinite: Literal["propagate", "zero", "error"] = "propagate",
-    backend: Literal["auto", "gpu", "cpu"] = "auto",
-    quality: int = 90,
-    png_compression: Literal["fast", "default", "best"] = "fast",
-    exact_decode: bool = False,
-    depth: Union[Literal["keep", "f32"], int] = "keep",
-    overwrite: bool = False,
-) -> None:
+class FileOptions(ResizeOptions, total=False):
+    """:class:`ResizeOptions` and the encoders' keywords of :func:`resize_file`."""
+
+    quality: int
+    png_compression: Literal["fast", "default", "best"]
+    exact_decode: bool
+    depth: Union[Literal["keep", "f32"], int]
+    overwrite: bool
+
+def resize_file(input: Path, output: Path, **options: Unpack[FileOptions]) -> None:
     """Reads ``input``, resizes it and writes ``output`` (its extension
     picks the format) with the CLI's codecs; a JPEG is decoded at 1/2, 1/4
     or 1/8 scale where twice the output remains (``exact_decode`` turns
@@ -112,14 +94,16 @@ class Resizer:
     def device(self) -> str: ...
     @property
     def is_gpu(self) -> bool: ...
-    def resize(self, img: Array, **options: Any) -> Array:
+    def resize(self, img: ImageLike, **options: Unpack[ResizeOptions]) -> Array:
         """As :func:`resize`, on this resizer."""
-    def resize_many(self, images: Iterable[Array], **options: Any) -> list[Array]:
+    def resize_many(self, images: Iterable[ImageLike], **options: Unpack[ResizeOptions]) -> list[Array]:
         """Each array resized with the same options (they may differ in size,
         dtype and channels), spread over the cores in one call."""
-    def resize_file(self, input: Path, output: Path, **options: Any) -> None:
+    def resize_file(self, input: Path, output: Path, **options: Unpack[FileOptions]) -> None:
         """As :func:`resize_file`, on this resizer."""
-    def resize_files(self, inputs: list[Path], outputs: list[Path], **options: Any) -> list[Optional[str]]:
+    def resize_files(
+        self, inputs: list[Path], outputs: list[Path], **options: Unpack[FileOptions]
+    ) -> list[Optional[str]]:
         """Each input resized into its output with the same options, spread
         over the cores in one call; per file, None or the one-line error."""
 
@@ -136,7 +120,7 @@ def zoneplate(
     """A supersampled zone plate ½ + ½·sin(k r²), float32 (H, W)."""
 
 def filters() -> list[FilterInfo]:
-    """Every filter name ``filter=`` accepts."""
+    """Every filter ``filter=`` accepts, one entry per name, with its aliases."""
 
 def info() -> dict[str, Any]:
     """The version and the device the module-level functions use."""
@@ -144,5 +128,5 @@ def info() -> dict[str, Any]:
 def imread(path: Path) -> Array:
     """An image file as an array (the CLI's decoders)."""
 
-def imwrite(path: Path, img: Array) -> None:
+def imwrite(path: Path, img: ImageLike) -> None:
     """An array written to an image file; the extension picks the format."""

@@ -102,9 +102,33 @@ fn items(shape: &[usize], mut data: Data) -> PyResult<(Vec<Item>, Shape)> {
     Ok((out, kind))
 }
 
+/// `obj` as a numpy array: an array as it is, and anything numpy can view
+/// (a PIL image, an object with `__array__` or `__array_interface__`, a
+/// buffer) through `numpy.asarray`, which copies only where it must.
+pub fn viewed<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    if obj.cast::<numpy::PyUntypedArray>().is_ok() {
+        return Ok(obj.clone());
+    }
+    let refused = || {
+        let kind = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "img must be a numpy array or something numpy can view (a PIL image, __array__, a buffer), got {kind}"
+        ))
+    };
+    let np = obj.py().import("numpy")?;
+    let a = np.getattr("asarray")?.call1((obj,)).map_err(|_| refused())?;
+    // numpy wraps any other object in an array of objects: not a view.
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if kind == "O" {
+        return Err(refused());
+    }
+    Ok(a)
+}
+
 impl Images {
-    /// The images of a numpy array.
+    /// The images of a numpy array, or of anything [`viewed`] takes.
     pub fn from_array(obj: &Bound<'_, PyAny>) -> PyResult<Images> {
+        let obj = &viewed(obj)?;
         let (shape, data) = if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, u8>>() {
             let (s, v) = samples(&a);
             (s, Data::U8(v))

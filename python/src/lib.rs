@@ -43,6 +43,9 @@ pub(crate) fn error(e: ResizeError) -> PyErr {
         ResizeError::Plan(_) | ResizeError::Bytes { .. } | ResizeError::Io(ImageIoError::UnsupportedOutput { .. }) => {
             PyValueError::new_err(options::pythonic(&e.to_string()))
         }
+        ResizeError::NonFinite(x, y) => PyValueError::new_err(format!(
+            "non-finite input value (NaN or infinity) at pixel ({x}, {y}), refused by nonfinite='error'"
+        )),
         ResizeError::Io(ImageIoError::Read { ref source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
             PyFileNotFoundError::new_err(e.to_string())
         }
@@ -93,6 +96,7 @@ fn resize_with(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Py<PyAny>> {
     let opts = options::resize_options(kwargs, false)?;
+    let img = &array::viewed(img)?;
     if let Some(out) = array::resize_in_place(py, resizer, img, &opts) {
         return out;
     }
@@ -137,7 +141,24 @@ fn resize_file_with(
 ) -> PyResult<()> {
     let opts = options::resize_options(kwargs, true)?;
     let job = nyquist::FileJob::new(&input, &output).overwrite(options::overwrite(kwargs)?);
-    py.detach(|| resizer.run_file(&job, &opts)).map(drop).map_err(error)
+    let report = py.detach(|| resizer.run_file(&job, &opts)).map_err(error)?;
+    warn(py, &notes(&report))
+}
+
+/// What the command prints beside a file's summary: the decoder's note and
+/// the resample's warnings.
+fn notes(report: &nyquist::FileReport) -> Vec<String> {
+    report.note.iter().chain(&report.resampled.warnings).cloned().collect()
+}
+
+/// The notes the command prints (an alpha channel dropped, a plan's
+/// warnings), as Python `UserWarning`s.
+fn warn(py: Python<'_>, notes: &[String]) -> PyResult<()> {
+    for note in notes {
+        let message = std::ffi::CString::new(note.as_str()).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)?;
+    }
+    Ok(())
 }
 
 /// Holds a device (or the f64 CPU reference), its pipelines and its
@@ -243,11 +264,17 @@ impl PyResizer {
             _ => opts,
         };
         let results = py.detach(|| {
-            parallel(inputs.len(), |i| {
-                self.inner.resize_file(&inputs[i], &outputs[i], &opts).err().map(|e| e.to_string())
+            parallel(inputs.len(), |i| match self.inner.resize_file(&inputs[i], &outputs[i], &opts) {
+                Ok(report) => (None, notes(&report).iter().map(|w| format!("{}: {w}", inputs[i].display())).collect()),
+                Err(e) => (Some(e.to_string()), Vec::<String>::new()),
             })
         });
-        Ok(results)
+        let mut errors = Vec::with_capacity(results.len());
+        for (error, notes) in results {
+            warn(py, &notes)?;
+            errors.push(error);
+        }
+        Ok(errors)
     }
 
     /// As `nyquist.resize_file`, on this resizer.
@@ -302,16 +329,21 @@ fn zoneplate(
     array::to_numpy(py, values, &[height, width])
 }
 
-/// Every filter name `filter=` accepts: dicts of name, params and about.
+/// Every filter `filter=` accepts, one dict per name: name, aliases,
+/// params (the keywords it takes) and about.
 #[pyfunction]
 fn filters(py: Python<'_>) -> PyResult<Py<PyList>> {
+    use nyquist::filter::{aliases_of, Spelling, FILTERS};
     let list = PyList::empty(py);
-    for f in nyquist::filter::FILTERS {
-        let d = PyDict::new(py);
-        d.set_item("name", f.name)?;
-        d.set_item("params", options::pythonic(f.params))?;
-        d.set_item("about", f.about)?;
-        list.append(d)?;
+    for f in FILTERS {
+        for name in f.name.split(", ") {
+            let d = PyDict::new(py);
+            d.set_item("name", name)?;
+            d.set_item("aliases", aliases_of(name).collect::<Vec<_>>())?;
+            d.set_item("params", f.params_spelled(Spelling::Keywords))?;
+            d.set_item("about", f.about)?;
+            list.append(d)?;
+        }
     }
     Ok(list.unbind())
 }

@@ -5,7 +5,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use nyquist::filter::{Filter, FilterParams};
+use nyquist::filter::{Filter, FilterParams, Spelling};
 use nyquist::image_io::{Light, OutDepth, PngCompression};
 use nyquist::plan::NonFinite;
 use nyquist::{Backend, EdgeMode, Gravity, ResizeOptions, SizeRequest};
@@ -82,7 +82,7 @@ fn side<'py>(kwargs: Option<&Bound<'py, PyDict>>, key: &str) -> PyResult<Option<
 /// The filter named `name` with its defaults (the zone plate's pixel
 /// filter).
 pub fn filter_named(name: &str) -> PyResult<Filter> {
-    Filter::from_name(name, &FilterParams::default()).map_err(|e| value_error(pythonic(&e.to_string())))
+    Filter::from_name(name, &FilterParams::default()).map_err(|e| value_error(e.spelled(Spelling::Keywords)))
 }
 
 /// Reads `kwargs` into the options `nyquist resize` would build; `file`
@@ -92,7 +92,10 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         for key in k.keys() {
             let key: String = key.extract()?;
             if !(RESIZE_KEYS.contains(&key.as_str()) || file && FILE_KEYS.contains(&key.as_str())) {
-                return Err(PyTypeError::new_err(format!("unexpected keyword argument '{key}'")));
+                let known = RESIZE_KEYS.iter().chain(if file { FILE_KEYS } else { &[] }).copied();
+                let hint =
+                    nyquist::names::nearest(&key, known).map_or(String::new(), |n| format!("; did you mean '{n}'?"));
+                return Err(PyTypeError::new_err(format!("unexpected keyword argument '{key}'{hint}")));
             }
         }
     }
@@ -159,8 +162,8 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         sigma: get(kwargs, "sigma", "a number")?,
     };
     let name: Option<String> = get(kwargs, "filter", "a filter name (nyquist.filters() lists them)")?;
-    let filter =
-        Filter::resolve(name.as_deref(), &params, "mitchell").map_err(|e| value_error(pythonic(&e.to_string())))?;
+    let filter = Filter::resolve(name.as_deref(), &params, "mitchell")
+        .map_err(|e| value_error(e.spelled(Spelling::Keywords)))?;
     let edge = match get::<String>(kwargs, "edge", "an edge mode name")? {
         None => EdgeMode::default(),
         Some(e) => EdgeMode::parse(&e)

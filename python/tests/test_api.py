@@ -150,7 +150,7 @@ def test_the_gil_is_released_while_resizing():
     [
         ((np.zeros((4, 4), np.float64),), {"width": 2}, "uint8, uint16 or float32, got float64"),
         ((np.zeros((4, 4), np.int32),), {"width": 2}, "got int32"),
-        (([[1, 2], [3, 4]],), {"width": 2}, "not an array"),
+        (([[1, 2], [3, 4]],), {"width": 2}, "uint8, uint16 or float32, got int64"),
         ((np.zeros((4, 4, 5), np.uint8),), {"width": 2}, "C from 1 to 4"),
         ((np.zeros((0, 4), np.uint8),), {"width": 2}, "at least 1"),
         ((np.zeros(4, np.uint8),), {"width": 2}, "shape"),
@@ -161,7 +161,7 @@ def test_the_gil_is_released_while_resizing():
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "scale": 0.5}, "not more than one"),
         ((np.zeros((4, 4), np.uint8),), {"scale": -1.0}, "scale must be a positive number"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "sharpest"}, "unknown filter 'sharpest'"),
-        ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "box", "b": 0.5}, "b does not apply to filter=box"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "box", "b": 0.5}, "b does not apply to filter='box'"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "edge": "fold"}, "edge must be"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "light": "log"}, "light must be linear or srgb"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "lobes": 0, "filter": "lanczos"}, "lobes"),
@@ -175,8 +175,60 @@ def test_bad_arguments_are_value_errors_with_the_clis_message(args, kwargs, mess
 
 
 def test_an_unknown_keyword_is_a_type_error():
-    with pytest.raises(TypeError, match="unexpected keyword argument 'widht'"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'widht'; did you mean 'width'"):
         nyquist.resize(np.zeros((4, 4), np.uint8), widht=2)
+
+
+def test_an_unknown_filter_or_keyword_suggests_the_nearest_name():
+    img = np.zeros((4, 4), np.uint8)
+    with pytest.raises(ValueError, match="unknown filter 'bicubic'; did you mean 'cubic'"):
+        nyquist.resize(img, width=2, filter="bicubic")
+    with pytest.raises(ValueError, match="unknown filter 'lancsoz3'; did you mean 'lanczos3'"):
+        nyquist.resize(img, width=2, filter="lancsoz3")
+    with pytest.raises(ValueError, match=r"unknown window 'han'; did you mean 'hann'"):
+        nyquist.resize(img, width=2, filter="windowed", window="han")
+    with pytest.raises(TypeError, match="did you mean 'overwrite'"):
+        nyquist.resize_file("a.png", "b.png", width=2, overwrit=True)
+    with pytest.raises(ValueError) as e:
+        nyquist.resize(img, width=2, filter="qqqqqq")
+    assert "did you mean" not in str(e.value), "no suggestion for a name close to none"
+
+
+def test_anything_numpy_can_view_is_an_image():
+    from PIL import Image as PIL
+    rgb = np.random.default_rng(7).integers(0, 256, (24, 32, 3), dtype=np.uint8)
+    want = nyquist.resize(rgb, width=16)
+    pil = PIL.fromarray(rgb)
+    assert np.array_equal(nyquist.resize(pil, width=16), want), "a PIL image"
+
+    class Wrapped:
+        def __array__(self, dtype=None, copy=None):
+            return rgb
+
+    assert np.array_equal(nyquist.resize(Wrapped(), width=16), want), "__array__"
+    grey = np.arange(64, dtype=np.uint8).reshape(8, 8)
+    view = memoryview(grey.tobytes()).cast("B", (8, 8))
+    assert np.array_equal(nyquist.resize(view, width=4), nyquist.resize(grey, width=4)), "a buffer"
+    assert np.array_equal(nyquist.Resizer("cpu").resize_many([pil], width=16)[0], want), "batches too"
+    with pytest.raises(TypeError, match="something numpy can view"):
+        nyquist.resize(object(), width=2)
+
+
+def test_the_commands_notes_are_python_warnings(tmp_path):
+    rgba = np.zeros((8, 8, 4), np.uint8)
+    rgba[..., 3] = 128
+    src = tmp_path / "a.png"
+    nyquist.imwrite(src, rgba)
+    with pytest.warns(UserWarning, match="alpha is dropped"):
+        nyquist.resize_file(src, tmp_path / "a.jpg", width=4)
+
+
+def test_a_refused_non_finite_value_is_a_value_error_on_either_backend():
+    img = np.zeros((8, 8, 3), np.float32)
+    img[5, 3, 1] = np.nan
+    for backend in ["cpu", "gpu"]:
+        with pytest.raises(ValueError, match=r"non-finite input value .* pixel \(3, 5\)"):
+            nyquist.resize(img, width=4, nonfinite="error", backend=backend)
 
 
 def test_file_failures_are_os_errors_naming_the_file(tmp_path):
@@ -280,3 +332,34 @@ def test_help_shows_every_keyword():
 def test_bad_new_options_are_value_errors(kwargs, message):
     with pytest.raises(ValueError, match=message):
         nyquist.resize(np.zeros((8, 8), np.uint8), **kwargs)
+
+
+def test_the_stubs_name_every_export_and_every_keyword_help_shows():
+    import ast
+    import inspect
+    import pathlib
+
+    stub = ast.parse((pathlib.Path(nyquist.__file__).parent / "_nyquist.pyi").read_text())
+    declared = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    declared |= {n.target.id for n in stub.body if isinstance(n, ast.AnnAssign)}
+    assert set(nyquist.__all__) <= declared, set(nyquist.__all__) - declared
+
+    def keys(cls):
+        node = next(n for n in stub.body if isinstance(n, ast.ClassDef) and n.name == cls)
+        return {n.target.id for n in node.body if isinstance(n, ast.AnnAssign)}
+
+    resize_keys = keys("ResizeOptions")
+    file_keys = resize_keys | keys("FileOptions")
+
+    def keywords(f, skip):
+        return {p for p in inspect.signature(f).parameters if p not in skip}
+
+    assert keywords(nyquist.resize, {"img"}) == resize_keys
+    assert keywords(nyquist.resize_file, {"input", "output"}) == file_keys
+    r = nyquist.Resizer("cpu")
+    assert keywords(r.resize, {"img"}) == resize_keys
+    assert keywords(r.resize_many, {"images"}) == resize_keys
+    assert keywords(r.resize_file, {"input", "output"}) == file_keys
+    assert keywords(r.resize_files, {"inputs", "outputs"}) == file_keys
+    for f in [nyquist.resize, nyquist.resize_file, r.resize, r.resize_file]:
+        assert f.__doc__, f

@@ -7,6 +7,22 @@ use std::sync::OnceLock;
 use nyquist::gpu::{GpuContext, GpuResampler, Tuning};
 use nyquist::image::Image;
 
+/// Whether the long runs are asked for (`NYQUIST_LONG_TESTS=1`): the full
+/// sizes of the memory and stress tests. Without it, CI runs a slice of
+/// each that still checks every property, in a fraction of the time.
+pub fn long_tests() -> bool {
+    std::env::var("NYQUIST_LONG_TESTS").is_ok_and(|v| v == "1")
+}
+
+/// `long` under [`long_tests`], else `short`.
+pub fn long_or<T>(long: T, short: T) -> T {
+    if long_tests() {
+        long
+    } else {
+        short
+    }
+}
+
 /// The GPU every test in this binary shares. No adapter is a failure, not a
 /// skip: CI must have lavapipe.
 pub fn gpu() -> &'static GpuResampler {

@@ -1,7 +1,7 @@
 //! `nyquist info` and `nyquist filters`.
 
 use super::CliError;
-use nyquist::filter::{Filter, FilterParams, ALIASES, FILTERS};
+use nyquist::filter::{aliases_of, Filter, FilterParams, Spelling, FILTERS, WINDOW_ALIASES};
 use nyquist::gpu::{GpuContext, TileLimits};
 
 pub(super) fn info() -> Result<(), CliError> {
@@ -53,7 +53,7 @@ pub(super) fn filters() {
         let mut unique = supports.clone();
         unique.dedup();
         let support = if unique.len() == 1 { unique[0].clone() } else { supports.join(", ") };
-        println!("{:<32} {:<46} {:>8}  {}", f.name, f.params, support, f.about);
+        println!("{:<32} {:<46} {:>8}  {}", f.name, f.params_spelled(Spelling::Flags), support, f.about);
     }
     println!();
     println!("Cubic presets (B, C):");
@@ -65,8 +65,14 @@ pub(super) fn filters() {
     println!("  keys(a)          B = 0  C = -a   (OpenCV: a = -0.75)");
     println!();
     println!("Also accepted:");
-    for (alias, name) in ALIASES {
-        println!("  {alias:<28} = {name}");
+    for f in FILTERS.iter().flat_map(|f| f.name.split(", ")) {
+        let aliases: Vec<&str> = aliases_of(f).collect();
+        if !aliases.is_empty() {
+            println!("  {:<28} = {f}", aliases.join(", "));
+        }
+    }
+    for (alias, name) in WINDOW_ALIASES {
+        println!("  {:<28} = {name}", format!("--window {alias}"));
     }
     println!();
     println!("Support R is in input pixels when upscaling; downscaling by s widens it to R·s input pixels.");

@@ -6,7 +6,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use super::{parse_pair, CliError};
-use nyquist::filter::{Filter, FilterParams};
+use nyquist::filter::{Filter, FilterParams, Spelling};
 pub use nyquist::geometry::SizeRequest;
 use nyquist::geometry::{aspect, Gravity};
 use nyquist::image_io::{self, Light, OutDepth, OutFormat};
@@ -93,7 +93,8 @@ impl FilterArgs {
             beta: self.beta,
             sigma: self.sigma,
         };
-        Filter::resolve(self.filter.as_deref(), &params, default).map_err(|e| CliError::Usage(e.to_string()))
+        Filter::resolve(self.filter.as_deref(), &params, default)
+            .map_err(|e| CliError::Usage(e.spelled(Spelling::Flags)))
     }
 }
 
@@ -251,6 +252,9 @@ pub fn cli_error(e: ResizeError) -> CliError {
         ResizeError::Plan(_) | ResizeError::Io(image_io::ImageIoError::UnsupportedOutput { .. }) => {
             CliError::Usage(e.to_string())
         }
+        ResizeError::NonFinite(x, y) => CliError::Runtime(format!(
+            "non-finite input value (NaN or infinity) at pixel ({x}, {y}), refused by --nonfinite error"
+        )),
         e => CliError::Runtime(e.to_string()),
     }
 }

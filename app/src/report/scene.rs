@@ -40,6 +40,9 @@ pub enum ReportError {
     /// A GPU failure.
     #[error(transparent)]
     Gpu(#[from] nyquist::gpu::GpuError),
+    /// A resize of a scene's photo failed (on either backend).
+    #[error(transparent)]
+    Resample(#[from] nyquist::resize::ResampleError),
     /// An output could not be written.
     #[error("cannot write {path}: {message}")]
     Write {
