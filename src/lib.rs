@@ -29,6 +29,7 @@
 //!   transfer, and files;
 //! * [`geometry`] and [`resize`]: output sizes, and a whole job on a
 //!   stored image;
+//! * [`manifest`]: what a batch finished, shared by `nyquist batch` and Ray;
 //! * [`stream`]: jobs too large to hold, tile by tile in bounded memory;
 //! * [`shaders`]: the WGSL nyquist ships, for engines that embed it.
 //!
@@ -55,6 +56,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod image;
 pub mod image_io;
+pub mod manifest;
 pub mod names;
 pub mod options;
 mod parallel;

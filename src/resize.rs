@@ -116,20 +116,26 @@ pub enum ResampleError {
     #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the nonfinite policy error")]
     NonFinite(usize, usize),
     /// The bytes given do not hold the image the plan describes.
-    #[error("{len} bytes do not hold a {width}x{height} {layout:?} image")]
-    Bytes {
-        /// Bytes given.
-        len: usize,
-        /// Width described.
-        width: usize,
-        /// Height described.
-        height: usize,
-        /// Layout described.
-        layout: Layout,
-    },
+    #[error(transparent)]
+    Bytes(ShortBytes),
     /// The device failed.
     #[error(transparent)]
     Gpu(GpuError),
+}
+
+/// Bytes that do not hold the image described: too few or too many for its
+/// size and layout.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{len} bytes do not hold a {width}x{height} {layout:?} image")]
+pub struct ShortBytes {
+    /// Bytes given.
+    pub len: usize,
+    /// Width described.
+    pub width: usize,
+    /// Height described.
+    pub height: usize,
+    /// Layout described.
+    pub layout: Layout,
 }
 
 impl From<GpuError> for ResampleError {
@@ -173,7 +179,7 @@ pub fn resize_stored_bytes(
     }
     let (width, height) = plan.spec.src;
     let img = from_stored_bytes(width as u32, height as u32, in_layout, bytes.to_vec())
-        .ok_or(ResampleError::Bytes { len: bytes.len(), width, height, layout: in_layout })?;
+        .ok_or(ResampleError::Bytes(ShortBytes { len: bytes.len(), width, height, layout: in_layout }))?;
     resize_working(&img, plan, light, out_layout, engine)
 }
 

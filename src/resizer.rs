@@ -22,7 +22,7 @@ use crate::gpu::{GpuContext, GpuError, GpuResampler};
 use crate::image_io::{self, ImageIoError, Layout};
 use crate::options::{Backend, OptionError, ResizeOptions};
 use crate::plan::{Plan, PlanError};
-use crate::resize::{resize_stored, Engine, ResampleError};
+use crate::resize::{resize_stored, Engine, ResampleError, ShortBytes};
 
 /// Errors of [`Resizer`], each one line naming what failed.
 #[derive(Debug, thiserror::Error)]
@@ -34,17 +34,8 @@ pub enum ResizeError {
     #[error(transparent)]
     Plan(#[from] PlanError),
     /// The bytes given do not hold the image described.
-    #[error("{len} bytes do not hold a {width}x{height} {layout:?} image")]
-    Bytes {
-        /// Bytes given.
-        len: usize,
-        /// Width described.
-        width: usize,
-        /// Height described.
-        height: usize,
-        /// Layout described.
-        layout: Layout,
-    },
+    #[error(transparent)]
+    Bytes(ShortBytes),
     /// The output would replace the input ([`crate::FileJob::overwrite`]
     /// allows it).
     #[error("{0}: is the input; allow overwriting to replace it")]
@@ -74,7 +65,7 @@ impl From<ResampleError> for ResizeError {
     fn from(e: ResampleError) -> ResizeError {
         match e {
             ResampleError::NonFinite(x, y) => ResizeError::NonFinite(x, y),
-            ResampleError::Bytes { len, width, height, layout } => ResizeError::Bytes { len, width, height, layout },
+            ResampleError::Bytes(b) => ResizeError::Bytes(b),
             ResampleError::Gpu(e) => ResizeError::Gpu(e),
         }
     }
@@ -232,7 +223,7 @@ impl Resizer {
         size: (usize, usize),
         options: &ResizeOptions,
     ) -> Result<DynamicImage, ResizeError> {
-        let wrong = || ResizeError::Bytes { len: bytes.len(), width: size.0, height: size.1, layout };
+        let wrong = || ResizeError::Bytes(ShortBytes { len: bytes.len(), width: size.0, height: size.1, layout });
         if bytes.len() as u64 != size.0 as u64 * size.1 as u64 * layout.bytes_per_pixel() as u64 {
             return Err(wrong());
         }

@@ -12,10 +12,13 @@ CLI's codecs and shrink-on-load, and writes each output at its relative path:
 - every output goes to a temporary file in its folder and is renamed into
   place, so a reader never sees a partial file;
 - a batch whose worker died runs again (alone, then file by file, so that
-  only a file that kills its worker is reported); outputs already renamed
-  are skipped, so nothing is left half-written or duplicated, and
-  temporary files of dead workers are removed at the end;
-- a rerun skips the outputs that exist;
+  only a file that kills its worker is reported); nothing is left
+  half-written, and temporary files of dead workers are removed at the end;
+- each output is recorded in ``nyquist batch``'s manifest
+  (``OUTDIR/.nyquist-manifest.tsv``) under the same key: a rerun, by either
+  tool, skips an output completed with the same options from the same input
+  and redoes the others; a file the manifest does not know is never
+  replaced unless ``overwrite``;
 - a bad file is reported with its path, and the run goes on.
 
 Ray gives each GPU actor a GPU through ``CUDA_VISIBLE_DEVICES``, which Vulkan
@@ -40,7 +43,7 @@ from typing import Any, Callable, Dict, Iterable, List, Optional
 import numpy as np
 
 from . import NyquistError, Resizer
-from ._nyquist import check_options
+from ._nyquist import _Manifest, _output_key, check_options
 
 log = logging.getLogger("nyquist.ray")
 
@@ -141,9 +144,10 @@ class _FileResizer:
     temporary file and renames it into place. It runs two calls at once, so
     that one batch's start and drain overlap the other's work."""
 
-    def __init__(self, options: Dict[str, Any]):
+    def __init__(self, options: Dict[str, Any], outdir: str):
         self.options = dict(options)
         self.resizer = actor_resizer()
+        self.manifest = _Manifest(outdir, append=True)
         self.done = 0
         # Test hooks: the worker dies (as a killed node would) after this
         # many files, once per marker file; or whenever a batch holds a file
@@ -159,16 +163,25 @@ class _FileResizer:
             Path(marker).write_text(str(os.getpid()))
             os._exit(1)
 
-    def run(self, pairs: List[tuple]) -> List[tuple]:
-        """(src, dst) pairs in, (src, status, error, seconds) out; status is
-        "done", "skipped" (the output exists) or "failed"."""
-        if self.die_on and any(Path(src).name == self.die_on for src, _ in pairs):
+    def run(self, jobs: List[tuple]) -> List[tuple]:
+        """(src, dst, rel, key) jobs in, (src, status, error, seconds) out;
+        status is "done" or "failed". A job whose worker died runs again
+        whole: an output it renamed is written again, under the same key."""
+        if self.die_on and any(Path(job[0]).name == self.die_on for job in jobs):
             os._exit(1)
+        pairs = [(src, dst) for src, dst, _, _ in jobs]
         dsts = [Path(d) for _, d in pairs]
-        todo = [i for i, d in enumerate(dsts) if not d.exists()]
+        todo = list(range(len(jobs)))
         tmps = {i: _tmp_name(dsts[i]) for i in todo}
         for i in todo:
             dsts[i].parent.mkdir(parents=True, exist_ok=True)
+            if dsts[i].exists():
+                # A rewrite: no stale line may vouch for it, and the old file
+                # goes first, so that a kill at any point leaves either the
+                # new output recorded or no output (never an unrecorded one,
+                # which a rerun would take for a file no batch wrote).
+                self.manifest.invalidate(jobs[i][2])
+                dsts[i].unlink()
         t = time.perf_counter()
         # The whole batch in one call: its files spread over the cores.
         results = self.resizer.resize_files([pairs[i][0] for i in todo], [str(tmps[i]) for i in todo], **self.options)
@@ -176,6 +189,9 @@ class _FileResizer:
         out = [(src, "skipped", "", 0.0) for src, _ in pairs]
         for i, err in zip(todo, results):
             if err is None:
+                # Recorded first: the manifest vouches only for a file that
+                # exists, so a kill before the rename leaves no output.
+                self.manifest.record(jobs[i][2], jobs[i][3])
                 os.replace(tmps[i], dsts[i])
                 out[i] = (pairs[i][0], "done", "", share)
             else:
@@ -204,7 +220,7 @@ class Summary:
         return n / self.seconds if self.seconds > 0 else 0.0
 
     def __str__(self) -> str:
-        text = f"{self.done} resized, {self.skipped} skipped (already there), {len(self.failed)} failed in {self.seconds:.1f} s"
+        text = f"{self.done} resized, {self.skipped} skipped (complete), {len(self.failed)} failed in {self.seconds:.1f} s"
         return text + "".join(f"\n{p}: {e}" for p, e in self.failed)
 
 
@@ -267,7 +283,9 @@ IN_FLIGHT = 3
 SOLO_DEATHS = 2
 
 
-def _start_actors(ray: Any, n: int, num_gpus: float, options: Dict[str, Any], env: Optional[Dict[str, str]]) -> list:
+def _start_actors(
+    ray: Any, n: int, num_gpus: float, options: Dict[str, Any], outdir: Path, env: Optional[Dict[str, str]]
+) -> list:
     cls = ray.remote(_FileResizer).options(
         num_gpus=num_gpus or 0,
         max_concurrency=2,
@@ -276,7 +294,7 @@ def _start_actors(ray: Any, n: int, num_gpus: float, options: Dict[str, Any], en
         scheduling_strategy="SPREAD",
         runtime_env={"env_vars": env} if env else None,
     )
-    actors = [cls.remote(options) for _ in range(n)]
+    actors = [cls.remote(options, str(outdir)) for _ in range(n)]
     try:
         ray.get([a.__ray_ready__.remote() for a in actors])
     except ray.exceptions.RayError as e:
@@ -352,6 +370,7 @@ def resize_images(
     concurrency: Optional[int] = None,
     batch_size: int = BATCH_SIZE,
     address: Optional[str] = None,
+    overwrite: bool = False,
     progress: Optional[Callable[[int, int], None]] = None,
     _worker_env: Optional[Dict[str, str]] = None,
     **options: Any,
@@ -365,8 +384,9 @@ def resize_images(
     per node without GPUs; each spreads its batches over its node's cores).
     ``batch_size`` is the files per Ray task. ``address`` joins a running
     cluster; otherwise a local Ray starts. ``progress(finished, total)`` is
-    called as batches finish. The other keywords are
-    ``nyquist.resize_file``'s.
+    called as batches finish. ``overwrite`` redoes outputs a run completed
+    and replaces files no run wrote, as ``nyquist batch --overwrite`` does.
+    The other keywords are ``nyquist.resize_file``'s.
     """
     import ray
 
@@ -375,23 +395,20 @@ def resize_images(
     if batch_size < 1:
         raise ValueError(f"batch_size must be at least 1, not {batch_size}")
     input, output_dir = Path(input), Path(output_dir)
-    suffix = None
-    if format:
-        suffix = "." + {"jpeg": "jpg", "tiff": "tif"}.get(format.lower(), format.lower())
-    rows = _inputs(input, output_dir, suffix)
+    started = time.perf_counter()
+    todo, complete, foreign = plan_images(input, output_dir, format=format, overwrite=overwrite, **options)
     output_dir.mkdir(parents=True, exist_ok=True)
     _remove_temporaries(output_dir)
-    summary = Summary()
-    started = time.perf_counter()
-    todo = [(s, d) for s, d in rows if not Path(d).exists()]
-    summary.skipped = len(rows) - len(todo)
+    summary = Summary(skipped=len(complete))
+    summary.failed = [(src, f"{dst} exists and was not written by a batch; overwrite (--overwrite) replaces it")
+                      for src, dst in foreign]
     if todo:
         if not ray.is_initialized():
             # No dashboard: a job that prints its own summary does not need
             # it, and it is one more process to start.
             ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, logging_level=logging.WARNING)
         n = concurrency or _default_actors(ray, num_gpus)
-        actors = _start_actors(ray, min(n, len(todo)), num_gpus, options, _worker_env)
+        actors = _start_actors(ray, min(n, len(todo)), num_gpus, options, output_dir, _worker_env)
         batches = [todo[i : i + batch_size] for i in range(0, len(todo), batch_size)]
         try:
             for finished, (src, status, error, seconds) in enumerate(_run_batches(ray, actors, batches), 1):
@@ -415,6 +432,36 @@ def resize_images(
     return summary
 
 
+def plan_images(
+    input: "str | os.PathLike",
+    output_dir: "str | os.PathLike",
+    *,
+    format: Optional[str] = None,
+    overwrite: bool = False,
+    **options: Any,
+) -> tuple:
+    """What ``resize_images`` would do, as ``nyquist batch --dry-run`` says
+    it: (jobs to run as (src, dst, rel, key), complete (src, dst) pairs,
+    foreign (src, dst) pairs whose output exists but no run wrote)."""
+    check_options(options, True)
+    input, output_dir = Path(input), Path(output_dir)
+    suffix = None
+    if format:
+        suffix = "." + {"jpeg": "jpg", "tiff": "tif"}.get(format.lower(), format.lower())
+    manifest = _Manifest(output_dir)
+    todo, complete, foreign = [], [], []
+    for src, dst in _inputs(input, output_dir, suffix):
+        rel = str(Path(dst).relative_to(output_dir))
+        key = _output_key(src, dst, format, **options)
+        if not overwrite and manifest.is_complete(rel, key):
+            complete.append((src, dst))
+        elif not overwrite and Path(dst).exists() and not manifest.knows(rel):
+            foreign.append((src, dst))
+        else:
+            todo.append((src, dst, rel, key))
+    return todo, complete, foreign
+
+
 def _progress_line() -> Callable[[int, int], None]:
     """A progress line on the terminal, redrawn at most ten times a second."""
     last = [0.0]
@@ -429,6 +476,93 @@ def _progress_line() -> Callable[[int, int], None]:
     return show
 
 
+#: The options of ``nyquist resize`` and ``nyquist batch``, as (flag,
+#: keyword, how the text is read, help): the command's spelling and meaning.
+_RESIZE_FLAGS = [
+    ("--width", "width", int, "output width (alone: keep the aspect ratio)"),
+    ("--height", "height", int, "output height"),
+    ("--size", "size", "pair", "exactly WxH"),
+    ("--scale", "scale", "scale", "scale both sides (0.5 or 50%%)"),
+    ("--fit", "fit", "pair", "the largest size inside WxH (or N)"),
+    ("--fill", "fill", "pair", "cover WxH (or N) and crop the overflow at --gravity"),
+    ("--gravity", "gravity", str, "where --fill crops (default centre)"),
+    ("--only-shrink", "only_shrink", bool, "leave images that would grow as they are"),
+    ("--crop", "crop", "floats4", "the source window X,Y,W,H"),
+    ("--shift", "shift", "floats2", "move the output grid by DX,DY input pixels"),
+    ("--edge", "edge", str, "renormalise, clamp, reflect, wrap or zero"),
+    ("--filter-identity", "filter_identity", bool, "filter an axis even where its grid is the input's"),
+    ("--filter", "filter", str, "the filter (nyquist filters lists them)"),
+    ("--b", "b", float, "the cubic's B"),
+    ("--c", "c", float, "the cubic's C"),
+    ("--a", "a", float, "Keys' a"),
+    ("--lobes", "lobes", int, "a sinc's lobes"),
+    ("--window", "window", str, "a windowed sinc's window"),
+    ("--beta", "beta", float, "Kaiser's beta"),
+    ("--sigma", "sigma", float, "the Gaussian's sigma"),
+    ("--light", "light", str, "linear (the default) or srgb"),
+    ("--backend", "backend", str, "auto, gpu or cpu"),
+    ("--nonfinite", "nonfinite", str, "propagate, zero or error"),
+    ("--quality", "quality", int, "JPEG quality, 1 to 100"),
+    ("--depth", "depth", "depth", "keep, 8, 16 or f32"),
+    ("--png-compression", "png_compression", str, "fast, default or best"),
+    ("--exact-decode", "exact_decode", bool, "decode JPEGs at full size"),
+]
+
+
+def _add_resize_options(p: argparse.ArgumentParser) -> None:
+    for flag, key, kind, text in _RESIZE_FLAGS:
+        if kind is bool:
+            p.add_argument(flag, dest=key, action="store_true", help=text)
+        else:
+            # A value that starts with '-' and a comma goes after '=': --shift=-0.5,1.
+            p.add_argument(flag, dest=key, help=text, type=kind if kind in (int, float) else str)
+
+
+def _resize_options(a: argparse.Namespace) -> Dict[str, Any]:
+    """The keywords of ``resize_file`` that the flags given name, their text
+    read as the command reads it; a malformed value is a ValueError."""
+
+    def numbers(flag: str, text: str, n: int) -> tuple:
+        parts = text.split(",")
+        try:
+            if len(parts) != n:
+                raise ValueError
+            return tuple(float(v) for v in parts)
+        except ValueError:
+            raise ValueError(f"{flag} expects {n} comma-separated numbers, got '{text}'") from None
+
+    def pair(flag: str, text: str) -> tuple:
+        w, sep, h = text.lower().partition("x")
+        try:
+            return (int(w), int(h if sep else w))
+        except ValueError:
+            raise ValueError(f"{flag} expects WxH or N, got '{text}'") from None
+
+    def scale(text: str) -> float:
+        try:
+            return float(text[:-1]) / 100 if text.endswith("%") else float(text)
+        except ValueError:
+            raise ValueError(f"--scale must be a positive number or percentage (0.5 or 50%), got '{text}'") from None
+
+    out: Dict[str, Any] = {}
+    for flag, key, kind, _ in _RESIZE_FLAGS:
+        v = getattr(a, key)
+        if v is None or v is False:
+            continue
+        if kind == "pair":
+            v = pair(flag, v)
+        elif kind == "floats4":
+            v = numbers(flag, v, 4)
+        elif kind == "floats2":
+            v = numbers(flag, v, 2)
+        elif kind == "scale":
+            v = scale(v)
+        elif kind == "depth":
+            v = int(v) if v in ("8", "16") else v
+        out[key] = v
+    return out
+
+
 def main(argv: Optional[Iterable[str]] = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m nyquist.ray",
@@ -436,36 +570,32 @@ def main(argv: Optional[Iterable[str]] = None) -> int:
     )
     p.add_argument("input", help="an image file or a folder (searched recursively)")
     p.add_argument("outdir", help="where outputs go, at their relative paths")
-    p.add_argument("--width", type=int)
-    p.add_argument("--height", type=int)
-    p.add_argument("--scale", type=float)
-    p.add_argument("--filter")
-    p.add_argument("--b", type=float)
-    p.add_argument("--c", type=float)
-    p.add_argument("--light", choices=["linear", "srgb"])
+    _add_resize_options(p)
     p.add_argument("--format", help="output format (extension), default: the input's")
-    p.add_argument("--quality", type=int)
-    p.add_argument("--exact-decode", action="store_true")
+    p.add_argument("--overwrite", action="store_true", help="redo outputs a run completed, and replace files no run wrote")
+    p.add_argument("--dry-run", action="store_true", help="say what would be done; write nothing")
     p.add_argument("--num-gpus", type=float, default=0.0, help="GPU share per actor (default 0)")
     p.add_argument("--concurrency", type=int, help="actors (default: one per GPU share, or per node)")
     p.add_argument("--batch-size", type=int, default=BATCH_SIZE, help=f"files per Ray task (default {BATCH_SIZE})")
     p.add_argument("--address", help="a running Ray cluster to join (default: start a local one)")
     a = p.parse_args(None if argv is None else list(argv))
-    options = {
-        k: v
-        for k, v in {
-            "width": a.width, "height": a.height, "scale": a.scale, "filter": a.filter, "b": a.b, "c": a.c,
-            "light": a.light, "quality": a.quality,
-        }.items()
-        if v is not None
-    }
-    if a.exact_decode:
-        options["exact_decode"] = True
     try:
+        options = _resize_options(a)
+        if a.dry_run:
+            todo, complete, foreign = plan_images(a.input, a.outdir, format=a.format, overwrite=a.overwrite, **options)
+            for src, dst, _, _ in todo:
+                print(f"would write {src} -> {dst}")
+            for src, dst in complete:
+                print(f"would skip  {src} (complete: {dst})")
+            for src, dst in foreign:
+                print(f"would refuse {src} ({dst} exists and was not written by a batch)")
+            print(f"dry run: {len(todo)} to do, {len(complete)} complete, {len(foreign)} refused; nothing written",
+                  file=sys.stderr)
+            return 0
         summary = resize_images(
             a.input, a.outdir, format=a.format, num_gpus=a.num_gpus, concurrency=a.concurrency,
-            address=a.address, batch_size=a.batch_size, progress=_progress_line() if sys.stderr.isatty() else None,
-            **options,
+            address=a.address, batch_size=a.batch_size, overwrite=a.overwrite,
+            progress=_progress_line() if sys.stderr.isatty() else None, **options,
         )
     except (ValueError, TypeError, OSError, NyquistError) as e:
         print(f"error: {e}", file=sys.stderr)

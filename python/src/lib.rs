@@ -6,6 +6,7 @@
 //! every entry point takes the same ones.
 
 mod array;
+mod manifest;
 mod options;
 
 use std::path::PathBuf;
@@ -40,7 +41,7 @@ pub(crate) fn error(e: ResizeError) -> PyErr {
         ResizeError::ReplacesInput(p) => {
             PyValueError::new_err(format!("{}: is the input; pass overwrite=True to replace it", p.display()))
         }
-        ResizeError::Plan(_) | ResizeError::Bytes { .. } | ResizeError::Io(ImageIoError::UnsupportedOutput { .. }) => {
+        ResizeError::Plan(_) | ResizeError::Bytes(_) | ResizeError::Io(ImageIoError::UnsupportedOutput { .. }) => {
             PyValueError::new_err(options::pythonic(&e.to_string()))
         }
         ResizeError::NonFinite(x, y) => PyValueError::new_err(format!(
@@ -402,5 +403,7 @@ fn _nyquist(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info, m)?)?;
     m.add_function(wrap_pyfunction!(imread, m)?)?;
     m.add_function(wrap_pyfunction!(imwrite, m)?)?;
+    m.add_function(wrap_pyfunction!(manifest::output_key, m)?)?;
+    m.add_class::<manifest::PyManifest>()?;
     Ok(())
 }

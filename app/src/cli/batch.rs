@@ -23,9 +23,10 @@ use clap::Args;
 
 use super::resize::{resize_options, BackendArg, EngineArgs, FilterArgs, GeometryArgs};
 use super::CliError;
-use crate::batch::{collect, job_key, json_str, remove_stale_temps, FormatChoice, Job, Lock, Manifest};
+use crate::batch::{collect, json_str, remove_stale_temps, FormatChoice, Job, Lock};
 use nyquist::file_job::PlanCache;
 use nyquist::image_io::{self, OutFormat};
+use nyquist::manifest::{output_key, Manifest};
 use nyquist::{ResizeOptions, Resizer, Sink, Source};
 
 /// `nyquist batch INPUT... -o OUTDIR ...`
@@ -250,14 +251,16 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         f.check_depth(options.depth).map_err(|e| CliError::Usage(format!("--format {}: {e}", args.format)))?;
     }
     // What decides each output: the options, and the format chosen.
-    let fingerprint = |jpeg| format!("{}|{format:?}", options.fingerprint(jpeg));
+    let one_format = match format {
+        FormatChoice::Same => None,
+        FormatChoice::To(f) => Some(f),
+    };
     let mut manifest = Manifest::load(&args.output);
     let mut todo = Vec::new();
     let mut skip = Vec::new();
     let mut foreign = Vec::new();
     for job in collected.jobs {
-        let jpeg = OutFormat::from_path(&job.output).is_ok_and(|f| f == OutFormat::Jpeg);
-        let key = job_key(&fingerprint(jpeg), &job.input);
+        let key = output_key(&options, one_format, &job.input, &job.output);
         if !args.overwrite && manifest.is_complete(&args.output, &job.rel, &key) {
             skip.push(job);
         } else if !args.overwrite && job.output.exists() && !manifest.knows(&job.rel) {
