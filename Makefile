@@ -72,10 +72,12 @@ pytest: python
 	test -x $(TARGET_DIR)/debug/nyquist || $(CARGO) build --bin nyquist
 	NYQUIST_BIN=$(abspath $(TARGET_DIR)/debug/nyquist) $(VENV)/bin/python -m pytest python/tests -q
 
-# Regenerates shaders/*.wgsl from shaders/src/ (tests/shader_sources.rs is
-# the generator; `make test` fails while a generated file is stale).
+# Regenerates shaders/*.wgsl from shaders/src/, and src/shaders/generated.rs
+# (the shader table, uniforms and typed overrides) from them
+# (tests/library/shader_sources.rs is the generator; `make test` fails while a
+# generated file is stale).
 shaders:
-	NYQUIST_WRITE_SHADERS=1 $(CARGO) test --test shader_sources
+	NYQUIST_WRITE_SHADERS=1 $(CARGO) test --test library shader_sources::
 
 clean-out:
 	rm -rf out

@@ -17,7 +17,9 @@ taking turns; the median is reported.
 
 Usage: scripts/bench-files.py [--jpegs 40] [--pngs 12] [--runs 3] [--dir DIR]
 Needs Pillow (to make the files); nyquist is built with `cargo build`
-unless NYQUIST_BIN names a binary.
+unless NYQUIST_BIN names a binary. NYQUIST_BASE_BIN names another nyquist
+(an older commit's) that takes its turn in every job as one more peer, so
+that a change is measured against the code before it in the same run.
 """
 
 import argparse
@@ -161,8 +163,10 @@ def main():
     found = [k for k, v in have.items() if v]
     print(f"peers found: {', '.join(found) or 'none'}; {CORES} cores; {a.runs} runs, median", file=sys.stderr)
 
-    def nyq(src, *flags):
-        return lambda: run([BIN, "batch", str(src), "-o", str(out), *flags])
+    def nyq(src, *flags, bin=None):
+        return lambda: run([bin or BIN, "batch", str(src), "-o", str(out), *flags])
+
+    base = os.environ.get("NYQUIST_BASE_BIN")
 
     def pil(job, src):
         files = list(map(str, images(src)))
@@ -174,28 +178,31 @@ def main():
         ("Pillow BICUBIC", have["pillow"], pil("half", jdir)),
     ]
     jobs = [
-        ("thumbs: JPEG -> 256 wide", jdir, nyq(jdir, "--width", "256"), [
+        ("thumbs: JPEG -> 256 wide", jdir, ("--width", "256"), [
             ("vipsthumbnail", have["vipsthumbnail"],
              lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "-o", str(o) + "[Q=90]"], images(jdir), out)),
             ("Pillow thumbnail", have["pillow"], pil("thumbs", jdir)),
         ]),
-        ("half-jpeg: JPEG -> 50 %", jdir, nyq(jdir, "--scale", "50%"), half_jpeg_peers),
+        ("half-jpeg: JPEG -> 50 %", jdir, ("--scale", "50%"), half_jpeg_peers),
         # The peers filter the stored sRGB values; nyquist's default is
         # linear light. This row runs nyquist as they do.
-        ("half-jpeg, sRGB light: JPEG -> 50 %", jdir, nyq(jdir, "--scale", "50%", "--light", "srgb"), half_jpeg_peers),
-        ("half-png: RGBA PNG -> 50 %", pdir, nyq(pdir, "--scale", "50%"), [
+        ("half-jpeg, sRGB light: JPEG -> 50 %", jdir, ("--scale", "50%", "--light", "srgb"), half_jpeg_peers),
+        ("half-png: RGBA PNG -> 50 %", pdir, ("--scale", "50%"), [
             ("vips resize", have["vips"],
              lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], images(pdir), out)),
             ("Pillow BICUBIC", have["pillow"], pil("half", pdir)),
         ]),
-        ("half-png16: 16-bit PNG -> 50 %", qdir, nyq(qdir, "--scale", "50%"), [
+        ("half-png16: 16-bit PNG -> 50 %", qdir, ("--scale", "50%"), [
             ("vips resize", have["vips"],
              lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o), "0.5", "--kernel", "mitchell"], images(qdir), out)),
         ]),
     ]
     print("| job | files | nyquist batch files/s | peer | peer files/s | nyquist / peer |")
     print("|---|---|---|---|---|---|")
-    for name, src, nyq_cmd, peers in jobs:
+    for name, src, flags, peers in jobs:
+        if base:
+            peers = [("nyquist base", True, nyq(src, *flags, bin=base))] + peers
+        nyq_cmd = nyq(src, *flags)
         n = len(images(src))
         found_peers = [(peer, cmd) for peer, ok, cmd in peers if ok]
         t, *tps = timed([nyq_cmd] + [cmd for _, cmd in found_peers], out, a.runs)

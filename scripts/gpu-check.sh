@@ -67,7 +67,7 @@ say "memory bandwidth: ${bw:-unknown (set NYQUIST_GPU_BW_GBS)} GB/s"
 
 # The GPU tests on this adapter: the path against the f64 reference.
 say "GPU tests (image path, stored layouts, GPU against CPU), $(left) s left"
-timeout $(($(left) / 3)) cargo test --quiet --test image_path --test stored_layouts --test gpu_vs_cpu \
+timeout $(($(left) / 3)) cargo test --quiet --test library -- image_path:: stored_layouts:: gpu_vs_cpu:: \
     >"$OUT/tests.txt" 2>&1
 rc=$?
 grep -E "^test result|FAILED|panicked" "$OUT/tests.txt" | tee -a "$OUT/summary.txt"

@@ -70,6 +70,11 @@ override CHANNELS: u32 = 4u;
 override TAPS: u32 = 0u;
 override NONFINITE: u32 = 0u;
 
+// The values of NONFINITE: what a NaN or infinity in the source does.
+const NONFINITE_PROPAGATE: u32 = 0u; // an output whose taps saw one is NaN
+const NONFINITE_ZERO: u32 = 1u;      // it reads as 0
+const NONFINITE_UNNEEDED: u32 = 2u;  // the host checked that none exist
+
 // Channels of v that are NaN or infinite (exponent bits all set), found
 // from the bits: a compiler may assume floats are finite.
 fn nonfinite(v: vec4<f32>) -> vec4<bool> {
@@ -86,7 +91,7 @@ fn nan4() -> vec4<f32> {
 // One tap's contribution under the NONFINITE policy; `bad` collects the
 // channels that saw a non-finite value.
 fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
-    if (NONFINITE == 2u) {
+    if (NONFINITE == NONFINITE_UNNEEDED) {
         return w * v;
     }
     let nf = nonfinite(v);
@@ -97,7 +102,7 @@ fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
 // The output value: NaN in the channels that saw a non-finite value, when
 // propagating.
 fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
-    if (NONFINITE == 0u) {
+    if (NONFINITE == NONFINITE_PROPAGATE) {
         return select(acc, nan4(), bad);
     }
     return acc;
@@ -135,19 +140,24 @@ fn store(i: u32, v: vec4<f32>) {
     if (CHANNELS >= 4u) { dst[b + 3u] = v.w; }
 }
 
+// The values of EDGE: how a tap index outside the axis is mapped.
+const EDGE_IN_RANGE: u32 = 0u; // no mapping: the host's taps are in range
+const EDGE_CLAMP: u32 = 1u;
+const EDGE_REFLECT: u32 = 2u;  // half-sample symmetric
+const EDGE_WRAP: u32 = 3u;
+
 // Maps a tap index to the index it reads on an axis of length n, as
-// EdgeMode::map does on the CPU (EDGE: 0 in range, 1 clamp, 2 reflect
-// half-sample symmetric, 3 wrap).
+// EdgeMode::map does on the CPU.
 fn map_edge(j: i32, n: i32) -> i32 {
-    if (EDGE == 1u) {
+    if (EDGE == EDGE_CLAMP) {
         return clamp(j, 0, n - 1);
-    } else if (EDGE == 2u) {
+    } else if (EDGE == EDGE_REFLECT) {
         let p = 2 * n;
         var m = j % p;
         if (m < 0) { m = m + p; }
         if (m >= n) { m = p - 1 - m; }
         return m;
-    } else if (EDGE == 3u) {
+    } else if (EDGE == EDGE_WRAP) {
         var m = j % n;
         if (m < 0) { m = m + n; }
         return m;

@@ -81,19 +81,24 @@ override PREMULTIPLY: bool = false;
 @group(0) @binding(8) var dst_rgba16float: texture_storage_2d<rgba16float, write>;
 @group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>;
 
+// The values of EDGE: how a tap index outside the axis is mapped.
+const EDGE_IN_RANGE: u32 = 0u; // no mapping: the host's taps are in range
+const EDGE_CLAMP: u32 = 1u;
+const EDGE_REFLECT: u32 = 2u;  // half-sample symmetric
+const EDGE_WRAP: u32 = 3u;
+
 // Maps a tap index to the index it reads on an axis of length n, as
-// EdgeMode::map does on the CPU (EDGE: 0 in range, 1 clamp, 2 reflect
-// half-sample symmetric, 3 wrap).
+// EdgeMode::map does on the CPU.
 fn map_edge(j: i32, n: i32) -> i32 {
-    if (EDGE == 1u) {
+    if (EDGE == EDGE_CLAMP) {
         return clamp(j, 0, n - 1);
-    } else if (EDGE == 2u) {
+    } else if (EDGE == EDGE_REFLECT) {
         let p = 2 * n;
         var m = j % p;
         if (m < 0) { m = m + p; }
         if (m >= n) { m = p - 1 - m; }
         return m;
-    } else if (EDGE == 3u) {
+    } else if (EDGE == EDGE_WRAP) {
         var m = j % n;
         if (m < 0) { m = m + n; }
         return m;

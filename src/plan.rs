@@ -88,11 +88,12 @@ pub enum TapGuard {
 
 impl TapGuard {
     /// The shaders' `NONFINITE` override.
-    pub fn shader_code(self) -> u32 {
+    pub fn shader_code(self) -> crate::shaders::codes::Nonfinite {
+        use crate::shaders::codes::Nonfinite;
         match self {
-            TapGuard::Propagate => 0,
-            TapGuard::Zero => 1,
-            TapGuard::Unneeded => 2,
+            TapGuard::Propagate => Nonfinite::Propagate,
+            TapGuard::Zero => Nonfinite::Zero,
+            TapGuard::Unneeded => Nonfinite::Unneeded,
         }
     }
 }

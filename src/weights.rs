@@ -25,6 +25,7 @@
 //!   its `EDGE` override).
 
 use crate::filter::Filter;
+use crate::shaders::codes;
 
 /// What an input index outside `[0, n)` reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -70,20 +71,20 @@ impl EdgeMode {
         }
     }
 
-    /// The shader's `EDGE` override value: 0 means "indices are already in
-    /// range" (renormalise, zero, and pre-gathered tiles).
-    pub fn shader_code(self) -> u32 {
+    /// The shaders' `EDGE` override: renormalise and zero leave the indices
+    /// in range, as do the tiles the host gathers.
+    pub fn shader_code(self) -> codes::Edge {
         match self {
-            EdgeMode::Renormalise | EdgeMode::Zero => 0,
-            EdgeMode::Clamp => 1,
-            EdgeMode::Reflect => 2,
-            EdgeMode::Wrap => 3,
+            EdgeMode::Renormalise | EdgeMode::Zero => codes::Edge::InRange,
+            EdgeMode::Clamp => codes::Edge::Clamp,
+            EdgeMode::Reflect => codes::Edge::Reflect,
+            EdgeMode::Wrap => codes::Edge::Wrap,
         }
     }
 
     /// Whether table indices can fall outside `[0, n)` and need [`Self::map`].
     pub fn maps_indices(self) -> bool {
-        self.shader_code() != 0
+        self.shader_code() != codes::Edge::InRange
     }
 
     /// Maps a possibly outside index to the one it reads, for `n ≥ 1`.

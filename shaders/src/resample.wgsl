@@ -75,7 +75,7 @@ override NONFINITE: u32 = 0u;
 // One tap's contribution under the NONFINITE policy; `bad` collects the
 // channels that saw a non-finite value.
 fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
-    if (NONFINITE == 2u) {
+    if (NONFINITE == NONFINITE_UNNEEDED) {
         return w * v;
     }
     let nf = nonfinite(v);
@@ -86,7 +86,7 @@ fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
 // The output value: NaN in the channels that saw a non-finite value, when
 // propagating.
 fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
-    if (NONFINITE == 0u) {
+    if (NONFINITE == NONFINITE_PROPAGATE) {
         return select(acc, nan4(), bad);
     }
     return acc;

@@ -240,7 +240,7 @@ override ONE_FINISH: bool = false;
 
 // A value as a tap reads it: under NONFINITE 1, NaN and infinity read as 0.
 fn screen(v: vec4<f32>) -> vec4<f32> {
-    if (NONFINITE == 1u) {
+    if (NONFINITE == NONFINITE_ZERO) {
         return select(v, vec4<f32>(0.0), nonfinite(v));
     }
     return v;
@@ -250,7 +250,7 @@ fn screen(v: vec4<f32>) -> vec4<f32> {
 // the loaded bits, which no compiler may change: one that assumes finite
 // floats may fold away a NaN that arithmetic would have carried.
 fn seen(bad: vec4<bool>, v: vec4<f32>) -> vec4<bool> {
-    if (NONFINITE == 0u) {
+    if (NONFINITE == NONFINITE_PROPAGATE) {
         return bad | nonfinite(v);
     }
     return bad;
@@ -258,7 +258,7 @@ fn seen(bad: vec4<bool>, v: vec4<f32>) -> vec4<bool> {
 
 // The output value: NaN in the channels that saw a non-finite tap.
 fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
-    if (NONFINITE == 0u) {
+    if (NONFINITE == NONFINITE_PROPAGATE) {
         return select(acc, nan4(), bad);
     }
     return acc;

@@ -122,6 +122,23 @@ override FILTER: u32 = 0u;
 override WINDOW: u32 = 0u;
 override PATTERN: u32 = 1u;
 
+// The values of FILTER, WINDOW and PATTERN.
+const FILTER_BOX: u32 = 0u;
+const FILTER_TRIANGLE: u32 = 1u;
+const FILTER_CUBIC: u32 = 2u;         // params.b, params.c
+const FILTER_GAUSSIAN: u32 = 3u;      // params.sigma
+const FILTER_SINC: u32 = 4u;          // params.lobes
+const FILTER_WINDOWED_SINC: u32 = 5u; // params.lobes, WINDOW
+const WINDOW_LANCZOS: u32 = 0u;
+const WINDOW_HANN: u32 = 1u;
+const WINDOW_HAMMING: u32 = 2u;
+const WINDOW_BLACKMAN: u32 = 3u;
+const WINDOW_KAISER: u32 = 4u;        // params.beta
+const WINDOW_WELCH: u32 = 5u;
+const PATTERN_GRID: u32 = 0u;
+const PATTERN_JITTER: u32 = 1u;
+const PATTERN_SOBOL: u32 = 2u;        // Owen-scrambled
+
 const SUB_BITS: u32 = 13u;
 const SUB: i32 = 8192;
 const GUARD_FRACTION: f32 = 0.5;
@@ -179,12 +196,12 @@ fn isqrt(v: u32) -> u32 {
 // exact, random positions at the middle of one of 4096 steps (odd values).
 fn sample_pos(cx: i32, cy: i32, s: u32, n: u32) -> vec2<u32> {
     let full = 1u << SUB_BITS;
-    if (PATTERN == 0u) {
+    if (PATTERN == PATTERN_GRID) {
         let m = isqrt(n);
         let a = s % m;
         let b = s / m;
         return vec2<u32>(((2u * a + 1u) * full) / (2u * m), ((2u * b + 1u) * full) / (2u * m));
-    } else if (PATTERN == 1u) {
+    } else if (PATTERN == PATTERN_JITTER) {
         let m = isqrt(n);
         let a = s % m;
         let b = s / m;
@@ -300,29 +317,29 @@ fn bessel_i0_scaled(x: f32) -> f32 {
 }
 
 fn window(t: f32) -> f32 {
-    if (WINDOW == 0u) {
+    if (WINDOW == WINDOW_LANCZOS) {
         return sinc(t);
-    } else if (WINDOW == 1u) {
+    } else if (WINDOW == WINDOW_HANN) {
         return 0.5 + 0.5 * cos_pi(t);
-    } else if (WINDOW == 2u) {
+    } else if (WINDOW == WINDOW_HAMMING) {
         return 0.54 + 0.46 * cos_pi(t);
-    } else if (WINDOW == 3u) {
+    } else if (WINDOW == WINDOW_BLACKMAN) {
         return 0.42 + 0.5 * cos_pi(t) + 0.08 * cos_pi(2.0 * t);
-    } else if (WINDOW == 4u) {
+    } else if (WINDOW == WINDOW_KAISER) {
         let s = sqrt(max(1.0 - t * t, 0.0));
         let beta = params.beta;
         return bessel_i0_scaled(beta * s) / params.i0_beta * exp(beta * (s - 1.0));
     }
-    return 1.0 - t * t;
+    return 1.0 - t * t; // WINDOW_WELCH
 }
 
 fn kernel(x: f32) -> f32 {
     let ax = abs(x);
-    if (FILTER == 0u) {
+    if (FILTER == FILTER_BOX) {
         return select(0.0, 1.0, x >= -0.5 && x < 0.5);
-    } else if (FILTER == 1u) {
+    } else if (FILTER == FILTER_TRIANGLE) {
         return max(1.0 - ax, 0.0);
-    } else if (FILTER == 2u) {
+    } else if (FILTER == FILTER_CUBIC) {
         let b = params.b;
         let c = params.c;
         if (ax < 1.0) {
@@ -331,12 +348,13 @@ fn kernel(x: f32) -> f32 {
             return ((((-b - 6.0 * c) * ax + (6.0 * b + 30.0 * c)) * ax + (-12.0 * b - 48.0 * c)) * ax + (8.0 * b + 24.0 * c)) / 6.0;
         }
         return 0.0;
-    } else if (FILTER == 3u) {
+    } else if (FILTER == FILTER_GAUSSIAN) {
         let s = params.sigma;
         return select(0.0, exp(-x * x / (2.0 * s * s)), ax < 4.0 * s);
-    } else if (FILTER == 4u) {
+    } else if (FILTER == FILTER_SINC) {
         return select(0.0, sinc(x), ax < params.lobes);
     }
+    // FILTER_WINDOWED_SINC
     if (ax >= params.lobes) {
         return 0.0;
     }

@@ -6,8 +6,7 @@ use wgpu::util::DeviceExt;
 use super::context::{buffer_entry, compute_pipeline, storage_entry};
 use super::{GpuContext, GpuError};
 
-/// The shader source.
-pub const SQ_ERROR_WGSL: &str = include_str!("../../shaders/sq_error.wgsl");
+use crate::shaders::sq_error::{Params, SOURCE};
 
 /// Workgroups per sum, at most: their partial sums fill 256 bytes, the
 /// storage-offset alignment, so results can sit side by side in one buffer.
@@ -15,15 +14,6 @@ pub const MAX_GROUPS: u32 = 64;
 
 /// Bytes one result occupies in a partial-sum buffer.
 pub const RESULT_BYTES: u64 = MAX_GROUPS as u64 * 4;
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    n: u32,
-    groups: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 /// Squared-error sums on one device.
 #[derive(Debug)]
@@ -44,7 +34,7 @@ impl GpuSqError {
         let d = &ctx.device;
         let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sq_error.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SQ_ERROR_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
         });
         let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sq_error"),
@@ -80,7 +70,7 @@ impl GpuSqError {
         if u64::from(n).div_ceil(u64::from(groups) * 64) > super::LOOP_BUDGET {
             return Err(GpuError::TooLarge(format!("{n} elements: more than one squared-error sum takes")));
         }
-        let p = Params { n, groups, pad0: 0, pad1: 0 };
+        let p = Params { n, groups, ..Params::default() };
         let ub = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("sq_error params"),
             contents: bytemuck::bytes_of(&p),

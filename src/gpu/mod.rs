@@ -20,6 +20,10 @@ pub use context::GpuContext;
 pub use image_pass::StageTimes;
 pub use resample::{DeviceJob, DeviceSource, GpuResampler, PreparedJob, TileLimits};
 pub use texture::{TextureParams, TextureResampler};
+// The route switches are for tests and benchmarks, not a user setting.
+#[cfg(not(feature = "internals"))]
+pub(crate) use tuning::{RowSync, Tuning};
+#[cfg(feature = "internals")]
 pub use tuning::{RowSync, Tuning};
 pub use zoneplate::GpuZonePlate;
 

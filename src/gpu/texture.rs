@@ -28,8 +28,7 @@ use crate::filter::Filter;
 use crate::plan::{Plan, ResizeSpec};
 use crate::weights::{EdgeMode, WeightTable};
 
-/// The shader source.
-pub const RESAMPLE_TEXTURE_WGSL: &str = include_str!("../../shaders/resample_texture.wgsl");
+use crate::shaders::resample_texture::{Overrides, Params, SOURCE};
 
 /// What to do, beyond the two textures' sizes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,20 +108,6 @@ pub fn upload_rgba32f(
     upload_texture(device, queue, label, size, wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(pixels))
 }
 
-/// The shader's `Params` uniform (layout in the shader header).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    src_width: u32,
-    src_height: u32,
-    dst_width: u32,
-    dst_height: u32,
-    row0: u32,
-    rows: u32,
-    v0: i32,
-    mid_rows: u32,
-}
-
 /// Weight tables of one geometry, on the device.
 struct GeometryTables {
     plan: Plan,
@@ -144,7 +129,7 @@ pub struct TextureResampler {
     pipelines: Pipelines<(&'static str, EdgeMode, bool)>,
     tables: Tables<TableKey, Arc<GeometryTables>>,
     /// Band shaping limits (the intermediate band must fit one binding).
-    pub limits: TileLimits,
+    limits: TileLimits,
 }
 
 impl std::fmt::Debug for TextureResampler {
@@ -169,11 +154,18 @@ fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl TextureResampler {
+    /// The band shaping limits, to lower them so that tests force bands
+    /// (feature `internals`).
+    #[cfg(feature = "internals")]
+    pub fn limits_mut(&mut self) -> &mut TileLimits {
+        &mut self.limits
+    }
+
     /// Compiles the shader on the caller's device.
     pub fn new(device: &wgpu::Device) -> TextureResampler {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("resample_texture.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(RESAMPLE_TEXTURE_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
         });
         let h_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("resample_texture horizontal"),
@@ -249,7 +241,7 @@ impl TextureResampler {
                 bind_group_layouts: &[Some(layout)],
                 immediate_size: 0,
             });
-            let constants = [("EDGE", f64::from(edge.shader_code())), ("PREMULTIPLY", f64::from(u8::from(premul)))];
+            let constants = Overrides { edge: edge.shader_code(), premultiply: premul }.constants();
             compute_pipeline(&self.device, &pl, &self.module, entry, &constants)
         })
     }
@@ -428,14 +420,5 @@ impl TextureResampler {
             }
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn params_match_the_shader_table() {
-        let info = crate::shaders::find("resample_texture").expect("in the table");
-        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
     }
 }

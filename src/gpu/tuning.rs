@@ -4,8 +4,8 @@
 //! the simpler code it replaces, and are not a user setting.
 
 /// Which routes a [`GpuResampler`](super::GpuResampler) takes. Every
-/// combination gives the same output bits for finite values.
-#[doc(hidden)]
+/// combination gives the same output bits for finite values. Public with
+/// the feature `internals` only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Tuning {
     /// [`GpuResampler::run`](super::GpuResampler::run) may take the image
@@ -43,7 +43,6 @@ impl Tuning {
 }
 
 /// Which fused jobs run with a workgroup barrier per step (`ROW_SYNC`).
-#[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RowSync {
     /// None.

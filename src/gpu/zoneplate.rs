@@ -15,8 +15,8 @@ use crate::zoneplate::cell_reach;
 use crate::zoneplate::exact::kernel_integral;
 use crate::zoneplate::Plane;
 
-/// The shader source.
-pub const ZONEPLATE_WGSL: &str = include_str!("../../shaders/zoneplate.wgsl");
+use crate::shaders::codes;
+use crate::shaders::zoneplate::{Overrides, Params, SOURCE};
 
 /// Most sample evaluations in one submission (about 0.1–0.3 s on lavapipe).
 pub const MAX_SAMPLES_PER_DISPATCH: u64 = 1 << 24;
@@ -34,60 +34,27 @@ fn inner_cost(filter: &Filter, pattern: crate::zoneplate::pattern::Pattern, max_
     1 + sobol + kaiser
 }
 
-/// The shader's `Params` uniform (layout in the shader header).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    width: u32,
-    height: u32,
-    row0: u32,
-    rows: u32,
-    centre_x: i32,
-    centre_y: i32,
-    t: [u32; 3],
-    seed: u32,
-    spp: u32,
-    margin: u32,
-    map_stride: u32,
-    map_rows: u32,
-    reach_lo: i32,
-    reach_hi: i32,
-    b: f32,
-    c: f32,
-    sigma: f32,
-    lobes: f32,
-    beta: f32,
-    support: f32,
-    norm2: f32,
-    i0_beta: f32,
-    cy_lo: i32,
-    cy_hi: i32,
-    s0: u32,
-    s1: u32,
-    flags: u32,
-    pad: [u32; 3],
-}
-
 /// The `FILTER` and `WINDOW` overrides and the f32 parameters
 /// `[b, c, sigma, lobes, beta, support]` of a kernel.
-pub fn kernel_shader_params(filter: &Filter) -> (u32, u32, [f32; 6]) {
+pub fn kernel_shader_params(filter: &Filter) -> (codes::Filter, codes::Window, [f32; 6]) {
+    use codes::{Filter as F, Window as W};
     let support = filter.support() as f32;
     match *filter {
-        Filter::Box => (0, 0, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
-        Filter::Triangle => (1, 0, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
-        Filter::Cubic { b, c } => (2, 0, [b as f32, c as f32, 0.0, 0.0, 0.0, support]),
-        Filter::Gaussian { sigma } => (3, 0, [0.0, 0.0, sigma as f32, 0.0, 0.0, support]),
-        Filter::Sinc { lobes } => (4, 0, [0.0, 0.0, 0.0, lobes as f32, 0.0, support]),
+        Filter::Box => (F::Box, W::Lanczos, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
+        Filter::Triangle => (F::Triangle, W::Lanczos, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
+        Filter::Cubic { b, c } => (F::Cubic, W::Lanczos, [b as f32, c as f32, 0.0, 0.0, 0.0, support]),
+        Filter::Gaussian { sigma } => (F::Gaussian, W::Lanczos, [0.0, 0.0, sigma as f32, 0.0, 0.0, support]),
+        Filter::Sinc { lobes } => (F::Sinc, W::Lanczos, [0.0, 0.0, 0.0, lobes as f32, 0.0, support]),
         Filter::WindowedSinc { window, lobes } => {
             let (w, beta) = match window {
-                Window::Lanczos => (0, 0.0),
-                Window::Hann => (1, 0.0),
-                Window::Hamming => (2, 0.0),
-                Window::Blackman => (3, 0.0),
-                Window::Kaiser { beta } => (4, beta as f32),
-                Window::Welch => (5, 0.0),
+                Window::Lanczos => (W::Lanczos, 0.0),
+                Window::Hann => (W::Hann, 0.0),
+                Window::Hamming => (W::Hamming, 0.0),
+                Window::Blackman => (W::Blackman, 0.0),
+                Window::Kaiser { beta } => (W::Kaiser, beta as f32),
+                Window::Welch => (W::Welch, 0.0),
             };
-            (5, w, [0.0, 0.0, 0.0, lobes as f32, beta, support])
+            (F::WindowedSinc, w, [0.0, 0.0, 0.0, lobes as f32, beta, support])
         }
     }
 }
@@ -98,7 +65,7 @@ pub struct GpuZonePlate {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(u32, u32, u32), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<Overrides, wgpu::ComputePipeline>>,
 }
 
 impl std::fmt::Debug for GpuZonePlate {
@@ -113,7 +80,7 @@ impl GpuZonePlate {
         let device = &ctx.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("zoneplate.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(ZONEPLATE_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("zoneplate"),
@@ -138,17 +105,24 @@ impl GpuZonePlate {
     /// f64 at the same f32 arguments.
     pub fn kernel_values(&self, filter: &Filter, xs: &[f32]) -> Result<Vec<f32>, GpuError> {
         let (fkind, wkind, kp) = kernel_shader_params(filter);
-        let constants = [("FILTER", f64::from(fkind)), ("WINDOW", f64::from(wkind)), ("PATTERN", 1.0)];
+        let constants = Overrides { filter: fkind, window: wkind, ..Overrides::default() }.constants();
         let device = &self.ctx.device;
         let pipeline = compute_pipeline(device, &self.pipeline_layout, &self.module, "kernel_values", &constants);
-        let mut p: Params = bytemuck::Zeroable::zeroed();
-        p.width = xs.len() as u32;
-        (p.b, p.c, p.sigma, p.lobes, p.beta, p.support) = (kp[0], kp[1], kp[2], kp[3], kp[4], kp[5]);
-        p.i0_beta = match filter {
-            Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => {
-                crate::filter::bessel_i0_scaled(*beta) as f32
-            }
-            _ => 1.0,
+        let p = Params {
+            width: xs.len() as u32,
+            b: kp[0],
+            c: kp[1],
+            sigma: kp[2],
+            lobes: kp[3],
+            beta: kp[4],
+            support: kp[5],
+            i0_beta: match filter {
+                Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => {
+                    crate::filter::bessel_i0_scaled(*beta) as f32
+                }
+                _ => 1.0,
+            },
+            ..Params::default()
         };
         let init = |label, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
@@ -194,14 +168,12 @@ impl GpuZonePlate {
         self.ctx.read_buffer(encoder, &out, xs.len())
     }
 
-    fn pipeline(&self, key: (u32, u32, u32)) -> wgpu::ComputePipeline {
+    fn pipeline(&self, key: Overrides) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         cache
             .entry(key)
             .or_insert_with(|| {
-                let constants =
-                    [("FILTER", f64::from(key.0)), ("WINDOW", f64::from(key.1)), ("PATTERN", f64::from(key.2))];
-                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, "render", &constants)
+                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, "render", &key.constants())
             })
             .clone()
     }
@@ -210,7 +182,7 @@ impl GpuZonePlate {
     /// pattern needs, so that timing a render can leave compilation out.
     pub fn prepare(&self, filter: &Filter, pattern: crate::zoneplate::pattern::Pattern) {
         let (fkind, wkind, _) = kernel_shader_params(filter);
-        self.pipeline((fkind, wkind, pattern.shader_code()));
+        self.pipeline(Overrides { filter: fkind, window: wkind, pattern: pattern.shader_code() });
     }
 
     /// Renders the plate; values are returned in f64 for comparison.
@@ -220,7 +192,7 @@ impl GpuZonePlate {
         let (lo, hi) = cell_reach(spec.filter.support());
         let cells = ((hi - lo + 1) * (hi - lo + 1)) as u64;
         let (fkind, wkind, kp) = kernel_shader_params(&spec.filter);
-        let pipeline = self.pipeline((fkind, wkind, spec.pattern.shader_code()));
+        let pipeline = self.pipeline(Overrides { filter: fkind, window: wkind, pattern: spec.pattern.shader_code() });
         let (spp, map, map_geom): (u32, Vec<u32>, (u32, u32, u32)) = match spec.spp {
             Spp::Uniform(n) => (n, vec![0u32; 4], (0, 1, 1)),
             Spp::Map(m) => (0, m.spp.clone(), (m.margin as u32, m.stride as u32, m.rows as u32)),
@@ -310,6 +282,7 @@ impl GpuZonePlate {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
+        let t = zp.phase_rate_limbs();
         let mut p = Params {
             width: w as u32,
             height: h as u32,
@@ -317,7 +290,9 @@ impl GpuZonePlate {
             rows: 0,
             centre_x: zp.centre_fixed.0 as i32,
             centre_y: zp.centre_fixed.1 as i32,
-            t: zp.phase_rate_limbs(),
+            t0: t[0],
+            t1: t[1],
+            t2: t[2],
             seed: spec.seed,
             spp,
             margin: map_geom.0,
@@ -342,8 +317,7 @@ impl GpuZonePlate {
             cy_hi: 0,
             s0: 0,
             s1: 0,
-            flags: 0,
-            pad: [0; 3],
+            ..Params::default()
         };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut data = vec![0.0f64; w * h];
@@ -418,14 +392,5 @@ impl GpuZonePlate {
             return Err(GpuError::Wgpu { stage: "zone plate", message: e.to_string() });
         }
         Ok((Plane { width: w, height: h, data }, RenderStats { samples, guarded: u64::from(st[0]) }))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn params_match_the_shader_table() {
-        let info = crate::shaders::find("zoneplate").expect("in the table");
-        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
     }
 }

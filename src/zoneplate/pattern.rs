@@ -59,11 +59,12 @@ impl Pattern {
     }
 
     /// The shader's `PATTERN` override.
-    pub fn shader_code(self) -> u32 {
+    pub fn shader_code(self) -> crate::shaders::codes::Pattern {
+        use crate::shaders::codes::Pattern as Code;
         match self {
-            Pattern::Grid => 0,
-            Pattern::Jitter => 1,
-            Pattern::Sobol => 2,
+            Pattern::Grid => Code::Grid,
+            Pattern::Jitter => Code::Jitter,
+            Pattern::Sobol => Code::Sobol,
         }
     }
 

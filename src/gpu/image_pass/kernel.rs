@@ -7,6 +7,7 @@ use super::Conv;
 use crate::fused::SEGMENT_ROWS;
 use crate::pixel::Layout;
 use crate::plan::TapGuard;
+use crate::shaders::resample_image::Overrides;
 use crate::weights::EdgeMode;
 
 /// A block kernel's shape.
@@ -88,51 +89,41 @@ impl Key {
         }
     }
 
-    /// The pipeline-overridable constants, by name (booleans as 0 or 1).
-    pub fn constants(&self) -> Vec<(&'static str, f64)> {
-        let b = |v: bool| f64::from(u8::from(v));
-        let channels = |l: Option<Layout>| l.map_or(0.0, |l| l.channels.count() as f64);
-        let bytes = |l: Option<Layout>| l.map_or(1.0, |l| l.depth.bytes() as f64);
+    /// The shader's overrides for this pipeline.
+    pub fn overrides(&self) -> Overrides {
+        let channels = |l: Option<Layout>| l.map_or(0, |l| l.channels.count() as u32);
+        let bytes = |l: Option<Layout>| l.map_or(1, |l| l.depth.bytes() as u32);
         let c = self.conv;
-        let mut constants = vec![
-            ("EDGE", f64::from(self.edge.shader_code())),
-            ("NONFINITE", f64::from(self.nonfinite.shader_code())),
-            ("SRC_CHANNELS", channels(self.src)),
-            ("SRC_BYTES", bytes(self.src)),
-            ("DST_CHANNELS", channels(self.dst)),
-            ("DST_BYTES", bytes(self.dst)),
-            ("GREY", b(c.grey)),
-            ("DECODE", b(c.decode)),
-            ("PREMULTIPLY", b(c.premultiply)),
-            ("ENCODE", b(c.encode)),
-            ("LINEARISE", b(c.linearise)),
-            ("UNPREMULTIPLY", b(c.unpremultiply)),
-            ("SRC_BUF", b(self.src_buf)),
-        ];
-        let block = |shape: BlockShape, whole: bool| {
+        let mut o = Overrides {
+            edge: self.edge.shader_code(),
+            nonfinite: self.nonfinite.shader_code(),
+            src_channels: channels(self.src),
+            src_bytes: bytes(self.src),
+            dst_channels: channels(self.dst),
+            dst_bytes: bytes(self.dst),
+            grey: c.grey,
+            decode: c.decode,
+            premultiply: c.premultiply,
+            encode: c.encode,
+            linearise: c.linearise,
+            unpremultiply: c.unpremultiply,
+            src_buf: self.src_buf,
+            ..Overrides::default()
+        };
+        let mut block = |shape: BlockShape, whole: bool| {
             debug_assert!(shape.span as usize <= MAX_SPAN);
-            [
-                ("BLOCK_SPAN", f64::from(shape.span)),
-                ("REPEAT", f64::from(shape.repeat)),
-                ("REACH_LO", f64::from(shape.reach.0)),
-                ("REACH_HI", f64::from(shape.reach.1)),
-                ("WHOLE_BLOCKS", b(whole)),
-            ]
+            (o.block_span, o.repeat, o.reach_lo, o.reach_hi) = (shape.span, shape.repeat, shape.reach.0, shape.reach.1);
+            o.whole_blocks = whole;
         };
         match self.kernel {
             Kernel::PerOutput { .. } | Kernel::Pack => {}
-            Kernel::Blocks { shape, whole_blocks, .. } => constants.extend(block(shape, whole_blocks)),
+            Kernel::Blocks { shape, whole_blocks, .. } => block(shape, whole_blocks),
             Kernel::Fused { shape, slots, one_finish, row_sync, whole_blocks } => {
-                constants.extend(block(shape, whole_blocks));
-                constants.extend([
-                    ("SLOTS", f64::from(slots)),
-                    ("SEGMENT", SEGMENT_ROWS as f64),
-                    ("ROW_SYNC", b(row_sync)),
-                    ("ONE_FINISH", b(one_finish)),
-                ]);
+                block(shape, whole_blocks);
+                (o.slots, o.segment, o.row_sync, o.one_finish) = (slots, SEGMENT_ROWS as u32, row_sync, one_finish);
             }
         }
-        constants
+        o
     }
 }
 
@@ -171,7 +162,7 @@ mod tests {
                 },
             };
             assert!(info.entry_points.iter().any(|e| e.name == key.entry_point()), "{kernel:?}");
-            let set: Vec<(String, f64)> = key.constants().into_iter().map(|(n, v)| (n.to_string(), v)).collect();
+            let set: Vec<(String, f64)> = key.overrides().constants().map(|(n, v)| (n.to_string(), v)).into();
             info.check_overrides(&set).unwrap_or_else(|e| panic!("{kernel:?}: {e}"));
         }
     }

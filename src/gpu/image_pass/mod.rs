@@ -52,8 +52,7 @@ use crate::fused::SEGMENT_ROWS;
 use crate::pixel::{Depth, Layout, Light};
 use crate::weights::WeightTable;
 
-/// The shader source.
-pub const RESAMPLE_IMAGE_WGSL: &str = include_str!("../../../shaders/resample_image.wgsl");
+use crate::shaders::resample_image::{Params, SOURCE};
 
 /// Workgroup width of both entry points.
 const WG: u32 = 64;
@@ -64,20 +63,6 @@ const BAND_ALIGN: usize = 64;
 
 // Fused bands hold whole segments.
 const _: () = assert!(BAND_ALIGN % SEGMENT_ROWS == 0);
-
-/// The shader's `Params` uniform (layout in the shader header).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    dst_width: u32,
-    rows: u32,
-    row0: u32,
-    dst_stride: u32,
-    src_width: u32,
-    src_height: u32,
-    src_stride: u32,
-    src_row0: u32,
-}
 
 impl Params {
     /// A band of `rows` output rows from `row0`, `dst_width` wide with rows
@@ -304,7 +289,7 @@ impl ImagePasses {
         let device = &ctx.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("resample_image.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(RESAMPLE_IMAGE_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
         });
         use wgpu::TextureFormat as F;
         let fusable = device.limits().max_storage_textures_per_shader_stage >= 5;
@@ -437,8 +422,9 @@ impl ImagePasses {
     /// waits for all of its pipelines at once ([`ImageJob::resolved`]).
     fn pipeline(&self, key: Key) -> Pending {
         let (device, layout, module) = (self.ctx.device.clone(), self.pipeline_layout.clone(), self.module.clone());
-        self.pipelines
-            .spawn(key, move || compute_pipeline(&device, &layout, &module, key.entry_point(), &key.constants()))
+        self.pipelines.spawn(key, move || {
+            compute_pipeline(&device, &layout, &module, key.entry_point(), &key.overrides().constants())
+        })
     }
 
     /// A table as an `Rgba32Uint` texture (layouts in the shader header):
@@ -565,13 +551,4 @@ fn raw_rows(bytes: &[u8], row: usize, pitch: usize) -> std::borrow::Cow<'_, [u8]
         o[..row].copy_from_slice(r);
     }
     std::borrow::Cow::Owned(out)
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn params_match_the_shader_table() {
-        let info = crate::shaders::find("resample_image").expect("in the table");
-        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
-    }
 }

@@ -27,9 +27,6 @@ use crate::weights::{EdgeMode, WeightTable};
 pub use device::{DeviceSource, PreparedJob};
 use tiled::table_bytes;
 
-/// The shader source, embedded so that the binary is self-contained.
-pub const RESAMPLE_WGSL: &str = include_str!("../../../shaders/resample.wgsl");
-
 /// Workgroup width of both entry points (see the shader header).
 pub const WORKGROUP_X: u32 = 64;
 
@@ -51,19 +48,7 @@ impl Axis {
     }
 }
 
-/// The shader's `Params` uniform (layout in the shader header).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    src_width: u32,
-    src_rows: u32,
-    dst_width: u32,
-    dst_rows: u32,
-    axis_len: u32,
-    tap_base: i32,
-    table_offset: u32,
-    pad: u32,
-}
+use crate::shaders::resample::{Overrides, Params, SOURCE};
 
 /// Workgroups for a pass writing `p.dst_width × p.dst_rows` pixels.
 fn groups(p: &Params) -> (u32, u32) {
@@ -137,8 +122,8 @@ pub struct GpuResampler {
     pipelines: Pipelines<(Axis, EdgeMode, Variant, u32)>,
     /// Device copies of recently used tables, by table identity.
     tables: Tables<u64, GpuTable>,
-    /// Tile shaping limits; lower them to force tiling in tests.
-    pub limits: TileLimits,
+    /// Tile shaping limits.
+    limits: TileLimits,
     /// The image path (`shaders/resample_image.wgsl`).
     image: super::image_pass::ImagePasses,
     /// Whether [`run`](Self::run) may take the image path ([`Tuning`]).
@@ -157,17 +142,34 @@ impl std::fmt::Debug for GpuResampler {
 impl GpuResampler {
     /// Compiles the shader on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> GpuResampler {
-        GpuResampler::with_tuning(ctx, Tuning::for_adapter(&ctx.info))
+        GpuResampler::build(ctx, Tuning::for_adapter(&ctx.info))
     }
 
     /// [`new`](Self::new) with the routes `tuning` chooses: for tests and
-    /// benchmarks that compare a route with the simpler code.
-    #[doc(hidden)]
+    /// benchmarks that compare a route with the simpler code (feature
+    /// `internals`).
+    #[cfg(feature = "internals")]
     pub fn with_tuning(ctx: &GpuContext, tuning: Tuning) -> GpuResampler {
+        GpuResampler::build(ctx, tuning)
+    }
+
+    /// The tile shaping limits this device allows.
+    pub fn limits(&self) -> &TileLimits {
+        &self.limits
+    }
+
+    /// The tile shaping limits, to lower them so that tests force tiling
+    /// (feature `internals`).
+    #[cfg(feature = "internals")]
+    pub fn limits_mut(&mut self) -> &mut TileLimits {
+        &mut self.limits
+    }
+
+    fn build(ctx: &GpuContext, tuning: Tuning) -> GpuResampler {
         let device = &ctx.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("resample.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(RESAMPLE_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("resample"),
@@ -220,12 +222,14 @@ impl GpuResampler {
 
     fn pipeline(&self, axis: Axis, edge: EdgeMode, v: Variant, taps: u32) -> wgpu::ComputePipeline {
         self.pipelines.get((axis, edge, v, taps), || {
-            let constants = [
-                ("EDGE", f64::from(edge.shader_code())),
-                ("CHANNELS", f64::from(v.channels)),
-                ("TAPS", f64::from(taps)),
-                ("NONFINITE", f64::from(v.nonfinite.shader_code())),
-            ];
+            let constants = Overrides {
+                edge: edge.shader_code(),
+                channels: v.channels,
+                taps,
+                nonfinite: v.nonfinite.shader_code(),
+                ..Overrides::default()
+            }
+            .constants();
             compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
         })
     }
@@ -478,8 +482,8 @@ impl GpuResampler {
     }
 
     /// The image path itself, for tests and benchmarks that look at the
-    /// steps a job took.
-    #[doc(hidden)]
+    /// steps a job took (feature `internals`).
+    #[cfg(feature = "internals")]
     pub fn image_passes(&self) -> &super::image_pass::ImagePasses {
         &self.image
     }
@@ -556,9 +560,7 @@ impl GpuResampler {
                 dst_width: nw as u32,
                 dst_rows: nh as u32,
                 axis_len: if axis == Axis::H { w as u32 } else { h as u32 },
-                tap_base: 0,
-                table_offset: 0,
-                pad: 0,
+                ..Params::default()
             };
             let ub = self.uniform(&p);
             let bind = self.bind_group(&ub, &gt, &current, &target);
@@ -646,20 +648,5 @@ pub fn unpack(v: &[f32], c: u32) -> Vec<[f32; 4]> {
         2 => v.chunks_exact(2).map(|p| [p[0], p[0], p[0], p[1]]).collect(),
         3 => v.chunks_exact(3).map(|p| [p[0], p[1], p[2], 1.0]).collect(),
         _ => v.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect(),
-    }
-}
-
-impl Params {
-    fn zeroed() -> Params {
-        bytemuck::Zeroable::zeroed()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn params_match_the_shader_table() {
-        let info = crate::shaders::find("resample").expect("in the table");
-        assert_eq!(std::mem::size_of::<super::Params>() as u32, info.params_size);
     }
 }

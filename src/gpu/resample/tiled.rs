@@ -104,7 +104,7 @@ impl GpuResampler {
             self.storage_buffer("tile src", (max_span * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_DST);
         let out_buf =
             self.storage_buffer("tile dst", (along * across) as u64 * PIXEL_BYTES, wgpu::BufferUsages::COPY_SRC);
-        let ub = self.uniform(&Params::zeroed());
+        let ub = self.uniform(&Params::default());
         let bind = self.bind_group(&ub, &gt, &in_buf, &out_buf);
         let edge = table.edge;
         let mut gathered: Vec<[f32; 4]> = Vec::with_capacity(max_span * across);
@@ -147,8 +147,7 @@ impl GpuResampler {
                     dst_rows,
                     axis_len: span as u32,
                     tap_base: lo as i32,
-                    table_offset: 0,
-                    pad: 0,
+                    ..Params::default()
                 };
                 let (tile_w, tile_h) = (dst_width as usize, dst_rows as usize);
                 let (taps, weights) = gpu_table(table, a0..a1);

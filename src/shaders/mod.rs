@@ -1,10 +1,19 @@
 //! The shader table: every WGSL file nyquist ships, with its entry points,
 //! bindings and overrides, and the naga plumbing to validate, specialise
-//! and export them. Tests check this table, each file's header comment and
-//! the parsed module against one another, so none of the three can rot.
+//! and export them.
+//!
+//! The table, each shader's `Params` uniform (`resample_image::Params`),
+//! its typed overrides (`resample_image::Overrides`) and the enums of
+//! [`codes`] are generated (`generated.rs`, by `make shaders`) from the
+//! shaders' header comments and naga's reflection of the modules, which the
+//! generator checks against each other: no name or layout is typed twice.
 
 use naga::back::PipelineConstants;
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
+
+#[rustfmt::skip]
+mod generated;
+pub use generated::*;
 
 /// An entry point and its workgroup size (as written: an override name or a
 /// number per axis).
@@ -66,158 +75,6 @@ pub struct ShaderInfo {
     /// Size in bytes of its `Params` uniform.
     pub params_size: u32,
 }
-
-const fn ep(name: &'static str, x: &'static str, y: &'static str, z: &'static str) -> EntryPoint {
-    EntryPoint { name, workgroup_size: [x, y, z], limits: &[] }
-}
-
-const fn b(binding: u32, decl: &'static str) -> Binding {
-    Binding { group: 0, binding, decl }
-}
-
-const fn ov(name: &'static str, ty: &'static str, default: f64, min: f64, max: f64) -> Override {
-    Override { name, ty, default, min, max }
-}
-
-/// Every shipped shader.
-pub const SHADERS: &[ShaderInfo] = &[
-    ShaderInfo {
-        name: "resample",
-        file: "shaders/resample.wgsl",
-        source: include_str!("../shaders/resample.wgsl"),
-        about: "one separable resampling pass over f32 storage buffers of 1 to 4 channels",
-        entry_points: &[ep("resample_h", "WG", "1", "1"), ep("resample_v", "WG", "1", "1")],
-        bindings: &[
-            b(0, "var<uniform> params: Params"),
-            b(1, "var<storage, read> taps: array<vec4<u32>>"),
-            b(2, "var<storage, read> weights: array<f32>"),
-            b(3, "var<storage, read> src: array<f32>"),
-            b(4, "var<storage, read_write> dst: array<f32>"),
-        ],
-        overrides: &[
-            ov("EDGE", "u32", 0.0, 0.0, 3.0),
-            ov("WG", "u32", 64.0, 1.0, 256.0),
-            ov("CHANNELS", "u32", 4.0, 1.0, 4.0),
-            ov("TAPS", "u32", 0.0, 0.0, 64.0),
-            ov("NONFINITE", "u32", 0.0, 0.0, 2.0),
-        ],
-        params_size: 32,
-    },
-    ShaderInfo {
-        name: "resample_image",
-        file: "shaders/resample_image.wgsl",
-        source: include_str!("../shaders/resample_image.wgsl"),
-        about: "one separable resampling pass, or both fused, from a read-only storage texture (working f32, or a stored image's bytes: grey to RGBA, 8 or 16 bits or f32) or the previous pass's buffer into a storage buffer, working or stored values: the fast host path",
-        entry_points: &[
-            ep("pass_h", "64", "1", "1"),
-            ep("pass_v", "64", "1", "1"),
-            ep("pass_h4", "64", "1", "1"),
-            ep("pass_v4", "64", "1", "1"),
-            ep("pass_pack", "64", "1", "1"),
-            EntryPoint {
-                limits: &[("maxStorageTexturesPerShaderStage", 5)],
-                ..ep("pass_hv", "64", "1", "1")
-            },
-        ],
-        bindings: &[
-            b(0, "var<uniform> params: Params"),
-            b(1, "var table: texture_storage_2d<rgba32uint, read>"),
-            b(2, "var src_f32: texture_storage_2d<rgba32float, read>"),
-            b(3, "var src_raw: texture_storage_2d<rgba32uint, read>"),
-            b(4, "var lut: texture_storage_2d<r32float, read>"),
-            b(5, "var<storage, read_write> dst_f32: array<vec4<f32>>"),
-            b(6, "var<storage, read_write> dst_raw: array<vec4<u32>>"),
-            b(7, "var<storage, read> src_buf: array<vec4<f32>>"),
-            b(8, "var schedule: texture_storage_2d<rgba32uint, read>"),
-        ],
-        overrides: &[
-            ov("EDGE", "u32", 0.0, 0.0, 3.0),
-            ov("NONFINITE", "u32", 0.0, 0.0, 2.0),
-            ov("SRC_CHANNELS", "u32", 0.0, 0.0, 4.0),
-            ov("SRC_BYTES", "u32", 1.0, 1.0, 4.0),
-            ov("DST_CHANNELS", "u32", 0.0, 0.0, 4.0),
-            ov("DST_BYTES", "u32", 1.0, 1.0, 4.0),
-            ov("GREY", "bool", 0.0, 0.0, 1.0),
-            ov("DECODE", "bool", 0.0, 0.0, 1.0),
-            ov("PREMULTIPLY", "bool", 0.0, 0.0, 1.0),
-            ov("ENCODE", "bool", 0.0, 0.0, 1.0),
-            ov("LINEARISE", "bool", 0.0, 0.0, 1.0),
-            ov("UNPREMULTIPLY", "bool", 0.0, 0.0, 1.0),
-            ov("BLOCK_SPAN", "u32", 1.0, 1.0, 24.0),
-            ov("REPEAT", "u32", 4.0, 1.0, 16.0),
-            ov("SRC_BUF", "bool", 0.0, 0.0, 1.0),
-            ov("SLOTS", "u32", 1.0, 1.0, 16.0),
-            ov("SEGMENT", "u32", 64.0, 1.0, 4096.0),
-            ov("REACH_LO", "u32", 0.0, 0.0, 4294967295.0),
-            ov("REACH_HI", "u32", 404232216.0, 0.0, 4294967295.0),
-            ov("ROW_SYNC", "bool", 0.0, 0.0, 1.0),
-            ov("WHOLE_BLOCKS", "bool", 0.0, 0.0, 1.0),
-            ov("ONE_FINISH", "bool", 0.0, 0.0, 1.0),
-        ],
-        params_size: 32,
-    },
-    ShaderInfo {
-        name: "resample_texture",
-        file: "shaders/resample_texture.wgsl",
-        source: include_str!("../shaders/resample_texture.wgsl"),
-        about: "separable resampling from a texture into a storage texture, in row bands",
-        entry_points: &[
-            ep("horizontal", "64", "1", "1"),
-            ep("vertical_rgba8unorm", "64", "1", "1"),
-            ep("vertical_rgba16float", "64", "1", "1"),
-            ep("vertical_rgba32float", "64", "1", "1"),
-        ],
-        bindings: &[
-            b(0, "var<uniform> params: Params"),
-            b(1, "var<storage, read> taps_h: array<vec4<u32>>"),
-            b(2, "var<storage, read> weights_h: array<f32>"),
-            b(3, "var<storage, read> taps_v: array<vec4<u32>>"),
-            b(4, "var<storage, read> weights_v: array<f32>"),
-            b(5, "var src: texture_2d<f32>"),
-            b(6, "var<storage, read_write> mid: array<vec4<f32>>"),
-            b(7, "var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>"),
-            b(8, "var dst_rgba16float: texture_storage_2d<rgba16float, write>"),
-            b(9, "var dst_rgba32float: texture_storage_2d<rgba32float, write>"),
-        ],
-        overrides: &[ov("EDGE", "u32", 0.0, 0.0, 3.0), ov("PREMULTIPLY", "bool", 0.0, 0.0, 1.0)],
-        params_size: 32,
-    },
-    ShaderInfo {
-        name: "sq_error",
-        file: "shaders/sq_error.wgsl",
-        source: include_str!("../shaders/sq_error.wgsl"),
-        about: "sum of squared differences of two f32 arrays, one partial sum per workgroup (RMSE readouts)",
-        entry_points: &[ep("sum_sq", "64", "1", "1")],
-        bindings: &[
-            b(0, "var<uniform> params: Params"),
-            b(1, "var<storage, read> a: array<f32>"),
-            b(2, "var<storage, read> b: array<f32>"),
-            b(3, "var<storage, read_write> partial: array<f32>"),
-        ],
-        overrides: &[],
-        params_size: 16,
-    },
-    ShaderInfo {
-        name: "zoneplate",
-        file: "shaders/zoneplate.wgsl",
-        source: include_str!("../shaders/zoneplate.wgsl"),
-        about: "supersampled zone plate with exact phase and a separable pixel filter",
-        entry_points: &[ep("render", "8", "8", "1"), ep("kernel_values", "64", "1", "1")],
-        bindings: &[
-            b(0, "var<uniform> params: Params"),
-            b(1, "var<storage, read> spp_map: array<u32>"),
-            b(2, "var<storage, read_write> out: array<f32>"),
-            b(3, "var<storage, read_write> stats: array<atomic<u32>>"),
-            b(4, "var<storage, read_write> accum: array<vec4<f32>>"),
-        ],
-        overrides: &[
-            ov("FILTER", "u32", 0.0, 0.0, 5.0),
-            ov("WINDOW", "u32", 0.0, 0.0, 5.0),
-            ov("PATTERN", "u32", 1.0, 0.0, 2.0),
-        ],
-        params_size: 128,
-    },
-];
 
 /// Looks a shader up by name.
 pub fn find(name: &str) -> Option<&'static ShaderInfo> {

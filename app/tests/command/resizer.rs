@@ -2,8 +2,7 @@
 //! are `nyquist resize`'s, so its output is the CLI's to the bit, on the GPU
 //! and on the CPU reference, and its errors name what is wrong.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::process::Command;
 

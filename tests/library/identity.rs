@@ -2,7 +2,7 @@
 //! filter, as Pillow, libvips and ImageMagick do; `filter_identity` filters
 //! it anyway.
 
-mod common;
+use crate::common;
 
 use common::asset;
 use nyquist::{Backend, Filter, Plan, ResizeOptions, Resizer};

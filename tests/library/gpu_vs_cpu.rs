@@ -7,7 +7,7 @@
 //! filter here, two passes stay below 2·33·6e-8·1.5·1.5 ≈ 9e-6: hence 1e-5.
 //! u8 outputs may differ by at most 1 LSB (a value near a rounding tie).
 
-mod common;
+use crate::common;
 
 use common::{buffer_gpu, dump_failure, gpu, gpu_paths, max_abs_diff, random_image, Rng};
 use nyquist::filter::{Filter, FilterParams};
@@ -167,9 +167,9 @@ fn tiled_path_matches_cpu_for_every_edge_mode_shift_and_crop() {
     let mut small = nyquist::gpu::GpuResampler::with_tuning(&ctx, tuning);
     // 2 KiB bindings, tiny submissions and at most 3 workgroups per
     // dimension force many tiles on a small image.
-    small.limits.max_binding_bytes = 2048;
-    small.limits.max_work = 4096;
-    small.limits.max_groups = 3;
+    small.limits_mut().max_binding_bytes = 2048;
+    small.limits_mut().max_work = 4096;
+    small.limits_mut().max_groups = 3;
     let input = premultiplied_f64(&random_image(53, 41, 5));
     for edge in EdgeMode::ALL {
         for (filter, dst, shift, crop) in [
@@ -208,7 +208,7 @@ fn images_larger_than_one_storage_binding_are_tiled_and_correct() {
         [v, 1.0 - v, ((x ^ y) % 256) as f64 / 255.0, 1.0]
     });
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (w, h), (1000, 700))).unwrap();
-    assert!((w * h * 16) as u64 > gpu().limits.max_binding_bytes, "the test image must exceed one binding");
+    assert!((w * h * 16) as u64 > gpu().limits().max_binding_bytes, "the test image must exceed one binding");
     assert!(!gpu().fits_direct(&plan));
     let cpu = nyquist::cpu::resample(&plan, &input);
     for (path, r) in gpu_paths() {
@@ -318,8 +318,8 @@ fn grey_and_opaque_images_run_with_fewer_channels_and_the_same_result() {
     let ctx = gpu().context().clone();
     let tuning = nyquist::gpu::Tuning { image_path: false, ..nyquist::gpu::Tuning::for_adapter(&ctx.info) };
     let mut small = nyquist::gpu::GpuResampler::with_tuning(&ctx, tuning);
-    small.limits.max_binding_bytes = 2048;
-    small.limits.max_work = 4096;
+    small.limits_mut().max_binding_bytes = 2048;
+    small.limits_mut().max_work = 4096;
     let base = random_image(41, 29, 23);
     let grey = |p: [f64; 4]| [p[0], p[0], p[0], p[3]];
     for (name, img, want) in [

@@ -4,7 +4,7 @@
 //! and two-pass kernels, and pass_pack) and upscaled, matches the f64
 //! reference: integer outputs within 1 LSB, f32 within a relative bound.
 
-mod common;
+use crate::common;
 
 use image::DynamicImage;
 use nyquist::gpu::image_pass::Conv;

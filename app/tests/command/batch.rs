@@ -1,8 +1,7 @@
 //! `nyquist batch`: mixed inputs, resume, overwrite, dry runs, refusals,
 //! and kills mid-run that lose nothing.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::hash::{Hash, Hasher};

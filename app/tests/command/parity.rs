@@ -4,8 +4,7 @@
 //! `ResizeOptions` and runs the library's one file pipeline, so the same
 //! options must write the same file.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! The image path (`shaders/resample_image.wgsl`): storage textures in,
 //! storage buffers out, in row bands, against the f64 reference.
 
-mod common;
+use crate::common;
 
 use common::{buffer_gpu, dump_failure, gpu, max_abs_diff, random_image};
 use nyquist::filter::Filter;
@@ -34,8 +34,8 @@ fn make(tuning: Tuning) -> GpuResampler {
 /// hundred small rows run in several 64-row bands (and submissions split
 /// after 20000 tap evaluations).
 fn banded(mut r: GpuResampler) -> GpuResampler {
-    r.limits.max_binding_bytes = 65_536;
-    r.limits.max_work = 20_000;
+    r.limits_mut().max_binding_bytes = 65_536;
+    r.limits_mut().max_work = 20_000;
     r
 }
 
@@ -307,7 +307,7 @@ fn opaque_images_stay_exactly_opaque() {
 #[test]
 fn one_band_never_exceeds_the_work_budget() {
     let mut r = make(two_pass());
-    r.limits.max_work = 64 * 40 * 12; // 64 rows of a 40-wide, 12-tap pass
+    r.limits_mut().max_work = 64 * 40 * 12; // 64 rows of a 40-wide, 12-tap pass
     let input = premultiplied(&random_image(80, 300, 14));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (80, 300), (40, 600))).unwrap();
     let job = f32_job(&r, &plan, &input, TapGuard::Unneeded);
@@ -404,7 +404,7 @@ fn fused_jobs_match_the_reference_and_the_two_pass_kernels() {
     // buffer in place). The two-pass block kernels add the same nonzero
     // products in the same order.
     let narrow = |mut r: GpuResampler| {
-        r.limits.max_binding_bytes = 262_144;
+        r.limits_mut().max_binding_bytes = 262_144;
         r
     };
     let whole = make(staged());

@@ -1,8 +1,7 @@
 //! The command line as a user meets it: exit codes, one-line errors, no
 //! output on failure, layouts written back, and every --help.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output};

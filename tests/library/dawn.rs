@@ -3,7 +3,7 @@
 //! each small-range override at both ends of its range, at WebGPU's
 //! default limits (an entry point that states a higher limit in its header
 //! is checked at the adapter's only) and at the adapter's. naga's side is
-//! tests/shaders.rs. Dawn runs through the `webgpu` npm package on Mesa's
+//! tests/library/shaders.rs. Dawn runs through the `webgpu` npm package on Mesa's
 //! GL ES in compatibility mode and on its null backend (core WebGPU), with
 //! no GPU: `scripts/ensure-dawn.sh` installs it, and this test fails loudly
 //! where it is missing.

@@ -4,8 +4,7 @@
 //! renormalised, sRGB values filtered with `--light srgb`), not from tuning.
 //! `make test` installs both peers; a missing peer fails the test.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

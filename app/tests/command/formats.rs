@@ -2,8 +2,7 @@
 //! (Pillow and ImageMagick, which `make test` installs), and every format
 //! it reads, made by those tools. A missing peer fails the test.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

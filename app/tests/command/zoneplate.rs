@@ -2,8 +2,7 @@
 //! force, the GPU against its CPU twin on the same samples, convergence with
 //! spp, adaptive sampling, and bad input.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use nyquist::cpu::zoneplate::{render, RenderSpec, Spp};
 use nyquist::filter::{Filter, FilterParams};

@@ -1,7 +1,6 @@
 //! The engine-facing texture API and the embedding example.
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -116,7 +115,7 @@ fn texture_api_matches_the_cpu_reference_for_every_edge_mode_and_format() {
     let mut banded = TextureResampler::new(&ctx.device);
     // An intermediate of at most 9 rows of 30 pixels forces bands of a few
     // output rows each.
-    banded.limits.max_binding_bytes = 30 * 16 * 9;
+    banded.limits_mut().max_binding_bytes = 30 * 16 * 9;
     let whole = TextureResampler::new(&ctx.device);
     for edge in EdgeMode::ALL {
         for (format, tol) in [

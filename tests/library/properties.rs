@@ -3,7 +3,7 @@
 //! matches the f64 reference within its f32 bound, or is refused with a
 //! typed error, and only where it lies outside a documented limit.
 
-mod common;
+use crate::common;
 
 use common::{gpu, max_abs_diff, random_image};
 use nyquist::filter::{Filter, Window};
