@@ -302,6 +302,17 @@ impl ResizeOptions {
         }))
     }
 
+    /// The plan's warnings for an input of `src` pixels, one line each
+    /// ([`Plan::warnings`](crate::Plan::warnings)): none where the image is
+    /// left as it is or the options are refused. For callers that resize in
+    /// memory and want the notes the file pipeline gives.
+    pub fn warnings(&self, src: (usize, usize)) -> Vec<String> {
+        match self.spec(src) {
+            Ok(Some(spec)) => crate::Plan::new(&spec).map(|p| p.warnings()).unwrap_or_default(),
+            _ => Vec::new(),
+        }
+    }
+
     /// How far a JPEG of `full` pixels may shrink in its IDCT for this job
     /// (1: not at all, for an exact decode or an image left as it is).
     pub fn shrink_allowed(&self, full: (usize, usize)) -> u32 {

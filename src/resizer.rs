@@ -192,8 +192,8 @@ impl Resizer {
             (Engine::Gpu(g), Ran { backend: format!("gpu: {}", g.context().info.name), why })
         }
         Ok(match backend {
-            Backend::Cpu => cpu("--backend cpu"),
-            Backend::Gpu => gpu(self.device_or_why().map_err(ResizeError::NoGpu)?, "--backend gpu"),
+            Backend::Cpu => cpu("backend cpu asked for"),
+            Backend::Gpu => gpu(self.device_or_why().map_err(ResizeError::NoGpu)?, "backend gpu asked for"),
             Backend::Auto if matches!(self.device, Device::None) => cpu("no device"),
             // By the job alone, so that every process and resizer picks
             // the same backend for the same job (the same bits).

@@ -122,7 +122,7 @@ pub fn tiling(plan: &Plan, budget: Budget) -> Tiling {
 #[derive(Debug, thiserror::Error)]
 pub enum StreamError<E> {
     /// Non-finite input under [`NonFinite::Error`], at input pixel (x, y).
-    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by --nonfinite error")]
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the non-finite policy `error`")]
     NonFinite(usize, usize),
     /// What a callback returned.
     #[error(transparent)]

@@ -266,6 +266,17 @@ fn from_image(img: DynamicImage, channels: usize) -> Data {
     }
 }
 
+/// The (width, height) of each image of an array of shape (H, W),
+/// (H, W, C) or (N, H, W, C) that the resize accepted.
+pub fn sizes(obj: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize)>> {
+    let shape: Vec<usize> = obj.getattr("shape")?.extract()?;
+    Ok(match shape[..] {
+        [h, w] | [h, w, _] => vec![(w, h)],
+        [n, h, w, _] => vec![(w, h); n.min(1)],
+        _ => Vec::new(),
+    })
+}
+
 /// Resizes a C-contiguous (H, W) or (H, W, C) array read in place (no
 /// copy of the input), or `None` where the array takes the copying path
 /// (strided, a batch, float grey, or a shape to be refused there).

@@ -98,12 +98,28 @@ fn resize_with(
 ) -> PyResult<Py<PyAny>> {
     let opts = options::resize_options(kwargs, false)?;
     let img = &array::viewed(img)?;
-    if let Some(out) = array::resize_in_place(py, resizer, img, &opts) {
-        return out;
+    let out = match array::resize_in_place(py, resizer, img, &opts) {
+        Some(out) => out?,
+        None => {
+            let images = Images::from_array(img)?;
+            py.detach(|| resize_all(resizer, &images, &opts)).map_err(error)?.into_array(py)?
+        }
+    };
+    warn_plans(py, &opts, array::sizes(img)?)?;
+    Ok(out)
+}
+
+/// The plan's warnings (what the command prints) for each distinct input
+/// size, as `UserWarning`s.
+fn warn_plans(py: Python<'_>, opts: &nyquist::ResizeOptions, sizes: Vec<(usize, usize)>) -> PyResult<()> {
+    let mut seen = Vec::new();
+    for size in sizes {
+        if !seen.contains(&size) {
+            seen.push(size);
+            warn(py, &opts.warnings(size))?;
+        }
     }
-    let images = Images::from_array(img)?;
-    let out = py.detach(|| resize_all(resizer, &images, &opts)).map_err(error)?;
-    out.into_array(py)
+    Ok(())
 }
 
 /// `img` resized: a uint8, uint16 or float32 array of shape (H, W),
@@ -231,6 +247,8 @@ impl PyResizer {
             .collect::<PyResult<_>>()?;
         let (all, parts) = Images::concat(arrays);
         let out = py.detach(|| resize_all(&self.inner, &all, &opts)).map_err(error)?;
+        let sizes = (0..all.count()).map(|i| (all.image(i).width() as usize, all.image(i).height() as usize));
+        warn_plans(py, &opts, sizes.collect())?;
         let list = PyList::empty(py);
         for one in out.split(&parts) {
             list.append(one.into_array(py)?)?;

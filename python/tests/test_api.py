@@ -2,6 +2,7 @@
 
 import subprocess
 import threading
+import warnings
 
 import numpy as np
 import pytest
@@ -221,6 +222,22 @@ def test_the_commands_notes_are_python_warnings(tmp_path):
     nyquist.imwrite(src, rgba)
     with pytest.warns(UserWarning, match="alpha is dropped"):
         nyquist.resize_file(src, tmp_path / "a.jpg", width=4)
+    # In memory too: a crop past the edge leaves output rows with no input
+    # (in place, strided, a batch, a list), and a plain resize warns nothing.
+    def notes(call):
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            call()
+        return [str(w.message) for w in seen if issubclass(w.category, UserWarning)]
+
+    img = np.zeros((8, 8, 3), np.uint8)
+    crop = {"crop": (-20, 0, 30, 4), "width": 10}
+    for arr in [img, img[:, ::2], np.stack([img, img])]:
+        said = notes(lambda: nyquist.resize(arr, backend="cpu", **crop))
+        assert any("lie wholly outside the input" in n for n in said), said
+    said = notes(lambda: nyquist.Resizer("cpu").resize_many([img], **crop))
+    assert any("lie wholly outside the input" in n for n in said), said
+    assert notes(lambda: nyquist.resize(img, width=4, backend="cpu")) == []
 
 
 def test_a_refused_non_finite_value_is_a_value_error_on_either_backend():

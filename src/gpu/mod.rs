@@ -34,7 +34,7 @@ pub use crate::stream::LOOP_BUDGET;
 pub enum GpuError {
     /// No adapter at all.
     #[error(
-        "no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu: apt-get install mesa-vulkan-drivers, which provides lavapipe), or use the CPU reference (--backend cpu)"
+        "no GPU adapter found{0}: install a Vulkan driver (on Debian/Ubuntu: apt-get install mesa-vulkan-drivers, which provides lavapipe), or use the CPU reference (backend cpu)"
     )]
     NoAdapter(String),
     /// No adapter sits on the PCI bus asked for.
@@ -72,8 +72,9 @@ pub enum GpuError {
         /// wgpu's message.
         message: String,
     },
-    /// Non-finite input under `--nonfinite error`.
-    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by --nonfinite error")]
+    /// Non-finite input under the policy that refuses it (`--nonfinite
+    /// error`, `nonfinite="error"`).
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the non-finite policy `error`")]
     NonFinite(usize, usize),
     /// A texture format, usage or parameter the API does not take.
     #[error("unsupported: {0}")]

@@ -34,27 +34,32 @@ fn inner_cost(filter: &Filter, pattern: crate::zoneplate::pattern::Pattern, max_
     1 + sobol + kaiser
 }
 
-/// The `FILTER` and `WINDOW` overrides and the f32 parameters
-/// `[b, c, sigma, lobes, beta, support]` of a kernel.
-pub fn kernel_shader_params(filter: &Filter) -> (codes::Filter, codes::Window, [f32; 6]) {
+/// The `FILTER` and `WINDOW` overrides of a kernel, and a uniform with its
+/// f32 parameters set (`b`, `c`, `sigma`, `lobes`, `beta`, `support`,
+/// `i0_beta`), the rest left for the caller.
+pub fn kernel_shader_params(filter: &Filter) -> (codes::Filter, codes::Window, Params) {
     use codes::{Filter as F, Window as W};
-    let support = filter.support() as f32;
+    let p = Params { support: filter.support() as f32, i0_beta: 1.0, ..Params::default() };
     match *filter {
-        Filter::Box => (F::Box, W::Lanczos, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
-        Filter::Triangle => (F::Triangle, W::Lanczos, [0.0, 0.0, 0.0, 0.0, 0.0, support]),
-        Filter::Cubic { b, c } => (F::Cubic, W::Lanczos, [b as f32, c as f32, 0.0, 0.0, 0.0, support]),
-        Filter::Gaussian { sigma } => (F::Gaussian, W::Lanczos, [0.0, 0.0, sigma as f32, 0.0, 0.0, support]),
-        Filter::Sinc { lobes } => (F::Sinc, W::Lanczos, [0.0, 0.0, 0.0, lobes as f32, 0.0, support]),
+        Filter::Box => (F::Box, W::Lanczos, p),
+        Filter::Triangle => (F::Triangle, W::Lanczos, p),
+        Filter::Cubic { b, c } => (F::Cubic, W::Lanczos, Params { b: b as f32, c: c as f32, ..p }),
+        Filter::Gaussian { sigma } => (F::Gaussian, W::Lanczos, Params { sigma: sigma as f32, ..p }),
+        Filter::Sinc { lobes } => (F::Sinc, W::Lanczos, Params { lobes: lobes as f32, ..p }),
         Filter::WindowedSinc { window, lobes } => {
-            let (w, beta) = match window {
-                Window::Lanczos => (W::Lanczos, 0.0),
-                Window::Hann => (W::Hann, 0.0),
-                Window::Hamming => (W::Hamming, 0.0),
-                Window::Blackman => (W::Blackman, 0.0),
-                Window::Kaiser { beta } => (W::Kaiser, beta as f32),
-                Window::Welch => (W::Welch, 0.0),
+            let p = Params { lobes: lobes as f32, ..p };
+            let w = match window {
+                Window::Lanczos => (W::Lanczos, p),
+                Window::Hann => (W::Hann, p),
+                Window::Hamming => (W::Hamming, p),
+                Window::Blackman => (W::Blackman, p),
+                Window::Kaiser { beta } => {
+                    let i0_beta = crate::filter::bessel_i0_scaled(beta) as f32;
+                    (W::Kaiser, Params { beta: beta as f32, i0_beta, ..p })
+                }
+                Window::Welch => (W::Welch, p),
             };
-            (F::WindowedSinc, w, [0.0, 0.0, 0.0, lobes as f32, beta, support])
+            (F::WindowedSinc, w.0, w.1)
         }
     }
 }
@@ -108,22 +113,7 @@ impl GpuZonePlate {
         let constants = Overrides { filter: fkind, window: wkind, ..Overrides::default() }.constants();
         let device = &self.ctx.device;
         let pipeline = compute_pipeline(device, &self.pipeline_layout, &self.module, "kernel_values", &constants);
-        let p = Params {
-            width: xs.len() as u32,
-            b: kp[0],
-            c: kp[1],
-            sigma: kp[2],
-            lobes: kp[3],
-            beta: kp[4],
-            support: kp[5],
-            i0_beta: match filter {
-                Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => {
-                    crate::filter::bessel_i0_scaled(*beta) as f32
-                }
-                _ => 1.0,
-            },
-            ..Params::default()
-        };
+        let p = Params { width: xs.len() as u32, ..kp };
         let init = |label, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
@@ -300,24 +290,8 @@ impl GpuZonePlate {
             map_rows: map_geom.2,
             reach_lo: lo as i32,
             reach_hi: hi as i32,
-            b: kp[0],
-            c: kp[1],
-            sigma: kp[2],
-            lobes: kp[3],
-            beta: kp[4],
-            support: kp[5],
             norm2: kernel_integral(&spec.filter).powi(2) as f32,
-            i0_beta: match spec.filter {
-                Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => {
-                    crate::filter::bessel_i0_scaled(beta) as f32
-                }
-                _ => 1.0,
-            },
-            cy_lo: 0,
-            cy_hi: 0,
-            s0: 0,
-            s1: 0,
-            ..Params::default()
+            ..kp
         };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut data = vec![0.0f64; w * h];

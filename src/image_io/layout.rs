@@ -172,7 +172,7 @@ impl OutFormat {
             return Ok(());
         }
         let names: Vec<&str> = held.iter().map(|d| d.name()).collect();
-        Err(format!("{} holds --depth {}, not {}", self.name(), names.join(" or "), depth.name()))
+        Err(format!("{} holds depth {}, not {}", self.name(), names.join(" or "), depth.name()))
     }
 
     /// The stored layout this format writes for an input of layout `src`

@@ -45,10 +45,10 @@ pub enum ZonePlateError {
     #[error("zone plate size must be 1 to {MAX_SIZE} per side and at most {MAX_PIXELS} pixels, got {0}x{1}")]
     BadSize(usize, usize),
     /// k not positive, finite and normal, or too large.
-    #[error("--k must be a positive normal number no larger than 1e6, got {0}")]
+    #[error("k must be a positive normal number no larger than 1e6, got {0}")]
     BadK(f64),
     /// A centre that is not finite or too far away.
-    #[error("--center {0},{1}: must be finite and within {MAX_RADIUS} pixels of the image")]
+    #[error("centre {0},{1}: must be finite and within {MAX_RADIUS} pixels of the image")]
     BadCentre(f64, f64),
 }
 

@@ -28,10 +28,10 @@ pub enum PatternError {
     #[error("unknown pattern '{0}' (expected grid, jitter or sobol)")]
     Unknown(String),
     /// spp out of range.
-    #[error("--spp must be 1 to {MAX_SPP}, got {0}")]
+    #[error("spp must be 1 to {MAX_SPP}, got {0}")]
     BadSpp(u64),
     /// grid and jitter need n×n samples.
-    #[error("--pattern {0} needs a square sample count (1, 4, 9, 16, ...), got --spp {1}")]
+    #[error("pattern {0} needs a square sample count (1, 4, 9, 16, ...), got spp {1}")]
     NotSquare(&'static str, u32),
 }
 

@@ -10,6 +10,7 @@ mod info;
 mod report;
 mod resize;
 mod shaders;
+mod size;
 mod view;
 pub(crate) mod zoneplate;
 

@@ -5,12 +5,11 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
-use super::{parse_pair, CliError};
+use super::{parse_pair, size, CliError};
 use nyquist::filter::{Filter, FilterParams, Spelling};
 pub use nyquist::geometry::SizeRequest;
 use nyquist::geometry::{aspect, Gravity};
 use nyquist::image_io::{self, Light, OutDepth, OutFormat};
-use nyquist::options::MAX_COORDINATE;
 use nyquist::weights::EdgeMode;
 use nyquist::{Backend, FileJob, ResizeError, ResizeOptions, Resizer, Sink, Source};
 
@@ -160,48 +159,39 @@ pub struct GeometryArgs {
 }
 
 impl GeometryArgs {
-    /// Sets the geometry of `o` from these options, checked without the
-    /// input, so that usage errors never wait for a read.
+    /// Sets the geometry of `o` from these options. Only the spelling is
+    /// checked here; the values are checked by [`ResizeOptions::check`],
+    /// as for Python, before any input is read.
     pub fn apply(&self, o: &mut ResizeOptions) -> Result<(), CliError> {
         let usage = CliError::Usage;
-        let coord_ok = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
         if let Some(s) = &self.shift {
-            let (dx, dy): (f64, f64) = parse_pair(s, "--shift DX,DY", &[',']).map_err(usage)?;
-            if !coord_ok(dx) || !coord_ok(dy) {
-                return Err(CliError::Usage(format!(
-                    "--shift {s}: values must be finite and within ±{MAX_COORDINATE}"
-                )));
-            }
-            o.shift = (dx, dy);
+            o.shift = parse_pair(s, "--shift DX,DY", &[',']).map_err(usage)?;
         }
         if let Some(s) = &self.crop {
-            let v: Vec<f64> = s
-                .split(',')
-                .map(|t| t.trim().parse::<f64>())
-                .collect::<Result<_, _>>()
-                .map_err(|_| CliError::Usage(format!("--crop: expected X,Y,W,H, got '{s}'")))?;
-            if v.len() != 4 || !v.iter().all(|&x| coord_ok(x)) || v[2] <= 0.0 || v[3] <= 0.0 {
-                return Err(CliError::Usage(format!("--crop {s}: expected four finite numbers X,Y,W,H with W, H > 0")));
-            }
-            o.crop = Some([v[0], v[1], v[2], v[3]]);
+            let v: Vec<f64> =
+                s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().unwrap_or_default();
+            let [x, y, w, h] = v[..] else {
+                return Err(CliError::Usage(format!("--crop: expected four numbers X,Y,W,H, got '{s}'")));
+            };
+            o.crop = Some([x, y, w, h]);
         }
         o.only_shrink = self.only_shrink;
         o.size = if let Some(s) = &self.size {
-            let (request, shrink) = SizeRequest::parse_size(s).map_err(usage)?;
+            let (request, shrink) = size::parse_size(s).map_err(usage)?;
             o.only_shrink |= shrink;
             request
         } else if let Some(s) = &self.fit {
-            let (w, h) = SizeRequest::parse_box(s, "--fit").map_err(usage)?;
+            let (w, h) = size::parse_box(s, "--fit").map_err(usage)?;
             SizeRequest::Fit(w, h)
         } else if let Some(s) = &self.fill {
-            let (w, h) = SizeRequest::parse_box(s, "--fill").map_err(usage)?;
+            let (w, h) = size::parse_box(s, "--fill").map_err(usage)?;
             let names: Vec<&str> = Gravity::ALL.iter().map(|(_, n)| *n).collect();
             let gravity = Gravity::parse(&self.gravity).ok_or_else(|| {
                 CliError::Usage(format!("unknown --gravity {} (expected one of {})", self.gravity, names.join(", ")))
             })?;
             SizeRequest::Fill(w, h, gravity)
         } else if let Some(s) = &self.scale {
-            SizeRequest::Scale(SizeRequest::parse_scale(s).map_err(usage)?)
+            SizeRequest::Scale(size::parse_scale(s).map_err(usage)?)
         } else {
             match (self.width, self.height) {
                 (Some(w), Some(h)) => SizeRequest::Both(w, h),
@@ -216,10 +206,6 @@ impl GeometryArgs {
                 }
             }
         };
-        o.size.check().map_err(|e| match o.size {
-            SizeRequest::Scale(_) => CliError::Usage(format!("--scale: {e}")),
-            _ => CliError::Usage(e),
-        })?;
         o.edge = EdgeMode::parse(&self.edge).ok_or_else(|| CliError::Usage(format!("unknown --edge {}", self.edge)))?;
         o.filter_identity = self.filter_identity;
         Ok(())

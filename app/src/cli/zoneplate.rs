@@ -12,8 +12,8 @@ use nyquist::gpu::{GpuContext, GpuZonePlate};
 use nyquist::image_io::{self, OutFormat};
 use nyquist::zoneplate::adaptive::{spp_map, UNIFORM_LADDER};
 use nyquist::zoneplate::exact::{exact_plane, Method};
-use nyquist::zoneplate::pattern::Pattern;
-use nyquist::zoneplate::{Plane, ZonePlate};
+use nyquist::zoneplate::pattern::{Pattern, PatternError};
+use nyquist::zoneplate::{Plane, ZonePlate, ZonePlateError};
 
 /// `nyquist zoneplate -o OUT ...`
 #[derive(Debug, Args)]
@@ -138,10 +138,22 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         Some(k) => ZonePlate::with(w, h, k, centre),
         None => ZonePlate::with(w, h, std::f64::consts::PI / w.min(h).max(1) as f64, centre),
     }
-    .map_err(|e| usage(e.to_string()))?;
+    // The library's words start with the parameter's name: the flag's, here.
+    .map_err(|e| {
+        usage(match e {
+            ZonePlateError::BadK(_) => format!("--{e}"),
+            ZonePlateError::BadCentre(..) => format!("--center: {e}"),
+            ZonePlateError::BadSize(..) => format!("--size: {e}"),
+        })
+    })?;
     let filter = args.filter.filter_or("box")?;
     let pattern = Pattern::parse(args.pattern.as_deref().unwrap_or("jitter")).map_err(|e| usage(e.to_string()))?;
-    let spp = pattern.check_spp(args.spp.unwrap_or(16)).map_err(|e| usage(e.to_string()))?;
+    let spp = pattern.check_spp(args.spp.unwrap_or(16)).map_err(|e| {
+        usage(match e {
+            PatternError::BadSpp(_) | PatternError::NotSquare(..) => format!("--{e}"),
+            PatternError::Unknown(_) => e.to_string(),
+        })
+    })?;
     if args.adaptive && pattern != Pattern::Jitter {
         return Err(usage(format!(
             "--adaptive allocates samples with the error model of jittered sampling; use --pattern jitter (got {})",

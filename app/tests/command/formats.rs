@@ -272,9 +272,9 @@ fn avif_is_refused_with_the_reason() {
 #[test]
 fn a_depth_the_format_cannot_hold_is_a_usage_error() {
     for (out, depth, says) in [
-        ("x.jpg", "16", "JPEG holds --depth 8, not 16"),
-        ("x.png", "f32", "PNG holds --depth 8 or 16, not f32"),
-        ("x.exr", "8", "EXR holds --depth f32, not 8"),
+        ("x.jpg", "16", "JPEG holds depth 8, not 16"),
+        ("x.png", "f32", "PNG holds depth 8 or 16, not f32"),
+        ("x.exr", "8", "EXR holds depth f32, not 8"),
     ] {
         let o = nyquist(&["resize", asset("horse.png").to_str().unwrap(), "-o", out, "-W", "8", "--depth", depth]);
         assert_eq!(o.status.code(), Some(2), "{out} --depth {depth}");

@@ -14,7 +14,7 @@
 //! no intermediate image ([`crate::fused`]). On devices whose storage
 //! buffers map (CPU adapters), the output is mapped where it was written;
 //! under Vulkan there the host writes the source into a mapped texture
-//! ([`Tuning::host_write`]), and otherwise f32 uploads are read in
+//! (`Tuning::host_write`), and otherwise f32 uploads are read in
 //! place, except by the fused kernel with its row barriers, which reads
 //! them faster from a texture copy. Why
 //! images for sources and buffers for results: see the shader's header
@@ -364,7 +364,7 @@ impl ImagePasses {
     /// [`ImageJob::step_names`] names them, with a leading `"copy"` where the
     /// upload went through a staging buffer into a texture: where the host
     /// does not write the source texture itself
-    /// ([`Tuning::host_write`]), stored sources, devices
+    /// (`Tuning::host_write`), stored sources, devices
     /// whose storage buffers do not map, and f32 jobs the fused kernel runs
     /// with its row barriers.
     pub fn last_steps(&self) -> Vec<&'static str> {
