@@ -138,7 +138,7 @@ pub enum StreamError<E> {
 ///   order across the edges under reflect and wrap;
 /// * `engine(tile_plan, input)` runs one self-contained tile job, for
 ///   example [`GpuResampler::run`](crate::gpu::GpuResampler::run) or
-///   [`cpu::resample`](crate::cpu::resample);
+///   [`cpu::resample`](fn@crate::cpu::resample);
 /// * `sink(x, y, tile)` takes each finished output tile, whose top-left
 ///   output pixel is `(x, y)`, in row-band order.
 ///

@@ -22,7 +22,7 @@ pub use resample::{DeviceJob, DeviceSource, GpuResampler, PreparedJob, TileLimit
 pub use texture::{TextureParams, TextureResampler};
 // The route switches are for tests and benchmarks, not a user setting.
 #[cfg(not(feature = "internals"))]
-pub(crate) use tuning::{RowSync, Tuning};
+pub(crate) use tuning::Tuning;
 #[cfg(feature = "internals")]
 pub use tuning::{RowSync, Tuning};
 pub use zoneplate::GpuZonePlate;

@@ -6,16 +6,20 @@
 
 use image::DynamicImage;
 
+#[cfg(feature = "turbojpeg")]
 use crate::plan::SHRINK_DENOMINATORS;
 
 /// A decoded JPEG: the pixels, the oriented full size, the IDCT scale.
 pub(super) type Decoded = (DynamicImage, (usize, usize), u32);
 
 /// A pixel size.
+#[cfg(feature = "turbojpeg")]
 type Size = (usize, usize);
 
 /// The orientation an Exif APP1 segment gives, read from the markers
-/// before the first scan (none: no rotation).
+/// before the first scan (none: no rotation). Only libjpeg-turbo's path
+/// needs it; the image crate's decoder reads the orientation itself.
+#[cfg_attr(not(feature = "turbojpeg"), allow(dead_code))]
 pub(super) fn orientation(bytes: &[u8]) -> image::metadata::Orientation {
     let none = image::metadata::Orientation::NoTransforms;
     if bytes.get(..2) != Some(&[0xFF, 0xD8]) {

@@ -25,7 +25,7 @@
 //! [loop budget](super::LOOP_BUDGET); [`ImagePasses::fits`] says which
 //! jobs, and everything else stays on the buffer path.
 //!
-//! The pieces: [`tables`] packs the weight tables (no wgpu), [`kernel`]
+//! The pieces: `tables` packs the weight tables (no wgpu), `kernel`
 //! names the kernel a pass runs and its constants, `job` prepares a job's
 //! dispatches, and `host` uploads, reads back and keeps resources.
 
