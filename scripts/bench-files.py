@@ -13,9 +13,10 @@ encode, against the peers found on this machine in the same run:
 
 Every peer runs with as many processes as there are cores (nyquist batch
 uses them itself). Each job runs --runs times, nyquist and its peers
-taking turns; the median is reported.
+taking turns (the order reversed every other round); the median is
+reported.
 
-Usage: scripts/bench-files.py [--jpegs 40] [--pngs 12] [--runs 3] [--dir DIR]
+Usage: scripts/bench-files.py [--jpegs 40] [--pngs 12] [--runs 4] [--dir DIR]
 Needs Pillow (to make the files); nyquist is built with `cargo build`
 unless NYQUIST_BIN names a binary. NYQUIST_BASE_BIN names another nyquist
 (an older commit's) that takes its turn in every job as one more peer, so
@@ -96,11 +97,13 @@ def run(cmd, **kw):
 
 def timed(cmds, out, runs):
     """Median wall time of each job over runs, taking turns (nyquist, then
-    each peer, then again), so that a machine that drifts hits all alike;
-    the output dir is emptied before each."""
+    each peer, then again, the order reversed every other round), so that
+    a machine that drifts, or a peer's writes still being flushed, hits
+    all alike; the output dir is emptied before each."""
     times = [[] for _ in cmds]
-    for _ in range(runs):
-        for cmd, ts in zip(cmds, times):
+    for r in range(runs):
+        turns = list(zip(cmds, times))
+        for cmd, ts in turns if r % 2 == 0 else reversed(turns):
             shutil.rmtree(out, ignore_errors=True)
             out.mkdir(parents=True)
             t = time.perf_counter()
@@ -146,7 +149,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--jpegs", type=int, default=40)
     ap.add_argument("--pngs", type=int, default=12)
-    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--runs", type=int, default=4)
     ap.add_argument("--dir", type=Path, default=Path(os.environ.get("TMPDIR", "/tmp")) / "nyquist-bench-files")
     a = ap.parse_args()
     global BIN
