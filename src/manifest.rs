@@ -73,9 +73,11 @@ fn unescape(s: &str) -> String {
     out
 }
 
-/// Completed outputs: `rel → key`, appended to as outputs complete. A line
-/// is written only after the output's atomic rename, so an output listed
-/// with the current key is complete.
+/// Completed outputs: `rel → key`, appended to as outputs complete. A key
+/// vouches for an output only while its file exists, and no file is ever
+/// left that a key vouches for wrongly: `nyquist batch` invalidates the
+/// line, writes, renames, then records; Ray removes the old output,
+/// records, then renames.
 #[derive(Debug)]
 pub struct Manifest {
     done: HashMap<PathBuf, String>,
@@ -108,7 +110,7 @@ impl Manifest {
         Ok(())
     }
 
-    /// Records a completed output (after its rename).
+    /// Records `rel` as made under `key` (see the type's note on order).
     pub fn record(&self, rel: &Path, key: &str) -> std::io::Result<()> {
         self.append(rel, key)
     }

@@ -113,7 +113,7 @@ pub fn run_stored_in_bands(
 pub enum ResampleError {
     /// A non-finite input value under [`NonFinite::Error`](crate::plan::NonFinite::Error),
     /// at its pixel in the image: both engines refuse it before filtering.
-    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the nonfinite policy error")]
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the non-finite policy `error`")]
     NonFinite(usize, usize),
     /// The bytes given do not hold the image the plan describes.
     #[error(transparent)]

@@ -45,7 +45,7 @@ pub enum ResizeError {
     NoGpu(String),
     /// A non-finite input value, refused at its pixel under
     /// [`NonFinite::Error`](crate::plan::NonFinite::Error) (either backend).
-    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the nonfinite policy error")]
+    #[error("non-finite input value (NaN or infinity) at pixel ({0}, {1}), refused by the non-finite policy `error`")]
     NonFinite(usize, usize),
     /// The device failed.
     #[error(transparent)]

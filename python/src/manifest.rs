@@ -69,7 +69,8 @@ impl PyManifest {
         self.inner.knows(&rel)
     }
 
-    /// Records `rel` as completed under `key` (after its rename).
+    /// Records `rel` as made under `key`: after the old output is gone and
+    /// before the new one is renamed into place, as `nyquist.ray` does.
     fn record(&self, rel: PathBuf, key: &str) -> PyResult<()> {
         self.inner.record(&rel, key).map_err(|e| self.failed(&rel, e))
     }

@@ -2,11 +2,9 @@
 //! window, pattern), and row tiles so that no dispatch runs long and no
 //! output binding exceeds the device limit.
 
-use std::collections::HashMap;
-use std::sync::Mutex;
-
 use wgpu::util::DeviceExt;
 
+use super::cache::Pipelines;
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
 use super::{GpuContext, GpuError, LOOP_BUDGET};
 use crate::cpu::zoneplate::{RenderSpec, RenderStats, Spp};
@@ -48,7 +46,7 @@ pub fn kernel_shader_params(filter: &Filter) -> (codes::Filter, codes::Window, P
         Filter::Sinc { lobes } => (F::Sinc, W::Lanczos, Params { lobes: lobes as f32, ..p }),
         Filter::WindowedSinc { window, lobes } => {
             let p = Params { lobes: lobes as f32, ..p };
-            let w = match window {
+            let (w, p) = match window {
                 Window::Lanczos => (W::Lanczos, p),
                 Window::Hann => (W::Hann, p),
                 Window::Hamming => (W::Hamming, p),
@@ -59,7 +57,7 @@ pub fn kernel_shader_params(filter: &Filter) -> (codes::Filter, codes::Window, P
                 }
                 Window::Welch => (W::Welch, p),
             };
-            (F::WindowedSinc, w.0, w.1)
+            (F::WindowedSinc, w, p)
         }
     }
 }
@@ -70,7 +68,7 @@ pub struct GpuZonePlate {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<Overrides, wgpu::ComputePipeline>>,
+    pipelines: Pipelines<Overrides>,
 }
 
 impl std::fmt::Debug for GpuZonePlate {
@@ -102,7 +100,7 @@ impl GpuZonePlate {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        GpuZonePlate { ctx: ctx.clone(), module, layout, pipeline_layout, pipelines: Mutex::new(HashMap::new()) }
+        GpuZonePlate { ctx: ctx.clone(), module, layout, pipeline_layout, pipelines: Pipelines::new() }
     }
 
     /// The pixel filter evaluated on the GPU at each of `xs` (the shader's
@@ -159,13 +157,9 @@ impl GpuZonePlate {
     }
 
     fn pipeline(&self, key: Overrides) -> wgpu::ComputePipeline {
-        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
-        cache
-            .entry(key)
-            .or_insert_with(|| {
-                compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, "render", &key.constants())
-            })
-            .clone()
+        self.pipelines.get(key, || {
+            compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, "render", &key.constants())
+        })
     }
 
     /// Builds (or finds cached) the pipeline a render with this filter and

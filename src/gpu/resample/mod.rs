@@ -27,7 +27,8 @@ use crate::weights::{EdgeMode, WeightTable};
 pub use device::{DeviceSource, PreparedJob};
 use tiled::table_bytes;
 
-/// Workgroup width of both entry points (see the shader header).
+/// Workgroup width of both entry points: the host sets the shader's `WG`
+/// to it, and sizes its dispatches by it.
 pub const WORKGROUP_X: u32 = 64;
 
 /// Bytes per RGBA f32 pixel.
@@ -227,7 +228,7 @@ impl GpuResampler {
                 channels: v.channels,
                 taps,
                 nonfinite: v.nonfinite.shader_code(),
-                ..Overrides::default()
+                wg: WORKGROUP_X,
             }
             .constants();
             compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
