@@ -4,15 +4,20 @@
 //! [`Resizer::resample_loaded`], [`Resizer::encode`]) on its own threads;
 //! Python calls both.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use image::DynamicImage;
 
-use crate::image_io::{self, Encoding, ImageIoError, Layout, Loaded, OutFormat};
+use crate::image_io::{
+    self, working_is_linear, Colour, Depth, Encoding, ImageIoError, Layout, Light, Loaded, OutFormat,
+};
 use crate::options::ResizeOptions;
 use crate::plan::Plan;
+use crate::profile::ProfileMode;
 use crate::resize::{relayout, resize_stored};
 use crate::resizer::{Ran, ResizeError, Resizer};
 
@@ -128,6 +133,109 @@ pub struct Resampled {
     /// The size of the source window the size applied to (the crop's, or
     /// the image's).
     pub window: (f64, f64),
+    /// The colour profile the output carries (`None`: untagged sRGB).
+    pub icc: Option<Arc<[u8]>>,
+}
+
+/// How a job's colours go: what the resampler is given (the decoded image,
+/// or it linearised by its profile, or converted to sRGB), in which light
+/// and layout, and what is done to its output (encoded by the profile's
+/// curves, or nothing). docs/theory.md, "Colour profiles".
+struct ColourRoute<'a> {
+    /// The resampler's input.
+    image: Cow<'a, DynamicImage>,
+    /// The light it filters in.
+    light: Light,
+    /// The layout it writes.
+    layout: Layout,
+    /// The space whose curves encode its output, where they do.
+    encode: Option<&'a Colour>,
+    /// The profile the output carries.
+    icc: Option<Arc<[u8]>>,
+    /// What the summary says of the colours (empty where nothing is done).
+    note: String,
+}
+
+impl<'a> ColourRoute<'a> {
+    fn new(
+        loaded: &'a Loaded,
+        options: &ResizeOptions,
+        format: OutFormat,
+        out_layout: Layout,
+    ) -> Result<ColourRoute<'a>, String> {
+        let (img, colour) = (&loaded.image, &loaded.colour);
+        let depth = Layout::of(img).depth;
+        let keep = options.profile == ProfileMode::Keep && format.holds_profile();
+        let as_is = |icc| ColourRoute {
+            image: Cow::Borrowed(img),
+            light: options.light,
+            layout: out_layout,
+            encode: None,
+            icc,
+            note: String::new(),
+        };
+        if colour.is_srgb() {
+            // sRGB, or untagged: the fast path; an f32 output is linear (the
+            // TIFF writer tags it so), not the profile's sRGB curve.
+            let icc = colour.icc.clone().filter(|_| keep && out_layout.depth != Depth::F32);
+            return Ok(as_is(icc));
+        }
+        // An f32 input's values are linear: written as integers they are
+        // encoded in sRGB, not by a curve of the profile's (often linear).
+        let f32_to_integers = depth == Depth::F32 && out_layout.depth != Depth::F32;
+        if keep && colour.keeps_linear() && !f32_to_integers {
+            if depth != Depth::F32 && options.light == Light::Srgb && out_layout.depth != Depth::F32 {
+                // The stored values, filtered as they are, keep their space.
+                return Ok(as_is(colour.icc.clone()));
+            }
+            let f32_layout = Layout { channels: out_layout.channels.colour(), depth: Depth::F32 };
+            let image = if depth == Depth::F32 { Cow::Borrowed(img) } else { Cow::Owned(colour.linearise(img)?) };
+            let encode = (out_layout.depth != Depth::F32).then_some(colour);
+            // Linear values written as f32 carry the space's linear profile
+            // (an f32 input's own, as it came).
+            let icc = match (depth, out_layout.depth) {
+                (Depth::F32, _) => colour.icc.clone(),
+                (_, Depth::F32) => colour.linear_icc().map(Arc::from),
+                _ => colour.icc.clone(),
+            };
+            return Ok(ColourRoute {
+                image,
+                light: Light::Linear,
+                layout: f32_layout,
+                encode,
+                icc,
+                note: String::new(),
+            });
+        }
+        let linear = working_is_linear(depth, options.light);
+        let why = if options.profile == ProfileMode::Srgb {
+            "--profile srgb".to_string()
+        } else if !format.holds_profile() {
+            format!("{} holds no profile", format.name())
+        } else if f32_to_integers {
+            "an f32 input written as integers".to_string()
+        } else {
+            "its profile is table-based".to_string()
+        };
+        Ok(ColourRoute {
+            image: Cow::Owned(colour.to_srgb(img, linear)?),
+            light: options.light,
+            layout: out_layout,
+            encode: None,
+            icc: None,
+            note: format!("; converted from {} to sRGB ({why})", colour.name()),
+        })
+    }
+
+    /// The resampler's output in the output's layout.
+    fn finish(&self, out: DynamicImage, layout: Layout) -> Result<DynamicImage, ImageIoError> {
+        match self.encode {
+            Some(colour) => {
+                colour.encode(&out, layout).map_err(|reason| ImageIoError::Decode { path: "output".into(), reason })
+            }
+            None => Ok(out),
+        }
+    }
 }
 
 /// Plans already built, by full and decoded size, for jobs of one
@@ -179,20 +287,25 @@ impl Resizer {
         output: &str,
         plans: &mut PlanCache,
     ) -> Result<Resampled, ResizeError> {
-        let img = &loaded.image;
-        let in_layout = Layout::of(img);
+        let in_layout = Layout::of(&loaded.image);
         let out_layout = format
             .layout_for(in_layout, options.depth)
             .map_err(|reason| ImageIoError::UnsupportedOutput { path: output.into(), reason })?;
-        let mut warnings = Vec::new();
+        let mut warnings: Vec<String> = loaded.colour_warning.iter().cloned().collect();
         if in_layout.channels.has_alpha() && !out_layout.channels.has_alpha() {
             warnings.push(format!("{output} has no alpha channel; alpha is dropped"));
         }
+        let route = ColourRoute::new(loaded, options, format, out_layout).map_err(|reason| ImageIoError::Decode {
+            path: output.into(),
+            reason: format!("its colours cannot be converted: {reason}"),
+        })?;
+        let (img, light, work_layout) = (&*route.image, route.light, route.layout);
         let full = loaded.full;
         let window = options.crop.map_or((full.0 as f64, full.1 as f64), |c| (c[2], c[3]));
         let Some(spec) = options.spec(full)? else {
-            let image = relayout(img, options.light, out_layout);
-            return Ok(Resampled { image, summary: "left as it is (only shrink)".into(), ran: None, warnings, window });
+            let image = route.finish(relayout(img, light, work_layout), out_layout)?;
+            let summary = format!("left as it is (only shrink){}", route.note);
+            return Ok(Resampled { image, summary, ran: None, warnings, window, icc: route.icc });
         };
         let decoded = (img.width() as usize, img.height() as usize);
         let plan = match plans.0.entry((full, decoded)) {
@@ -201,23 +314,27 @@ impl Resizer {
         };
         warnings.extend(plan.warnings());
         let (engine, ran) = self.choose(plan, options.backend)?;
-        let image = resize_stored(img, plan, options.light, out_layout, engine)?;
-        Ok(Resampled { image, summary: plan.skipped_summary(), ran: Some(ran), warnings, window })
+        let image = route.finish(resize_stored(img, plan, light, work_layout, engine)?, out_layout)?;
+        let summary = format!("{}{}", plan.skipped_summary(), route.note);
+        Ok(Resampled { image, summary, ran: Some(ran), warnings, window, icc: route.icc })
     }
 
     /// Writes `image` to `output` with `options`' encoders (atomically,
-    /// for a file).
+    /// for a file), with the colour profile `icc` where the format holds
+    /// one ([`Resampled::icc`]).
     pub fn encode(
         &self,
         image: &DynamicImage,
+        icc: Option<&[u8]>,
         output: &Sink,
         format: OutFormat,
         options: &ResizeOptions,
     ) -> Result<(), ResizeError> {
         let encoding = Encoding { jpeg_quality: options.jpeg_quality, png: options.png_compression };
+        let icc = icc.filter(|_| format.holds_profile());
         match output {
-            Sink::Path(p) => image_io::save(image, p, format, encoding)?,
-            Sink::Stdout(_) => image_io::save_stdout(image, format, encoding)?,
+            Sink::Path(p) => image_io::save(image, p, format, encoding, icc)?,
+            Sink::Stdout(_) => image_io::save_stdout(image, format, encoding, icc)?,
         }
         Ok(())
     }
@@ -234,7 +351,7 @@ impl Resizer {
             self.resample_loaded(&loaded, options, format, &job.output.name(), &mut PlanCache::default())?;
         let resample = t.elapsed();
         let t = Instant::now();
-        self.encode(&resampled.image, &job.output, format, options)?;
+        self.encode(&resampled.image, resampled.icc.as_deref(), &job.output, format, options)?;
         let encode = t.elapsed();
         let decoded = (loaded.image.width() as usize, loaded.image.height() as usize);
         Ok(FileReport {

@@ -6,6 +6,7 @@ use crate::filter::Filter;
 use crate::geometry::{Gravity, Resolved, SizeRequest};
 use crate::image_io::{self, Light, OutDepth, PngCompression};
 use crate::plan::{NonFinite, ResizeSpec};
+use crate::profile::ProfileMode;
 use crate::weights::EdgeMode;
 
 /// Largest |shift| and crop coordinate accepted, in pixels: f64 keeps
@@ -138,6 +139,9 @@ pub struct ResizeOptions {
     /// Sample depth of a file's output: by default the input's, where the
     /// format holds it.
     pub depth: OutDepth,
+    /// A file's colours: kept in the source's space with its profile, or
+    /// converted to sRGB.
+    pub profile: ProfileMode,
 }
 
 impl ResizeOptions {
@@ -158,6 +162,7 @@ impl ResizeOptions {
             png_compression: PngCompression::Fast,
             exact_decode: false,
             depth: OutDepth::Keep,
+            profile: ProfileMode::Keep,
         }
     }
 
@@ -345,6 +350,9 @@ impl ResizeOptions {
         s += &format!("|{}", o.backend.name());
         if o.exact_decode {
             s += "|exact-decode";
+        }
+        if o.profile != ProfileMode::Keep {
+            s += &format!("|profile-{}", o.profile.name());
         }
         if o.png_compression != PngCompression::Fast {
             s += &format!("|png-{:?}", o.png_compression);

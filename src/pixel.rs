@@ -135,3 +135,30 @@ pub enum Light {
 pub fn working_is_linear(depth: Depth, light: Light) -> bool {
     depth == Depth::F32 || light == Light::Linear
 }
+
+/// A stored image of `layout` from its samples' bytes (native-endian, as
+/// [`DynamicImage::as_bytes`] gives them); `None` where the length does
+/// not match `w × h`.
+pub fn from_stored_bytes(w: u32, h: u32, layout: Layout, bytes: Vec<u8>) -> Option<DynamicImage> {
+    use image::ImageBuffer as B;
+    use DynamicImage::*;
+    if bytes.len() as u64 != u64::from(w) * u64::from(h) * layout.bytes_per_pixel() as u64 {
+        return None;
+    }
+    let u16s = || bytemuck::pod_collect_to_vec::<u8, u16>(&bytes);
+    let f32s = || bytemuck::pod_collect_to_vec::<u8, f32>(&bytes);
+    Some(match (layout.channels, layout.depth) {
+        (Channels::L, Depth::U8) => ImageLuma8(B::from_raw(w, h, bytes)?),
+        (Channels::La, Depth::U8) => ImageLumaA8(B::from_raw(w, h, bytes)?),
+        (Channels::Rgb, Depth::U8) => ImageRgb8(B::from_raw(w, h, bytes)?),
+        (Channels::Rgba, Depth::U8) => ImageRgba8(B::from_raw(w, h, bytes)?),
+        (Channels::L, Depth::U16) => ImageLuma16(B::from_raw(w, h, u16s())?),
+        (Channels::La, Depth::U16) => ImageLumaA16(B::from_raw(w, h, u16s())?),
+        (Channels::Rgb, Depth::U16) => ImageRgb16(B::from_raw(w, h, u16s())?),
+        (Channels::Rgba, Depth::U16) => ImageRgba16(B::from_raw(w, h, u16s())?),
+        (Channels::Rgb, Depth::F32) => ImageRgb32F(B::from_raw(w, h, f32s())?),
+        (Channels::Rgba, Depth::F32) => ImageRgba32F(B::from_raw(w, h, f32s())?),
+        // Grey f32 is not a layout nyquist keeps (normalise).
+        (Channels::L | Channels::La, Depth::F32) => return None,
+    })
+}

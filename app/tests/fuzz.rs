@@ -188,7 +188,7 @@ fn format_seeds() -> Vec<(&'static str, Vec<u8>)> {
         .into_iter()
         .map(|(ext, format, img)| {
             let mut out = std::io::Cursor::new(Vec::new());
-            encode(&img, format, Encoding::default(), &mut out).unwrap();
+            encode(&img, format, Encoding::default(), None, &mut out).unwrap();
             (ext, out.into_inner())
         })
         .collect()

@@ -77,13 +77,16 @@ class FileOptions(ResizeOptions, total=False):
     png_compression: Literal["fast", "default", "best"]
     exact_decode: bool
     depth: Union[Literal["keep", "f32"], int]
+    profile: Literal["keep", "srgb"]
     overwrite: bool
 
 def resize_file(input: Path, output: Path, **options: Unpack[FileOptions]) -> None:
     """Reads ``input``, resizes it and writes ``output`` (its extension
     picks the format) with the CLI's codecs; a JPEG is decoded at 1/2, 1/4
     or 1/8 scale where twice the output remains (``exact_decode`` turns
-    that off). It never replaces ``input`` unless ``overwrite``."""
+    that off). A file's ICC profile is kept (filtered in its linear light,
+    written with it) unless ``profile="srgb"`` converts to sRGB. It never
+    replaces ``input`` unless ``overwrite``."""
 
 class Resizer:
     """Holds a device (or the f64 CPU reference), its pipelines and its

@@ -506,6 +506,7 @@ _RESIZE_FLAGS = [
     ("--depth", "depth", "depth", "keep, 8, 16 or f32"),
     ("--png-compression", "png_compression", str, "fast, default or best"),
     ("--exact-decode", "exact_decode", bool, "decode JPEGs at full size"),
+    ("--profile", "profile", str, "keep (the default) or srgb"),
 ]
 
 

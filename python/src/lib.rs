@@ -135,7 +135,7 @@ fn resize(py: Python<'_>, img: &Bound<'_, PyAny>, kwargs: Option<&Bound<'_, PyDi
 /// Reads `input`, resizes it and writes `output` (its extension picks the
 /// format), with the CLI's codecs and shrink-on-load.
 #[pyfunction]
-#[pyo3(signature = (input, output, **kwargs), text_signature = "(input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, overwrite=False)")]
+#[pyo3(signature = (input, output, **kwargs), text_signature = "(input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
 fn resize_file(py: Python<'_>, input: PathBuf, output: PathBuf, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
     let resizer = py.detach(shared);
     resize_file_with(py, resizer, input, output, kwargs)
@@ -260,7 +260,7 @@ impl PyResizer {
     /// as many threads as there are cores (decoding and encoding overlap
     /// around the shared device); returns, per file, None or the one-line
     /// error. A bad file does not stop the others.
-    #[pyo3(signature = (inputs, outputs, **kwargs), text_signature = "($self, inputs, outputs, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, overwrite=False)")]
+    #[pyo3(signature = (inputs, outputs, **kwargs), text_signature = "($self, inputs, outputs, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
     fn resize_files(
         &self,
         py: Python<'_>,
@@ -297,7 +297,7 @@ impl PyResizer {
     }
 
     /// As `nyquist.resize_file`, on this resizer.
-    #[pyo3(signature = (input, output, **kwargs), text_signature = "($self, input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, overwrite=False)")]
+    #[pyo3(signature = (input, output, **kwargs), text_signature = "($self, input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
     fn resize_file(
         &self,
         py: Python<'_>,
@@ -402,7 +402,7 @@ fn imwrite(py: Python<'_>, path: PathBuf, img: &Bound<'_, PyAny>) -> PyResult<()
     let img = images.image(0);
     py.detach(move || {
         let format = nyquist::image_io::OutFormat::from_path(&path)?;
-        nyquist::image_io::save(img, &path, format, nyquist::image_io::Encoding::default())
+        nyquist::image_io::save(img, &path, format, nyquist::image_io::Encoding::default(), None)
     })
     .map_err(|e| NyquistError::new_err(e.to_string()))
 }

@@ -38,7 +38,7 @@ const RESIZE_KEYS: &[&str] = &[
     "backend",
 ];
 /// Keywords of the file functions only.
-const FILE_KEYS: &[&str] = &["quality", "png_compression", "exact_decode", "depth", "overwrite"];
+const FILE_KEYS: &[&str] = &["quality", "png_compression", "exact_decode", "depth", "profile", "overwrite"];
 
 /// A CLI message in Python's words: `--b` is the keyword `b`, `--filter
 /// X` is `filter=X`.
@@ -216,6 +216,10 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         };
     }
     resize.exact_decode = get::<bool>(kwargs, "exact_decode", "True or False")?.unwrap_or(false);
+    if let Some(p) = get::<String>(kwargs, "profile", "'keep' or 'srgb'")? {
+        resize.profile = nyquist::ProfileMode::from_name(&p)
+            .ok_or_else(|| value_error(format!("profile must be 'keep' or 'srgb', got '{p}'")))?;
+    }
     resize.check().map_err(|e| value_error(format!("{}: {}", e.option.keyword(), pythonic(&e.reason))))?;
     Ok(resize)
 }

@@ -16,40 +16,43 @@ pub(super) type Decoded = (DynamicImage, (usize, usize), u32);
 #[cfg(feature = "turbojpeg")]
 type Size = (usize, usize);
 
-/// The orientation an Exif APP1 segment gives, read from the markers
-/// before the first scan (none: no rotation). Only libjpeg-turbo's path
-/// needs it; the image crate's decoder reads the orientation itself.
+/// The marker segments before a JPEG's first scan, as (marker, body):
+/// what the headers say (Exif, ICC profile) without decoding. Stops at the
+/// first scan, or where the stream breaks.
+pub(super) fn segments(bytes: &[u8]) -> impl Iterator<Item = (u8, &[u8])> {
+    let mut i = if bytes.get(..2) == Some(&[0xFF, 0xD8]) { 2 } else { bytes.len() };
+    std::iter::from_fn(move || {
+        while i + 4 <= bytes.len() {
+            if bytes[i] != 0xFF {
+                return None;
+            }
+            let marker = bytes[i + 1];
+            if marker == 0xFF {
+                i += 1; // fill byte
+                continue;
+            }
+            if marker == 0xDA || marker == 0xD9 {
+                return None; // the scan starts
+            }
+            let len = usize::from(u16::from_be_bytes([bytes[i + 2], bytes[i + 3]]));
+            let body = bytes.get(i + 4..i + 2 + len.max(2))?;
+            i += 2 + len;
+            return Some((marker, body));
+        }
+        None
+    })
+}
+
+/// The orientation an Exif APP1 segment gives (none: no rotation). Only
+/// libjpeg-turbo's path needs it; the image crate's decoder reads the
+/// orientation itself.
 #[cfg_attr(not(feature = "turbojpeg"), allow(dead_code))]
 pub(super) fn orientation(bytes: &[u8]) -> image::metadata::Orientation {
-    let none = image::metadata::Orientation::NoTransforms;
-    if bytes.get(..2) != Some(&[0xFF, 0xD8]) {
-        return none;
-    }
-    let mut i = 2;
-    while i + 4 <= bytes.len() {
-        if bytes[i] != 0xFF {
-            return none;
-        }
-        let marker = bytes[i + 1];
-        if marker == 0xFF {
-            i += 1; // fill byte
-            continue;
-        }
-        if marker == 0xDA || marker == 0xD9 {
-            return none; // the scan starts: no Exif before it
-        }
-        let len = usize::from(u16::from_be_bytes([bytes[i + 2], bytes[i + 3]]));
-        let Some(body) = bytes.get(i + 4..i + 2 + len.max(2)) else { return none };
-        if marker == 0xE1 {
-            if let Some(tiff) = body.strip_prefix(b"Exif\0\0") {
-                if let Some(o) = image::metadata::Orientation::from_exif_chunk(tiff) {
-                    return o;
-                }
-            }
-        }
-        i += 2 + len;
-    }
-    none
+    segments(bytes)
+        .filter(|(marker, _)| *marker == 0xE1)
+        .filter_map(|(_, body)| body.strip_prefix(b"Exif\0\0"))
+        .find_map(image::metadata::Orientation::from_exif_chunk)
+        .unwrap_or(image::metadata::Orientation::NoTransforms)
 }
 
 #[cfg(feature = "turbojpeg")]

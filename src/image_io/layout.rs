@@ -155,6 +155,12 @@ impl OutFormat {
         }
     }
 
+    /// Whether the format carries an ICC profile (as nyquist writes it):
+    /// the others are converted to sRGB, which readers assume for them.
+    pub fn holds_profile(self) -> bool {
+        matches!(self, OutFormat::Png | OutFormat::Jpeg | OutFormat::Tiff | OutFormat::Webp)
+    }
+
     /// The depths the format holds, for `--depth`.
     fn depths(self) -> &'static [OutDepth] {
         match self {

@@ -8,14 +8,17 @@ use std::path::{Path, PathBuf};
 use image::{DynamicImage, ImageDecoder, ImageReader};
 
 mod convert;
+pub mod icc;
 mod jpeg;
 mod layout;
 mod pnm;
 mod tiff;
 
+pub use crate::pixel::from_stored_bytes;
 pub use crate::pixel::{working_is_linear, Channels, Depth, Layout, Light};
 pub use crate::plan::{shrink_for, SHRINK_DENOMINATORS};
-pub use convert::{from_stored_bytes, from_working, to_working};
+pub use crate::profile::{Colour, ProfileMode};
+pub use convert::{from_working, to_working};
 pub use layout::{
     is_image_name, output_extension_list, OutDepth, OutFormat, PnmKind, AVIF_NOTE, INPUT_EXTENSIONS, OUTPUT_EXTENSIONS,
     UNSUPPORTED_IMAGE_EXTENSIONS,
@@ -127,6 +130,25 @@ pub struct Loaded {
     pub full: (usize, usize),
     /// The IDCT scale it was decoded at: 1 (full size), 2, 4 or 8.
     pub shrink: u32,
+    /// Its colours, from its profile or colour chunks (sRGB where untagged).
+    pub colour: Colour,
+    /// A warning naming the file where its profile could not be used (it
+    /// is then read as sRGB).
+    pub colour_warning: Option<String>,
+}
+
+/// The colours `tag` describes for `img`, or sRGB with a warning naming
+/// `path` where the profile is broken or does not fit the pixels.
+fn colour_of(tag: Option<icc::Tag>, img: &DynamicImage, path: &Path) -> (Colour, Option<String>) {
+    let Some(tag) = tag else { return (Colour::srgb(), None) };
+    // A profile is untrusted input to a third-party parser: a panic there
+    // is one more broken profile, never a failed batch.
+    let parsed = std::panic::catch_unwind(|| Colour::from_tag(&tag, Layout::of(img)))
+        .unwrap_or_else(|_| Err("its ICC profile could not be parsed".into()));
+    match parsed {
+        Ok(c) => (c, None),
+        Err(reason) => (Colour::srgb(), Some(format!("{}: {reason}; read as sRGB", path.display()))),
+    }
 }
 
 /// [`load_noted`], letting a JPEG decode at 1/2, 1/4 or 1/8 scale in its
@@ -190,7 +212,12 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
         // libjpeg-turbo, at the scale the job allows; a file it refuses
         // (a warning it treats as an error) gets the image crate's try.
         if let Some(Ok((image, full, shrink))) = jpeg::decode(&bytes, allow) {
-            return Ok(Loaded { image, note: None, full, shrink });
+            let tag = icc::jpeg_profile(&bytes);
+            let (colour, colour_warning) = match tag {
+                Ok(tag) => colour_of(tag.map(icc::Tag::Icc), &image, path),
+                Err(reason) => (Colour::srgb(), Some(format!("{}: {reason}; read as sRGB", path.display()))),
+            };
+            return Ok(Loaded { image, note: None, full, shrink, colour, colour_warning });
         }
     }
     let mut limits = image::Limits::default();
@@ -211,12 +238,19 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
         return Err(ImageIoError::Decode { path: path.to_path_buf(), reason: "image has no pixels".into() });
     }
     let orientation = decoder.orientation().map_err(decode_err)?;
+    let tag = match reader_format {
+        Some(image::ImageFormat::Png) => icc::png_tag(&bytes, decoder.icc_profile().ok().flatten()),
+        Some(image::ImageFormat::Tiff) => icc::tiff_tag(&bytes),
+        _ => icc::decoder_tag(&mut decoder),
+    };
     let mut img = DynamicImage::from_decoder(decoder).map_err(decode_err)?;
     img.apply_orientation(orientation);
     let note = (reader_format == Some(image::ImageFormat::Gif) && gif_frames(&bytes) > 1)
         .then(|| format!("{}: animated GIF; only the first frame is read", path.display()));
     let full = (img.width() as usize, img.height() as usize);
-    Ok(Loaded { image: normalise(img), note, full, shrink: 1 })
+    let image = normalise(img);
+    let (colour, colour_warning) = colour_of(tag, &image, path);
+    Ok(Loaded { image, note, full, shrink: 1, colour, colour_warning })
 }
 
 /// How many image descriptors a GIF holds, counted by walking its blocks
@@ -287,14 +321,25 @@ pub fn normalise(img: DynamicImage) -> DynamicImage {
 }
 
 /// Encodes `img` in `format` into `out`.
+///
+/// `icc` is the colour profile to embed, for a format that holds one
+/// ([`OutFormat::holds_profile`]; the others are written without it).
 pub fn encode<W: std::io::Write + std::io::Seek>(
     img: &DynamicImage,
     format: OutFormat,
     encoding: Encoding,
+    icc: Option<&[u8]>,
     out: &mut W,
 ) -> Result<(), String> {
+    use image::ImageEncoder;
     let to = |f: image::ImageFormat, out: &mut W| img.write_to(out, f).map_err(|e| e.to_string());
     let jpeg_quality = encoding.jpeg_quality;
+    let tagged = |enc: &mut dyn ImageEncoder| -> Result<(), String> {
+        match icc {
+            Some(p) => enc.set_icc_profile(p.to_vec()).map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    };
     match format {
         OutFormat::Png => {
             use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -303,20 +348,31 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
                 PngCompression::Default => (CompressionType::Default, FilterType::Adaptive),
                 PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
             };
-            img.write_with_encoder(PngEncoder::new_with_quality(out, c, f)).map_err(|e| e.to_string())
+            let mut enc = PngEncoder::new_with_quality(out, c, f);
+            tagged(&mut enc)?;
+            img.write_with_encoder(enc).map_err(|e| e.to_string())
         }
         OutFormat::Jpeg => match jpeg::encode(img, jpeg_quality) {
-            Some(bytes) => out.write_all(&bytes?).map_err(|e| e.to_string()),
+            Some(bytes) => {
+                let bytes = bytes?;
+                let bytes = match icc {
+                    Some(p) => icc::with_jpeg_profile(&bytes, p)?,
+                    None => bytes,
+                };
+                out.write_all(&bytes).map_err(|e| e.to_string())
+            }
             None => {
-                let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, jpeg_quality);
+                let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, jpeg_quality);
+                tagged(&mut enc)?;
                 img.write_with_encoder(enc).map_err(|e| e.to_string())
             }
         },
-        OutFormat::Tiff => tiff::write(img, out),
+        OutFormat::Tiff => tiff::write(img, icc, out),
         OutFormat::Exr => to(image::ImageFormat::OpenExr, out),
         OutFormat::Webp => {
             // The image crate's WebP encoder is lossless only.
-            let enc = image::codecs::webp::WebPEncoder::new_lossless(out);
+            let mut enc = image::codecs::webp::WebPEncoder::new_lossless(out);
+            tagged(&mut enc)?;
             img.write_with_encoder(enc).map_err(|e| e.to_string())
         }
         OutFormat::Bmp => to(image::ImageFormat::Bmp, out),
@@ -327,11 +383,16 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
 
 /// Writes `img` to standard output (`-o -`), whole: encoded in memory
 /// first, since some encoders seek.
-pub fn save_stdout(img: &DynamicImage, format: OutFormat, encoding: Encoding) -> Result<(), ImageIoError> {
+pub fn save_stdout(
+    img: &DynamicImage,
+    format: OutFormat,
+    encoding: Encoding,
+    icc: Option<&[u8]>,
+) -> Result<(), ImageIoError> {
     use std::io::Write;
     let werr = |reason: String| ImageIoError::Write { path: PathBuf::from(STDOUT_NAME), reason };
     let mut buf = std::io::Cursor::new(Vec::new());
-    encode(img, format, encoding, &mut buf).map_err(werr)?;
+    encode(img, format, encoding, icc, &mut buf).map_err(werr)?;
     let mut stdout = std::io::stdout().lock();
     stdout.write_all(buf.get_ref()).and_then(|()| stdout.flush()).map_err(|e| werr(e.to_string()))
 }
@@ -339,7 +400,13 @@ pub fn save_stdout(img: &DynamicImage, format: OutFormat, encoding: Encoding) ->
 /// Writes `img` to `path` atomically: the bytes go to a temporary file in
 /// the same directory, which is renamed over `path` only once complete, so
 /// a failure or a kill never leaves a partial output.
-pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, encoding: Encoding) -> Result<(), ImageIoError> {
+pub fn save(
+    img: &DynamicImage,
+    path: &Path,
+    format: OutFormat,
+    encoding: Encoding,
+    icc: Option<&[u8]>,
+) -> Result<(), ImageIoError> {
     let werr = |reason: String| ImageIoError::Write { path: path.to_path_buf(), reason };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -354,7 +421,7 @@ pub fn save(img: &DynamicImage, path: &Path, format: OutFormat, encoding: Encodi
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
         let mut out = BufWriter::new(file);
-        encode(img, format, encoding, &mut out)?;
+        encode(img, format, encoding, icc, &mut out)?;
         let file = out.into_inner().map_err(|e| e.to_string())?;
         file.sync_all().map_err(|e| e.to_string())?;
         drop(file);

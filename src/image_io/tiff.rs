@@ -10,8 +10,9 @@ use ::tiff::encoder::{colortype, Compression, TiffEncoder};
 use ::tiff::tags::{ExtraSamples, Tag};
 use image::DynamicImage;
 
-/// Writes `img` as a Deflate-compressed TIFF in its own layout.
-pub(super) fn write<W: Write + Seek>(img: &DynamicImage, out: W) -> Result<(), String> {
+/// Writes `img` as a Deflate-compressed TIFF in its own layout, with the
+/// profile `icc` where given (else f32 is tagged linear sRGB).
+pub(super) fn write<W: Write + Seek>(img: &DynamicImage, icc: Option<&[u8]>, out: W) -> Result<(), String> {
     use DynamicImage::*;
     let (w, h) = (img.width(), img.height());
     let mut enc =
@@ -26,8 +27,13 @@ pub(super) fn write<W: Write + Seek>(img: &DynamicImage, out: W) -> Result<(), S
             if !extra.is_empty() {
                 image.extra_samples(extra).map_err(|e| e.to_string())?;
             }
-            if $linear {
-                image.encoder().write_tag(Tag::IccProfile, &linear_srgb_icc()[..]).map_err(|e| e.to_string())?;
+            let linear: bool = $linear;
+            let profile = match icc {
+                Some(p) => Some(p.to_vec()),
+                None => linear.then(linear_srgb_icc),
+            };
+            if let Some(p) = profile {
+                image.encoder().write_tag(Tag::IccProfile, &p[..]).map_err(|e| e.to_string())?;
             }
             image.write_data($data).map_err(|e| e.to_string())
         }};

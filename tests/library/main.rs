@@ -11,6 +11,7 @@ mod filter_properties;
 mod gpu_vs_cpu;
 mod identity;
 mod image_path;
+mod profiles;
 mod properties;
 mod shader_sources;
 mod shaders;

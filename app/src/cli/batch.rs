@@ -87,6 +87,8 @@ struct Resampled {
     job: Job,
     key: String,
     image: image::DynamicImage,
+    /// The colour profile the output carries.
+    icc: Option<std::sync::Arc<[u8]>>,
     started: Instant,
     pixels: u64,
 }
@@ -518,12 +520,12 @@ fn resample_stage(
             }
             None => t.host += total,
         });
-        let image = match result {
+        let (image, icc) = match result {
             Ok(r) => {
                 for w in &r.warnings {
                     report.note(w);
                 }
-                r.image
+                (r.image, r.icc)
             }
             Err(e) => {
                 fail(e);
@@ -531,7 +533,7 @@ fn resample_stage(
             }
         };
         let pixels = (d.loaded.full.0 * d.loaded.full.1) as u64;
-        if tx.send(Resampled { job: d.job, key: d.key, image, started: d.started, pixels }).is_err() {
+        if tx.send(Resampled { job: d.job, key: d.key, image, icc, started: d.started, pixels }).is_err() {
             return;
         }
     }
@@ -568,15 +570,16 @@ fn encode_worker(
         }
         let encoding_started = Instant::now();
         let sink = Sink::Path(r.job.output.clone());
-        let saved =
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| resizer.encode(&r.image, &sink, format, options)))
-                .unwrap_or_else(|_| {
-                    Err(image_io::ImageIoError::Write {
-                        path: r.job.output.clone(),
-                        reason: "internal error while encoding".into(),
-                    }
-                    .into())
-                });
+        let saved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            resizer.encode(&r.image, r.icc.as_deref(), &sink, format, options)
+        }))
+        .unwrap_or_else(|_| {
+            Err(image_io::ImageIoError::Write {
+                path: r.job.output.clone(),
+                reason: "internal error while encoding".into(),
+            }
+            .into())
+        });
         report.stage(|t| t.encode += encoding_started.elapsed().as_secs_f64() * 1e3);
         match saved {
             Ok(()) => {

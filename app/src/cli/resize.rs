@@ -277,6 +277,21 @@ pub struct EngineArgs {
     /// default: README, "Shrink-on-load").
     #[arg(long)]
     pub exact_decode: bool,
+    /// Colours of a file with an ICC profile (or PNG cICP/gAMA): keep (the
+    /// default: filtered in the profile's linear light and written with
+    /// it) or srgb (converted, relative colorimetric, written untagged).
+    /// Formats without profiles (BMP, PNM, QOI, EXR) are always sRGB.
+    #[arg(long, value_enum, default_value = "keep")]
+    pub profile: ProfileArg,
+}
+
+/// The `--profile` choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProfileArg {
+    /// The source's space and profile.
+    Keep,
+    /// Converted to sRGB.
+    Srgb,
 }
 
 /// The `--png-compression` choice.
@@ -304,6 +319,10 @@ impl EngineArgs {
             PngCompressionArg::Best => image_io::PngCompression::Best,
         };
         o.exact_decode = self.exact_decode;
+        o.profile = match self.profile {
+            ProfileArg::Keep => nyquist::ProfileMode::Keep,
+            ProfileArg::Srgb => nyquist::ProfileMode::Srgb,
+        };
     }
 }
 

@@ -44,7 +44,7 @@ fn float_tiff(dir: &Path) -> PathBuf {
     img.get_pixel_mut(30, 21).0[0] = f32::INFINITY;
     let path = dir.join("specials.tif");
     let tiff = nyquist::image_io::OutFormat::Tiff;
-    nyquist::image_io::save(&image::DynamicImage::ImageRgba32F(img), &path, tiff, Default::default()).unwrap();
+    nyquist::image_io::save(&image::DynamicImage::ImageRgba32F(img), &path, tiff, Default::default(), None).unwrap();
     path
 }
 
