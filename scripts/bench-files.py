@@ -7,6 +7,7 @@ RGBA PNG and 16-bit RGB PNG), then times whole jobs end to end, decode to
 encode, against the peers found on this machine in the same run:
 
   thumbs    JPEG -> 256 wide JPEG   vipsthumbnail, Pillow Image.thumbnail
+            (and again with nyquist in sRGB light, which shrinks on load)
   half-jpeg JPEG -> 50 % JPEG       vips resize --kernel mitchell, Pillow BICUBIC
             (and again with nyquist in sRGB light, as the peers filter)
   half-png  RGBA PNG and 16-bit PNG -> 50 % PNG   vips resize, Pillow (RGBA only)
@@ -180,12 +181,17 @@ def main():
          lambda: parallel(lambda f, o: ["vips", "resize", str(f), str(o) + "[Q=90]", "0.5", "--kernel", "mitchell"], images(jdir), out)),
         ("Pillow BICUBIC", have["pillow"], pil("half", jdir)),
     ]
+    thumb_peers = [
+        ("vipsthumbnail", have["vipsthumbnail"],
+         lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "-o", str(o) + "[Q=90]"], images(jdir), out)),
+        ("Pillow thumbnail", have["pillow"], pil("thumbs", jdir)),
+    ]
     jobs = [
-        ("thumbs: JPEG -> 256 wide", jdir, ("--width", "256"), [
-            ("vipsthumbnail", have["vipsthumbnail"],
-             lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "-o", str(o) + "[Q=90]"], images(jdir), out)),
-            ("Pillow thumbnail", have["pillow"], pil("thumbs", jdir)),
-        ]),
+        # The default decodes at full size (linear light through a scaled
+        # IDCT would not be linear light); in sRGB light, as the peers
+        # filter, the JPEG shrinks on load as theirs do.
+        ("thumbs: JPEG -> 256 wide", jdir, ("--width", "256"), thumb_peers),
+        ("thumbs, sRGB light: JPEG -> 256 wide", jdir, ("--width", "256", "--light", "srgb"), thumb_peers),
         ("half-jpeg: JPEG -> 50 %", jdir, ("--scale", "50%"), half_jpeg_peers),
         # The peers filter the stored sRGB values; nyquist's default is
         # linear light. This row runs nyquist as they do.

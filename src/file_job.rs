@@ -184,7 +184,7 @@ impl<'a> ColourRoute<'a> {
         // encoded in sRGB, not by a curve of the profile's (often linear).
         let f32_to_integers = depth == Depth::F32 && out_layout.depth != Depth::F32;
         if keep && colour.keeps_linear() && !f32_to_integers {
-            if depth != Depth::F32 && options.light == Light::Srgb && out_layout.depth != Depth::F32 {
+            if depth != Depth::F32 && options.light == Light::Stored && out_layout.depth != Depth::F32 {
                 // The stored values, filtered as they are, keep their space.
                 return Ok(as_is(colour.icc.clone()));
             }

@@ -258,6 +258,11 @@ pub enum Filter {
     },
     /// 1 on `[−½, ½)`: area average when downscaling, nearest when upscaling.
     Box,
+    /// Point sampling: the input pixel under each output centre, at every
+    /// scale (the box, never widened), so that every output value is one
+    /// of the input's: labels and masks keep their values (Pillow's
+    /// NEAREST, ImageMagick's Point).
+    Nearest,
     /// `1 − |x|` (tent, bilinear); support 1.
     Triangle,
     /// `exp(−x²/2σ²)` cut off at 4σ.
@@ -371,7 +376,8 @@ pub const FILTERS: &[FilterInfo] = &[
         params: &[(FilterParam::Beta, "β (default 6.5)"), (FilterParam::Lobes, "N (default 3)")],
         about: "Kaiser-windowed sinc",
     },
-    FilterInfo { name: "box", params: &[], about: "1 on [-1/2, 1/2): area average / nearest" },
+    FilterInfo { name: "box", params: &[], about: "1 on [-1/2, 1/2): area average when shrinking" },
+    FilterInfo { name: "nearest", params: &[], about: "point sampling: every output value is an input's" },
     FilterInfo { name: "triangle", params: &[], about: "1-|x|: bilinear" },
     FilterInfo {
         name: "gaussian",
@@ -387,7 +393,7 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("catrom", "catmull-rom"),
     ("robidouxsharp", "robidoux-sharp"),
     ("windowed-sinc", "windowed"),
-    ("nearest", "box"),
+    ("point", "nearest"),
     ("linear", "triangle"),
     ("bilinear", "triangle"),
     ("tent", "triangle"),
@@ -544,7 +550,8 @@ impl Filter {
                 Filter::WindowedSinc { window: Window::Lanczos, lobes: n as u32 }
             }
             "hann" | "hamming" | "blackman" | "welch" | "kaiser" => windowed(Window::parse(&lname, beta)?, 3)?,
-            "box" | "nearest" => Filter::Box,
+            "box" => Filter::Box,
+            "nearest" | "point" => Filter::Nearest,
             "triangle" | "linear" | "bilinear" | "tent" => Filter::Triangle,
             "gaussian" => {
                 let sigma = finite(FilterParam::Sigma, p.sigma.unwrap_or(0.5))?;
@@ -562,12 +569,18 @@ impl Filter {
         Ok(f)
     }
 
+    /// Whether the kernel is widened by the downscale ratio (every filter
+    /// but [`Filter::Nearest`], which samples one pixel at any scale).
+    pub fn widens(&self) -> bool {
+        *self != Filter::Nearest
+    }
+
     /// Support radius `R`: `k(x) = 0` for `|x| ≥ R`.
     pub fn support(&self) -> f64 {
         match *self {
             Filter::Cubic { .. } => 2.0,
             Filter::Sinc { lobes } | Filter::WindowedSinc { lobes, .. } => f64::from(lobes),
-            Filter::Box => 0.5,
+            Filter::Box | Filter::Nearest => 0.5,
             Filter::Triangle => 1.0,
             Filter::Gaussian { sigma } => 4.0 * sigma,
         }
@@ -593,7 +606,7 @@ impl Filter {
                 }
             }
             // Half-open so that abutting boxes never count a sample twice.
-            Filter::Box => {
+            Filter::Box | Filter::Nearest => {
                 if (-0.5..0.5).contains(&x) {
                     1.0
                 } else {
@@ -616,7 +629,9 @@ impl Filter {
     pub fn is_interpolating(&self) -> bool {
         match *self {
             Filter::Cubic { b, .. } => b == 0.0,
-            Filter::Sinc { .. } | Filter::WindowedSinc { .. } | Filter::Box | Filter::Triangle => true,
+            Filter::Sinc { .. } | Filter::WindowedSinc { .. } | Filter::Box | Filter::Nearest | Filter::Triangle => {
+                true
+            }
             Filter::Gaussian { .. } => false,
         }
     }
@@ -632,6 +647,7 @@ impl Filter {
             }
             Filter::WindowedSinc { window, lobes } => format!("{}{lobes}", window.name()),
             Filter::Box => "box".into(),
+            Filter::Nearest => "nearest".into(),
             Filter::Triangle => "triangle".into(),
             Filter::Gaussian { sigma } => format!("gaussian(σ={})", short(sigma)),
         }

@@ -74,7 +74,7 @@ pub use file_job::{FileJob, FileReport, Sink, Source};
 pub use filter::{Filter, Window};
 pub use geometry::{Gravity, SizeRequest};
 pub use options::{Backend, OptionError, OptionName, ResizeOptions};
-pub use pixel::Light;
+pub use pixel::{Alpha, Light};
 pub use plan::{Plan, ResizeSpec};
 pub use profile::ProfileMode;
 pub use resizer::{Ran, ResizeError, Resizer};

@@ -5,6 +5,7 @@
 use crate::filter::Filter;
 use crate::geometry::{Gravity, Resolved, SizeRequest};
 use crate::image_io::{self, Light, OutDepth, PngCompression};
+use crate::pixel::Alpha;
 use crate::plan::{NonFinite, ResizeSpec};
 use crate::profile::ProfileMode;
 use crate::weights::EdgeMode;
@@ -134,7 +135,8 @@ pub struct ResizeOptions {
     /// PNG compression, for files.
     pub png_compression: PngCompression,
     /// Decode JPEGs at full size, never at 1/2, 1/4 or 1/8 scale
-    /// (shrink-on-load, the default).
+    /// (shrink-on-load, the default in sRGB light; linear light always
+    /// decodes at full size).
     pub exact_decode: bool,
     /// Sample depth of a file's output: by default the input's, where the
     /// format holds it.
@@ -142,6 +144,9 @@ pub struct ResizeOptions {
     /// A file's colours: kept in the source's space with its profile, or
     /// converted to sRGB.
     pub profile: ProfileMode,
+    /// Whether the last channel of a two- or four-channel image is alpha
+    /// (premultiplied while filtered) or one more channel of data.
+    pub alpha: Alpha,
 }
 
 impl ResizeOptions {
@@ -163,6 +168,7 @@ impl ResizeOptions {
             exact_decode: false,
             depth: OutDepth::Keep,
             profile: ProfileMode::Keep,
+            alpha: Alpha::Premultiply,
         }
     }
 
@@ -303,6 +309,7 @@ impl ResizeOptions {
             edge: self.edge,
             force_both_passes: self.filter_identity,
             nonfinite: self.nonfinite,
+            alpha: self.alpha,
             ..ResizeSpec::new(self.filter, src, dst)
         }))
     }
@@ -319,10 +326,13 @@ impl ResizeOptions {
     }
 
     /// How far a JPEG of `full` pixels may shrink in its IDCT for this job
-    /// (1: not at all, for an exact decode or an image left as it is).
+    /// (1: not at all, for an exact decode or an image left as it is). Only
+    /// in sRGB light: the scaled IDCT averages the stored values, so in
+    /// linear light thin lines and stars come out far too dark (README,
+    /// "Shrink-on-load").
     pub fn shrink_allowed(&self, full: (usize, usize)) -> u32 {
         match self.spec(full) {
-            Ok(Some(spec)) if !self.exact_decode => spec.shrink_allowed(),
+            Ok(Some(spec)) if !self.exact_decode && self.light == Light::Stored => spec.shrink_allowed(),
             _ => 1,
         }
     }
@@ -350,6 +360,9 @@ impl ResizeOptions {
         s += &format!("|{}", o.backend.name());
         if o.exact_decode {
             s += "|exact-decode";
+        }
+        if o.alpha != Alpha::Premultiply {
+            s += &format!("|alpha-{}", o.alpha.name());
         }
         if o.profile != ProfileMode::Keep {
             s += &format!("|profile-{}", o.profile.name());

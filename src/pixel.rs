@@ -125,8 +125,41 @@ pub enum Light {
     /// Decode sRGB to linear light first (correct; the default).
     #[default]
     Linear,
-    /// Filter the stored sRGB-encoded values, as most peers do.
-    Srgb,
+    /// Filter the stored values as they are: a photo's sRGB-encoded values
+    /// (as most peers do), or the numbers of data that is not light (a
+    /// depth map, a mask). Spelled `stored`, or `srgb` as before.
+    Stored,
+}
+
+/// What the alpha channel of a two- or four-channel image is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum Alpha {
+    /// Coverage: colour is filtered premultiplied by it, so that
+    /// transparent pixels lend no colour (the default).
+    #[default]
+    Premultiply,
+    /// Not alpha (a flow field, four bands of data): every channel is
+    /// filtered alone, the last as its stored value. Spelled `none`.
+    Separate,
+}
+
+impl Alpha {
+    /// The name the CLI and Python use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Alpha::Premultiply => "premultiply",
+            Alpha::Separate => "none",
+        }
+    }
+
+    /// The mode of a name (`separate` is accepted for `none`).
+    pub fn from_name(name: &str) -> Option<Alpha> {
+        match name.to_ascii_lowercase().as_str() {
+            "premultiply" => Some(Alpha::Premultiply),
+            "none" | "separate" => Some(Alpha::Separate),
+            _ => None,
+        }
+    }
 }
 
 /// Whether the working values of an image of `depth` filtered in `light`

@@ -3,6 +3,7 @@
 //! reference do the same work (docs/theory.md, "Leave out what a job does not need").
 
 use crate::filter::Filter;
+use crate::pixel::Alpha;
 use crate::weights::{AxisSpec, EdgeMode, WeightTable, WeightsError};
 
 /// Largest output width or height accepted.
@@ -45,6 +46,8 @@ pub struct ResizeSpec {
     pub force_both_passes: bool,
     /// What a NaN or infinity in float input does.
     pub nonfinite: NonFinite,
+    /// Whether the last channel of a two- or four-channel image is alpha.
+    pub alpha: Alpha,
 }
 
 /// The policy for NaN and infinite input values (f32 TIFF and EXR can hold
@@ -110,6 +113,7 @@ impl ResizeSpec {
             edge: EdgeMode::default(),
             force_both_passes: false,
             nonfinite: NonFinite::default(),
+            alpha: Alpha::default(),
         }
     }
 

@@ -7,6 +7,7 @@ use crate::gpu::image_pass::Conv;
 use crate::gpu::{GpuError, GpuResampler};
 use crate::image::{Image, Sample};
 use crate::image_io::{from_stored_bytes, from_working, to_working, working_is_linear, Layout, Light};
+use crate::pixel::Alpha;
 use crate::plan::Plan;
 use crate::weights::EdgeMode;
 
@@ -37,14 +38,27 @@ pub fn with_premultiplied<T: Sample, E>(
     Ok(out)
 }
 
+/// [`with_premultiplied`] where the plan's alpha is coverage; with
+/// [`Alpha::Separate`] every channel goes to `f` as it is.
+fn with_alpha<T: Sample, E>(
+    plan: &Plan,
+    img: Image<T>,
+    f: impl FnOnce(&Image<T>) -> Result<Image<T>, E>,
+) -> Result<Image<T>, E> {
+    match plan.spec.alpha {
+        Alpha::Premultiply => with_premultiplied(img, f),
+        Alpha::Separate => f(&img),
+    }
+}
+
 /// Resamples a working image (straight alpha) on the GPU.
 pub fn resample_gpu(gpu: &GpuResampler, plan: &Plan, img: Image<f32>) -> Result<Image<f32>, GpuError> {
-    with_premultiplied(img, |i| gpu.run(plan, i))
+    with_alpha(plan, img, |i| gpu.run(plan, i))
 }
 
 /// Resamples a working image (straight alpha) with the f64 reference.
 pub fn resample_cpu(plan: &Plan, img: Image<f64>) -> Image<f64> {
-    with_premultiplied(img, |i| Ok::<_, std::convert::Infallible>(crate::cpu::resample(plan, i)))
+    with_alpha(plan, img, |i| Ok::<_, std::convert::Infallible>(crate::cpu::resample(plan, i)))
         .unwrap_or_else(|e| match e {})
 }
 
@@ -196,7 +210,11 @@ fn resize_stored_on_device(
     // stored: the device converts both ways (the words it reads are
     // little-endian, as every GPU's are).
     let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) else { return None };
-    let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
+    let mut conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
+    if plan.spec.alpha == Alpha::Separate {
+        conv.premultiply = false;
+        conv.unpremultiply = false;
+    }
     let rows = band_rows(plan, in_layout, out_layout);
     let r = run_stored_in_bands(gpu, plan, (bytes, in_layout), out_layout, conv, rows)?;
     let (w, h) = plan.spec.dst;

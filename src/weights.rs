@@ -255,7 +255,7 @@ impl WeightTable {
             return Err(WeightsError::BadWindow { start: axis.crop_start, len: axis.crop_len, shift: axis.shift });
         }
         let n = axis.n_in as i64;
-        let s = axis.ratio().max(1.0);
+        let s = if filter.widens() { axis.ratio().max(1.0) } else { 1.0 };
         let reach = filter.support() * s;
         let max_taps = (2.0 * reach).ceil() as usize + 2;
         if max_taps > MAX_TAPS_PER_ROW {

@@ -258,7 +258,7 @@ fn mutated_files_survive_decode_shrink_on_load_and_the_device_path() {
         *per_format.entry(ext).or_default() += 1;
         let denom = [1u32, 2, 4, 8][(rng.next_u64() % 4) as usize];
         let light =
-            if rng.next_u64() % 2 == 0 { nyquist::image_io::Light::Linear } else { nyquist::image_io::Light::Srgb };
+            if rng.next_u64() % 2 == 0 { nyquist::image_io::Light::Linear } else { nyquist::image_io::Light::Stored };
         let name = PathBuf::from(format!("m{n}.{ext}"));
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let loaded = nyquist::image_io::load_bytes(data.clone(), &name, &|_| denom)?;

@@ -260,7 +260,7 @@ fn integer_outputs_clamp_round_and_round_trip_exactly() {
     }));
     let plan = Plan::new(&ResizeSpec::new(Filter::Sinc { lobes: 8 }, (40, 8), (97, 8))).unwrap();
     let layout = Layout { channels: Channels::Rgb, depth: Depth::U8 };
-    let out = resize_stored(&step, &plan, Light::Srgb, layout, Engine::Gpu(gpu())).unwrap().into_rgb8();
+    let out = resize_stored(&step, &plan, Light::Stored, layout, Engine::Gpu(gpu())).unwrap().into_rgb8();
     assert!(out.pixels().any(|p| p[0] == 255) && out.pixels().any(|p| p[0] == 0), "overshoot is clamped, not wrapped");
     // Scale 1 with both passes forced reproduces u8 and u16 exactly.
     let mut spec = ResizeSpec::new(Filter::CATMULL_ROM, (31, 9), (31, 9));
@@ -276,7 +276,7 @@ fn integer_outputs_clamp_round_and_round_trip_exactly() {
         (&u8img, Layout { channels: Channels::Rgba, depth: Depth::U8 }),
         (&u16img, Layout { channels: Channels::Rgb, depth: Depth::U16 }),
     ] {
-        for light in [Light::Linear, Light::Srgb] {
+        for light in [Light::Linear, Light::Stored] {
             let out = resize_stored(img, &plan, light, layout, Engine::Gpu(gpu())).unwrap();
             assert_eq!(out.as_bytes(), img.as_bytes(), "{layout:?} {light:?}: round trip at scale 1");
         }

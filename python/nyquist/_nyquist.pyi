@@ -49,7 +49,8 @@ class ResizeOptions(TypedDict, total=False):
     beta: Optional[float]
     sigma: Optional[float]
     edge: Edge
-    light: Literal["linear", "srgb"]
+    light: Literal["linear", "stored", "srgb"]
+    alpha: Literal["premultiply", "none"]
     only_shrink: bool
     filter_identity: bool
     nonfinite: Literal["propagate", "zero", "error"]

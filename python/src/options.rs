@@ -32,6 +32,7 @@ const RESIZE_KEYS: &[&str] = &[
     "sigma",
     "edge",
     "light",
+    "alpha",
     "only_shrink",
     "filter_identity",
     "nonfinite",
@@ -169,12 +170,16 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         Some(e) => EdgeMode::parse(&e)
             .ok_or_else(|| value_error(format!("edge must be renormalise, clamp, reflect, wrap or zero, got '{e}'")))?,
     };
-    let light = match get::<String>(kwargs, "light", "linear or srgb")?.as_deref() {
+    let light = match get::<String>(kwargs, "light", "linear or stored")?.as_deref() {
         None | Some("linear") => Light::Linear,
-        Some("srgb") => Light::Srgb,
-        Some(other) => return Err(value_error(format!("light must be linear or srgb, got '{other}'"))),
+        Some("stored" | "srgb") => Light::Stored,
+        Some(other) => return Err(value_error(format!("light must be linear or stored (or srgb), got '{other}'"))),
     };
     let mut resize = ResizeOptions::new(size).filter(filter).edge(edge).light(light);
+    if let Some(a) = get::<String>(kwargs, "alpha", "'premultiply' or 'none'")? {
+        resize.alpha = nyquist::Alpha::from_name(&a)
+            .ok_or_else(|| value_error(format!("alpha must be 'premultiply' or 'none', got '{a}'")))?;
+    }
     resize.crop = crop;
     resize.shift = shift.unwrap_or((0.0, 0.0));
     resize.only_shrink = get::<bool>(kwargs, "only_shrink", "True or False")?.unwrap_or(false);

@@ -164,7 +164,7 @@ def test_the_gil_is_released_while_resizing():
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "sharpest"}, "unknown filter 'sharpest'"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "filter": "box", "b": 0.5}, "b does not apply to filter='box'"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "edge": "fold"}, "edge must be"),
-        ((np.zeros((4, 4), np.uint8),), {"width": 2, "light": "log"}, "light must be linear or srgb"),
+        ((np.zeros((4, 4), np.uint8),), {"width": 2, "light": "log"}, "light must be linear or stored"),
         ((np.zeros((4, 4), np.uint8),), {"width": 2, "lobes": 0, "filter": "lanczos"}, "lobes"),
     ],
 )

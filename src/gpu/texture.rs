@@ -317,6 +317,8 @@ impl TextureResampler {
             edge: params.edge,
             force_both_passes: true,
             nonfinite: crate::plan::NonFinite::Propagate,
+            // The texture path premultiplies by `params.premultiply` itself.
+            alpha: crate::pixel::Alpha::Premultiply,
         };
         let tables = self.tables(&spec)?;
         let (dw, dh) = spec.dst;

@@ -39,7 +39,8 @@ pub fn kernel_shader_params(filter: &Filter) -> (codes::Filter, codes::Window, P
     use codes::{Filter as F, Window as W};
     let p = Params { support: filter.support() as f32, i0_beta: 1.0, ..Params::default() };
     match *filter {
-        Filter::Box => (F::Box, W::Lanczos, p),
+        // A pixel filter in the plate: point sampling is the box's pixel.
+        Filter::Box | Filter::Nearest => (F::Box, W::Lanczos, p),
         Filter::Triangle => (F::Triangle, W::Lanczos, p),
         Filter::Cubic { b, c } => (F::Cubic, W::Lanczos, Params { b: b as f32, c: c as f32, ..p }),
         Filter::Gaussian { sigma } => (F::Gaussian, W::Lanczos, Params { sigma: sigma as f32, ..p }),

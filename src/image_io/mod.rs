@@ -220,6 +220,16 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
             return Ok(Loaded { image, note: None, full, shrink, colour, colour_warning });
         }
     }
+    if reader.format() == Some(image::ImageFormat::Tiff) {
+        // Float samples in layouts the image crate does not read (one or
+        // two samples, 16-bit float).
+        if let Some(r) = tiff::read_float(&bytes) {
+            let image = r.map_err(|reason| ImageIoError::Decode { path: path.to_path_buf(), reason })?;
+            let full = (image.width() as usize, image.height() as usize);
+            let (colour, colour_warning) = colour_of(icc::tiff_tag(&bytes), &image, path);
+            return Ok(Loaded { image, note: None, full, shrink: 1, colour, colour_warning });
+        }
+    }
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_INPUT_DIMENSION);
     limits.max_image_height = Some(MAX_INPUT_DIMENSION);

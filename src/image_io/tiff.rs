@@ -1,7 +1,9 @@
-//! TIFF output, written with the `tiff` crate directly so that every tag is
-//! one that libtiff, Pillow, ImageMagick and libvips know: Deflate
-//! compression (its Predictor tag is then a known field), alpha marked as
-//! an unassociated extra sample, and f32 tagged linear by an ICC profile.
+//! TIFF through the `tiff` crate directly. Output, so that every tag is one
+//! that libtiff, Pillow, ImageMagick and libvips know: Deflate compression
+//! (its Predictor tag is then a known field), alpha marked as an
+//! unassociated extra sample, and f32 tagged linear by an ICC profile.
+//! Input of float samples in every layout (one to four samples, 16- or
+//! 32-bit), which the image crate reads only as RGB(A) f32.
 
 use std::io::{Seek, Write};
 
@@ -49,6 +51,78 @@ pub(super) fn write<W: Write + Seek>(img: &DynamicImage, icc: Option<&[u8]>, out
         ImageRgba32F(b) => put!(colortype::RGB32Float, b.as_raw(), &alpha, true),
         other => Err(format!("no TIFF layout for {:?}", other.color())),
     }
+}
+
+/// A float TIFF (SampleFormat IEEEFP, 16 or 32 bits, one to four samples)
+/// as linear f32 RGB(A), oriented: grey is replicated, as nyquist keeps no
+/// grey f32. `None` for any other TIFF (the image crate reads it).
+pub(super) fn read_float(bytes: &[u8]) -> Option<Result<DynamicImage, String>> {
+    use ::tiff::decoder::{Decoder, DecodingResult, Limits};
+    use ::tiff::ColorType as C;
+    let mut d = Decoder::new(std::io::Cursor::new(bytes)).ok()?;
+    let float = d
+        .find_tag(Tag::SampleFormat)
+        .ok()
+        .flatten()
+        .and_then(|v| v.into_u16_vec().ok())
+        .is_some_and(|f| !f.is_empty() && f.iter().all(|&f| f == 3));
+    let (ch, bits) = match d.colortype().ok()? {
+        C::Gray(b) => (1, b),
+        // Grey and an extra sample: the tiff crate names it so, or as two
+        // bands when the extra sample is not marked as alpha.
+        C::GrayA(b) | C::Multiband { bit_depth: b, num_samples: 2 } => (2, b),
+        C::RGB(b) => (3, b),
+        C::RGBA(b) => (4, b),
+        _ => return None,
+    };
+    if !float || !(bits == 16 || bits == 32) {
+        return None;
+    }
+    Some((|| {
+        let (w, h) = d.dimensions().map_err(|e| e.to_string())?;
+        if u64::from(w) * u64::from(h) > super::MAX_INPUT_PIXELS || w.max(h) > super::MAX_INPUT_DIMENSION {
+            return Err(format!("image {w}x{h} is larger than the limit"));
+        }
+        let mut limits = Limits::default();
+        limits.decoding_buffer_size = super::MAX_DECODE_ALLOC as usize;
+        limits.intermediate_buffer_size = super::MAX_DECODE_ALLOC as usize;
+        d = d.with_limits(limits);
+        let samples: Vec<f32> = match d.read_image().map_err(|e| e.to_string())? {
+            DecodingResult::F32(v) => v,
+            DecodingResult::F16(v) => v.into_iter().map(|x| x.to_f32()).collect(),
+            _ => return Err("float samples of an unexpected width".into()),
+        };
+        if samples.len() != (w as usize) * (h as usize) * ch {
+            return Err("the image data is shorter than its size".into());
+        }
+        let alpha = ch % 2 == 0;
+        let out_ch = if alpha { 4 } else { 3 };
+        let mut out = Vec::with_capacity(samples.len() / ch * out_ch);
+        for px in samples.chunks_exact(ch) {
+            match ch {
+                1 | 2 => out.extend([px[0]; 3]),
+                _ => out.extend(&px[..3]),
+            }
+            if alpha {
+                out.push(px[ch - 1]);
+            }
+        }
+        let mut img = if alpha {
+            DynamicImage::ImageRgba32F(image::ImageBuffer::from_raw(w, h, out).expect("sized above"))
+        } else {
+            DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, out).expect("sized above"))
+        };
+        let orientation = d
+            .find_tag(Tag::Orientation)
+            .ok()
+            .flatten()
+            .and_then(|v| v.into_u16().ok())
+            .and_then(|o| image::metadata::Orientation::from_exif(o.min(255) as u8));
+        if let Some(o) = orientation {
+            img.apply_orientation(o);
+        }
+        Ok(img)
+    })())
 }
 
 /// An ICC v2 display profile for linear-light sRGB: the sRGB primaries

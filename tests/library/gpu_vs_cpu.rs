@@ -113,7 +113,7 @@ fn gpu_matches_cpu_in_u8_within_one_lsb_for_every_family_and_geometry() {
         for &(gname, src, dst) in GEOMETRIES {
             let plan = Plan::new(&ResizeSpec::new(filter, src, dst)).unwrap();
             let img = random_rgba8(src.0, src.1, 11);
-            for light in [Light::Linear, Light::Srgb] {
+            for light in [Light::Linear, Light::Stored] {
                 let c = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap().into_rgba8();
                 // The image path converts RGBA8 on the device; the buffer
                 // path converts on the host.

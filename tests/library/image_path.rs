@@ -236,7 +236,7 @@ fn rgba8_jobs_convert_on_the_device_as_the_host_does() {
     let small = banded(make(defaults()));
     for (filter, dst) in [(Filter::MITCHELL, (20, 180)), (Filter::LANCZOS3, (75, 41))] {
         let plan = Plan::new(&ResizeSpec::new(filter, (w, h), dst)).unwrap();
-        for light in [Light::Linear, Light::Srgb] {
+        for light in [Light::Linear, Light::Stored] {
             let cpu = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap().into_rgba8();
             let host = resize_stored(&img, &plan, light, layout, Engine::Gpu(buffer_gpu())).unwrap().into_rgba8();
             for (what, r) in [("whole", gpu()), ("banded", &small)] {

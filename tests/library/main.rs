@@ -5,6 +5,7 @@
 mod common;
 mod shader_gen;
 
+mod data;
 mod dawn;
 mod dependencies;
 mod filter_properties;

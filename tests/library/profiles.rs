@@ -143,7 +143,7 @@ fn linear_light_follows_the_profiles_own_curve() {
     save(&DynamicImage::ImageRgb8(px.clone()), &path, Some(&adobe));
     let adobe_gamma = 563.0 / 256.0;
     assert!(halved(&path, Light::Linear).abs_diff(expect(adobe_gamma)) <= 1);
-    assert_eq!(halved(&path, Light::Srgb), 128, "stored light averages the stored values");
+    assert_eq!(halved(&path, Light::Stored), 128, "stored light averages the stored values");
     let path = dir.path().join("untagged.png");
     save(&DynamicImage::ImageRgb8(px), &path, None);
     assert_eq!(halved(&path, Light::Linear), 188);

@@ -83,7 +83,7 @@ fn every_layout_and_light_matches_the_reference_on_the_device() {
     let mut steps = std::collections::BTreeSet::new();
     for (channels, depth) in LAYOUTS {
         let layout = Layout { channels, depth };
-        for light in [Light::Linear, Light::Srgb] {
+        for light in [Light::Linear, Light::Stored] {
             for &(src, dst) in &jobs {
                 let img = picture(layout, (src.0, src.1));
                 assert_eq!(Layout::of(&img), layout);
@@ -120,7 +120,7 @@ fn layouts_convert_between_depths_and_channels_on_the_device() {
         (l(Channels::Rgba, Depth::U8), l(Channels::Rgb, Depth::U8)),
     ];
     for (from, to) in pairs {
-        for light in [Light::Linear, Light::Srgb] {
+        for light in [Light::Linear, Light::Stored] {
             let img = picture(from, (99, 70));
             let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (99, 70), (45, 32))).unwrap();
             let got = resize_stored(&img, &plan, light, to, Engine::Gpu(gpu)).unwrap();

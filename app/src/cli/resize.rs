@@ -40,8 +40,10 @@ impl From<BackendArg> for Backend {
 pub enum LightArg {
     /// Decode sRGB to linear light first (correct).
     Linear,
-    /// Filter the stored sRGB-encoded values (what most tools do).
-    Srgb,
+    /// Filter the stored values as they are: sRGB-encoded for photos (what
+    /// most tools do), the numbers themselves for data (a depth map).
+    #[value(alias = "srgb")]
+    Stored,
 }
 
 /// Options shared by every command that resamples.
@@ -277,12 +279,27 @@ pub struct EngineArgs {
     /// default: README, "Shrink-on-load").
     #[arg(long)]
     pub exact_decode: bool,
+    /// The last channel of a grey+alpha or RGBA image: premultiply (the
+    /// default: alpha, colour filtered premultiplied by it) or none (one
+    /// more channel of data, every channel filtered alone).
+    #[arg(long, value_enum, default_value = "premultiply")]
+    pub alpha: AlphaArg,
     /// Colours of a file with an ICC profile (or PNG cICP/gAMA): keep (the
     /// default: filtered in the profile's linear light and written with
     /// it) or srgb (converted, relative colorimetric, written untagged).
     /// Formats without profiles (BMP, PNM, QOI, EXR) are always sRGB.
     #[arg(long, value_enum, default_value = "keep")]
     pub profile: ProfileArg,
+}
+
+/// The `--alpha` choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AlphaArg {
+    /// Alpha: colour is premultiplied by it.
+    Premultiply,
+    /// Not alpha: every channel alone.
+    #[value(alias = "separate")]
+    None,
 }
 
 /// The `--profile` choice.
@@ -319,6 +336,10 @@ impl EngineArgs {
             PngCompressionArg::Best => image_io::PngCompression::Best,
         };
         o.exact_decode = self.exact_decode;
+        o.alpha = match self.alpha {
+            AlphaArg::Premultiply => nyquist::Alpha::Premultiply,
+            AlphaArg::None => nyquist::Alpha::Separate,
+        };
         o.profile = match self.profile {
             ProfileArg::Keep => nyquist::ProfileMode::Keep,
             ProfileArg::Srgb => nyquist::ProfileMode::Srgb,
@@ -410,7 +431,7 @@ impl From<LightArg> for Light {
     fn from(l: LightArg) -> Light {
         match l {
             LightArg::Linear => Light::Linear,
-            LightArg::Srgb => Light::Srgb,
+            LightArg::Stored => Light::Stored,
         }
     }
 }
@@ -470,7 +491,7 @@ fn print_summary(job: &FileJob, options: &ResizeOptions, report: &nyquist::FileR
     };
     let light = match options.light {
         Light::Linear => "linear",
-        Light::Srgb => "srgb",
+        Light::Stored => "stored",
     };
     let ran = r.ran.as_ref().map_or_else(|| "nothing filtered".to_string(), |ran| ran.to_string());
     let summary = if r.ran.is_some() { r.summary.clone() } else { "left as it is (--only-shrink)".into() };

@@ -339,7 +339,7 @@ impl App {
                             dynimg.height()
                         ));
                     }
-                    let mut img = nyquist::image_io::to_working::<f32>(&dynimg, Light::Srgb);
+                    let mut img = nyquist::image_io::to_working::<f32>(&dynimg, Light::Stored);
                     img.premultiply();
                     self.render_rmse = None;
                     let (source, grey) = self.gpu.upload(&img);

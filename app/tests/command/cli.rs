@@ -682,19 +682,23 @@ fn a_dash_reads_standard_input_and_writes_standard_output() {
 }
 
 #[test]
-fn jpegs_shrink_on_load_unless_exact_decode_and_png_compression_keeps_the_pixels() {
+fn jpegs_shrink_on_load_in_srgb_light_unless_exact_decode_and_png_compression_keeps_the_pixels() {
     let dir = tmpdir();
-    // A JPEG large enough that a 64-wide output leaves room for 1/4 scale.
+    // A JPEG large enough that a 64-wide output leaves room for 1/8 scale.
     let big = dir.path().join("big.jpg");
     let o = run(&["resize", s(&asset("coffee.png")), "-o", s(&big), "--width", "1200"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let small = dir.path().join("small.png");
-    let o = run(&["resize", s(&big), "-o", s(&small), "--width", "64"]);
+    let o = run(&["resize", s(&big), "-o", s(&small), "--width", "64", "--light", "srgb"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success() && err.contains("decoded at 1/8 scale"), "{err}");
-    let o = run(&["resize", s(&big), "-o", s(&small), "--width", "64", "--exact-decode"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && !err.contains("decoded at"), "{err}");
+    // Linear light (the default) decodes whole: a scaled IDCT would average
+    // the stored values.
+    for extra in [&[][..], &["--light", "srgb", "--exact-decode"][..]] {
+        let o = run(&[&["resize", s(&big), "-o", s(&small), "--width", "64"][..], extra].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success() && !err.contains("decoded at"), "{extra:?}: {err}");
+    }
     // Every level writes the same pixels; best is no larger than fast.
     let (fast, best) = (dir.path().join("fast.png"), dir.path().join("best.png"));
     for (out, level) in [(&fast, "fast"), (&best, "best")] {
@@ -706,4 +710,28 @@ fn jpegs_shrink_on_load_unless_exact_decode_and_png_compression_keeps_the_pixels
     let (coffee, bad) = (asset("coffee.png"), dir.path().join("bad.png"));
     let args = ["resize", s(&coffee), "-o", s(&bad), "--width", "9", "--png-compression", "max"];
     expect_failure(&args, &bad, 2, "png-compression");
+}
+
+#[test]
+fn data_options_reach_the_command_and_bad_ones_are_usage_errors() {
+    let dir = tmpdir();
+    let mask = dir.path().join("mask.png");
+    image::GrayImage::from_fn(40, 30, |x, y| image::Luma([[10, 30, 200][((x + 2 * y) / 3) as usize % 3]]))
+        .save(&mask)
+        .unwrap();
+    let out = dir.path().join("out.png");
+    for filter in ["nearest", "point"] {
+        let o = run(&["resize", s(&mask), "-o", s(&out), "--size", "13x9", "--filter", filter, "-q"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = image::open(&out).unwrap().to_luma8();
+        assert!(img.pixels().all(|p| [10, 30, 200].contains(&p[0])), "--filter {filter} keeps the labels");
+    }
+    let o = run(&["resize", s(&mask), "-o", s(&out), "--width", "13", "--light", "stored", "--alpha", "none"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && err.contains("stored light"), "{err}");
+    let o = run(&["resize", s(&mask), "-o", s(&out), "--width", "13", "--light", "srgb", "-q"]);
+    assert!(o.status.success(), "srgb is stored light's old name");
+    let bad = dir.path().join("bad.png");
+    expect_failure(&["resize", s(&mask), "-o", s(&bad), "--width", "9", "--alpha", "straight"], &bad, 2, "alpha");
+    expect_failure(&["resize", s(&mask), "-o", s(&bad), "--width", "9", "--profile", "p3"], &bad, 2, "profile");
 }

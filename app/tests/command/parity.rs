@@ -103,7 +103,7 @@ fn every_resize_option_writes_the_same_bytes_from_the_library_and_the_command() 
             o.filter_identity = true;
             o
         }),
-        case(&["--width", "100", "--light", "srgb"], ResizeOptions::width(100).light(Light::Srgb)),
+        case(&["--width", "100", "--light", "srgb"], ResizeOptions::width(100).light(Light::Stored)),
         case(&["--width", "100", "--png-compression", "best"], {
             let mut o = ResizeOptions::width(100);
             o.png_compression = PngCompression::Best;

@@ -30,7 +30,7 @@ fn the_facade_gives_the_clis_bits_on_the_gpu_and_the_cpu() {
         ),
         (
             "camera.png",
-            ResizeOptions::size(64, 80).edge(EdgeMode::Clamp).light(Light::Srgb),
+            ResizeOptions::size(64, 80).edge(EdgeMode::Clamp).light(Light::Stored),
             vec!["--size", "64x80", "--edge", "clamp", "--light", "srgb"],
         ),
         ("retina.jpg", ResizeOptions::height(50), vec!["--height", "50"]),
