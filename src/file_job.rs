@@ -330,7 +330,7 @@ impl Resizer {
         format: OutFormat,
         options: &ResizeOptions,
     ) -> Result<(), ResizeError> {
-        let encoding = Encoding { jpeg_quality: options.jpeg_quality, png: options.png_compression };
+        let encoding = Encoding { quality: options.quality, png: options.png_compression, lossless: options.lossless };
         let icc = icc.filter(|_| format.holds_profile());
         match output {
             Sink::Path(p) => image_io::save(image, p, format, encoding, icc)?,

@@ -21,7 +21,7 @@ pub const MANIFEST: &str = ".nyquist-manifest.tsv";
 /// input's size and modification time, so that changing any of them
 /// redoes the output.
 pub fn output_key(options: &ResizeOptions, format: Option<OutFormat>, input: &Path, output: &Path) -> String {
-    let jpeg = OutFormat::from_path(output).is_ok_and(|f| f == OutFormat::Jpeg);
+    let jpeg = OutFormat::from_path(output).is_ok_and(|f| f == OutFormat::Jpeg || f == OutFormat::Webp);
     let format = match format {
         None => "Same".to_string(),
         Some(f) => format!("To({f:?})"),

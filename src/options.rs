@@ -4,7 +4,7 @@
 
 use crate::filter::Filter;
 use crate::geometry::{Gravity, Resolved, SizeRequest};
-use crate::image_io::{self, Light, OutDepth, PngCompression};
+use crate::image_io::{self, Light, OutDepth, OutFormat, PngCompression};
 use crate::pixel::Alpha;
 use crate::plan::{NonFinite, ResizeSpec};
 use crate::profile::ProfileMode;
@@ -52,10 +52,14 @@ pub enum OptionName {
     Shift,
     /// [`ResizeOptions::filter`] and its parameters.
     Filter,
-    /// [`ResizeOptions::jpeg_quality`].
+    /// [`ResizeOptions::quality`].
     Quality,
     /// [`ResizeOptions::depth`].
     Depth,
+    /// [`ResizeOptions::png_compression`].
+    PngCompression,
+    /// [`ResizeOptions::lossless`].
+    Lossless,
 }
 
 impl OptionName {
@@ -68,6 +72,8 @@ impl OptionName {
             OptionName::Filter => "--filter",
             OptionName::Quality => "--quality",
             OptionName::Depth => "--depth",
+            OptionName::PngCompression => "--png-compression",
+            OptionName::Lossless => "--lossless",
         }
     }
 
@@ -80,7 +86,23 @@ impl OptionName {
             OptionName::Filter => "filter",
             OptionName::Quality => "quality",
             OptionName::Depth => "depth",
+            OptionName::PngCompression => "png_compression",
+            OptionName::Lossless => "lossless",
         }
+    }
+
+    /// Of the encoder options `set` (those the user gave), the ones an
+    /// output in `format` does not use, for a one-line warning each:
+    /// `--quality` outside JPEG and lossy WebP, `--png-compression`
+    /// outside PNG, `--lossless` outside WebP.
+    pub fn ignored_by(format: OutFormat, set: &[OptionName], lossless: bool) -> Vec<OptionName> {
+        let used = |o: OptionName| match o {
+            OptionName::Quality => format == OutFormat::Jpeg || (format == OutFormat::Webp && !lossless),
+            OptionName::PngCompression => format == OutFormat::Png,
+            OptionName::Lossless => format == OutFormat::Webp,
+            _ => true,
+        };
+        set.iter().copied().filter(|&o| !used(o)).collect()
     }
 }
 
@@ -130,8 +152,11 @@ pub struct ResizeOptions {
     pub nonfinite: NonFinite,
     /// Where the filtering runs.
     pub backend: Backend,
-    /// JPEG quality, 1 to 100, for files.
-    pub jpeg_quality: u8,
+    /// JPEG and lossy WebP quality, 1 to 100, for files.
+    pub quality: u8,
+    /// WebP outputs without loss (else lossy at `quality`, as libvips,
+    /// Pillow and cwebp write by default).
+    pub lossless: bool,
     /// PNG compression, for files.
     pub png_compression: PngCompression,
     /// Decode JPEGs at full size, never at 1/2, 1/4 or 1/8 scale
@@ -163,7 +188,8 @@ impl ResizeOptions {
             light: Light::Linear,
             nonfinite: NonFinite::default(),
             backend: Backend::Auto,
-            jpeg_quality: image_io::DEFAULT_JPEG_QUALITY,
+            quality: image_io::DEFAULT_JPEG_QUALITY,
+            lossless: false,
             png_compression: PngCompression::Fast,
             exact_decode: false,
             depth: OutDepth::Keep,
@@ -273,8 +299,8 @@ impl ResizeOptions {
             }
         }
         self.size.check().map_err(|e| OptionError::new(OptionName::Size, e))?;
-        if !(1..=100).contains(&self.jpeg_quality) {
-            return Err(OptionError::new(OptionName::Quality, format!("must be 1 to 100, got {}", self.jpeg_quality)));
+        if !(1..=100).contains(&self.quality) {
+            return Err(OptionError::new(OptionName::Quality, format!("must be 1 to 100, got {}", self.quality)));
         }
         Ok(())
     }
@@ -340,8 +366,9 @@ impl ResizeOptions {
     /// What decides an output's content, in canonical form: `nyquist
     /// batch` and `python -m nyquist.ray` record it beside each output, so
     /// that a rerun with other options redoes the file. The backend counts
-    /// (f32 and f64 may round apart); JPEG quality counts for JPEG outputs.
-    pub fn fingerprint(&self, jpeg: bool) -> String {
+    /// (f32 and f64 may round apart); the quality and lossless choice count
+    /// for `lossy_format` outputs (JPEG, WebP).
+    pub fn fingerprint(&self, lossy_format: bool) -> String {
         let o = self;
         let mut s = format!(
             "nyquist {}|{:?}|{:?}|{}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
@@ -370,8 +397,11 @@ impl ResizeOptions {
         if o.png_compression != PngCompression::Fast {
             s += &format!("|png-{:?}", o.png_compression);
         }
-        if jpeg {
-            s += &format!("|q{}", o.jpeg_quality);
+        if lossy_format {
+            s += &format!("|q{}", o.quality);
+            if o.lossless {
+                s += "|lossless";
+            }
         }
         s
     }

@@ -138,15 +138,7 @@ impl Colour {
                 }
                 let mut p =
                     if channels.is_grey() { ColorProfile::new_gray_with_gamma(1.0) } else { ColorProfile::new_srgb() };
-                let curve = moxcms::curve_from_gamma((1.0 / g) as f32);
-                if channels.is_grey() {
-                    p.gray_trc = Some(curve);
-                } else {
-                    p.red_trc = Some(curve.clone());
-                    p.green_trc = Some(curve.clone());
-                    p.blue_trc = Some(curve);
-                }
-                p.cicp = None;
+                set_curves(&mut p, channels.is_grey(), moxcms::curve_from_gamma((1.0 / g) as f32));
                 let name = format!("gamma {:.3}", 1.0 / g);
                 p.description = Some(moxcms::ProfileText::PlainString(name));
                 let icc = p.encode().map_err(|e| format!("its gAMA cannot be written as ICC ({e})"))?;
@@ -211,15 +203,7 @@ impl Colour {
     pub fn linear_icc(&self) -> Option<Vec<u8>> {
         let space = self.space.as_ref()?;
         let mut p = space.profile.clone();
-        let one = moxcms::curve_from_gamma(1.0);
-        if space.grey {
-            p.gray_trc = Some(one);
-        } else {
-            p.red_trc = Some(one.clone());
-            p.green_trc = Some(one.clone());
-            p.blue_trc = Some(one);
-        }
-        p.cicp = None;
+        set_curves(&mut p, space.grey, moxcms::curve_from_gamma(1.0));
         p.encode().ok()
     }
 
@@ -339,11 +323,7 @@ impl Space {
     /// transform (its float path, extended range).
     fn table_to_linear_srgb(&self, img: &DynamicImage) -> Result<DynamicImage, String> {
         let mut dst = ColorProfile::new_srgb();
-        let one = moxcms::curve_from_gamma(1.0);
-        dst.red_trc = Some(one.clone());
-        dst.green_trc = Some(one.clone());
-        dst.blue_trc = Some(one);
-        dst.cicp = None;
+        set_curves(&mut dst, false, moxcms::curve_from_gamma(1.0));
         let alpha = Layout::of(img).channels.has_alpha();
         let layout = if alpha { CmsLayout::Rgba } else { CmsLayout::Rgb };
         let options = TransformOptions {
@@ -365,6 +345,19 @@ impl Space {
             DynamicImage::ImageRgb32F(image::ImageBuffer::from_raw(w, h, out).expect("same size"))
         })
     }
+}
+
+/// `p` with `curve` on every channel (grey: its one), and no cICP code
+/// points (they would name the old curve).
+fn set_curves(p: &mut ColorProfile, grey: bool, curve: ToneReprCurve) {
+    if grey {
+        p.gray_trc = Some(curve);
+    } else {
+        p.red_trc = Some(curve.clone());
+        p.green_trc = Some(curve.clone());
+        p.blue_trc = Some(curve);
+    }
+    p.cicp = None;
 }
 
 fn matrix_fn(m: moxcms::Matrix3d) -> impl Fn([f64; 3]) -> [f64; 3] {

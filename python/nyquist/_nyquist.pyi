@@ -75,6 +75,7 @@ class FileOptions(ResizeOptions, total=False):
     """:class:`ResizeOptions` and the encoders' keywords of :func:`resize_file`."""
 
     quality: int
+    lossless: bool
     png_compression: Literal["fast", "default", "best"]
     exact_decode: bool
     depth: Union[Literal["keep", "f32"], int]

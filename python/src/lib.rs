@@ -135,7 +135,7 @@ fn resize(py: Python<'_>, img: &Bound<'_, PyAny>, kwargs: Option<&Bound<'_, PyDi
 /// Reads `input`, resizes it and writes `output` (its extension picks the
 /// format), with the CLI's codecs and shrink-on-load.
 #[pyfunction]
-#[pyo3(signature = (input, output, **kwargs), text_signature = "(input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, alpha=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
+#[pyo3(signature = (input, output, **kwargs), text_signature = "(input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, alpha=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, lossless=False, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
 fn resize_file(py: Python<'_>, input: PathBuf, output: PathBuf, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
     let resizer = py.detach(shared);
     resize_file_with(py, resizer, input, output, kwargs)
@@ -159,7 +159,11 @@ fn resize_file_with(
     let opts = options::resize_options(kwargs, true)?;
     let job = nyquist::FileJob::new(&input, &output).overwrite(options::overwrite(kwargs)?);
     let report = py.detach(|| resizer.run_file(&job, &opts)).map_err(error)?;
-    warn(py, &notes(&report))
+    let mut notes = notes(&report);
+    if let Ok(format) = job.output.format() {
+        notes.extend(options::ignored(kwargs, format, opts.lossless));
+    }
+    warn(py, &notes)
 }
 
 /// What the command prints beside a file's summary: the decoder's note and
@@ -260,7 +264,7 @@ impl PyResizer {
     /// as many threads as there are cores (decoding and encoding overlap
     /// around the shared device); returns, per file, None or the one-line
     /// error. A bad file does not stop the others.
-    #[pyo3(signature = (inputs, outputs, **kwargs), text_signature = "($self, inputs, outputs, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, alpha=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
+    #[pyo3(signature = (inputs, outputs, **kwargs), text_signature = "($self, inputs, outputs, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, alpha=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, lossless=False, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
     fn resize_files(
         &self,
         py: Python<'_>,
@@ -288,6 +292,14 @@ impl PyResizer {
                 Err(e) => (Some(e.to_string()), Vec::<String>::new()),
             })
         });
+        // An encoder keyword no output's format uses is said once per format.
+        let mut formats: Vec<nyquist::image_io::OutFormat> =
+            outputs.iter().filter_map(|o| nyquist::image_io::OutFormat::from_path(o).ok()).collect();
+        formats.sort_by_key(|f| f.name());
+        formats.dedup();
+        for f in formats {
+            warn(py, &options::ignored(kwargs, f, opts.lossless))?;
+        }
         let mut errors = Vec::with_capacity(results.len());
         for (error, notes) in results {
             warn(py, &notes)?;
@@ -297,7 +309,7 @@ impl PyResizer {
     }
 
     /// As `nyquist.resize_file`, on this resizer.
-    #[pyo3(signature = (input, output, **kwargs), text_signature = "($self, input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, alpha=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
+    #[pyo3(signature = (input, output, **kwargs), text_signature = "($self, input, output, *, width=None, height=None, scale=None, fit=None, size=None, fill=None, gravity=None, crop=None, box=None, shift=None, filter=None, b=None, c=None, a=None, lobes=None, window=None, beta=None, sigma=None, edge=None, light=None, alpha=None, only_shrink=False, filter_identity=False, nonfinite=None, backend=None, quality=None, lossless=False, png_compression=None, exact_decode=False, depth=None, profile=None, overwrite=False)")]
     fn resize_file(
         &self,
         py: Python<'_>,

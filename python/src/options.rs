@@ -39,7 +39,7 @@ const RESIZE_KEYS: &[&str] = &[
     "backend",
 ];
 /// Keywords of the file functions only.
-const FILE_KEYS: &[&str] = &["quality", "png_compression", "exact_decode", "depth", "profile", "overwrite"];
+const FILE_KEYS: &[&str] = &["quality", "lossless", "png_compression", "exact_decode", "depth", "profile", "overwrite"];
 
 /// A CLI message in Python's words: `--b` is the keyword `b`, `--filter
 /// X` is `filter=X`.
@@ -207,7 +207,7 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         };
     }
     if let Some(q) = get::<i64>(kwargs, "quality", "an integer from 1 to 100")? {
-        resize.jpeg_quality = u8::try_from(q)
+        resize.quality = u8::try_from(q)
             .ok()
             .filter(|q| (1..=100).contains(q))
             .ok_or_else(|| value_error(format!("quality must be 1 to 100, got {q}")))?;
@@ -221,12 +221,35 @@ pub fn resize_options(kwargs: Option<&Bound<'_, PyDict>>, file: bool) -> PyResul
         };
     }
     resize.exact_decode = get::<bool>(kwargs, "exact_decode", "True or False")?.unwrap_or(false);
+    resize.lossless = get::<bool>(kwargs, "lossless", "True or False")?.unwrap_or(false);
     if let Some(p) = get::<String>(kwargs, "profile", "'keep' or 'srgb'")? {
         resize.profile = nyquist::ProfileMode::from_name(&p)
             .ok_or_else(|| value_error(format!("profile must be 'keep' or 'srgb', got '{p}'")))?;
     }
     resize.check().map_err(|e| value_error(format!("{}: {}", e.option.keyword(), pythonic(&e.reason))))?;
     Ok(resize)
+}
+
+/// A warning for each encoder keyword given that an output in `format`
+/// does not use (`quality=` for a PNG).
+pub fn ignored(
+    kwargs: Option<&Bound<'_, PyDict>>,
+    format: nyquist::image_io::OutFormat,
+    lossless: bool,
+) -> Vec<String> {
+    use nyquist::OptionName as O;
+    // Given: present and true (`lossless=False` asks for nothing).
+    let given =
+        |k: &str| kwargs.and_then(|d| d.get_item(k).ok().flatten()).is_some_and(|v| v.is_truthy().unwrap_or(false));
+    let set: Vec<O> = [(O::Quality, "quality"), (O::PngCompression, "png_compression"), (O::Lossless, "lossless")]
+        .into_iter()
+        .filter(|(_, k)| given(k))
+        .map(|(o, _)| o)
+        .collect();
+    O::ignored_by(format, &set, lossless)
+        .into_iter()
+        .map(|o| format!("{} ignores {}=", format.name(), o.keyword()))
+        .collect()
 }
 
 /// Whether `kwargs` allow the output to replace the input (`overwrite=`).

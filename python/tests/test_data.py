@@ -47,3 +47,17 @@ def test_alpha_none_filters_every_channel_alone():
     assert not (nyquist.resize(bands, **kw) == out).all(), "premultiplied, the bands mix"
     with pytest.raises(ValueError, match="alpha must be 'premultiply' or 'none'"):
         nyquist.resize(bands, width=10, alpha="straight")
+
+
+def test_an_encoder_keyword_the_format_ignores_warns(tmp_path):
+    src = tmp_path / "in.png"
+    nyquist_img = np.zeros((20, 30, 3), np.uint8)
+    from PIL import Image
+
+    Image.fromarray(nyquist_img).save(src)
+    with pytest.warns(UserWarning, match="PNG ignores quality="):
+        nyquist.resize_file(src, tmp_path / "out.png", width=10, quality=80)
+    lossy, lossless = tmp_path / "a.webp", tmp_path / "b.webp"
+    nyquist.resize_file(src, lossy, width=10, quality=80)
+    nyquist.resize_file(src, lossless, width=10, lossless=True)
+    assert Image.open(lossy).size == Image.open(lossless).size == (10, 7)

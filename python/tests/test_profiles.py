@@ -48,22 +48,24 @@ def to_srgb(img: Image.Image, icc: bytes) -> np.ndarray:
 def test_a_wide_gamut_file_shows_the_srgb_originals_colours_in_both_profile_modes(tmp_path, name, ext):
     icc = (PROFILES / name).read_bytes()
     save = {"quality": 100, "subsampling": 0} if ext == "jpg" else {"lossless": True} if ext == "webp" else {}
+    # The encoders at their most faithful, so that only colour is compared.
+    enc = {"quality": 100} if ext == "jpg" else {"lossless": True} if ext == "webp" else {}
     original, tagged = tmp_path / f"srgb.{ext}", tmp_path / f"tagged.{ext}"
     card().save(original, **save)
     in_space(card(), icc).save(tagged, icc_profile=icc, **save)
     reference = tmp_path / f"reference.{ext}"
-    nyquist.resize_file(original, reference, width=40, backend="cpu", quality=100)
+    nyquist.resize_file(original, reference, width=40, backend="cpu", **enc)
     want = np.asarray(Image.open(reference).convert("RGB"), np.int32)
 
     kept = tmp_path / f"kept.{ext}"
-    nyquist.resize_file(tagged, kept, width=40, backend="cpu", quality=100)
+    nyquist.resize_file(tagged, kept, width=40, backend="cpu", **enc)
     out = Image.open(kept)
     assert out.info.get("icc_profile") == icc, "the profile is carried"
     err = np.abs(to_srgb(out, icc) - want).mean()
     assert err <= 2.0, f"keep: mean error {err:.2f} LSB as Little CMS shows it"
 
     web = tmp_path / f"web.{ext}"
-    nyquist.resize_file(tagged, web, width=40, backend="cpu", quality=100, profile="srgb")
+    nyquist.resize_file(tagged, web, width=40, backend="cpu", profile="srgb", **enc)
     out = Image.open(web)
     assert not out.info.get("icc_profile"), "sRGB is written untagged"
     err = np.abs(np.asarray(out.convert("RGB"), np.int32) - want).mean()

@@ -13,6 +13,7 @@ mod jpeg;
 mod layout;
 mod pnm;
 mod tiff;
+mod webp;
 
 pub use crate::pixel::from_stored_bytes;
 pub use crate::pixel::{working_is_linear, Channels, Depth, Layout, Light};
@@ -49,15 +50,17 @@ pub enum PngCompression {
 /// What the encoders are asked for besides the format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Encoding {
-    /// JPEG quality, 1 to 100.
-    pub jpeg_quality: u8,
+    /// JPEG and lossy WebP quality, 1 to 100.
+    pub quality: u8,
     /// PNG compression.
     pub png: PngCompression,
+    /// WebP without loss (else lossy at `quality`).
+    pub lossless: bool,
 }
 
 impl Default for Encoding {
     fn default() -> Encoding {
-        Encoding { jpeg_quality: DEFAULT_JPEG_QUALITY, png: PngCompression::Fast }
+        Encoding { quality: DEFAULT_JPEG_QUALITY, png: PngCompression::Fast, lossless: false }
     }
 }
 
@@ -343,7 +346,7 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
 ) -> Result<(), String> {
     use image::ImageEncoder;
     let to = |f: image::ImageFormat, out: &mut W| img.write_to(out, f).map_err(|e| e.to_string());
-    let jpeg_quality = encoding.jpeg_quality;
+    let quality = encoding.quality;
     let tagged = |enc: &mut dyn ImageEncoder| -> Result<(), String> {
         match icc {
             Some(p) => enc.set_icc_profile(p.to_vec()).map_err(|e| e.to_string()),
@@ -362,7 +365,7 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
             tagged(&mut enc)?;
             img.write_with_encoder(enc).map_err(|e| e.to_string())
         }
-        OutFormat::Jpeg => match jpeg::encode(img, jpeg_quality) {
+        OutFormat::Jpeg => match jpeg::encode(img, quality) {
             Some(bytes) => {
                 let bytes = bytes?;
                 let bytes = match icc {
@@ -372,7 +375,7 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
                 out.write_all(&bytes).map_err(|e| e.to_string())
             }
             None => {
-                let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, jpeg_quality);
+                let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(out, quality);
                 tagged(&mut enc)?;
                 img.write_with_encoder(enc).map_err(|e| e.to_string())
             }
@@ -380,10 +383,8 @@ pub fn encode<W: std::io::Write + std::io::Seek>(
         OutFormat::Tiff => tiff::write(img, icc, out),
         OutFormat::Exr => to(image::ImageFormat::OpenExr, out),
         OutFormat::Webp => {
-            // The image crate's WebP encoder is lossless only.
-            let mut enc = image::codecs::webp::WebPEncoder::new_lossless(out);
-            tagged(&mut enc)?;
-            img.write_with_encoder(enc).map_err(|e| e.to_string())
+            let bytes = webp::encode(img, encoding.quality, encoding.lossless, icc)?;
+            out.write_all(&bytes).map_err(|e| e.to_string())
         }
         OutFormat::Bmp => to(image::ImageFormat::Bmp, out),
         OutFormat::Pnm(kind) => pnm::write(img, kind, out).map_err(|e| e.to_string()),

@@ -46,7 +46,7 @@ fn convert(img: &image::RgbImage, from: &ColorProfile, to: &ColorProfile) -> ima
 
 fn save(img: &DynamicImage, path: &Path, icc: Option<&[u8]>) {
     let format = OutFormat::from_path(path).unwrap();
-    let encoding = Encoding { jpeg_quality: 100, ..Encoding::default() };
+    let encoding = Encoding { quality: 100, lossless: true, ..Encoding::default() };
     image_io::save(img, path, format, encoding, icc).unwrap();
 }
 
@@ -73,7 +73,7 @@ fn resize(input: &Path, output: &Path, options: &ResizeOptions) -> nyquist::File
 }
 
 fn options(profile: ProfileMode) -> ResizeOptions {
-    ResizeOptions { profile, backend: Backend::Cpu, jpeg_quality: 100, ..ResizeOptions::width(24) }
+    ResizeOptions { profile, backend: Backend::Cpu, quality: 100, lossless: true, ..ResizeOptions::width(24) }
 }
 
 #[test]

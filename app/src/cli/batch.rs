@@ -248,6 +248,16 @@ pub(super) fn run(args: &BatchArgs) -> Result<(), CliError> {
         collected.problems.extend(non_images.drain(..).map(|p| (p, why.to_string())));
     }
     let non_images_skipped = non_images.len();
+    // An encoder option that no output's format uses is said once per format.
+    let mut formats: Vec<OutFormat> =
+        collected.jobs.iter().filter_map(|j| OutFormat::from_path(&j.output).ok()).collect();
+    formats.sort_by_key(|f| f.name());
+    formats.dedup();
+    for f in formats {
+        for w in args.engine.ignored_warnings(f) {
+            eprintln!("warning: {w}");
+        }
+    }
     // A depth the format cannot hold is a usage error, before any work.
     if let FormatChoice::To(f) = format {
         f.check_depth(options.depth).map_err(|e| CliError::Usage(format!("--format {}: {e}", args.format)))?;

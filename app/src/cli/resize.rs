@@ -258,10 +258,13 @@ pub struct EngineArgs {
     /// a device costs, else the GPU), gpu (f32) or cpu (the f64 reference).
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendArg,
-    /// JPEG quality, 1 to 100.
-    #[arg(long, value_name = "Q", default_value_t = image_io::DEFAULT_JPEG_QUALITY,
-          value_parser = clap::value_parser!(u8).range(1..=100))]
-    pub quality: u8,
+    /// JPEG and lossy WebP quality, 1 to 100 (default 90).
+    #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: Option<u8>,
+    /// WebP without loss (by default WebP is lossy at --quality, as libvips
+    /// and Pillow write it).
+    #[arg(long)]
+    pub lossless: bool,
     /// Output sample depth: keep (the input's, or the nearest the format
     /// holds), 8, 16 (PNG, TIFF, Netpbm) or f32 (TIFF, EXR: linear light).
     #[arg(long, value_enum, default_value = "keep")]
@@ -272,8 +275,8 @@ pub struct EngineArgs {
     pub nonfinite: NonFiniteArg,
     /// PNG compression: fast (the default: quick to write, a few per cent
     /// larger), default (zlib level 6, as libvips and Pillow) or best.
-    #[arg(long, value_enum, default_value = "fast", value_name = "LEVEL")]
-    pub png_compression: PngCompressionArg,
+    #[arg(long, value_enum, value_name = "LEVEL")]
+    pub png_compression: Option<PngCompressionArg>,
     /// Decode JPEGs at full size, even where a scaled IDCT (1/2, 1/4, 1/8)
     /// would leave twice the output on each axis (shrink-on-load, the
     /// default: README, "Shrink-on-load").
@@ -323,14 +326,37 @@ pub enum PngCompressionArg {
 }
 
 impl EngineArgs {
+    /// The encoder options given on the command line, for the warnings of
+    /// those a format ignores.
+    pub fn encoder_options_set(&self) -> Vec<nyquist::OptionName> {
+        use nyquist::OptionName as O;
+        [
+            (self.quality.is_some(), O::Quality),
+            (self.png_compression.is_some(), O::PngCompression),
+            (self.lossless, O::Lossless),
+        ]
+        .into_iter()
+        .filter_map(|(set, o)| set.then_some(o))
+        .collect()
+    }
+
+    /// One warning line for each encoder option given that `format` ignores.
+    pub fn ignored_warnings(&self, format: OutFormat) -> Vec<String> {
+        nyquist::OptionName::ignored_by(format, &self.encoder_options_set(), self.lossless)
+            .into_iter()
+            .map(|o| format!("{} ignores {}", format.name(), o.flag()))
+            .collect()
+    }
+
     /// Sets the light, backend, encoders, depth and decode of `o`.
     pub fn apply(&self, o: &mut ResizeOptions) {
         o.light = self.light.into();
         o.backend = self.backend.into();
-        o.jpeg_quality = self.quality;
+        o.quality = self.quality.unwrap_or(image_io::DEFAULT_JPEG_QUALITY);
+        o.lossless = self.lossless;
         o.depth = self.depth.into();
         o.nonfinite = self.nonfinite.into();
-        o.png_compression = match self.png_compression {
+        o.png_compression = match self.png_compression.unwrap_or(PngCompressionArg::Fast) {
             PngCompressionArg::Fast => image_io::PngCompression::Fast,
             PngCompressionArg::Default => image_io::PngCompression::Default,
             PngCompressionArg::Best => image_io::PngCompression::Best,
@@ -469,6 +495,11 @@ pub(super) fn run(args: &ResizeArgs) -> Result<(), CliError> {
     }
     for w in &report.resampled.warnings {
         eprintln!("warning: {w}");
+    }
+    if let Ok(format) = job.output.format() {
+        for w in args.engine.ignored_warnings(format) {
+            eprintln!("warning: {w}");
+        }
     }
     if !args.quiet {
         print_summary(&job, &options, &report, start);

@@ -297,7 +297,7 @@ pub(super) fn run(args: &ZonePlateArgs) -> Result<(), CliError> {
         plane
     };
     let img = plane.to_image(format, args.bits.unwrap_or(8));
-    image_io::save(&img, &args.output, format, image_io::Encoding { jpeg_quality: 95, ..Default::default() }, None)
+    image_io::save(&img, &args.output, format, image_io::Encoding { quality: 95, ..Default::default() }, None)
         .map_err(|e| CliError::Runtime(e.to_string()))?;
     say(format!("wrote {} in {:.1} ms total", args.output.display(), t0.elapsed().as_secs_f64() * 1e3));
     Ok(())

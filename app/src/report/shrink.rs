@@ -33,7 +33,7 @@ fn camera_jpeg(photo: &str, (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
         }
     }
     let mut out = std::io::Cursor::new(Vec::new());
-    let encoding = Encoding { jpeg_quality: 90, ..Encoding::default() };
+    let encoding = Encoding { quality: 90, ..Encoding::default() };
     image_io::encode(&DynamicImage::ImageRgb8(big), OutFormat::Jpeg, encoding, None, &mut out)?;
     Ok(out.into_inner())
 }

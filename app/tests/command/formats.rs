@@ -92,7 +92,11 @@ fn every_lossless_output_reads_back_the_same_in_pillow_and_imagemagick() {
         formats.push(("pnm", true, true));
         for (ext, by_pillow, by_magick) in formats {
             let out = dir.path().join(format!("{}.{ext}", case.name));
-            nyquist_ok(&["resize", input, "-o", out.to_str().unwrap(), "--scale", "0.5", "-q"]);
+            // WebP is lossy unless asked.
+            let lossless: &[&str] = if ext == "webp" { &["--lossless"] } else { &[] };
+            nyquist_ok(
+                &[&["resize", input, "-o", out.to_str().unwrap(), "--scale", "0.5", "-q"][..], lossless].concat(),
+            );
             let keeps_alpha = !matches!(ext, "ppm" | "pgm" | "pnm");
             let want: Vec<u8> = if alpha && !keeps_alpha {
                 // Alpha dropped: the colour as stored, opaque.
@@ -282,4 +286,62 @@ fn a_depth_the_format_cannot_hold_is_a_usage_error() {
         assert!(err.contains(says), "{err}");
         assert!(!Path::new(out).exists());
     }
+}
+
+#[test]
+fn lossy_webp_reads_back_in_pillow_at_a_fraction_of_the_lossless_size() {
+    let dir = tempfile::tempdir().unwrap();
+    for case in ["astronaut.png", "horse.png"] {
+        let input = asset(case);
+        let (lossy, lossless) = (dir.path().join("lossy.webp"), dir.path().join("lossless.webp"));
+        for (out, flags) in [(&lossy, &["--quality", "80"][..]), (&lossless, &["--lossless"][..])] {
+            let args = ["resize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "256", "-q"];
+            nyquist_ok(&[&args[..], flags].concat());
+        }
+        let (a, b) = (std::fs::metadata(&lossy).unwrap().len(), std::fs::metadata(&lossless).unwrap().len());
+        // A photo shrinks to under a third; a flat graphic with alpha less.
+        let fraction = if case == "astronaut.png" { 3 } else { 1 };
+        assert!(a * fraction < b, "{case}: lossy q80 is {a} bytes against {b} lossless");
+        let (max, mean) = diff(&pillow_rgba(&lossy), &pillow_rgba(&lossless));
+        assert!(
+            mean < 4.0,
+            "{case}: Pillow reads the lossy file {mean:.2} LSB from the lossless one on average (max {max})"
+        );
+    }
+}
+
+#[test]
+fn an_encoder_option_the_format_ignores_is_a_one_line_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = asset("camera.png");
+    let cases: [(&str, &[&str], &str); 4] = [
+        ("out.png", &["--quality", "80"], "PNG ignores --quality"),
+        ("out.jpg", &["--lossless"], "JPEG ignores --lossless"),
+        ("out.jpg", &["--png-compression", "best"], "JPEG ignores --png-compression"),
+        ("out.webp", &["--lossless", "--quality", "70"], "WebP ignores --quality"),
+    ];
+    for (name, flags, warning) in cases {
+        let out = dir.path().join(name);
+        let o = nyquist(
+            &[&["resize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "64", "-q"][..], flags]
+                .concat(),
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert!(err.lines().any(|l| l == format!("warning: {warning}")), "{flags:?}: {err}");
+    }
+    // What a format uses says nothing.
+    let out = dir.path().join("quiet.jpg");
+    let o = nyquist(&[
+        "resize",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "64",
+        "--quality",
+        "70",
+        "-q",
+    ]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
 }

@@ -126,7 +126,7 @@ fn every_resize_option_writes_the_same_bytes_from_the_library_and_the_command() 
             ext: "jpg",
             ..case(&["--width", "100", "--quality", "70"], {
                 let mut o = ResizeOptions::width(100);
-                o.jpeg_quality = 70;
+                o.quality = 70;
                 o
             })
         },
