@@ -6,7 +6,7 @@ sensor-like grain so that they compress like photographs: JPEG quality 90,
 RGBA PNG and 16-bit RGB PNG), then times whole jobs end to end, decode to
 encode, against the peers found on this machine in the same run:
 
-  thumbs    JPEG -> 256 wide JPEG   vipsthumbnail, Pillow Image.thumbnail
+  thumbs    JPEG -> 256 wide JPEG   vipsthumbnail (and --linear), Pillow Image.thumbnail
             (and again with nyquist in sRGB light, which shrinks on load)
   half-jpeg JPEG -> 50 % JPEG       vips resize --kernel mitchell, Pillow BICUBIC
             (and again with nyquist in sRGB light, as the peers filter)
@@ -190,7 +190,10 @@ def main():
         # The default decodes at full size (linear light through a scaled
         # IDCT would not be linear light); in sRGB light, as the peers
         # filter, the JPEG shrinks on load as theirs do.
-        ("thumbs: JPEG -> 256 wide", jdir, ("--width", "256"), thumb_peers),
+        ("thumbs: JPEG -> 256 wide", jdir, ("--width", "256"), thumb_peers + [
+            ("vipsthumbnail --linear", have["vipsthumbnail"],
+             lambda: parallel(lambda f, o: ["vipsthumbnail", str(f), "-s", "256x", "--linear", "-o", str(o) + "[Q=90]"], images(jdir), out)),
+        ]),
         ("thumbs, sRGB light: JPEG -> 256 wide", jdir, ("--width", "256", "--light", "srgb"), thumb_peers),
         ("half-jpeg: JPEG -> 50 %", jdir, ("--scale", "50%"), half_jpeg_peers),
         # The peers filter the stored sRGB values; nyquist's default is
