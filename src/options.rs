@@ -125,8 +125,9 @@ impl OptionError {
 }
 
 /// What a resize does, with the defaults of `nyquist resize`: mitchell,
-/// renormalised edges, linear light, NaN propagated, JPEG quality 90, the
-/// backend where the job finishes first.
+/// renormalised edges, linear light, premultiplied alpha, NaN propagated,
+/// quality 90 (JPEG, lossy WebP), colour profiles kept, the backend where
+/// the job finishes first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResizeOptions {
     /// The output size (a [`SizeRequest::Fill`] carries its gravity).

@@ -38,7 +38,7 @@ impl From<BackendArg> for Backend {
 /// Which values are filtered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum LightArg {
-    /// Decode sRGB to linear light first (correct).
+    /// Decode to linear light first (correct).
     Linear,
     /// Filter the stored values as they are: sRGB-encoded for photos (what
     /// most tools do), the numbers themselves for data (a depth map).
@@ -251,7 +251,9 @@ pub fn cli_error(e: ResizeError) -> CliError {
 /// and `batch`.
 #[derive(Debug, Args, Clone)]
 pub struct EngineArgs {
-    /// linear: filter in linear light (correct); srgb: filter stored values.
+    /// linear: filter in linear light (correct; by the file's profile, else
+    /// sRGB); stored (or srgb): filter the stored values, as most tools do,
+    /// and as data that is not light needs (a depth map, a mask).
     #[arg(long, value_enum, default_value = "linear")]
     pub light: LightArg,
     /// auto (the default: the CPU reference for a job smaller than opening
@@ -277,9 +279,10 @@ pub struct EngineArgs {
     /// larger), default (zlib level 6, as libvips and Pillow) or best.
     #[arg(long, value_enum, value_name = "LEVEL")]
     pub png_compression: Option<PngCompressionArg>,
-    /// Decode JPEGs at full size, even where a scaled IDCT (1/2, 1/4, 1/8)
-    /// would leave twice the output on each axis (shrink-on-load, the
-    /// default: README, "Shrink-on-load").
+    /// Decode JPEGs at full size in stored light too. There, by default, a
+    /// scaled IDCT (1/2, 1/4, 1/8) is used where it leaves twice the output
+    /// on each axis (shrink-on-load); linear light always decodes at full
+    /// size (README, "Shrink-on-load").
     #[arg(long)]
     pub exact_decode: bool,
     /// The last channel of a grey+alpha or RGBA image: premultiply (the
