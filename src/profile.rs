@@ -119,26 +119,34 @@ impl Colour {
                 (p, Arc::from(icc))
             }
             Tag::Gamma(g, chrm) => {
-                if let Some(c) = chrm {
-                    // sRGB's white and primaries (PNG's own cHRM for sRGB).
-                    let srgb = [0.3127, 0.329, 0.64, 0.33, 0.3, 0.6, 0.15, 0.06];
-                    if c.iter().zip(srgb).any(|(a, b)| (a - b).abs() > 0.002) {
-                        return Err(
-                            "its cHRM chromaticities are not sRGB's, and only an ICC or cICP space is applied".into()
-                        );
-                    }
-                }
+                // sRGB's white and primaries (PNG's own cHRM for sRGB).
+                let srgb = [0.3127, 0.329, 0.64, 0.33, 0.3, 0.6, 0.15, 0.06];
+                let primaries = chrm.filter(|c| c.iter().zip(srgb).any(|(a, b)| (a - b).abs() > 0.002));
                 if !(0.01..=10.0).contains(g) {
                     return Err(format!("its gAMA {g} is out of range"));
                 }
                 // 1/2.2 is how ImageMagick and libpng tag sRGB without the
                 // sRGB chunk; libpng reads it as sRGB too.
-                if (g - 0.45455).abs() < 0.0005 {
+                if (g - 0.45455).abs() < 0.0005 && primaries.is_none() {
                     return Ok(Colour::srgb());
                 }
                 let mut p =
                     if channels.is_grey() { ColorProfile::new_gray_with_gamma(1.0) } else { ColorProfile::new_srgb() };
                 set_curves(&mut p, channels.is_grey(), moxcms::curve_from_gamma((1.0 / g) as f32));
+                if let (Some(c), false) = (primaries, channels.is_grey()) {
+                    // moxcms builds the colorants from the chromaticities
+                    // (Bradford-adapted to D50, as ICC asks).
+                    if c.iter().any(|v| !(0.0..=1.0).contains(v)) || [c[1], c[3], c[5], c[7]].contains(&0.0) {
+                        return Err("its cHRM chromaticities are out of range".into());
+                    }
+                    let xy = |i: usize| moxcms::Chromaticity::new(c[i] as f32, c[i + 1] as f32);
+                    let white = moxcms::XyY { x: c[0], y: c[1], yb: 1.0 };
+                    p.update_rgb_colorimetry(white, moxcms::ColorPrimaries { red: xy(2), green: xy(4), blue: xy(6) });
+                    let finite = |v: moxcms::Xyzd| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
+                    if ![p.red_colorant, p.green_colorant, p.blue_colorant].into_iter().all(finite) {
+                        return Err("its cHRM chromaticities give no colour space".into());
+                    }
+                }
                 let name = format!("gamma {:.3}", 1.0 / g);
                 p.description = Some(moxcms::ProfileText::PlainString(name));
                 let icc = p.encode().map_err(|e| format!("its gAMA cannot be written as ICC ({e})"))?;

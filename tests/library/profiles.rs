@@ -396,3 +396,38 @@ fn mutated_profiles_are_read_or_refused_never_a_panic() {
     }
     assert!(read > 0 && refused > 0, "{read} read, {refused} refused");
 }
+
+#[test]
+fn png_chromaticities_give_the_files_primaries() {
+    // gAMA 1/2.2 with Adobe RGB's cHRM (D65 white): the primaries are read,
+    // not taken as sRGB's.
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.png");
+    let adobe = ColorProfile::new_adobe_rgb();
+    let card = convert(&srgb_card(), &ColorProfile::new_srgb(), &adobe);
+    save(&DynamicImage::ImageRgb8(card), &plain, None);
+    let bytes = std::fs::read(&plain).unwrap();
+    let chunk = |kind: &[u8; 4], data: &[u8]| {
+        let mut c = (data.len() as u32).to_be_bytes().to_vec();
+        c.extend(kind);
+        c.extend(data);
+        let crc = crc32(&c[4..]);
+        c.extend(crc.to_be_bytes());
+        c
+    };
+    let chrm: Vec<u8> = [0.3127, 0.329, 0.64, 0.33, 0.21, 0.71, 0.15, 0.06]
+        .iter()
+        .flat_map(|v: &f64| ((v * 100_000.0).round() as u32).to_be_bytes())
+        .collect();
+    let at = 8 + 25;
+    let png = [&bytes[..at], &chunk(b"gAMA", &45455u32.to_be_bytes()), &chunk(b"cHRM", &chrm), &bytes[at..]].concat();
+    let path = dir.path().join("chrm.png");
+    std::fs::write(&path, png).unwrap();
+    let out = dir.path().join("out.png");
+    resize(&path, &out, &options(ProfileMode::Keep));
+    let carried = ColorProfile::new_from_slice(&read(&out).1.expect("the chunks' space is written as ICC")).unwrap();
+    let near =
+        |a: moxcms::Xyzd, b: moxcms::Xyzd| (a.x - b.x).abs().max((a.y - b.y).abs()).max((a.z - b.z).abs()) < 2e-3;
+    assert!(near(carried.green_colorant, adobe.green_colorant), "{:?}", carried.green_colorant);
+    assert!(near(carried.red_colorant, adobe.red_colorant), "{:?}", carried.red_colorant);
+}
