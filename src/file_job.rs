@@ -227,12 +227,14 @@ impl<'a> ColourRoute<'a> {
         })
     }
 
-    /// The resampler's output in the output's layout.
-    fn finish(&self, out: DynamicImage, layout: Layout) -> Result<DynamicImage, ImageIoError> {
+    /// The resampler's output in the output's layout (`output` names it in
+    /// messages).
+    fn finish(&self, out: DynamicImage, layout: Layout, output: &str) -> Result<DynamicImage, ImageIoError> {
         match self.encode {
-            Some(colour) => {
-                colour.encode(&out, layout).map_err(|reason| ImageIoError::Decode { path: "output".into(), reason })
-            }
+            Some(colour) => colour.encode(&out, layout).map_err(|reason| ImageIoError::Write {
+                path: output.into(),
+                reason: format!("its colours cannot be encoded: {reason}"),
+            }),
             None => Ok(out),
         }
     }
@@ -303,7 +305,7 @@ impl Resizer {
         let full = loaded.full;
         let window = options.crop.map_or((full.0 as f64, full.1 as f64), |c| (c[2], c[3]));
         let Some(spec) = options.spec(full)? else {
-            let image = route.finish(relayout(img, light, work_layout), out_layout)?;
+            let image = route.finish(relayout(img, light, work_layout), out_layout, output)?;
             let summary = format!("left as it is (only shrink){}", route.note);
             return Ok(Resampled { image, summary, ran: None, warnings, window, icc: route.icc });
         };
@@ -314,7 +316,7 @@ impl Resizer {
         };
         warnings.extend(plan.warnings());
         let (engine, ran) = self.choose(plan, options.backend)?;
-        let image = route.finish(resize_stored(img, plan, light, work_layout, engine)?, out_layout)?;
+        let image = route.finish(resize_stored(img, plan, light, work_layout, engine)?, out_layout, output)?;
         let summary = format!("{}{}", plan.skipped_summary(), route.note);
         Ok(Resampled { image, summary, ran: Some(ran), warnings, window, icc: route.icc })
     }

@@ -210,11 +210,7 @@ fn resize_stored_on_device(
     // stored: the device converts both ways (the words it reads are
     // little-endian, as every GPU's are).
     let (Engine::Gpu(gpu), true) = (engine, cfg!(target_endian = "little")) else { return None };
-    let mut conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero);
-    if plan.spec.alpha == Alpha::Separate {
-        conv.premultiply = false;
-        conv.unpremultiply = false;
-    }
+    let conv = Conv::between(in_layout, out_layout, light, plan.spec.edge == EdgeMode::Zero, plan.spec.alpha);
     let rows = band_rows(plan, in_layout, out_layout);
     let r = run_stored_in_bands(gpu, plan, (bytes, in_layout), out_layout, conv, rows)?;
     let (w, h) = plan.spec.dst;

@@ -141,13 +141,16 @@ pub struct Loaded {
 }
 
 /// The colours `tag` describes for `img`, or sRGB with a warning naming
-/// `path` where the profile is broken or does not fit the pixels.
-fn colour_of(tag: Option<icc::Tag>, img: &DynamicImage, path: &Path) -> (Colour, Option<String>) {
-    let Some(tag) = tag else { return (Colour::srgb(), None) };
+/// `path` where the profile is broken (`Err`: already found so by its
+/// container) or does not fit the pixels.
+fn colour_of(tag: Result<Option<icc::Tag>, String>, img: &DynamicImage, path: &Path) -> (Colour, Option<String>) {
     // A profile is untrusted input to a third-party parser: a panic there
     // is one more broken profile, never a failed batch.
-    let parsed = std::panic::catch_unwind(|| Colour::from_tag(&tag, Layout::of(img)))
-        .unwrap_or_else(|_| Err("its ICC profile could not be parsed".into()));
+    let parsed = tag.and_then(|tag| match tag {
+        None => Ok(Colour::srgb()),
+        Some(tag) => std::panic::catch_unwind(|| Colour::from_tag(&tag, Layout::of(img)))
+            .unwrap_or_else(|_| Err("its ICC profile could not be parsed".into())),
+    });
     match parsed {
         Ok(c) => (c, None),
         Err(reason) => (Colour::srgb(), Some(format!("{}: {reason}; read as sRGB", path.display()))),
@@ -215,11 +218,8 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
         // libjpeg-turbo, at the scale the job allows; a file it refuses
         // (a warning it treats as an error) gets the image crate's try.
         if let Some(Ok((image, full, shrink))) = jpeg::decode(&bytes, allow) {
-            let tag = icc::jpeg_profile(&bytes);
-            let (colour, colour_warning) = match tag {
-                Ok(tag) => colour_of(tag.map(icc::Tag::Icc), &image, path),
-                Err(reason) => (Colour::srgb(), Some(format!("{}: {reason}; read as sRGB", path.display()))),
-            };
+            let tag = icc::jpeg_profile(&bytes).map(|p| p.map(icc::Tag::Icc));
+            let (colour, colour_warning) = colour_of(tag, &image, path);
             return Ok(Loaded { image, note: None, full, shrink, colour, colour_warning });
         }
     }
@@ -229,7 +229,7 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
         if let Some(r) = tiff::read_float(&bytes) {
             let image = r.map_err(|reason| ImageIoError::Decode { path: path.to_path_buf(), reason })?;
             let full = (image.width() as usize, image.height() as usize);
-            let (colour, colour_warning) = colour_of(icc::tiff_tag(&bytes), &image, path);
+            let (colour, colour_warning) = colour_of(Ok(icc::tiff_tag(&bytes)), &image, path);
             return Ok(Loaded { image, note: None, full, shrink: 1, colour, colour_warning });
         }
     }
@@ -262,7 +262,7 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
         .then(|| format!("{}: animated GIF; only the first frame is read", path.display()));
     let full = (img.width() as usize, img.height() as usize);
     let image = normalise(img);
-    let (colour, colour_warning) = colour_of(tag, &image, path);
+    let (colour, colour_warning) = colour_of(Ok(tag), &image, path);
     Ok(Loaded { image, note, full, shrink: 1, colour, colour_warning })
 }
 

@@ -11,7 +11,7 @@ use nyquist::gpu::image_pass::Conv;
 use nyquist::image_io::{from_stored_bytes, Channels, Depth, Layout, Light};
 use nyquist::plan::{Plan, ResizeSpec};
 use nyquist::resize::{resize_stored, Engine};
-use nyquist::{EdgeMode, Filter};
+use nyquist::{Alpha, EdgeMode, Filter};
 
 const LAYOUTS: [(Channels, Depth); 10] = [
     (Channels::L, Depth::U8),
@@ -145,7 +145,7 @@ fn zero_edges_unpremultiply_an_opaque_source_on_the_device() {
     let got = resize_stored(&img, &plan, Light::Linear, layout, Engine::Gpu(gpu)).unwrap();
     let want = resize_stored(&img, &plan, Light::Linear, layout, Engine::Cpu).unwrap();
     assert!(worst(&got, &want, Depth::U8) <= 1.0);
-    assert!(Conv::between(layout, layout, Light::Linear, true).unpremultiply);
+    assert!(Conv::between(layout, layout, Light::Linear, true, Alpha::Premultiply).unpremultiply);
 }
 
 #[test]
@@ -176,7 +176,7 @@ fn jobs_run_in_bands_of_output_rows_match_the_whole_job_and_the_reference() {
                 let spec =
                     ResizeSpec { edge, ..ResizeSpec::new(Filter::LANCZOS3, (src.0 as usize, src.1 as usize), dst) };
                 let plan = Plan::new(&spec).unwrap();
-                let conv = Conv::between(layout, layout, Light::Linear, edge == EdgeMode::Zero);
+                let conv = Conv::between(layout, layout, Light::Linear, edge == EdgeMode::Zero, Alpha::Premultiply);
                 let whole = gpu.run_stored(&plan, img.as_bytes(), layout, layout, conv).unwrap().unwrap();
                 for band_rows in [12, 32] {
                     let banded = nyquist::resize::run_stored_in_bands(
@@ -234,7 +234,7 @@ fn a_refused_nan_in_a_banded_job_is_named_at_its_pixel_in_the_image() {
             ..ResizeSpec::new(Filter::MITCHELL, (w as usize, h as usize), (32, 48))
         };
         let plan = Plan::new(&spec).unwrap();
-        let conv = Conv::between(layout, layout, Light::Linear, false);
+        let conv = Conv::between(layout, layout, Light::Linear, false, Alpha::Premultiply);
         let e = nyquist::resize::run_stored_in_bands(gpu, &plan, (img.as_bytes(), layout), layout, conv, 8)
             .unwrap()
             .unwrap_err();
@@ -257,7 +257,7 @@ fn banded_jobs_with_a_crop_and_a_shift_match_the_whole_job() {
             ..ResizeSpec::new(Filter::LANCZOS3, (180, 140), (70, 47))
         };
         let plan = Plan::new(&spec).unwrap();
-        let conv = Conv::between(layout, layout, Light::Linear, false);
+        let conv = Conv::between(layout, layout, Light::Linear, false, Alpha::Premultiply);
         let whole = gpu.run_stored(&plan, img.as_bytes(), layout, layout, conv).unwrap().unwrap();
         for band_rows in [8, 20] {
             let banded =

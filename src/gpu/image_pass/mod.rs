@@ -49,7 +49,7 @@ use super::context::{buffer_entry, compute_pipeline, storage_entry, texture_desc
 use super::host_image::HostImage;
 use super::{GpuContext, Tuning};
 use crate::fused::SEGMENT_ROWS;
-use crate::pixel::{Depth, Layout, Light};
+use crate::pixel::{Alpha, Depth, Layout, Light};
 use crate::weights::WeightTable;
 
 use crate::shaders::resample_image::{Params, SOURCE};
@@ -143,20 +143,22 @@ impl Conv {
     /// The conversions of a resize from stored `src` to stored `dst`
     /// filtered in `light`, as [`crate::resize::resize_stored`] does them
     /// on the host: linear-light integer colour is decoded and encoded
-    /// again; float outputs are linear; alpha is premultiplied, and divided
-    /// out wherever the result may not be opaque (zero edges make an opaque
-    /// source partly transparent).
-    pub fn between(src: Layout, dst: Layout, light: Light, zero_edges: bool) -> Conv {
+    /// again; float outputs are linear; alpha (as [`Alpha::Premultiply`]
+    /// takes it) is premultiplied, and divided out wherever the result may
+    /// not be opaque (zero edges make an opaque source partly transparent).
+    /// With [`Alpha::Separate`] nothing is premultiplied.
+    pub fn between(src: Layout, dst: Layout, light: Light, zero_edges: bool, alpha: Alpha) -> Conv {
         let linear = crate::pixel::working_is_linear(src.depth, light);
         let int = |l: Layout| l.depth != Depth::F32;
-        let alpha = src.channels.has_alpha();
+        let coverage = alpha == Alpha::Premultiply;
+        let has_alpha = src.channels.has_alpha() && coverage;
         Conv {
             grey: src.channels.is_grey(),
             decode: int(src) && linear,
-            premultiply: alpha,
+            premultiply: has_alpha,
             encode: int(dst) && linear,
             linearise: !int(dst) && !linear,
-            unpremultiply: alpha || zero_edges,
+            unpremultiply: has_alpha || (zero_edges && coverage),
         }
     }
 }
