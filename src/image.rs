@@ -4,7 +4,9 @@
 /// A sample type the resamplers work in: f32 on the GPU path, f64 in the
 /// reference.
 pub trait Sample: Copy + Default + Send + Sync + PartialOrd + std::fmt::Debug + 'static {
-    /// Converts from f64 (rounding for f32).
+    /// Converts from f64 (rounding for f32, where a finite value past the
+    /// range saturates at ±`f32::MAX`: a finite input never filters to an
+    /// infinity).
     fn from_f64(v: f64) -> Self;
     /// Converts to f64 (exact).
     fn to_f64(self) -> f64;
@@ -12,7 +14,12 @@ pub trait Sample: Copy + Default + Send + Sync + PartialOrd + std::fmt::Debug + 
 
 impl Sample for f32 {
     fn from_f64(v: f64) -> Self {
-        v as f32
+        let f = v as f32;
+        if f.is_infinite() && v.is_finite() {
+            f32::MAX.copysign(f)
+        } else {
+            f
+        }
     }
     fn to_f64(self) -> f64 {
         f64::from(self)

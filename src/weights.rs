@@ -365,6 +365,20 @@ impl WeightTable {
         &self.weights[r.offset as usize..r.offset as usize + r.count as usize]
     }
 
+    /// Whether every row's weights sum to 1 (up to rounding): all but the
+    /// zero edge mode, which windows that cut a row have too. Only then may
+    /// a sum run as differences from a reference tap (the shaders'
+    /// `REFERENCE`), which is exact on flat regions.
+    pub fn sums_to_one(&self) -> bool {
+        self.edge != EdgeMode::Zero
+    }
+
+    /// The largest L1 norm (Σ|w|) of any row: how much one pass can
+    /// amplify its input, 1 for positive kernels.
+    pub fn largest_l1(&self) -> f64 {
+        (0..self.n_out()).map(|i| self.row_weights(i).iter().map(|w| w.abs()).sum::<f64>()).fold(0.0, f64::max)
+    }
+
     /// The largest tap count of any row.
     pub fn max_taps(&self) -> usize {
         self.rows.iter().map(|r| r.count as usize).max().unwrap_or(0)

@@ -5,7 +5,7 @@
 #[path = "../../tests/common/mod.rs"]
 mod common;
 
-use common::{gpu, max_abs_diff, random_image};
+use common::{f32_bound, gpu, max_abs_diff, random_image};
 use nyquist::cpu::zoneplate::{render, RenderSpec, Spp};
 use nyquist::filter::{sinc, Filter, FilterParams, Window};
 use nyquist::gpu::{DeviceSource, GpuZonePlate};
@@ -19,17 +19,6 @@ use nyquist::EdgeMode;
 fn zp_gpu() -> &'static GpuZonePlate {
     static G: std::sync::OnceLock<GpuZonePlate> = std::sync::OnceLock::new();
     G.get_or_init(|| GpuZonePlate::new(gpu().context()))
-}
-
-/// The f32 bound of a plan: n·2⁻²⁴·Σ|wᵢxᵢ| per pass with |x| ≤ 1, i.e. the
-/// product of the two axes' largest row L1 norms times their tap counts,
-/// with a factor 4 for the weights' own rounding and the intermediate.
-fn f32_bound(plan: &Plan) -> f64 {
-    let l1 = |t: &nyquist::weights::WeightTable| {
-        (0..t.n_out()).map(|i| t.row_weights(i).iter().map(|w| w.abs()).sum::<f64>()).fold(0.0, f64::max)
-    };
-    let n = (plan.h.max_taps() + plan.v.max_taps()) as f64;
-    4.0 * n * 2f64.powi(-24) * l1(&plan.h) * l1(&plan.v)
 }
 
 fn gpu_vs_cpu(spec: &ResizeSpec, input: &Image<f64>) -> (f64, f64) {

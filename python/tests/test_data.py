@@ -61,3 +61,24 @@ def test_an_encoder_keyword_the_format_ignores_warns(tmp_path):
     nyquist.resize_file(src, lossy, width=10, quality=80)
     nyquist.resize_file(src, lossless, width=10, lossless=True)
     assert Image.open(lossy).size == Image.open(lossless).size == (10, 7)
+
+
+def test_constant_floats_come_back_exactly_as_in_pillows_own_tests():
+    # Pillow's test_image_resample: constant F images 512x9 -> 9x512 with
+    # Lanczos 3 come back unchanged, up to f32's near-largest value.
+    for backend in ("cpu", "gpu"):
+        for value in (3.40282306e38, 1.0, 1.175494e-38, 1.192093e-7, -3.40282306e38):
+            img = np.full((9, 512), value, np.float32)
+            out = nyquist.resize(img, size=(9, 512), filter="lanczos3", backend=backend)
+            assert out.shape == (512, 9) and out.dtype == np.float32
+            assert (out == np.float32(value)).all(), (backend, value, out.min(), out.max())
+
+
+def test_floats_near_the_limit_come_back_finite():
+    rng = np.random.default_rng(3)
+    img = (rng.uniform(-1, 1, (30, 40, 3)) * np.finfo(np.float32).max).astype(np.float32)
+    img[:, ::5] = np.finfo(np.float32).max
+    for backend in ("cpu", "gpu"):
+        for name in ("lanczos3", "catmull-rom", "sinc"):
+            out = nyquist.resize(img, size=(17, 13), filter=name, backend=backend)
+            assert np.isfinite(out).all(), (backend, name)

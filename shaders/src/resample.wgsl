@@ -32,6 +32,9 @@
 //     (found from the bits, since WGSL may assume floats are finite):
 //     0 = propagate: the output channels whose taps include one are NaN;
 //     1 = zero: such values read as 0; 2 = the host checked: none exist, no checks
+//   override REFERENCE: bool = false   range false..=true: sum each row as
+//     differences from its middle tap (common/reference.wgsl); only where
+//     every row's weights sum to 1, i.e. not with zero edges
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 src_width: u32      pixels per src row (the row stride)
@@ -51,7 +54,10 @@
 //   Weights are f32, computed in f64 and rounded.
 //
 // Accuracy: an f32 sum of n taps errs by at most about n * 2^-24 * sum|w_i x_i|
-// (plus the f32 rounding of each weight, relative 2^-24).
+// (plus the f32 rounding of each weight, relative 2^-24); under REFERENCE,
+// x_i - r in place of x_i, so that a flat row comes back exactly. Partial
+// sums overflow where the values come within the weights' L1 norm of the
+// f32 limit: the host scales such images first (crate::headroom).
 
 struct Params {
     src_width: u32,
@@ -69,27 +75,29 @@ override WG: u32 = 64u;
 override CHANNELS: u32 = 4u;
 override TAPS: u32 = 0u;
 override NONFINITE: u32 = 0u;
+override REFERENCE: bool = false;
 
 // #include nonfinite.wgsl
+// #include reference.wgsl
 
-// One tap's contribution under the NONFINITE policy; `bad` collects the
-// channels that saw a non-finite value.
-fn tap(w: f32, v: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
+// One tap's contribution under the NONFINITE policy, as a difference from
+// the reference r; `bad` collects the channels that saw a non-finite value.
+fn tap(w: f32, v: vec4<f32>, r: vec4<f32>, bad: ptr<function, vec4<bool>>) -> vec4<f32> {
     if (NONFINITE == NONFINITE_UNNEEDED) {
-        return w * v;
+        return w * (v - r);
     }
     let nf = nonfinite(v);
     *bad = *bad | nf;
-    return w * select(v, vec4<f32>(0.0), nf);
+    return w * (select(v, vec4<f32>(0.0), nf) - r);
 }
 
-// The output value: NaN in the channels that saw a non-finite value, when
-// propagating.
-fn finish(acc: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
+// The output value, r plus the sum of differences: NaN in the channels
+// that saw a non-finite value, when propagating.
+fn finish(acc: vec4<f32>, r: vec4<f32>, bad: vec4<bool>) -> vec4<f32> {
     if (NONFINITE == NONFINITE_PROPAGATE) {
-        return select(acc, nan4(), bad);
+        return select(r + acc, nan4(), bad);
     }
-    return acc;
+    return r + acc;
 }
 
 // The loop bound of a row: its count, or the specialised constant.
@@ -126,6 +134,11 @@ fn store(i: u32, v: vec4<f32>) {
 
 // #include edge.wgsl
 
+// The source index of tap t of a row starting at `first`, along the axis.
+fn tap_index(first: i32, t: u32) -> u32 {
+    return u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
+}
+
 @compute @workgroup_size(WG, 1, 1)
 fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x = gid.x;
@@ -136,13 +149,13 @@ fn resample_h(@builtin(global_invocation_id) gid: vec3<u32>) {
     let row = taps[x + params.table_offset];
     let first = bitcast<i32>(row.x);
     let row_start = y * params.src_width;
+    let r = reference(load(row_start + tap_index(first, tap_count(row) / 2u)));
     var acc = vec4<f32>(0.0);
     var bad = vec4<bool>(false);
     for (var t = 0u; t < tap_count(row); t = t + 1u) {
-        let j = u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
-        acc = acc + tap(weights[row.z + t], load(row_start + j), &bad);
+        acc = acc + tap(weights[row.z + t], load(row_start + tap_index(first, t)), r, &bad);
     }
-    store(y * params.dst_width + x, finish(acc, bad));
+    store(y * params.dst_width + x, finish(acc, r, bad));
 }
 
 @compute @workgroup_size(WG, 1, 1)
@@ -154,11 +167,11 @@ fn resample_v(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let row = taps[y + params.table_offset];
     let first = bitcast<i32>(row.x);
+    let r = reference(load(tap_index(first, tap_count(row) / 2u) * params.src_width + x));
     var acc = vec4<f32>(0.0);
     var bad = vec4<bool>(false);
     for (var t = 0u; t < tap_count(row); t = t + 1u) {
-        let j = u32(map_edge(first + i32(t), i32(params.axis_len)) - params.tap_base);
-        acc = acc + tap(weights[row.z + t], load(j * params.src_width + x), &bad);
+        acc = acc + tap(weights[row.z + t], load(tap_index(first, t) * params.src_width + x), r, &bad);
     }
-    store(y * params.dst_width + x, finish(acc, bad));
+    store(y * params.dst_width + x, finish(acc, r, bad));
 }

@@ -71,7 +71,9 @@
 //     row r is output r's taps: texel (0, r) = (first as i32 bits, count, 0, 0),
 //     texels (1 + q, r) = weights 4q .. 4q + 3 as f32 bits (zero past count);
 //     for pass_h4 / pass_v4, row b is block b (outputs 4b .. 4b + 3):
-//     texel (0, b) = (base as i32 bits, span, 0, 0), texel (1 + i, b) = the
+//     texel (0, b) = (base as i32 bits, span, reference, 0) where reference
+//     is the block pixel every output reads (the REFERENCE pixel; the host
+//     runs per-output kernels where a block has none), texel (1 + i, b) = the
 //     four outputs' weights for pixel base + i, i < span (zero where a pixel
 //     is outside an output's taps)
 //   @group(0) @binding(2) var src_f32: texture_storage_2d<rgba32float, read>
@@ -169,6 +171,14 @@
 //     which costs llvmpipe more than the steps the split adds. The same
 //     bits either way where the intermediate is finite (see Accuracy for
 //     one that is not).
+//   override REFERENCE: bool = false   range false..=true: sum as
+//     differences from a reference pixel (common/reference.wgsl): pass_h
+//     and pass_v take each output's middle tap, pass_h4 and pass_v4 the
+//     block pixel its table header names in each row or column (inside
+//     every output's taps, so the reference is local to each). Only where every row's
+//     weights sum to 1: not with zero edges or a cut window. pass_hv
+//     ignores it: its slots mix a segment's rows, so no one pixel is
+//     local to all of them (nyquist's host runs such jobs as two passes).
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -180,9 +190,11 @@
 //   offset 24 src_stride: u32  pixels between source rows in src_buf
 //   offset 28 src_row0: u32    the source row at src_buf index 0
 //
-// Accuracy: as resample.wgsl (f32 sums, f32 weights). Integer stores clamp
+// Accuracy: as resample.wgsl (f32 sums, f32 weights; under REFERENCE a
+// flat neighbourhood of the reference comes back exactly). Integer stores clamp
 // to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
-// near the f32 limit can overflow a first pass to infinity, which the
+// near the f32 limit (which nyquist's host scales down first,
+// crate::headroom) can overflow a first pass to infinity, which the
 // second pass then carries (as NaN where a block kernel weighs it by 0
 // inside the output's reach; in pass_hv, in every slot that weighs it by
 // 0, up to SLOTS rows away); the f64 reference stays finite there. So the
@@ -225,6 +237,7 @@ override REACH_HI: u32 = 404232216u;
 override ROW_SYNC: bool = false;
 override WHOLE_BLOCKS: bool = false;
 override ONE_FINISH: bool = false;
+override REFERENCE: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var table: texture_storage_2d<rgba32uint, read>;
@@ -237,6 +250,7 @@ override ONE_FINISH: bool = false;
 @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>;
 
 // #include nonfinite.wgsl
+// #include reference.wgsl
 
 // A value as a tap reads it: under NONFINITE 1, NaN and infinity read as 0.
 fn screen(v: vec4<f32>) -> vec4<f32> {
@@ -436,6 +450,7 @@ fn filter_axis(r: u32, fixed: i32, vertical: bool) -> vec4<f32> {
     let last = first + i32(hdr.y) - 1;
     let size = src_size();
     let len = select(size.x, size.y, vertical);
+    let ref_value = reference(fetch(first + (last - first) / 2, len, fixed, vertical));
     var acc = vec4<f32>(0.0);
     var bad = vec4<bool>(false);
     for (var q = 0u; 4u * q < hdr.y; q = q + 1u) {
@@ -446,9 +461,9 @@ fn filter_axis(r: u32, fixed: i32, vertical: bool) -> vec4<f32> {
         let v2 = fetch(min(j + 2, last), len, fixed, vertical);
         let v3 = fetch(min(j + 3, last), len, fixed, vertical);
         bad = seen(seen(seen(seen(bad, v0), v1), v2), v3);
-        acc = acc + w.x * v0 + w.y * v1 + w.z * v2 + w.w * v3;
+        acc = acc + w.x * (v0 - ref_value) + w.y * (v1 - ref_value) + w.z * (v2 - ref_value) + w.w * (v3 - ref_value);
     }
-    return finish(acc, bad);
+    return finish(ref_value + acc, bad);
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -478,6 +493,8 @@ struct Block {
 // #for i in 0..24
     j{{i}}: i32,
 // #end
+    // The pixel all four outputs read, mapped: where the reference is read.
+    jr: i32,
 }
 
 fn weight(i: u32, b: u32) -> vec4<f32> {
@@ -491,6 +508,7 @@ fn block(b: u32, len: i32) -> Block {
     let base = bitcast<i32>(hdr.x);
     let last = base + max(i32(hdr.y), 1) - 1;
     var k: Block;
+    k.jr = map_edge(base + i32(hdr.z), len);
 // #for i in 0..24
     if (live({{i}}u)) { k.w{{i}} = weight({{i}}u, b); k.j{{i}} = map_edge(min(base + {{i}}, last), len); }
 // #end
@@ -536,13 +554,32 @@ fn pick(j: i32, fixed: i32, vertical: bool) -> vec4<f32> {
     return load(xy.x, xy.y);
 }
 
-// The block's four sums at `fixed` (a row for pass_h4, a column for pass_v4).
-fn block_sums(k: Block, fixed: i32, vertical: bool) -> Acc {
+// The block's four sums at `fixed` (a row for pass_h4, a column for
+// pass_v4), as differences from the reference r.
+fn block_sums(k: Block, fixed: i32, vertical: bool, r: vec4<f32>) -> Acc {
     var a = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
 // #for i in 0..24
-    if (live({{i}}u)) { mac(&a, {{i}}u, k.w{{i}}, pick(k.j{{i}}, fixed, vertical)); }
+    if (live({{i}}u)) { mac(&a, {{i}}u, k.w{{i}}, pick(k.j{{i}}, fixed, vertical) - r); }
 // #end
     return a;
+}
+
+// The block's reference at `fixed` (under REFERENCE): the pixel the table
+// names, which lies in the taps of all four outputs, so that an outlier
+// elsewhere costs none of them accuracy.
+fn block_reference(k: Block, fixed: i32, vertical: bool) -> vec4<f32> {
+    if (!REFERENCE) {
+        return vec4<f32>(0.0);
+    }
+    return reference(pick(k.jr, fixed, vertical));
+}
+
+// Sums of differences from r, as values.
+fn plus(a: Acc, r: vec4<f32>) -> Acc {
+    if (!REFERENCE) {
+        return a;
+    }
+    return Acc(a.a0 + r, a.a1 + r, a.a2 + r, a.a3 + r);
 }
 
 // Writes the outputs of block a (columns x .. x + 3, at dst index o ..
@@ -579,8 +616,9 @@ fn pass_h4(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (y >= params.rows) {
             break;
         }
-        let a = block_sums(k, i32(params.row0 + y), false);
-        store_block(y * params.dst_stride + 4u * b, 4u * b, a);
+        let r = block_reference(k, i32(params.row0 + y), false);
+        let a = block_sums(k, i32(params.row0 + y), false, r);
+        store_block(y * params.dst_stride + 4u * b, 4u * b, plus(a, r));
     }
 }
 
@@ -596,7 +634,8 @@ fn pass_v4(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (x >= params.dst_width) {
             break;
         }
-        let a = block_sums(k, i32(x), true);
+        let r = block_reference(k, i32(x), true);
+        let a = plus(block_sums(k, i32(x), true, r), r);
         let o = y * params.dst_stride + x;
         store(o, a.a0);
         if (y + 1u < params.rows) { store(o + params.dst_stride, a.a1); }
@@ -696,6 +735,6 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
             workgroupBarrier();
         }
         let step = textureLoad(schedule, vec2<u32>(0u, i));
-        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false), b, in_row);
+        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false, vec4<f32>(0.0)), b, in_row);
     }
 }

@@ -41,6 +41,10 @@
 //     tables keep indices in range), 1 clamp, 2 reflect, 3 wrap
 //   override PREMULTIPLY: bool = false   range false..=true: multiply colour
 //     by alpha on load and divide after filtering (alpha < 0.5/255 gives 0)
+//   override REFERENCE: bool = false   range false..=true: sum each row as
+//     differences from its middle tap (common/reference.wgsl), so that a
+//     flat region comes back exactly; only where every row's weights sum
+//     to 1, i.e. not with zero edges
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 src_width: u32   source texture size
@@ -69,6 +73,7 @@ struct Params {
 
 override EDGE: u32 = 0u;
 override PREMULTIPLY: bool = false;
+override REFERENCE: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> taps_h: array<vec4<u32>>;
@@ -82,6 +87,8 @@ override PREMULTIPLY: bool = false;
 @group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>;
 
 // #include edge.wgsl
+// #include nonfinite.wgsl
+// #include reference.wgsl
 
 fn load(x: i32, y: i32) -> vec4<f32> {
     let p = textureLoad(src, vec2<i32>(x, y), 0);
@@ -99,22 +106,25 @@ fn horizontal(@builtin(global_invocation_id) gid: vec3<u32>) {
     let y = map_edge(params.v0 + i32(gid.y), i32(params.src_height));
     let row = taps_h[gid.x];
     let first = bitcast<i32>(row.x);
+    let r = reference(load(map_edge(first + i32(row.y / 2u), i32(params.src_width)), y));
     var acc = vec4<f32>(0.0);
     for (var t = 0u; t < row.y; t = t + 1u) {
         let x = map_edge(first + i32(t), i32(params.src_width));
-        acc = acc + weights_h[row.z + t] * load(x, y);
+        acc = acc + weights_h[row.z + t] * (load(x, y) - r);
     }
-    mid[gid.y * params.dst_width + gid.x] = acc;
+    mid[gid.y * params.dst_width + gid.x] = r + acc;
 }
 
 fn vertical_value(gid: vec3<u32>) -> vec4<f32> {
     let row = taps_v[gid.y + params.row0];
     let first = bitcast<i32>(row.x);
-    var acc = vec4<f32>(0.0);
+    let r = reference(mid[u32(first + i32(row.y / 2u) - params.v0) * params.dst_width + gid.x]);
+    var sum = vec4<f32>(0.0);
     for (var t = 0u; t < row.y; t = t + 1u) {
-        let r = u32(first + i32(t) - params.v0);
-        acc = acc + weights_v[row.z + t] * mid[r * params.dst_width + gid.x];
+        let m = u32(first + i32(t) - params.v0);
+        sum = sum + weights_v[row.z + t] * (mid[m * params.dst_width + gid.x] - r);
     }
+    let acc = r + sum;
     if (PREMULTIPLY) {
         if (acc.a < 0.5 / 255.0) {
             return vec4<f32>(0.0, 0.0, 0.0, acc.a);

@@ -9,25 +9,30 @@ use crate::plan::{NonFinite, PassOrder, Plan};
 use crate::weights::WeightTable;
 
 /// One output pixel: the weighted sum of `taps` (value of tap t) under the
-/// non-finite policy, as the shader's `tap`/`finish` do.
-fn accumulate(ws: &[f64], policy: NonFinite, value: impl Fn(usize) -> [f64; 4]) -> [f64; 4] {
+/// non-finite policy, as the shader's `reference`/`tap`/`finish` do: with
+/// a reference, r plus the weighted differences from r (the middle tap).
+fn accumulate(ws: &[f64], policy: NonFinite, reference: bool, value: impl Fn(usize) -> [f64; 4]) -> [f64; 4] {
+    let r = match (reference, ws.is_empty()) {
+        (true, false) => value(ws.len() / 2).map(|v| if v.is_finite() { v } else { 0.0 }),
+        _ => [0.0; 4],
+    };
     let mut acc = [0.0f64; 4];
     let mut bad = [false; 4];
     for (t, &w) in ws.iter().enumerate() {
         let p = value(t);
         for c in 0..4 {
             if p[c].is_finite() {
-                acc[c] += w * p[c];
+                acc[c] += w * (p[c] - r[c]);
             } else {
+                acc[c] += w * (0.0 - r[c]);
                 bad[c] = true;
             }
         }
     }
-    if policy != NonFinite::Zero {
-        for c in 0..4 {
-            if bad[c] {
-                acc[c] = f64::NAN;
-            }
+    for c in 0..4 {
+        acc[c] += r[c];
+        if bad[c] && policy != NonFinite::Zero {
+            acc[c] = f64::NAN;
         }
     }
     acc
@@ -42,13 +47,15 @@ pub fn resample_h(table: &WeightTable, src: &Image<f64>) -> Image<f64> {
 /// [`resample_h`] under a non-finite policy.
 pub fn resample_h_with(table: &WeightTable, src: &Image<f64>, policy: NonFinite) -> Image<f64> {
     let (w_out, n) = (table.n_out(), src.width as i64);
+    let reference = table.sums_to_one();
     let mut dst = Image::new(w_out, src.height);
     crate::parallel::par_rows(&mut dst.pixels, w_out, |y, out_row| {
         let in_row = &src.pixels[y * src.width..(y + 1) * src.width];
         for (x, out) in out_row.iter_mut().enumerate() {
             let row = table.rows[x];
-            *out =
-                accumulate(table.row_weights(x), policy, |t| in_row[table.edge.map(row.first + t as i64, n) as usize]);
+            *out = accumulate(table.row_weights(x), policy, reference, |t| {
+                in_row[table.edge.map(row.first + t as i64, n) as usize]
+            });
         }
     });
     dst
@@ -63,12 +70,13 @@ pub fn resample_v(table: &WeightTable, src: &Image<f64>) -> Image<f64> {
 /// [`resample_v`] under a non-finite policy.
 pub fn resample_v_with(table: &WeightTable, src: &Image<f64>, policy: NonFinite) -> Image<f64> {
     let (h_out, n) = (table.n_out(), src.height as i64);
+    let reference = table.sums_to_one();
     let mut dst = Image::new(src.width, h_out);
     crate::parallel::par_rows(&mut dst.pixels, src.width, |y, out_row| {
         let row = table.rows[y];
         let ws = table.row_weights(y);
         for (x, out) in out_row.iter_mut().enumerate() {
-            *out = accumulate(ws, policy, |t| {
+            *out = accumulate(ws, policy, reference, |t| {
                 src.pixels[table.edge.map(row.first + t as i64, n) as usize * src.width + x]
             });
         }

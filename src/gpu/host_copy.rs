@@ -22,15 +22,22 @@ pub(crate) struct Scanned {
     pub nonfinite: bool,
     /// Every alpha is exactly 1.
     pub opaque: bool,
+    /// The bits of the largest finite magnitude (sign cleared): what
+    /// [`Headroom`](super::headroom::Headroom) decides on.
+    pub largest: u32,
 }
 
 impl Scanned {
     /// What no pixels at all show.
-    const CLEAN: Self = Self { nonfinite: false, opaque: true };
+    const CLEAN: Self = Self { nonfinite: false, opaque: true, largest: 0 };
 
     /// What two runs of pixels show together.
     fn and(self, o: Self) -> Self {
-        Self { nonfinite: self.nonfinite || o.nonfinite, opaque: self.opaque && o.opaque }
+        Self {
+            nonfinite: self.nonfinite || o.nonfinite,
+            opaque: self.opaque && o.opaque,
+            largest: self.largest.max(o.largest),
+        }
     }
 }
 
@@ -102,14 +109,21 @@ unsafe fn stream<const OP: u8>(dst: *mut u8, src: &[u8]) -> Scanned {
     // 16 n bytes (the contract), and the tail is copied plainly.
     unsafe {
         let exp = _mm_set1_epi32(EXP as i32);
+        let magnitude = _mm_set1_epi32(i32::MAX);
         let alpha = _mm_set_epi32(-1, 0, 0, 0);
         let one = _mm_set_epi32(ONE as i32, 0, 0, 0);
-        let (mut bad, mut off) = (_mm_setzero_si128(), _mm_setzero_si128());
+        let (mut bad, mut off, mut top) = (_mm_setzero_si128(), _mm_setzero_si128(), _mm_setzero_si128());
         for i in 0..n {
             let mut v = _mm_loadu_si128(s.add(i));
             if OP == 1 {
-                bad = _mm_or_si128(bad, _mm_cmpeq_epi32(_mm_and_si128(v, exp), exp));
+                let nonfinite = _mm_cmpeq_epi32(_mm_and_si128(v, exp), exp);
+                bad = _mm_or_si128(bad, nonfinite);
                 off = _mm_or_si128(off, _mm_and_si128(_mm_xor_si128(v, one), alpha));
+                // The magnitude's bits as a signed maximum (they are below
+                // 2³¹); SSE2 has no max of 32-bit lanes, so compare and pick.
+                let m = _mm_andnot_si128(nonfinite, _mm_and_si128(v, magnitude));
+                let gt = _mm_cmpgt_epi32(m, top);
+                top = _mm_or_si128(_mm_and_si128(gt, m), _mm_andnot_si128(gt, top));
             } else if OP == 2 {
                 v = _mm_or_si128(_mm_andnot_si128(alpha, v), one);
             }
@@ -120,16 +134,20 @@ unsafe fn stream<const OP: u8>(dst: *mut u8, src: &[u8]) -> Scanned {
         _mm_sfence();
         std::ptr::copy_nonoverlapping(src.as_ptr().add(16 * n), dst.add(16 * n), src.len() - 16 * n);
         let zero = _mm_setzero_si128();
+        let mut lanes = [0u32; 4];
+        _mm_storeu_si128(lanes.as_mut_ptr().cast(), top);
         Scanned {
             nonfinite: _mm_movemask_epi8(bad) != 0,
             opaque: _mm_movemask_epi8(_mm_cmpeq_epi32(off, zero)) == 0xffff,
+            largest: lanes.into_iter().max().unwrap_or(0),
         }
     }
 }
 
-/// Whether f32 pixels (16 bytes each) hold a NaN or infinity, and whether
-/// their alphas are all exactly 1: integer tests on the bits, without early
-/// exits, so that the loop vectorises.
+/// Whether f32 pixels (16 bytes each) hold a NaN or infinity, whether
+/// their alphas are all exactly 1, and their largest finite magnitude:
+/// integer tests on the bits, without early exits, so that the loop
+/// vectorises.
 fn scan(px: &[u8]) -> Scanned {
     let (mut bad, mut off) = (0u32, 0u32);
     for p in px.chunks_exact(16) {
@@ -139,7 +157,13 @@ fn scan(px: &[u8]) -> Scanned {
         }
         off |= word(3) ^ ONE;
     }
-    Scanned { nonfinite: bad != 0, opaque: off == 0 }
+    Scanned { nonfinite: bad != 0, opaque: off == 0, largest: largest_finite_bits(px) }
+}
+
+/// [`largest_finite`](super::headroom::largest_finite) of f32 samples held
+/// as native-endian bytes.
+pub(crate) fn largest_finite_bits(bytes: &[u8]) -> u32 {
+    super::headroom::largest_finite(bytes.chunks_exact(4).map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]])))
 }
 
 /// A pointer into mapped memory that scoped threads may write through.
@@ -224,8 +248,11 @@ mod tests {
     fn the_scan_finds_every_nonfinite_value_and_any_alpha_short_of_one() {
         let clean = [[0.5, -3.0e38, f32::MIN_POSITIVE, 1.0], [f32::MAX, -0.0, 1e-45, 1.0]];
         let (seen, copied) = both_paths(&bytes(&clean), PixelOp::Scan);
-        assert_eq!(seen, Scanned { nonfinite: false, opaque: true });
+        assert_eq!(seen, Scanned { nonfinite: false, opaque: true, largest: f32::MAX.to_bits() });
         assert_eq!(copied, bytes(&clean));
+        // The largest magnitude counts finite values only, of either sign.
+        let inf = [[1.0, -2.5, f32::INFINITY, 1.0], [f32::NAN, 0.0, -f32::INFINITY, 1.0]];
+        assert_eq!(both_paths(&bytes(&inf), PixelOp::Scan).0.largest, 2.5f32.to_bits());
         for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -f32::NAN] {
             for c in 0..4 {
                 let mut px = clean;
@@ -238,7 +265,7 @@ mod tests {
             px[0][3] = a;
             assert_eq!(
                 both_paths(&bytes(&px), PixelOp::Scan).0,
-                Scanned { nonfinite: false, opaque: false },
+                Scanned { nonfinite: false, opaque: false, largest: f32::MAX.to_bits() },
                 "alpha {a}"
             );
         }
@@ -274,16 +301,17 @@ mod tests {
             (seen, dst)
         };
         let (seen, dst) = upload(&src);
-        assert_eq!(seen, Scanned::CLEAN);
+        let largest = 34f32.to_bits();
+        assert_eq!(seen, Scanned { largest, ..Scanned::CLEAN });
         for y in 0..7 {
             assert_eq!(&dst[y * padded..y * padded + row], &src[y * row..(y + 1) * row], "row {y}");
             assert!(dst[y * padded + row..(y + 1) * padded].iter().all(|&b| b == 0xa5), "row {y}'s padding");
         }
         px[34][1] = f32::NAN;
-        assert_eq!(upload(&bytes(&px)).0, Scanned { nonfinite: true, opaque: true });
+        assert_eq!(upload(&bytes(&px)).0, Scanned { nonfinite: true, opaque: true, largest });
         px[34][1] = 0.0;
         px[0][3] = 0.5;
-        assert_eq!(upload(&bytes(&px)).0, Scanned { nonfinite: false, opaque: false });
+        assert_eq!(upload(&bytes(&px)).0, Scanned { nonfinite: false, opaque: false, largest });
         for op in [PixelOp::Copy, PixelOp::OpaqueAlpha] {
             let mut back = vec![0u8; src.len()];
             par_copy(&mut back, &bytes(&px), op);

@@ -7,6 +7,7 @@
 mod cache;
 pub mod context;
 pub mod error;
+pub mod headroom;
 mod host_copy;
 mod host_image;
 pub mod image_pass;
@@ -82,4 +83,9 @@ pub enum GpuError {
     /// The job does not fit the device even after tiling.
     #[error("job does not fit the device: {0}")]
     TooLarge(String),
+    /// f32 input comes so near the top of the range that its sums would
+    /// overflow ([`headroom`]): refused by the image path's upload scan,
+    /// run scaled by [`GpuResampler::run`], which never returns it.
+    #[error("f32 values near the top of the range need headroom (run them through GpuResampler::run)")]
+    NeedsHeadroom,
 }

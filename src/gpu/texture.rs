@@ -241,7 +241,9 @@ impl TextureResampler {
                 bind_group_layouts: &[Some(layout)],
                 immediate_size: 0,
             });
-            let constants = Overrides { edge: edge.shader_code(), premultiply: premul }.constants();
+            // Every table of one edge mode sums to 1 but the zero mode's.
+            let reference = edge != EdgeMode::Zero;
+            let constants = Overrides { edge: edge.shader_code(), premultiply: premul, reference }.constants();
             compute_pipeline(&self.device, &pl, &self.module, entry, &constants)
         })
     }

@@ -4,8 +4,8 @@
 //! the simpler code it replaces, and are not a user setting.
 
 /// Which routes a [`GpuResampler`](super::GpuResampler) takes. Every
-/// combination gives the same output bits for finite values. Public with
-/// the feature `internals` only.
+/// combination gives the same output bits for finite values, but for
+/// `reference`. Public with the feature `internals` only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Tuning {
     /// [`GpuResampler::run`](super::GpuResampler::run) may take the image
@@ -24,6 +24,10 @@ pub struct Tuning {
     /// through a staging buffer and the driver's copy (on by default on
     /// CPU adapters under Vulkan only: unmeasured elsewhere).
     pub host_write: bool,
+    /// f32 outputs sum from a reference pixel (exact on flat regions;
+    /// docs/theory.md, "Sums from a reference"), which keeps them off the
+    /// fused kernel; off, they sum plainly and may fuse, a few ulp apart.
+    pub reference: bool,
 }
 
 impl Tuning {
@@ -38,6 +42,7 @@ impl Tuning {
             // on GPUs (docs/performance.md).
             row_sync: if cpu { RowSync::Rgba8 } else { RowSync::Never },
             host_write: cpu && info.backend == wgpu::Backend::Vulkan,
+            reference: true,
         }
     }
 }

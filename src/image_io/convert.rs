@@ -102,7 +102,7 @@ pub fn from_working<T: Sample>(img: &Image<T>, layout: Layout, linear: bool) -> 
                 .pixels
                 .iter()
                 .flat_map(|p| (0..n).map(move |c| (p, c)))
-                .map(|(p, c)| if c == 3 { p[3].to_f64() as f32 } else { to_linear(p[c].to_f64()) as f32 })
+                .map(|(p, c)| f32::from_f64(if c == 3 { p[3].to_f64() } else { to_linear(p[c].to_f64()) }))
                 .flat_map(f32::to_ne_bytes)
                 .collect();
             (bytes, Layout { channels: if alpha { Channels::Rgba } else { Channels::Rgb }, depth: Depth::F32 })

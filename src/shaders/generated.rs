@@ -193,6 +193,7 @@ pub mod resample {
             Override { name: "CHANNELS", ty: "u32", default: 4.0, min: 1.0, max: 4.0 },
             Override { name: "TAPS", ty: "u32", default: 0.0, min: 0.0, max: 64.0 },
             Override { name: "NONFINITE", ty: "u32", default: 0.0, min: 0.0, max: 2.0 },
+            Override { name: "REFERENCE", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
         ],
         params_size: 32,
     };
@@ -239,6 +240,10 @@ pub mod resample {
         /// 0 = propagate: the output channels whose taps include one are NaN;
         /// 1 = zero: such values read as 0; 2 = the host checked: none exist, no checks
         pub nonfinite: super::codes::Nonfinite,
+        /// `REFERENCE`: sum each row as
+        /// differences from its middle tap (common/reference.wgsl); only where
+        /// every row's weights sum to 1, i.e. not with zero edges
+        pub reference: bool,
     }
 
     impl Default for Overrides {
@@ -249,6 +254,7 @@ pub mod resample {
                 channels: 4,
                 taps: 0,
                 nonfinite: super::codes::Nonfinite::Propagate,
+                reference: false,
             }
         }
     }
@@ -256,7 +262,7 @@ pub mod resample {
     impl Overrides {
         /// The pipeline constants, every override set by name (booleans as 0
         /// or 1); a value outside its range is the caller's bug.
-        pub fn constants(&self) -> [(&'static str, f64); 5] {
+        pub fn constants(&self) -> [(&'static str, f64); 6] {
             debug_assert!((1..=256).contains(&self.wg), "WG = {} outside 1..=256", self.wg);
             debug_assert!((1..=4).contains(&self.channels), "CHANNELS = {} outside 1..=4", self.channels);
             debug_assert!((0..=64).contains(&self.taps), "TAPS = {} outside 0..=64", self.taps);
@@ -266,6 +272,7 @@ pub mod resample {
                 ("CHANNELS", f64::from(self.channels)),
                 ("TAPS", f64::from(self.taps)),
                 ("NONFINITE", f64::from(self.nonfinite.code())),
+                ("REFERENCE", f64::from(u8::from(self.reference))),
             ]
         }
     }
@@ -326,6 +333,7 @@ pub mod resample_image {
             Override { name: "ROW_SYNC", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
             Override { name: "WHOLE_BLOCKS", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
             Override { name: "ONE_FINISH", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
+            Override { name: "REFERENCE", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
         ],
         params_size: 32,
     };
@@ -440,6 +448,15 @@ pub mod resample_image {
         /// bits either way where the intermediate is finite (see Accuracy for
         /// one that is not).
         pub one_finish: bool,
+        /// `REFERENCE`: sum as
+        /// differences from a reference pixel (common/reference.wgsl): pass\_h
+        /// and pass\_v take each output's middle tap, pass\_h4 and pass\_v4 the
+        /// block pixel its table header names in each row or column (inside
+        /// every output's taps, so the reference is local to each). Only where every row's
+        /// weights sum to 1: not with zero edges or a cut window. pass\_hv
+        /// ignores it: its slots mix a segment's rows, so no one pixel is
+        /// local to all of them (nyquist's host runs such jobs as two passes).
+        pub reference: bool,
     }
 
     impl Default for Overrides {
@@ -467,6 +484,7 @@ pub mod resample_image {
                 row_sync: false,
                 whole_blocks: false,
                 one_finish: false,
+                reference: false,
             }
         }
     }
@@ -474,7 +492,7 @@ pub mod resample_image {
     impl Overrides {
         /// The pipeline constants, every override set by name (booleans as 0
         /// or 1); a value outside its range is the caller's bug.
-        pub fn constants(&self) -> [(&'static str, f64); 22] {
+        pub fn constants(&self) -> [(&'static str, f64); 23] {
             debug_assert!((0..=4).contains(&self.src_channels), "SRC_CHANNELS = {} outside 0..=4", self.src_channels);
             debug_assert!((1..=4).contains(&self.src_bytes), "SRC_BYTES = {} outside 1..=4", self.src_bytes);
             debug_assert!((0..=4).contains(&self.dst_channels), "DST_CHANNELS = {} outside 0..=4", self.dst_channels);
@@ -506,6 +524,7 @@ pub mod resample_image {
                 ("ROW_SYNC", f64::from(u8::from(self.row_sync))),
                 ("WHOLE_BLOCKS", f64::from(u8::from(self.whole_blocks))),
                 ("ONE_FINISH", f64::from(u8::from(self.one_finish))),
+                ("REFERENCE", f64::from(u8::from(self.reference))),
             ]
         }
     }
@@ -545,6 +564,7 @@ pub mod resample_texture {
         overrides: &[
             Override { name: "EDGE", ty: "u32", default: 0.0, min: 0.0, max: 3.0 },
             Override { name: "PREMULTIPLY", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
+            Override { name: "REFERENCE", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
         ],
         params_size: 32,
     };
@@ -580,6 +600,11 @@ pub mod resample_texture {
         /// `PREMULTIPLY`: multiply colour
         /// by alpha on load and divide after filtering (alpha \< 0.5/255 gives 0)
         pub premultiply: bool,
+        /// `REFERENCE`: sum each row as
+        /// differences from its middle tap (common/reference.wgsl), so that a
+        /// flat region comes back exactly; only where every row's weights sum
+        /// to 1, i.e. not with zero edges
+        pub reference: bool,
     }
 
     impl Default for Overrides {
@@ -587,6 +612,7 @@ pub mod resample_texture {
             Overrides {
                 edge: super::codes::Edge::InRange,
                 premultiply: false,
+                reference: false,
             }
         }
     }
@@ -594,10 +620,11 @@ pub mod resample_texture {
     impl Overrides {
         /// The pipeline constants, every override set by name (booleans as 0
         /// or 1); a value outside its range is the caller's bug.
-        pub fn constants(&self) -> [(&'static str, f64); 2] {
+        pub fn constants(&self) -> [(&'static str, f64); 3] {
             [
                 ("EDGE", f64::from(self.edge.code())),
                 ("PREMULTIPLY", f64::from(u8::from(self.premultiply))),
+                ("REFERENCE", f64::from(u8::from(self.reference))),
             ]
         }
     }

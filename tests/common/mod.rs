@@ -74,6 +74,14 @@ pub fn random_image(w: usize, h: usize, seed: u64) -> Image<f64> {
     Image::from_fn(w, h, |_, _| [0; 4].map(|_| f64::from(rng.f64() as f32)))
 }
 
+/// The f32 bound of a plan: n·2⁻²⁴·Σ|wᵢxᵢ| per pass with |x| ≤ 1, i.e. the
+/// product of the two axes' largest row L1 norms times their tap counts,
+/// with a factor 4 for the weights' own rounding and the intermediate.
+pub fn f32_bound(plan: &nyquist::plan::Plan) -> f64 {
+    let n = (plan.h.max_taps() + plan.v.max_taps()) as f64;
+    4.0 * n * 2f64.powi(-24) * plan.h.largest_l1() * plan.v.largest_l1()
+}
+
 /// Largest absolute difference over all channels; infinite if either side
 /// holds a NaN (f64::max alone would skip it and let the test pass).
 pub fn max_abs_diff(a: &Image<f64>, b: &Image<f64>) -> f64 {

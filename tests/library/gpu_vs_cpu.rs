@@ -360,7 +360,8 @@ fn uniform_tap_counts_are_specialised_and_agree() {
     assert!(taps_override(&plan.h) > 0 && taps_override(&plan.v) > 0, "expected fixed tap counts");
     let cpu = nyquist::cpu::resample(&plan, &input);
     let g = buffer_gpu().run(&plan, &input.convert::<f32>()).unwrap().convert::<f64>();
-    assert!(max_abs_diff(&cpu, &g) <= 1e-5);
+    let err = max_abs_diff(&cpu, &g);
+    assert!(err <= 1e-5, "wrap: error {err:e}");
     // Renormalised edges trim rows: no specialisation.
     let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (40, 30), (80, 15))).unwrap();
     assert_eq!(taps_override(&plan.h), 0);

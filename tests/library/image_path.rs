@@ -22,7 +22,10 @@ fn premultiplied(img: &Image<f64>) -> Image<f64> {
 
 /// The default routes on the test adapter.
 fn defaults() -> Tuning {
-    Tuning::for_adapter(&gpu().context().info)
+    // Plain sums, so that f32 jobs take the fused kernel these tests
+    // compare (sums from a reference pixel keep them off it; their own
+    // tests are in extremes.rs).
+    Tuning { reference: false, ..Tuning::for_adapter(&gpu().context().info) }
 }
 
 /// A resampler on the test device taking the routes `tuning` chooses.
@@ -277,7 +280,7 @@ fn jobs_outside_the_texture_limits_fall_back_to_the_buffer_path() {
 
 #[test]
 fn repeated_jobs_reuse_the_kept_resources_and_agree() {
-    let r = GpuResampler::new(gpu().context());
+    let r = make(defaults());
     let input = premultiplied(&random_image(64, 48, 12)).convert::<f32>();
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (64, 48), (30, 100))).unwrap();
     let first = r.run(&plan, &input).unwrap();
@@ -478,7 +481,7 @@ fn reach_changes_no_output_bit() {
     // and as two passes in both orders (the second pass reading the first
     // one's buffer), f32 and RGBA8. The images are finite and every span
     // is at most 24, so the two-pass jobs run the block kernels.
-    let on = GpuResampler::new(gpu().context());
+    let on = make(defaults());
     let off = make(Tuning { reach: false, ..defaults() });
     let (on2, off2) = (make(two_pass()), make(Tuning { reach: false, ..two_pass() }));
     for job in [
@@ -572,7 +575,7 @@ fn host_written_sources_give_the_bits_of_staged_uploads() {
     // RGBA8.
     let ctx = gpu().context();
     let in_place = ctx.info.device_type == wgpu::DeviceType::Cpu && ctx.info.backend == wgpu::Backend::Vulkan;
-    let host = GpuResampler::new(ctx);
+    let host = make(defaults());
     let staged = make(staged());
     for (job, order, nan) in [
         ((EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)), PassOrder::HorizontalFirst, false),
@@ -632,7 +635,8 @@ fn fused_jobs_read_f32_source_textures_too() {
     // whose buffers do not map and for the row barriers).
     let input = premultiplied(&random_image(61, 90, 47));
     let plan = Plan::new(&ResizeSpec::new(Filter::LANCZOS3, (61, 90), (30, 170))).unwrap();
-    let job = f32_job(gpu(), &plan, &input, TapGuard::Unneeded);
+    let plain = make(defaults());
+    let job = f32_job(&plain, &plan, &input, TapGuard::Unneeded);
     assert!(job.step_names().iter().all(|s| *s == "pass_hv"), "{:?}", job.step_names());
     let ctx = gpu().context();
     let mut e = ctx.device.create_command_encoder(&Default::default());
@@ -670,7 +674,7 @@ fn devices_with_default_limits_run_two_passes() {
 #[test]
 fn jobs_the_fused_kernel_cannot_take_run_as_two_passes() {
     let input = premultiplied(&random_image(40, 60, 43));
-    let r = GpuResampler::new(gpu().context());
+    let r = make(defaults());
     let run = |plan: &Plan, img: &Image<f64>| {
         let g = r.run(plan, &img.convert::<f32>()).unwrap().convert::<f64>();
         let cpu = nyquist::cpu::resample(plan, img);
@@ -715,7 +719,7 @@ fn host_sources_prepare_once_give_the_bits_of_run_and_keep_the_nonfinite_policy(
     // with a NaN (then the per-output kernels propagate it), and a NaN under
     // --nonfinite error or a source of the wrong size is refused.
     let ctx = gpu().context();
-    let r = GpuResampler::new(ctx);
+    let r = make(defaults());
     let mut input = premultiplied(&random_image(53, 141, 71)).convert::<f32>();
     let spec = ResizeSpec::new(Filter::MITCHELL, (53, 141), (26, 70));
     let plan = Plan::new(&spec).unwrap();

@@ -8,6 +8,7 @@ mod shader_gen;
 mod data;
 mod dawn;
 mod dependencies;
+mod extremes;
 mod filter_properties;
 mod gpu_vs_cpu;
 mod identity;

@@ -275,3 +275,27 @@ fn the_resamplers_texture_route_gives_the_bits_of_the_texture_api() {
     let b = run(&|e, s, d| gpu().encode_texture(e, s, d, &params).unwrap());
     assert!(a == b && !a.is_empty());
 }
+
+#[test]
+fn texture_api_returns_a_constant_image_exactly() {
+    // Sums from a reference tap (REFERENCE): Pillow's constants, f32's
+    // near-largest among them, come back bit for bit (tests/library/extremes.rs
+    // runs the other paths).
+    let ctx = gpu().context();
+    let c = [3.402_823e38_f32, 1.0, 1.175_494e-38, 1.192_093e-7];
+    let input = Image::from_fn(512, 9, |_, _| c.map(f64::from));
+    let src = texture(ctx, &input);
+    let r = TextureResampler::new(&ctx.device);
+    for edge in [EdgeMode::Renormalise, EdgeMode::Reflect, EdgeMode::Wrap] {
+        let dst = storage_texture(ctx, 9, 512, wgpu::TextureFormat::Rgba32Float, 1);
+        let mut params = TextureParams::new(Filter::LANCZOS3);
+        params.edge = edge;
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        r.encode(&mut enc, &src.create_view(&Default::default()), &dst.create_view(&Default::default()), &params)
+            .unwrap();
+        let got = read(ctx, &dst, enc);
+        for p in &got.pixels {
+            assert_eq!(p.map(|v| v as f32), c, "{edge:?}");
+        }
+    }
+}

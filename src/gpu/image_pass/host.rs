@@ -4,7 +4,8 @@
 
 use super::job::{padded_stride, record, Input, Step};
 use super::{raw_size, Conv, Dest, ImageJob, ImagePasses, Source, StageTimes};
-use crate::gpu::host_copy::{copy_run, par_copy, upload_rows, PixelOp, Scanned};
+use crate::gpu::headroom::Headroom;
+use crate::gpu::host_copy::{copy_run, largest_finite_bits, par_copy, upload_rows, PixelOp, Scanned};
 use crate::gpu::host_image::HostImage;
 use crate::gpu::limits::TileLimits;
 use crate::gpu::GpuError;
@@ -176,19 +177,26 @@ impl ImagePasses {
         };
         let scanned = match src_layout {
             Some(l) if l.depth == Depth::F32 && !rgba_f32 => {
-                Scanned { nonfinite: first_nonfinite(bytes, l.channels.count(), sw).is_some(), opaque: true }
+                let nonfinite = first_nonfinite(bytes, l.channels.count(), sw).is_some();
+                Scanned { nonfinite, opaque: true, largest: largest_finite_bits(bytes) }
             }
             _ => Scanned { opaque: seen.opaque && op == PixelOp::Scan, ..seen },
         };
+        // Refused: the pool takes back what this job took from it.
+        let refuse = |upload: Option<wgpu::Buffer>, host: Option<HostImage>, e: GpuError| {
+            let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+            pool.buffers.extend(upload);
+            pool.host_images.extend(host);
+            Err(e)
+        };
+        if float_src && Headroom::exceeds(plan, scanned.largest) {
+            return refuse(upload, host, GpuError::NeedsHeadroom);
+        }
         let nonfinite = match (float_src, scanned.nonfinite) {
             (true, true) if plan.spec.nonfinite == crate::plan::NonFinite::Error => {
                 let ch = src_layout.map_or(4, |l| l.channels.count());
                 let (x, y) = first_nonfinite(bytes, ch, sw).unwrap_or((0, 0));
-                // Refused: the pool takes back what this job took from it.
-                let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-                pool.buffers.extend(upload);
-                pool.host_images.extend(host);
-                return Err(GpuError::NonFinite(x, y));
+                return refuse(upload, host, GpuError::NonFinite(x, y));
             }
             (true, has) => plan.spec.nonfinite.guard(has),
             (false, _) => TapGuard::Unneeded,
@@ -196,7 +204,11 @@ impl ImagePasses {
         // The fused kernel reads a texture faster than the buffer in place,
         // by more than the copy costs (on lavapipe; docs/performance.md), so
         // it gets the copy.
-        let copy_for_fused = storage_upload && self.fused_schedule(plan, nonfinite).is_some();
+        let dst_layout = match &dst {
+            Dest::Stored(_, l) => Some(*l),
+            Dest::F32(_) => None,
+        };
+        let copy_for_fused = storage_upload && self.fused_schedule(plan, nonfinite, dst_layout).is_some();
         let tex = match &host {
             Some(h) => Some(h.texture().clone()),
             None => (!storage_upload || copy_for_fused).then(|| {
@@ -214,10 +226,6 @@ impl ImagePasses {
             (Some(t), _, None) => Input::Texture(t),
             (None, Some(u), _) => Input::Buffer(u, padded / 16),
             (None, None, _) => unreachable!("a source without a texture is the staging buffer"),
-        };
-        let dst_layout = match &dst {
-            Dest::Stored(_, l) => Some(*l),
-            Dest::F32(_) => None,
         };
         let uploaded = std::time::Instant::now();
         let job = self.prepare_input(plan, input, dst_layout, conv, nonfinite, limits)?;

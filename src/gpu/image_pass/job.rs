@@ -2,7 +2,9 @@
 //! bands, bound to which windows of which buffers.
 
 use super::kernel::{Kernel, Key};
-use super::tables::{block_span, input_rows, schedule_table, table_width, whole_blocks, MAX_SPAN};
+use super::tables::{
+    block_span, blocks_have_references, input_rows, schedule_table, table_width, whole_blocks, MAX_SPAN,
+};
 use super::{Conv, ImagePasses, Params, TableKind, BAND_ALIGN, WG};
 use crate::fused::{Schedule, SEGMENT_ROWS};
 use crate::gpu::cache::Pending;
@@ -265,7 +267,10 @@ impl ImagePasses {
             // The exact span (with the reach off, rounding it up would cost
             // loads and multiply-adds of zero weights in every block).
             let span = block_span(table);
-            let block = (nf == TapGuard::Unneeded && span <= MAX_SPAN).then(|| self.block_shape(table, span));
+            // A job that sums from a reference runs blocks only where each
+            // has a pixel that all its outputs read.
+            let local = !self.sums_from_reference(table, dst) || blocks_have_references(table);
+            let block = (nf == TapGuard::Unneeded && span <= MAX_SPAN && local).then(|| self.block_shape(table, span));
             // A last pass of blocks along rows stores stored values itself;
             // any other is followed by pass_pack, reading its working values.
             let store_raw = dst.filter(|_| last && !vertical && block.is_some());
@@ -324,6 +329,7 @@ impl ImagePasses {
                 src_buf: src_buf.is_some(),
                 dst: store_raw,
                 conv: conv.part(in_raw.is_some(), store_raw.is_some()),
+                reference: self.sums_from_reference(table, dst),
             };
             let pipeline = self.pipeline(key);
             let table_tex = self.table(table, if block.is_some() { TableKind::Block } else { TableKind::Output });
@@ -408,6 +414,7 @@ impl ImagePasses {
             src_buf: true,
             dst: Some(layout),
             conv: conv.part(false, true),
+            reference: false,
         };
         let pipeline = self.pipeline(key);
         let table = self.dummy_raw.create_view(&Default::default());
@@ -456,7 +463,7 @@ impl ImagePasses {
             Input::Buffer(..) => return None,
         };
         let nonfinite = if in_raw.is_some_and(|l| l.depth != Depth::F32) { TapGuard::Unneeded } else { nonfinite };
-        let schedule = self.fused_schedule(plan, nonfinite)?;
+        let schedule = self.fused_schedule(plan, nonfinite, dst)?;
         let span = block_span(&plan.h);
         let (dw, dh) = plan.spec.dst;
         let bpp = dst.map_or(16, |l| l.bytes_per_pixel() as u64);
@@ -483,6 +490,7 @@ impl ImagePasses {
             src_buf: false,
             dst,
             conv: conv.part(in_raw.is_some(), dst.is_some()),
+            reference: false,
         };
         let pipeline = self.pipeline(key);
         let h_view = self.table(&plan.h, TableKind::Block).create_view(&Default::default());
@@ -520,9 +528,24 @@ impl ImagePasses {
     /// no guard): both passes, horizontal first, no NaN or infinity to
     /// honour, blocks, slots, table and loop trips within the shader's and
     /// the device's limits. `None` where the plan runs as two passes.
-    pub(super) fn fused_schedule(&self, plan: &Plan, nonfinite: TapGuard) -> Option<Schedule> {
+    /// Whether a pass over `table` in a job whose output is `dst` (`None`:
+    /// working values) sums from a reference pixel (the shader's
+    /// `REFERENCE`): where the table's rows sum to 1, for f32 outputs. A quantised output cannot show the few ulp a
+    /// plain sum is off by on a flat region (a code k/255 or k/65535 comes
+    /// back k), and integer input never nears f32's limit, so 8- and 16-bit
+    /// jobs leave out the subtraction per tap (3 to 6% on lavapipe,
+    /// docs/performance.md).
+    fn sums_from_reference(&self, table: &WeightTable, dst: Option<Layout>) -> bool {
+        self.tuning.reference && table.sums_to_one() && dst.is_none_or(|l| l.depth == Depth::F32)
+    }
+
+    pub(super) fn fused_schedule(&self, plan: &Plan, nonfinite: TapGuard, dst: Option<Layout>) -> Option<Schedule> {
+        // Its slots mix a segment's rows, so it has no reference pixel
+        // local to every output: a job that sums from one runs two passes.
+        let reference = [&plan.h, &plan.v].iter().any(|t| self.sums_from_reference(t, dst));
         let eligible = self.fusable
             && self.tuning.fuse
+            && !reference
             && plan.run_h
             && plan.run_v
             && plan.order == PassOrder::HorizontalFirst

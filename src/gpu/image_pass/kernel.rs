@@ -74,6 +74,9 @@ pub(super) struct Key {
     pub dst: Option<Layout>,
     /// The conversions at the stored ends, default where neither is.
     pub conv: Conv,
+    /// Sums as differences from a reference pixel (`REFERENCE`): where
+    /// the tables the kernel reads sum to 1.
+    pub reference: bool,
 }
 
 impl Key {
@@ -108,6 +111,7 @@ impl Key {
             linearise: c.linearise,
             unpremultiply: c.unpremultiply,
             src_buf: self.src_buf,
+            reference: self.reference,
             ..Overrides::default()
         };
         let mut block = |shape: BlockShape, whole: bool| {
@@ -160,6 +164,7 @@ mod tests {
                     linearise: true,
                     unpremultiply: true,
                 },
+                reference: true,
             };
             assert!(info.entry_points.iter().any(|e| e.name == key.entry_point()), "{kernel:?}");
             let set: Vec<(String, f64)> = key.overrides().constants().map(|(n, v)| (n.to_string(), v)).into();

@@ -96,6 +96,28 @@ pub(super) fn block_range(t: &WeightTable, b: usize) -> (i64, usize) {
     }
 }
 
+/// The block pixel (from the block's first) that every output of block
+/// `b` reads: the middle of their taps' common range, the block kernels'
+/// reference pixel (`REFERENCE`). `None` where their taps share no pixel
+/// (a strong downscale with a short kernel), so that no one pixel is
+/// local to all four.
+pub(super) fn block_reference(t: &WeightTable, b: usize) -> Option<usize> {
+    let (base, _) = block_range(t, b);
+    let live = block_rows(t, b).iter().filter(|r| r.count > 0);
+    let lo = live.clone().map(|r| r.first).max();
+    let hi = live.map(|r| r.first + i64::from(r.count)).min();
+    match (lo, hi) {
+        (Some(lo), Some(hi)) if lo < hi => Some(((lo + hi - 1) / 2 - base) as usize),
+        (None, None) => Some(0),
+        _ => None,
+    }
+}
+
+/// Whether every block of a table has a [`block_reference`].
+pub(super) fn blocks_have_references(t: &WeightTable) -> bool {
+    (0..t.rows.len().div_ceil(4)).all(|b| block_reference(t, b).is_some())
+}
+
 /// The largest span of a table's blocks of four outputs.
 pub(super) fn block_span(t: &WeightTable) -> usize {
     (0..t.rows.len().div_ceil(4)).map(|b| block_range(t, b).1).max().unwrap_or(0).max(1)
@@ -135,7 +157,8 @@ pub(super) fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
     let mut data = vec![[0u32; 4]; width * blocks.max(1)];
     for b in 0..blocks {
         let (base, span) = block_range(t, b);
-        data[b * width] = [(base as i32) as u32, span as u32, 0, 0];
+        let reference = block_reference(t, b).unwrap_or(0) as u32;
+        data[b * width] = [(base as i32) as u32, span as u32, reference, 0];
         for (k, r) in block_rows(t, b).iter().enumerate() {
             for tap in 0..r.count as usize {
                 let i = (r.first - base) as usize + tap;

@@ -97,7 +97,7 @@ impl GpuResampler {
                     return Err(GpuError::Unsupported(format!("channels must be 1 to 4, got {channels}")));
                 }
                 // Device data cannot be scanned: check every tap (Error acts as Propagate).
-                let v = Variant { channels, nonfinite: plan.spec.nonfinite.guard(true) };
+                let v = Variant { channels, nonfinite: plan.spec.nonfinite.guard(true), reference: false };
                 Ok(PreparedJob::Buffers(self.prepare_variant(plan, v, src, dst)?))
             }
             DeviceSource::Texture { src, rgba8_out, conv, guard } => {

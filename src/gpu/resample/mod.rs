@@ -18,6 +18,7 @@ mod tiled;
 
 use super::cache::{Pipelines, Tables};
 use super::context::{buffer_entry, buffer_size, compute_pipeline, storage_entry};
+use super::headroom::Headroom;
 use super::image_pass::{Conv, Dest, Rgba8Conv, Source};
 pub use super::limits::TileLimits;
 use super::{GpuContext, GpuError, Tuning};
@@ -105,6 +106,15 @@ struct Variant {
     channels: u32,
     /// `NONFINITE`.
     nonfinite: crate::plan::TapGuard,
+    /// `REFERENCE`: the pass's table sums to 1 ([`WeightTable::sums_to_one`]).
+    reference: bool,
+}
+
+impl Variant {
+    /// This variant for a pass over `table`.
+    fn over(self, table: &WeightTable) -> Variant {
+        Variant { reference: table.sums_to_one(), ..self }
+    }
 }
 
 #[derive(Clone)]
@@ -229,6 +239,7 @@ impl GpuResampler {
                 taps,
                 nonfinite: v.nonfinite.shader_code(),
                 wg: WORKGROUP_X,
+                reference: v.reference,
             }
             .constants();
             compute_pipeline(&self.ctx.device, &self.pipeline_layout, &self.module, axis.entry(), &constants)
@@ -343,15 +354,23 @@ impl GpuResampler {
             && table_ok(&plan.v)
     }
 
-    /// Runs a plan on a host image and reads the result back.
+    /// Runs a plan on a host image and reads the result back. Values
+    /// near the top of f32's range run scaled ([`Headroom`]): a finite
+    /// input gives a finite output.
     pub fn run(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
         if !plan.run_h && !plan.run_v {
             return Ok(src.clone());
         }
         if self.takes_image_path(plan) {
+            // The upload's scan finds values that need headroom.
             let mut dst = Image { width: 0, height: 0, pixels: Vec::new() };
-            self.run_into(plan, src, &mut dst)?;
-            return Ok(dst);
+            return match self.image_run_into(plan, src, &mut dst) {
+                Err(GpuError::NeedsHeadroom) => self.run_with_headroom(plan, src),
+                r => r.map(|()| dst),
+            };
+        }
+        if Headroom::for_pixels(plan, &src.pixels).is_some() {
+            return self.run_with_headroom(plan, src);
         }
         // Leave out the channels the image does not need, and the
         // non-finite checks when it holds no NaN or infinity (docs/theory.md, "Leave out what a job does not need").
@@ -364,6 +383,7 @@ impl GpuResampler {
         let variant = || Variant {
             channels: channels_needed(src, plan.spec.edge),
             nonfinite: plan.spec.nonfinite.guard(bad.is_some()),
+            reference: false,
         };
         let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > crate::gpu::LOOP_BUDGET);
         self.with_scopes("resampling", || {
@@ -409,20 +429,36 @@ impl GpuResampler {
     /// faults) per job. Other jobs replace `dst`.
     pub fn run_into(&self, plan: &Plan, src: &Image<f32>, dst: &mut Image<f32>) -> Result<(), GpuError> {
         if self.takes_image_path(plan) {
-            self.with_scopes("resampling", || {
-                self.image.run(
-                    plan,
-                    Source::F32(&src.pixels),
-                    Dest::F32(&mut dst.pixels),
-                    Conv::default(),
-                    &self.limits,
-                )
-            })?;
-            (dst.width, dst.height) = plan.spec.dst;
-            return Ok(());
+            match self.image_run_into(plan, src, dst) {
+                Err(GpuError::NeedsHeadroom) => {}
+                r => return r,
+            }
         }
         *dst = self.run(plan, src)?;
         Ok(())
+    }
+
+    /// The image path of [`run_into`](Self::run_into); `NeedsHeadroom`
+    /// where the upload's scan found values near the top of the range.
+    fn image_run_into(&self, plan: &Plan, src: &Image<f32>, dst: &mut Image<f32>) -> Result<(), GpuError> {
+        self.with_scopes("resampling", || {
+            self.image.run(plan, Source::F32(&src.pixels), Dest::F32(&mut dst.pixels), Conv::default(), &self.limits)
+        })?;
+        (dst.width, dst.height) = plan.spec.dst;
+        Ok(())
+    }
+
+    /// [`run`](Self::run) at the scale [`Headroom`] gives each channel,
+    /// and back: for values near the top of f32's range.
+    fn run_with_headroom(&self, plan: &Plan, src: &Image<f32>) -> Result<Image<f32>, GpuError> {
+        let Some(room) = Headroom::for_pixels(plan, &src.pixels) else {
+            return Err(GpuError::Unsupported("the headroom scan and the upload's disagree".into()));
+        };
+        let mut scaled = src.clone();
+        room.scale_down(&mut scaled.pixels);
+        let mut out = self.run(plan, &scaled)?;
+        room.scale_up(&mut out.pixels);
+        Ok(out)
     }
 
     /// Resamples stored RGBA8 pixels (`plan.spec.src`, tightly packed,
@@ -452,7 +488,8 @@ impl GpuResampler {
     /// `src_layout`, tightly packed, straight alpha) to stored samples in
     /// `dst_layout`, with every conversion on the device: what goes up and
     /// comes back is the stored bytes. `None` when the plan does not take
-    /// the image path.
+    /// the image path, or when f32 samples come so near the top of the
+    /// range that they need [`Headroom`] ([`run`](Self::run) gives it).
     pub fn run_stored(
         &self,
         plan: &Plan,
@@ -477,9 +514,12 @@ impl GpuResampler {
         if !self.takes_image_path(plan) {
             return None;
         }
-        Some(self.with_scopes("resampling", || {
+        let r = self.with_scopes("resampling", || {
             self.image.run(plan, Source::Stored(src, src_layout), Dest::Stored(dst, dst_layout), conv, &self.limits)
-        }))
+        });
+        // Stored values scale apart from alpha, before the device
+        // premultiplies: the working-values path (run) does it.
+        (!matches!(r, Err(GpuError::NeedsHeadroom))).then_some(r)
     }
 
     /// The image path itself, for tests and benchmarks that look at the
@@ -566,7 +606,7 @@ impl GpuResampler {
             let ub = self.uniform(&p);
             let bind = self.bind_group(&ub, &gt, &current, &target);
             passes.push(RecordedPass {
-                pipeline: self.pipeline(axis, edge, v, taps_override(table)),
+                pipeline: self.pipeline(axis, edge, v.over(table), taps_override(table)),
                 bind,
                 groups: groups(&p),
                 label: axis.entry(),

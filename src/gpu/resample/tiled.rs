@@ -163,7 +163,7 @@ impl GpuResampler {
                     .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("resample tile") });
                 // The gathered tile holds every index in range: no mapping,
                 // the shader code of zero (and renormalised) edges.
-                self.record(&mut encoder, axis, EdgeMode::Zero, v, taps_override(table), &p, &bind);
+                self.record(&mut encoder, axis, EdgeMode::Zero, v.over(table), taps_override(table), &p, &bind);
                 let px = self.read_back(encoder, &out_buf, tile_w * tile_h, c)?;
                 let (ox, oy) = match axis {
                     Axis::H => (a0, c0),
