@@ -14,6 +14,9 @@ if ! (command -v convert >/dev/null && convert -version 2>/dev/null | grep -q Im
   pkgs+=(imagemagick)
 fi
 command -v python3 >/dev/null || pkgs+=(python3)
+# A CMYK ICC profile (ghostscript's), read by the CMYK JPEG tests from the
+# system: none of the free profile packages holds one.
+[ -e /usr/share/color/icc/ghostscript/default_cmyk.icc ] || pkgs+=(libgs-common)
 command -v spirv-val >/dev/null || pkgs+=(spirv-tools)
 command -v glslangValidator >/dev/null || pkgs+=(glslang-tools)
 # The viewer test runs a real window under Xvfb; X11 client libraries come with it.

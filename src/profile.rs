@@ -244,6 +244,27 @@ impl Colour {
     }
 }
 
+/// CMYK samples (ink amounts, 0 none, `size` pixels of four bytes)
+/// converted through their CMYK ICC profile to 8-bit sRGB, relative
+/// colorimetric, by moxcms; with the profile's name. `Err` names why
+/// where the profile is not CMYK's or gives no transform.
+pub fn cmyk_to_srgb(icc: &[u8], cmyk: &[u8], size: (usize, usize)) -> Result<(DynamicImage, String), String> {
+    let p = ColorProfile::new_from_slice(icc).map_err(|e| format!("its ICC profile is unreadable ({e})"))?;
+    if p.color_space != DataColorSpace::Cmyk {
+        return Err(format!("its pixels are CMYK but its ICC profile is for {:?} data", p.color_space));
+    }
+    let options =
+        TransformOptions { rendering_intent: RenderingIntent::RelativeColorimetric, ..TransformOptions::default() };
+    // moxcms takes four-channel CMYK in its RGBA layout.
+    let t = p
+        .create_transform_8bit(CmsLayout::Rgba, &ColorProfile::new_srgb(), CmsLayout::Rgb, options)
+        .map_err(|e| format!("its CMYK profile gives no transform to sRGB ({e})"))?;
+    let mut rgb = vec![0u8; size.0 * size.1 * 3];
+    t.transform(cmyk, &mut rgb).map_err(|e| format!("its CMYK transform failed ({e})"))?;
+    let img = image::RgbImage::from_raw(size.0 as u32, size.1 as u32, rgb).ok_or("the CMYK image's size is wrong")?;
+    Ok((DynamicImage::ImageRgb8(img), profile_name(&p)))
+}
+
 /// Which way a tone curve goes.
 #[derive(Clone, Copy)]
 enum Direction {

@@ -111,3 +111,57 @@ def test_a_broken_profile_warns_and_reads_as_srgb(tmp_path):
     card().save(path, icc_profile=b"not a profile")
     with pytest.warns(UserWarning, match="broken.png: its ICC profile is unreadable"):
         nyquist.resize_file(path, tmp_path / "out.png", width=10, backend="cpu")
+
+
+CMYK_PROFILE = Path("/usr/share/color/icc/ghostscript/default_cmyk.icc")
+
+
+def cmyk_jpeg(path, icc):
+    """A CMYK photo card: ramps of each ink and of black, saved by Pillow,
+    which writes Adobe's inverted samples and APP14 marker."""
+    y, x = np.mgrid[0:48, 0:64]
+    cmyk = np.stack([x * 4, y * 5, (x + y) * 2, np.where(y > 36, x * 3, 0)], -1).clip(0, 255).astype(np.uint8)
+    Image.fromarray(cmyk, "CMYK").save(path, quality=95, icc_profile=icc)
+    assert b"Adobe" in path.read_bytes()[:400], "the file is Adobe-style (inverted samples)"
+
+
+def test_a_cmyk_jpeg_converts_through_its_profile_as_little_cms_does(tmp_path):
+    assert CMYK_PROFILE.exists(), "make test installs libgs-common (ghostscript's CMYK profile)"
+    icc = CMYK_PROFILE.read_bytes()
+    src = tmp_path / "cmyk.jpg"
+    cmyk_jpeg(src, icc)
+    out = tmp_path / "out.png"
+    # Scale 1 copies the pixels: only the conversion is left to compare.
+    with pytest.warns(UserWarning, match=r"CMYK converted to sRGB through its profile \(Artifex"):
+        nyquist.resize_file(src, out, scale=1.0, backend="cpu")
+    ours = np.asarray(Image.open(out).convert("RGB"), np.int32)
+    lcms = np.asarray(
+        ImageCms.profileToProfile(
+            Image.open(src),
+            ImageCms.ImageCmsProfile(io.BytesIO(icc)),
+            ImageCms.createProfile("sRGB"),
+            renderingIntent=ImageCms.Intent.RELATIVE_COLORIMETRIC,
+            outputMode="RGB",
+        ),
+        np.int32,
+    )
+    diff = np.abs(ours - lcms)
+    print(f"MEASURED CMYK through its profile against Little CMS: mean {diff.mean():.3f}, max {diff.max()} LSB")
+    # moxcms and Little CMS interpolate the profile's tables apart: 0.40
+    # LSB mean, 2 at most, measured.
+    assert diff.mean() <= 0.8 and diff.max() <= 3, (diff.mean(), diff.max())
+    # Without the profile, the inks convert naively: far from it.
+    naive = tmp_path / "naive.jpg"
+    Image.open(src).save(naive, quality=95)
+    nyquist.resize_file(naive, tmp_path / "naive.png", scale=1.0, backend="cpu")
+    far = np.abs(np.asarray(Image.open(tmp_path / "naive.png").convert("RGB"), np.int32) - lcms).mean()
+    assert far > 3 * max(diff.mean(), 1.0), far
+
+
+def test_a_cmyk_jpeg_with_a_broken_profile_warns_and_converts_without_it(tmp_path):
+    broken = bytearray(CMYK_PROFILE.read_bytes()[:200])
+    broken[128:] = b"\xff" * 72  # the tag table is garbage
+    src = tmp_path / "broken-cmyk.jpg"
+    cmyk_jpeg(src, bytes(broken))
+    with pytest.warns(UserWarning, match="broken-cmyk.jpg: its ICC profile is unreadable.*; converted without it"):
+        nyquist.resize_file(src, tmp_path / "out.png", width=32, backend="cpu")

@@ -104,6 +104,32 @@ mod turbo {
         })
     }
 
+    /// Whether a JPEG holds CMYK (or YCCK, which decodes to CMYK), and its
+    /// stored size.
+    pub fn cmyk_size(bytes: &[u8]) -> Option<super::Size> {
+        let h = turbojpeg::read_header(bytes).ok()?;
+        matches!(h.colorspace, turbojpeg::Colorspace::CMYK | turbojpeg::Colorspace::YCCK).then_some((h.width, h.height))
+    }
+
+    /// Decodes a CMYK or YCCK JPEG to its CMYK samples at 1/`denom`
+    /// scale, four bytes a pixel as stored (Adobe's files store them
+    /// inverted), with the scaled size.
+    pub fn decode_cmyk(bytes: &[u8], (w, h): super::Size, denom: u32) -> Result<(Vec<u8>, super::Size), String> {
+        let d = denom as usize;
+        let (sw, sh) = (w.div_ceil(d), h.div_ceil(d));
+        let mut pixels = vec![0u8; sw * sh * 4];
+        let format = turbojpeg::PixelFormat::CMYK;
+        let image = turbojpeg::Image { pixels: &mut pixels[..], width: sw, pitch: sw * 4, height: sh, format };
+        DECOMPRESSOR.with(|cell| {
+            let mut cell = cell.borrow_mut();
+            if cell.is_none() {
+                *cell = Some(turbojpeg::Decompressor::new().map_err(|e| e.to_string())?);
+            }
+            cell.as_mut().expect("made above").decompress(bytes, image).map_err(|e| e.to_string())
+        })?;
+        Ok((pixels, (sw, sh)))
+    }
+
     /// Encodes 8-bit grey or RGB (what [`super::super::OutFormat::Jpeg`]
     /// keeps): chroma at full resolution from quality 90 up, halved on
     /// both axes below it (libvips's rule).
@@ -161,6 +187,53 @@ pub(super) fn decode(bytes: &[u8], allow: &dyn Fn((usize, usize)) -> u32) -> Opt
         let _ = (bytes, allow);
         None
     }
+}
+
+/// A CMYK JPEG's samples as ink amounts (0 none, 255 full: an Adobe
+/// APP14 segment means they are stored inverted, as Photoshop writes
+/// them, and libvips and Pillow read them), decoded at the scale `allow`
+/// gives (as [`decode`]), with the scaled size, the oriented full size, the
+/// scale and the orientation to apply. `None` where the file is not CMYK
+/// or the feature is off.
+pub(super) fn decode_cmyk(bytes: &[u8], allow: &dyn Fn((usize, usize)) -> u32) -> Option<Result<CmykDecoded, String>> {
+    #[cfg(feature = "turbojpeg")]
+    {
+        let size = turbo::cmyk_size(bytes)?;
+        let o = orientation(bytes);
+        use image::metadata::Orientation as O;
+        let swaps = matches!(o, O::Rotate90 | O::Rotate270 | O::Rotate90FlipH | O::Rotate270FlipH);
+        let full = if swaps { (size.1, size.0) } else { size };
+        if u64::try_from(full.0 * full.1).map_or(true, |n| n > super::MAX_INPUT_PIXELS) {
+            return Some(Err(format!("image {}x{} is larger than the limit", full.0, full.1)));
+        }
+        let denom = SHRINK_DENOMINATORS.into_iter().filter(|&d| d <= allow(full).clamp(1, 8)).max().unwrap_or(1);
+        let adobe = segments(bytes).any(|(marker, body)| marker == 0xEE && body.starts_with(b"Adobe"));
+        Some(turbo::decode_cmyk(bytes, size, denom).map(|(mut cmyk, scaled)| {
+            if adobe {
+                cmyk.iter_mut().for_each(|v| *v = 255 - *v);
+            }
+            CmykDecoded { cmyk, size: scaled, full, shrink: denom, orientation: o }
+        }))
+    }
+    #[cfg(not(feature = "turbojpeg"))]
+    {
+        let _ = (bytes, allow);
+        None
+    }
+}
+
+/// A CMYK JPEG as [`decode_cmyk`] gives it.
+pub(super) struct CmykDecoded {
+    /// C, M, Y, K per pixel, 0 for no ink.
+    pub cmyk: Vec<u8>,
+    /// The decoded (scaled, unoriented) size.
+    pub size: (usize, usize),
+    /// The oriented full size.
+    pub full: (usize, usize),
+    /// The IDCT scale.
+    pub shrink: u32,
+    /// What to apply once the pixels are RGB.
+    pub orientation: image::metadata::Orientation,
 }
 
 /// Encodes grey or RGB 8-bit with libjpeg-turbo; `None` where the feature

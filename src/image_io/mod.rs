@@ -157,6 +157,56 @@ fn colour_of(tag: Result<Option<icc::Tag>, String>, img: &DynamicImage, path: &P
     }
 }
 
+/// A CMYK JPEG with a CMYK profile, converted through it to sRGB
+/// (docs/theory.md, "Colour profiles"): `None` leaves other files, and
+/// CMYK without a profile, to the image crate (which converts naively).
+/// A profile that gives no transform is a warning, and the naive
+/// conversion.
+fn cmyk_jpeg(bytes: &[u8], path: &Path, allow: &dyn Fn((usize, usize)) -> u32) -> Option<Result<Loaded, ImageIoError>> {
+    let icc = icc::jpeg_profile(bytes).ok().flatten().filter(|p| p.get(16..20) == Some(b"CMYK"))?;
+    let decoded = match jpeg::decode_cmyk(bytes, allow)? {
+        Ok(d) => d,
+        Err(reason) => return Some(Err(ImageIoError::Decode { path: path.to_path_buf(), reason })),
+    };
+    let converted = std::panic::catch_unwind(|| crate::profile::cmyk_to_srgb(&icc, &decoded.cmyk, decoded.size))
+        .unwrap_or_else(|_| Err("its CMYK profile could not be parsed".into()));
+    let (image, note, warning) = match converted {
+        Ok((image, name)) => {
+            (image, Some(format!("CMYK converted to sRGB through its profile ({name}), relative colorimetric")), None)
+        }
+        Err(reason) => (
+            naive_cmyk(&decoded.cmyk, decoded.size),
+            None,
+            Some(format!("{}: {reason}; converted without it", path.display())),
+        ),
+    };
+    let mut image = image;
+    image.apply_orientation(decoded.orientation);
+    Some(Ok(Loaded {
+        image,
+        note,
+        full: decoded.full,
+        shrink: decoded.shrink,
+        colour: Colour::srgb(),
+        colour_warning: warning,
+    }))
+}
+
+/// CMYK ink amounts to sRGB without a profile: (1 − C)(1 − K) and its
+/// like, as the image crate and browsers convert untagged CMYK.
+fn naive_cmyk(cmyk: &[u8], (w, h): (usize, usize)) -> DynamicImage {
+    let rgb = cmyk
+        .chunks_exact(4)
+        .flat_map(|p| {
+            let k = 255 - u16::from(p[3]);
+            [0, 1, 2].map(|c| ((255 - u16::from(p[c])) * k / 255) as u8)
+        })
+        .collect();
+    DynamicImage::ImageRgb8(
+        image::RgbImage::from_raw(w as u32, h as u32, rgb).expect("four samples a pixel in, three out"),
+    )
+}
+
 /// [`load_noted`], letting a JPEG decode at 1/2, 1/4 or 1/8 scale in its
 /// IDCT (shrink-on-load): `allow` maps the oriented full size to the
 /// largest denominator the job allows ([`shrink_for`]; 1 decodes exactly).
@@ -213,6 +263,11 @@ pub fn load_bytes(bytes: Vec<u8>, path: &Path, allow: &dyn Fn((usize, usize)) ->
             path: path.to_path_buf(),
             reason: "truncated JPEG (no end-of-image marker after the last scan)".into(),
         });
+    }
+    if reader.format() == Some(image::ImageFormat::Jpeg) {
+        if let Some(loaded) = cmyk_jpeg(&bytes, path, allow) {
+            return loaded;
+        }
     }
     if reader.format() == Some(image::ImageFormat::Jpeg) {
         // libjpeg-turbo, at the scale the job allows; a file it refuses
