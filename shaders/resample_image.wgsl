@@ -103,8 +103,10 @@
 //   @group(0) @binding(8) var schedule: texture_storage_2d<rgba32uint, read>
 //     read by pass_hv: texel (0, s) = segment s's (first step's texel row,
 //     steps, first output row, output rows); step texel row i: texel (0, i)
-//     = (source row, outputs finished after it, 0, 0), texels (1 + q, i) =
-//     the weights of slots 4q .. 4q + 3 as f32 bits
+//     = (source row, outputs finished after it, entries, 0) where entries
+//     (under REFERENCE) has bit m set for the slots whose output begins at
+//     the step, texels (1 + q, i) = the weights of slots 4q .. 4q + 3 as
+//     f32 bits (under REFERENCE, their telescoped tail sums)
 //   Bindings a variant does not read or write still need a resource bound.
 //
 // Overrides:
@@ -175,10 +177,12 @@
 //     differences from a reference pixel (common/reference.wgsl): pass_h
 //     and pass_v take each output's middle tap, pass_h4 and pass_v4 the
 //     block pixel its table header names in each row or column (inside
-//     every output's taps, so the reference is local to each). Only where every row's
-//     weights sum to 1: not with zero edges or a cut window. pass_hv
-//     ignores it: its slots mix a segment's rows, so no one pixel is
-//     local to all of them (nyquist's host runs such jobs as two passes).
+//     every output's taps, so the reference is local to each). Only where
+//     every row's weights sum to 1: not with zero edges or a cut window.
+//     pass_hv takes the block's pixel in each step's row for its
+//     horizontal sums and telescopes its vertical ones (see fused_step):
+//     the schedule then holds tail sums of the weights, and each step
+//     texel's z the slots whose output begins at it.
 //
 // struct Params (uniform, 32 bytes):
 //   offset 0 dst_width: u32    output pixels per row
@@ -847,6 +851,30 @@ fn add(a: Acc, w: f32, h: Acc) -> Acc {
     return Acc(a.a0 + w * h.a0, a.a1 + w * h.a1, a.a2 + w * h.a2, a.a3 + w * h.a3);
 }
 
+// A slot after one step: h where its output begins here (only under
+// REFERENCE, where entries are set), else plus w times x. A select, not a
+// branch: llvmpipe then keeps the slots in registers.
+fn step_slot(a: Acc, w: f32, x: Acc, h: Acc, begins: bool) -> Acc {
+    let b = add(a, w, x);
+    if (!REFERENCE) {
+        return b;
+    }
+    return Acc(select(b.a0, h.a0, begins), select(b.a1, h.a1, begins), select(b.a2, h.a2, begins), select(b.a3, h.a3, begins));
+}
+
+// b where `pick_b`, else a.
+fn select_acc(a: Acc, b: Acc, pick_b: bool) -> Acc {
+    if (pick_b) {
+        return b;
+    }
+    return a;
+}
+
+// a less b, by output.
+fn minus(a: Acc, b: Acc) -> Acc {
+    return Acc(a.a0 - b.a0, a.a1 - b.a1, a.a2 - b.a2, a.a3 - b.a3);
+}
+
 fn slot_weights(q: u32, i: u32) -> vec4<f32> {
     return bitcast<vec4<f32>>(textureLoad(schedule, vec2<u32>(q + 1u, i)));
 }
@@ -875,11 +903,14 @@ fn finish_row(s: ptr<function, Slots>, r: u32, b: u32, in_row: bool) {
     if (SLOTS == 16u) { (*s).s15 = zero; }
 }
 
-// One step i of pass_hv after its horizontal sums h:
-// adds them into the slots with the step's weights, then writes the
-// `finished` outputs that finish after it (rows r, r + 1, ...; block b,
-// where in_row) and shifts the slots down.
-fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: u32, h: Acc, b: u32, in_row: bool) {
+// One step i of pass_hv after its horizontal sums h: adds them into the
+// slots with the step's weights, then writes the `finished` outputs that
+// finish after it (rows r, r + 1, ...; block b, where in_row) and shifts
+// the slots down. Under REFERENCE the sums telescope
+// (crate::fused::Schedule::telescoped): a slot whose output begins at
+// this step (its bit in `entries`) takes h, the others add their weight
+// times d, h less the step before's.
+fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: u32, h: Acc, d: Acc, entries: u32, b: u32, in_row: bool) {
     let w0 = slot_weights(0u, i);
     var w1 = vec4<f32>(0.0);
     if (SLOTS > 4u) { w1 = slot_weights(1u, i); }
@@ -887,22 +918,23 @@ fn fused_step(s: ptr<function, Slots>, r: ptr<function, u32>, i: u32, finished: 
     if (SLOTS > 8u) { w2 = slot_weights(2u, i); }
     var w3 = vec4<f32>(0.0);
     if (SLOTS > 12u) { w3 = slot_weights(3u, i); }
-    if (SLOTS > 0u) { (*s).s0 = add((*s).s0, w0[0], h); }
-    if (SLOTS > 1u) { (*s).s1 = add((*s).s1, w0[1], h); }
-    if (SLOTS > 2u) { (*s).s2 = add((*s).s2, w0[2], h); }
-    if (SLOTS > 3u) { (*s).s3 = add((*s).s3, w0[3], h); }
-    if (SLOTS > 4u) { (*s).s4 = add((*s).s4, w1[0], h); }
-    if (SLOTS > 5u) { (*s).s5 = add((*s).s5, w1[1], h); }
-    if (SLOTS > 6u) { (*s).s6 = add((*s).s6, w1[2], h); }
-    if (SLOTS > 7u) { (*s).s7 = add((*s).s7, w1[3], h); }
-    if (SLOTS > 8u) { (*s).s8 = add((*s).s8, w2[0], h); }
-    if (SLOTS > 9u) { (*s).s9 = add((*s).s9, w2[1], h); }
-    if (SLOTS > 10u) { (*s).s10 = add((*s).s10, w2[2], h); }
-    if (SLOTS > 11u) { (*s).s11 = add((*s).s11, w2[3], h); }
-    if (SLOTS > 12u) { (*s).s12 = add((*s).s12, w3[0], h); }
-    if (SLOTS > 13u) { (*s).s13 = add((*s).s13, w3[1], h); }
-    if (SLOTS > 14u) { (*s).s14 = add((*s).s14, w3[2], h); }
-    if (SLOTS > 15u) { (*s).s15 = add((*s).s15, w3[3], h); }
+    let x = select_acc(h, d, REFERENCE);
+    if (SLOTS > 0u) { (*s).s0 = step_slot((*s).s0, w0[0], x, h, (entries & (1u << 0u)) != 0u); }
+    if (SLOTS > 1u) { (*s).s1 = step_slot((*s).s1, w0[1], x, h, (entries & (1u << 1u)) != 0u); }
+    if (SLOTS > 2u) { (*s).s2 = step_slot((*s).s2, w0[2], x, h, (entries & (1u << 2u)) != 0u); }
+    if (SLOTS > 3u) { (*s).s3 = step_slot((*s).s3, w0[3], x, h, (entries & (1u << 3u)) != 0u); }
+    if (SLOTS > 4u) { (*s).s4 = step_slot((*s).s4, w1[0], x, h, (entries & (1u << 4u)) != 0u); }
+    if (SLOTS > 5u) { (*s).s5 = step_slot((*s).s5, w1[1], x, h, (entries & (1u << 5u)) != 0u); }
+    if (SLOTS > 6u) { (*s).s6 = step_slot((*s).s6, w1[2], x, h, (entries & (1u << 6u)) != 0u); }
+    if (SLOTS > 7u) { (*s).s7 = step_slot((*s).s7, w1[3], x, h, (entries & (1u << 7u)) != 0u); }
+    if (SLOTS > 8u) { (*s).s8 = step_slot((*s).s8, w2[0], x, h, (entries & (1u << 8u)) != 0u); }
+    if (SLOTS > 9u) { (*s).s9 = step_slot((*s).s9, w2[1], x, h, (entries & (1u << 9u)) != 0u); }
+    if (SLOTS > 10u) { (*s).s10 = step_slot((*s).s10, w2[2], x, h, (entries & (1u << 10u)) != 0u); }
+    if (SLOTS > 11u) { (*s).s11 = step_slot((*s).s11, w2[3], x, h, (entries & (1u << 11u)) != 0u); }
+    if (SLOTS > 12u) { (*s).s12 = step_slot((*s).s12, w3[0], x, h, (entries & (1u << 12u)) != 0u); }
+    if (SLOTS > 13u) { (*s).s13 = step_slot((*s).s13, w3[1], x, h, (entries & (1u << 13u)) != 0u); }
+    if (SLOTS > 14u) { (*s).s14 = step_slot((*s).s14, w3[2], x, h, (entries & (1u << 14u)) != 0u); }
+    if (SLOTS > 15u) { (*s).s15 = step_slot((*s).s15, w3[3], x, h, (entries & (1u << 15u)) != 0u); }
     // Under ONE_FINISH (at most one output row finishes per step) an
     // if, not a loop, which llvmpipe runs faster.
     if (ONE_FINISH) {
@@ -932,11 +964,21 @@ fn pass_hv(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id)
     let seg = textureLoad(schedule, vec2<u32>(0u, params.row0 / SEGMENT + wid.y));
     var s: Slots;
     var r = seg.z - params.row0;
+    // The step before's horizontal sums (under REFERENCE).
+    var before = Acc(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     for (var i = seg.x; i < seg.x + seg.y; i = i + 1u) {
         if (ROW_SYNC) {
             workgroupBarrier();
         }
         let step = textureLoad(schedule, vec2<u32>(0u, i));
-        fused_step(&s, &r, i, step.y, block_sums(k, bitcast<i32>(step.x), false, vec4<f32>(0.0)), b, in_row);
+        let row = bitcast<i32>(step.x);
+        let rv = block_reference(k, row, false);
+        let h = plus(block_sums(k, row, false, rv), rv);
+        var d = h;
+        if (REFERENCE) {
+            d = minus(h, before);
+            before = h;
+        }
+        fused_step(&s, &r, i, step.y, h, d, step.z, b, in_row);
     }
 }

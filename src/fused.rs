@@ -55,6 +55,9 @@ pub struct Schedule {
     /// `slots` weights per step: slot `m`'s weight for the step's row
     /// (zero where the row is outside that output's taps).
     pub weights: Vec<f64>,
+    /// Per step, bit `m` set where slot `m`'s output begins at it (its
+    /// first step in flight): what [`telescoped`](Self::telescoped) sums start from.
+    pub entries: Vec<u32>,
 }
 
 impl Schedule {
@@ -82,8 +85,8 @@ impl Schedule {
             last[r] = last[r].max(last[r - 1]);
         }
         let n = t.n_in as i64;
-        // Steps as (row, finish, weights of the live slots).
-        let mut steps: Vec<(usize, u32, Vec<f64>)> = Vec::new();
+        // Steps as (row, finish, weights of the live slots, entries).
+        let mut steps: Vec<(usize, u32, Vec<f64>, u32)> = Vec::new();
         let mut segments = Vec::new();
         let mut slots = 1;
         for row0 in (0..rows.len()).step_by(segment_rows) {
@@ -108,14 +111,15 @@ impl Schedule {
                     })
                     .collect();
                 let done = (r0..r0 + live).take_while(|&r| last[r] == j).count();
-                steps.push((t.edge.map(j, n).clamp(0, n - 1) as usize, done as u32, w));
+                let entries = (r0..r0 + live).filter(|&r| first[r] == j).fold(0, |m, r| m | 1 << (r - r0));
+                steps.push((t.edge.map(j, n).clamp(0, n - 1) as usize, done as u32, w, entries));
                 r0 += done;
             }
             debug_assert_eq!(r0, end, "every output of a segment finishes in it");
             segments.push(Segment { row0, rows: end - row0, first_step, steps: steps.len() - first_step });
         }
         let mut weights = vec![0.0; steps.len() * slots];
-        for (i, (_, _, w)) in steps.iter().enumerate() {
+        for (i, (_, _, w, _)) in steps.iter().enumerate() {
             weights[i * slots..i * slots + w.len()].copy_from_slice(w);
         }
         Some(Schedule {
@@ -124,6 +128,7 @@ impl Schedule {
             rows: steps.iter().map(|s| s.0).collect(),
             finish: steps.iter().map(|s| s.1).collect(),
             weights,
+            entries: steps.iter().map(|s| s.3).collect(),
         })
     }
 
@@ -150,6 +155,7 @@ impl Schedule {
     /// every slot in flight, where the unsplit schedule kept infinity.
     pub fn split_finishes(&self) -> Schedule {
         let (mut rows, mut finish, mut weights, mut segments) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut entries = Vec::new();
         for seg in &self.segments {
             let first_step = rows.len();
             for i in seg.first_step..seg.first_step + seg.steps {
@@ -158,14 +164,52 @@ impl Schedule {
                     finish.push(self.finish[i].min(1));
                     if k == 0 {
                         weights.extend_from_slice(self.step_weights(i));
+                        entries.push(self.entries[i]);
                     } else {
                         weights.extend(std::iter::repeat_n(0.0, self.slots));
+                        entries.push(0);
                     }
                 }
             }
             segments.push(Segment { first_step, steps: rows.len() - first_step, ..*seg });
         }
-        Schedule { slots: self.slots, segments, rows, finish, weights }
+        Schedule { slots: self.slots, segments, rows, finish, weights, entries }
+    }
+
+    /// The slot weights of the telescoped sums, which `pass_hv` runs under
+    /// `REFERENCE`: an output starts as the horizontal value h of its
+    /// first step (an [entry](Self::entries)) and then adds, at each later
+    /// step j, T_j · (h_j − h_{j−1}), where T_j is the sum of its weights
+    /// from step j on. Where its weights sum to 1 that is the same value,
+    /// Σ v_j h_j, but a flat column (every h_j equal) comes back exactly,
+    /// and each term is a difference of two rows among its own taps, so
+    /// an outlier elsewhere costs it nothing. 0 at and before the entry.
+    pub fn telescoped(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.weights.len()];
+        for seg in &self.segments {
+            let steps = seg.first_step..seg.first_step + seg.steps;
+            // Each step's slot-0 output (counted from the segment's first),
+            // and each output's entry step.
+            let (mut oldest, mut entry) = (Vec::with_capacity(seg.steps), vec![usize::MAX; seg.rows + self.slots]);
+            let mut r = 0;
+            for i in steps.clone() {
+                oldest.push(r);
+                for m in (0..self.slots).filter(|m| self.entries[i] & (1 << m) != 0) {
+                    entry[r + m] = i;
+                }
+                r += self.finish[i] as usize;
+            }
+            // Per output, the sum of its weights from a step on.
+            let mut tail = vec![0.0f64; entry.len()];
+            for i in steps.rev() {
+                for m in 0..self.slots {
+                    let o = oldest[i - seg.first_step] + m;
+                    tail[o] += self.weights[i * self.slots + m];
+                    out[i * self.slots + m] = if entry[o] < i { tail[o] } else { 0.0 };
+                }
+            }
+        }
+        out
     }
 
     /// The steps that [`split_finishes`](Self::split_finishes) adds.

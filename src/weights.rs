@@ -373,6 +373,21 @@ impl WeightTable {
         self.edge != EdgeMode::Zero
     }
 
+    /// The middle of the input range that every output of `rows` with
+    /// taps reads (`None` where they share none): a reference pixel local
+    /// to all of them (the block kernels' `REFERENCE` pixel). Outputs
+    /// without taps leave it to the others; none at all gives `first`.
+    pub fn common_tap(&self, rows: std::ops::Range<usize>, first: i64) -> Option<i64> {
+        let live = self.rows[rows].iter().filter(|r| r.count > 0);
+        let lo = live.clone().map(|r| r.first).max();
+        let hi = live.map(|r| r.first + i64::from(r.count)).min();
+        match (lo, hi) {
+            (Some(lo), Some(hi)) if lo < hi => Some((lo + hi - 1) / 2),
+            (None, None) => Some(first),
+            _ => None,
+        }
+    }
+
     /// The largest L1 norm (Σ|w|) of any row: how much one pass can
     /// amplify its input, 1 for positive kernels.
     pub fn largest_l1(&self) -> f64 {

@@ -37,7 +37,7 @@ fn main() -> Result<()> {
         ("row sync never", Tuning { row_sync: RowSync::Never, ..d }),
         ("row sync always", Tuning { row_sync: RowSync::Always, ..d }),
         ("host write off", Tuning { host_write: false, ..d }),
-        ("reference off (plain sums; f32 fuses)", Tuning { reference: false, ..d }),
+        ("reference off (plain f32 sums)", Tuning { reference: false, ..d }),
     ]
     .into_iter()
     // A resampler per format: each keeps the last job's resources, which a

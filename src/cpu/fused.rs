@@ -21,33 +21,51 @@ use crate::image::Image;
 use crate::plan::Plan;
 
 /// The plan's two passes fused, or `None` where its vertical table does
-/// not stream (see [`Schedule::new`]).
-pub fn resample_fused(plan: &Plan, src: &Image<f64>) -> Option<Image<f64>> {
+/// not stream (see [`Schedule::new`]). With `reference` (the shader's
+/// `REFERENCE`, for tables that sum to 1), each step's horizontal sums run
+/// from the block's [common tap](crate::weights::WeightTable::common_tap)
+/// in that row, and the vertical ones are [telescoped](Schedule::telescoped).
+pub fn resample_fused(plan: &Plan, src: &Image<f64>, reference: bool) -> Option<Image<f64>> {
     let s = Schedule::for_pass_hv(&plan.v)?;
     let h = &plan.h;
     let (dw, dh) = plan.spec.dst;
     let n = src.width as i64;
+    let tails = reference.then(|| s.telescoped());
+    let weights = tails.as_deref().unwrap_or(&s.weights);
     let mut out = Image::new(dw, dh);
     for seg in &s.segments {
         for b in 0..dw.div_ceil(4) {
             let cols = 4 * b..(4 * b + 4).min(dw);
+            let common = h.common_tap(cols.clone(), 0).unwrap_or(0);
             let mut slots = vec![[[0.0f64; 4]; 4]; s.slots];
+            let mut before = [[0.0f64; 4]; 4];
             let mut r = seg.row0;
             for i in seg.first_step..seg.first_step + seg.steps {
                 let row = &src.pixels[s.rows[i] * src.width..(s.rows[i] + 1) * src.width];
+                let rv = if reference { row[h.edge.map(common, n) as usize] } else { [0.0; 4] };
                 let mut hv = [[0.0f64; 4]; 4];
                 for (c, x) in cols.clone().enumerate() {
                     let first = h.rows[x].first;
                     for (t, &w) in h.row_weights(x).iter().enumerate() {
                         let p = row[h.edge.map(first + t as i64, n) as usize];
-                        (0..4).for_each(|k| hv[c][k] += w * p[k]);
+                        (0..4).for_each(|k| hv[c][k] += w * (p[k] - rv[k]));
                     }
+                    (0..4).for_each(|k| hv[c][k] += rv[k]);
                 }
-                for (slot, &w) in slots.iter_mut().zip(s.step_weights(i)) {
-                    for (acc, v) in slot.iter_mut().zip(&hv) {
+                // Telescoped: the difference from the step before.
+                let d: [[f64; 4]; 4] = std::array::from_fn(|c| std::array::from_fn(|k| hv[c][k] - before[c][k]));
+                let step = &weights[i * s.slots..(i + 1) * s.slots];
+                for (m, (slot, &w)) in slots.iter_mut().zip(step).enumerate() {
+                    if reference && s.entries[i] & (1 << m) != 0 {
+                        *slot = hv;
+                        continue;
+                    }
+                    let add = if reference { &d } else { &hv };
+                    for (acc, v) in slot.iter_mut().zip(add) {
                         (0..4).for_each(|k| acc[k] += w * v[k]);
                     }
                 }
+                before = hv;
                 for _ in 0..s.finish[i] {
                     for (c, x) in cols.clone().enumerate() {
                         out.pixels[r * dw + x] = slots[0][c];
@@ -83,29 +101,32 @@ mod tests {
                 (Filter::Box, (9, 20), Some([1.5, -4.0, 30.0, 140.0])),
                 (Filter::Gaussian { sigma: 0.6 }, (37, 149), None),
             ] {
-                let mut spec = ResizeSpec::new(filter, (37, 150), dst);
-                spec.edge = edge;
-                spec.crop = crop;
-                let plan = Plan::new(&spec).unwrap();
-                let want = crate::cpu::resample(&plan, &src);
-                let Some(got) = super::resample_fused(&plan, &src) else {
-                    // Refused only for a documented reason: outputs
-                    // without taps, or more in flight than slots.
-                    let no_taps = plan.v.rows.iter().any(|r| r.count == 0);
-                    let unbounded = Schedule::new(&plan.v, SEGMENT_ROWS, usize::MAX);
-                    assert!(
-                        no_taps || unbounded.is_some_and(|s| s.slots > MAX_SLOTS),
-                        "{edge:?} {filter} {dst:?}: refused"
-                    );
-                    continue;
-                };
-                let err = want
-                    .pixels
-                    .iter()
-                    .zip(&got.pixels)
-                    .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
-                    .fold(0.0, f64::max);
-                assert!(err <= 1e-12, "{edge:?} {filter} {dst:?}: error {err:e}");
+                // Telescoped sums need tables that sum to 1: not zero edges.
+                for reference in [false, edge != EdgeMode::Zero] {
+                    let mut spec = ResizeSpec::new(filter, (37, 150), dst);
+                    spec.edge = edge;
+                    spec.crop = crop;
+                    let plan = Plan::new(&spec).unwrap();
+                    let want = crate::cpu::resample(&plan, &src);
+                    let Some(got) = super::resample_fused(&plan, &src, reference) else {
+                        // Refused only for a documented reason: outputs
+                        // without taps, or more in flight than slots.
+                        let no_taps = plan.v.rows.iter().any(|r| r.count == 0);
+                        let unbounded = Schedule::new(&plan.v, SEGMENT_ROWS, usize::MAX);
+                        assert!(
+                            no_taps || unbounded.is_some_and(|s| s.slots > MAX_SLOTS),
+                            "{edge:?} {filter} {dst:?}: refused"
+                        );
+                        continue;
+                    };
+                    let err = want
+                        .pixels
+                        .iter()
+                        .zip(&got.pixels)
+                        .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+                        .fold(0.0, f64::max);
+                    assert!(err <= 1e-12, "{edge:?} {filter} {dst:?} reference {reference}: error {err:e}");
+                }
             }
         }
     }

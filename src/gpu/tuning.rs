@@ -24,9 +24,9 @@ pub struct Tuning {
     /// through a staging buffer and the driver's copy (on by default on
     /// CPU adapters under Vulkan only: unmeasured elsewhere).
     pub host_write: bool,
-    /// f32 outputs sum from a reference pixel (exact on flat regions;
-    /// docs/theory.md, "Sums from a reference"), which keeps them off the
-    /// fused kernel; off, they sum plainly and may fuse, a few ulp apart.
+    /// f32 outputs sum from a reference pixel, the fused kernel's vertical
+    /// sums telescoped (exact on flat regions; docs/theory.md, "Sums from
+    /// a reference"); off, they sum plainly, a few ulp apart.
     pub reference: bool,
 }
 

@@ -452,10 +452,12 @@ pub mod resample_image {
         /// differences from a reference pixel (common/reference.wgsl): pass\_h
         /// and pass\_v take each output's middle tap, pass\_h4 and pass\_v4 the
         /// block pixel its table header names in each row or column (inside
-        /// every output's taps, so the reference is local to each). Only where every row's
-        /// weights sum to 1: not with zero edges or a cut window. pass\_hv
-        /// ignores it: its slots mix a segment's rows, so no one pixel is
-        /// local to all of them (nyquist's host runs such jobs as two passes).
+        /// every output's taps, so the reference is local to each). Only where
+        /// every row's weights sum to 1: not with zero edges or a cut window.
+        /// pass\_hv takes the block's pixel in each step's row for its
+        /// horizontal sums and telescopes its vertical ones (see fused\_step):
+        /// the schedule then holds tail sums of the weights, and each step
+        /// texel's z the slots whose output begins at it.
         pub reference: bool,
     }
 

@@ -62,6 +62,7 @@ fn constant_images_come_back_exactly_on_every_path_and_in_the_twin() {
     let shapes = [((512, 9), (9, 512)), ((64, 48), (32, 24)), ((20, 15), (47, 33))];
     let mut jobs = 0;
     let mut worst = 0;
+    let mut fused = 0;
     for filter in filters() {
         let edges: &[EdgeMode] =
             if filter == Filter::LANCZOS3 { &EdgeMode::ALL } else { &[EdgeMode::Renormalise, EdgeMode::Reflect] };
@@ -78,6 +79,7 @@ fn constant_images_come_back_exactly_on_every_path_and_in_the_twin() {
                     for (path, r) in gpu_paths() {
                         outs.push((path, r.run(&plan, &img).unwrap()));
                     }
+                    fused += usize::from(crate::common::gpu().image_passes().last_steps().contains(&"pass_hv"));
                     for (path, out) in outs {
                         for p in &out.pixels {
                             for k in 0..4 {
@@ -92,7 +94,10 @@ fn constant_images_come_back_exactly_on_every_path_and_in_the_twin() {
             }
         }
     }
-    eprintln!("MEASURED constant images, {jobs} jobs on 4 paths: at most {worst} ulp from the constant");
+    assert!(fused > 0, "some jobs take the fused kernel's telescoped sums");
+    eprintln!(
+        "MEASURED constant images, {jobs} jobs on 4 paths ({fused} fused): at most {worst} ulp from the constant"
+    );
 }
 
 /// Values spread over ±`f32::MAX`: random magnitudes near the limit, a step
@@ -161,6 +166,7 @@ fn an_outlier_costs_accuracy_only_to_the_outputs_that_read_it() {
         [v, v, v, 1.0]
     });
     let mut worst_far = 0.0f64;
+    let mut fused = 0;
     for filter in [Filter::LANCZOS3, Filter::MITCHELL, Filter::Box] {
         for dst in [(48, 32), (221, 147)] {
             let mut spec = ResizeSpec::new(filter, (w, h), dst);
@@ -181,6 +187,7 @@ fn an_outlier_costs_accuracy_only_to_the_outputs_that_read_it() {
             for (path, r) in gpu_paths() {
                 outs.push((path, r.run(&plan, &img).unwrap()));
             }
+            fused += usize::from(crate::common::gpu().image_passes().last_steps().contains(&"pass_hv"));
             for (path, out) in outs {
                 for y in 0..dst.1 {
                     for x in 0..dst.0 {
@@ -196,5 +203,6 @@ fn an_outlier_costs_accuracy_only_to_the_outputs_that_read_it() {
             }
         }
     }
-    eprintln!("MEASURED star field: outputs that read no star within {worst_far:.1e} of the background's scale");
+    assert!(fused > 0, "some jobs take the fused kernel's telescoped sums");
+    eprintln!("MEASURED star field ({fused} of 6 jobs fused): outputs that read no star within {worst_far:.1e} of the background's scale");
 }

@@ -22,9 +22,8 @@ fn premultiplied(img: &Image<f64>) -> Image<f64> {
 
 /// The default routes on the test adapter.
 fn defaults() -> Tuning {
-    // Plain sums, so that f32 jobs take the fused kernel these tests
-    // compare (sums from a reference pixel keep them off it; their own
-    // tests are in extremes.rs).
+    // Plain sums, so that f32 jobs give the bits these tests compare
+    // across routes (the reference's own tests are in extremes.rs).
     Tuning { reference: false, ..Tuning::for_adapter(&gpu().context().info) }
 }
 

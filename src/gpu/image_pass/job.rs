@@ -464,6 +464,8 @@ impl ImagePasses {
         };
         let nonfinite = if in_raw.is_some_and(|l| l.depth != Depth::F32) { TapGuard::Unneeded } else { nonfinite };
         let schedule = self.fused_schedule(plan, nonfinite, dst)?;
+        // Both axes' sums run from a reference, or neither's.
+        let reference = self.sums_from_reference(&plan.h, dst) && self.sums_from_reference(&plan.v, dst);
         let span = block_span(&plan.h);
         let (dw, dh) = plan.spec.dst;
         let bpp = dst.map_or(16, |l| l.bytes_per_pixel() as u64);
@@ -490,13 +492,13 @@ impl ImagePasses {
             src_buf: false,
             dst,
             conv: conv.part(in_raw.is_some(), dst.is_some()),
-            reference: false,
+            reference,
         };
         let pipeline = self.pipeline(key);
         let h_view = self.table(&plan.h, TableKind::Block).create_view(&Default::default());
-        let s_view = self
-            .table_with(&plan.v, TableKind::Schedule, || schedule_table(&schedule))
-            .create_view(&Default::default());
+        let kind = if reference { TableKind::TelescopedSchedule } else { TableKind::Schedule };
+        let s_view =
+            self.table_with(&plan.v, kind, || schedule_table(&schedule, reference)).create_view(&Default::default());
         let src_views = self.source_views(Some(src));
         let mut steps = Vec::new();
         let mut keep = Vec::new();
@@ -540,12 +542,13 @@ impl ImagePasses {
     }
 
     pub(super) fn fused_schedule(&self, plan: &Plan, nonfinite: TapGuard, dst: Option<Layout>) -> Option<Schedule> {
-        // Its slots mix a segment's rows, so it has no reference pixel
-        // local to every output: a job that sums from one runs two passes.
-        let reference = [&plan.h, &plan.v].iter().any(|t| self.sums_from_reference(t, dst));
+        // Sums from a reference need a common tap in every horizontal block
+        // (the vertical ones telescope), and both tables or neither.
+        let (h, v) = (self.sums_from_reference(&plan.h, dst), self.sums_from_reference(&plan.v, dst));
         let eligible = self.fusable
             && self.tuning.fuse
-            && !reference
+            && h == v
+            && (!h || blocks_have_references(&plan.h))
             && plan.run_h
             && plan.run_v
             && plan.order == PassOrder::HorizontalFirst

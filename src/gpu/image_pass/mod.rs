@@ -251,6 +251,9 @@ enum TableKind {
     Block,
     /// The fused pass's schedule of a vertical table.
     Schedule,
+    /// The same, with [telescoped](crate::fused::Schedule::telescoped)
+    /// weights (under `REFERENCE`).
+    TelescopedSchedule,
 }
 
 fn image_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
@@ -436,7 +439,9 @@ impl ImagePasses {
         self.table_with(t, kind, || match kind {
             TableKind::Output => output_table(t),
             TableKind::Block => block_table(t),
-            TableKind::Schedule => unreachable!("schedules are built by prepare_fused"),
+            TableKind::Schedule | TableKind::TelescopedSchedule => {
+                unreachable!("schedules are built by prepare_fused")
+            }
         })
     }
 

@@ -97,20 +97,13 @@ pub(super) fn block_range(t: &WeightTable, b: usize) -> (i64, usize) {
 }
 
 /// The block pixel (from the block's first) that every output of block
-/// `b` reads: the middle of their taps' common range, the block kernels'
-/// reference pixel (`REFERENCE`). `None` where their taps share no pixel
-/// (a strong downscale with a short kernel), so that no one pixel is
-/// local to all four.
+/// `b` reads ([`WeightTable::common_tap`]): the block kernels' reference
+/// pixel (`REFERENCE`). `None` where their taps share no pixel (a strong
+/// downscale with a short kernel).
 pub(super) fn block_reference(t: &WeightTable, b: usize) -> Option<usize> {
     let (base, _) = block_range(t, b);
-    let live = block_rows(t, b).iter().filter(|r| r.count > 0);
-    let lo = live.clone().map(|r| r.first).max();
-    let hi = live.map(|r| r.first + i64::from(r.count)).min();
-    match (lo, hi) {
-        (Some(lo), Some(hi)) if lo < hi => Some(((lo + hi - 1) / 2 - base) as usize),
-        (None, None) => Some(0),
-        _ => None,
-    }
+    let rows = 4 * b..(4 * b + 4).min(t.rows.len());
+    t.common_tap(rows, base).map(|c| (c - base) as usize)
 }
 
 /// Whether every block of a table has a [`block_reference`].
@@ -171,17 +164,21 @@ pub(super) fn block_table(t: &WeightTable) -> (usize, Vec<[u32; 4]>) {
 
 /// The fused pass's schedule table: `(width, texels)`, segment headers
 /// then one row per step (layout in the shader header).
-pub(super) fn schedule_table(s: &Schedule) -> (usize, Vec<[u32; 4]>) {
+/// With `telescoped`, the weights are [`Schedule::telescoped`]'s and each
+/// step's texel holds its [entries](Schedule::entries).
+pub(super) fn schedule_table(s: &Schedule, telescoped: bool) -> (usize, Vec<[u32; 4]>) {
     let width = 1 + s.slots.div_ceil(4);
     let base = s.segments.len();
     let mut data = vec![[0u32; 4]; width * (base + s.rows.len())];
     for (k, g) in s.segments.iter().enumerate() {
         data[k * width] = [(base + g.first_step) as u32, g.steps as u32, g.row0 as u32, g.rows as u32];
     }
+    let tails = telescoped.then(|| s.telescoped());
+    let weights = tails.as_deref().unwrap_or(&s.weights);
     for i in 0..s.rows.len() {
         let row = (base + i) * width;
-        data[row] = [s.rows[i] as u32, s.finish[i], 0, 0];
-        for (m, &w) in s.step_weights(i).iter().enumerate() {
+        data[row] = [s.rows[i] as u32, s.finish[i], if telescoped { s.entries[i] } else { 0 }, 0];
+        for (m, &w) in weights[i * s.slots..(i + 1) * s.slots].iter().enumerate() {
             data[row + 1 + m / 4][m % 4] = (w as f32).to_bits();
         }
     }
