@@ -480,36 +480,43 @@ fn reach_changes_no_output_bit() {
     // and as two passes in both orders (the second pass reading the first
     // one's buffer), f32 and RGBA8. The images are finite and every span
     // is at most 24, so the two-pass jobs run the block kernels.
-    let on = make(defaults());
-    let off = make(Tuning { reach: false, ..defaults() });
-    let (on2, off2) = (make(two_pass()), make(Tuning { reach: false, ..two_pass() }));
-    for job in [
-        (EdgeMode::Renormalise, Filter::MITCHELL, (64, 96), (32, 48)),
-        (EdgeMode::Clamp, Filter::MITCHELL, (40, 30), (80, 60)),
-        (EdgeMode::Reflect, Filter::LANCZOS3, (53, 141), (120, 300)),
-        (EdgeMode::Wrap, Filter::LANCZOS3, (90, 70), (37, 29)),
-        (EdgeMode::Zero, Filter::Gaussian { sigma: 0.8 }, (53, 141), (40, 200)),
-    ] {
-        let (edge, filter, _, dst) = job;
-        let (input, raw, spec) = job_inputs(job, 7);
-        for (what, a, b, order) in [
-            ("fused", &on, &off, PassOrder::HorizontalFirst),
-            ("two-pass", &on2, &off2, PassOrder::HorizontalFirst),
-            ("two-pass", &on2, &off2, PassOrder::VerticalFirst),
+    // And so with sums from a reference pixel (f32 outputs), the fused
+    // ones telescoped.
+    for reference in [false, true] {
+        let on = make(Tuning { reference, ..defaults() });
+        let off = make(Tuning { reach: false, reference, ..defaults() });
+        let two = Tuning { reference, ..two_pass() };
+        let (on2, off2) = (make(two), make(Tuning { reach: false, ..two }));
+        for job in [
+            (EdgeMode::Renormalise, Filter::MITCHELL, (64, 96), (32, 48)),
+            (EdgeMode::Clamp, Filter::MITCHELL, (40, 30), (80, 60)),
+            (EdgeMode::Reflect, Filter::LANCZOS3, (53, 141), (120, 300)),
+            (EdgeMode::Wrap, Filter::LANCZOS3, (90, 70), (37, 29)),
+            (EdgeMode::Zero, Filter::Gaussian { sigma: 0.8 }, (53, 141), (40, 200)),
         ] {
-            let mut plan = Plan::new(&spec).unwrap();
-            plan.order = order;
-            let (ga, gb) = (a.run(&plan, &input).unwrap(), b.run(&plan, &input).unwrap());
-            let fused = fused(&a.image_passes().last_steps());
-            assert_eq!(fused, what == "fused", "{what} {edge:?} {filter}: {:?}", a.image_passes().last_steps());
-            assert!(
-                bits(&ga.pixels) == bits(&gb.pixels),
-                "{what} {order:?} {edge:?} {filter} {dst:?}: f32 outputs differ"
-            );
-            let conv = Rgba8Conv { decode: true, premultiply: true };
-            let (a8, b8) =
-                (a.run_rgba8(&plan, &raw, conv).unwrap().unwrap(), b.run_rgba8(&plan, &raw, conv).unwrap().unwrap());
-            assert!(a8 == b8, "{what} {order:?} {edge:?} {filter} {dst:?}: rgba8 outputs differ");
+            let (edge, filter, _, dst) = job;
+            let (input, raw, spec) = job_inputs(job, 7);
+            for (what, a, b, order) in [
+                ("fused", &on, &off, PassOrder::HorizontalFirst),
+                ("two-pass", &on2, &off2, PassOrder::HorizontalFirst),
+                ("two-pass", &on2, &off2, PassOrder::VerticalFirst),
+            ] {
+                let mut plan = Plan::new(&spec).unwrap();
+                plan.order = order;
+                let (ga, gb) = (a.run(&plan, &input).unwrap(), b.run(&plan, &input).unwrap());
+                let fused = fused(&a.image_passes().last_steps());
+                assert_eq!(fused, what == "fused", "{what} {edge:?} {filter}: {:?}", a.image_passes().last_steps());
+                assert!(
+                    bits(&ga.pixels) == bits(&gb.pixels),
+                    "{what} {order:?} {edge:?} {filter} {dst:?} reference {reference}: f32 outputs differ"
+                );
+                let conv = Rgba8Conv { decode: true, premultiply: true };
+                let (a8, b8) = (
+                    a.run_rgba8(&plan, &raw, conv).unwrap().unwrap(),
+                    b.run_rgba8(&plan, &raw, conv).unwrap().unwrap(),
+                );
+                assert!(a8 == b8, "{what} {order:?} {edge:?} {filter} {dst:?}: rgba8 outputs differ");
+            }
         }
     }
 }
@@ -524,43 +531,46 @@ fn row_sync_changes_no_output_bit() {
     // blocks leave 57, 54, 26 and 60 of their last workgroup's 64
     // invocations past the row's end (the last job in a second
     // workgroup): those must store nothing.
-    let on = make(Tuning { row_sync: RowSync::Always, ..staged() });
-    let off = make(without_row_sync());
-    for job in [
-        (EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)),
-        (EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)),
-        (EdgeMode::Wrap, Filter::Gaussian { sigma: 0.8 }, (300, 90), (150, 200)),
-        (EdgeMode::Reflect, Filter::MITCHELL, (540, 40), (270, 30)),
-    ] {
-        let (edge, filter, _, dst) = job;
-        let (input, raw, spec) = job_inputs(job, 53);
-        let mut plan = Plan::new(&spec).unwrap();
-        plan.order = PassOrder::HorizontalFirst;
-        let what = format!("{edge:?} {filter} {dst:?}");
-        let resident = |r: &GpuResampler| {
-            let job = f32_job(r, &plan, &input.convert::<f64>(), TapGuard::Unneeded);
-            let kernels = job.step_names();
-            assert!(kernels.iter().all(|s| s.starts_with("pass_hv")), "{what}: {kernels:?}");
-            let ctx = gpu().context();
-            let mut e = ctx.device.create_command_encoder(&Default::default());
-            job.encode(&mut e);
-            ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap()
-        };
-        assert!(bits(&resident(&on)) == bits(&resident(&off)), "{what}: device-resident f32 outputs differ");
-        let (a, b) = (on.run(&plan, &input).unwrap(), off.run(&plan, &input).unwrap());
-        let (sa, sb) = (on.image_passes().last_steps(), off.image_passes().last_steps());
-        assert!(sa[0] == "copy" && fused(&sa), "{what}: {sa:?}");
-        assert!(sb[0] == "copy" && fused(&sb), "{what}: {sb:?}");
-        assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: host-to-host f32 outputs differ");
-        let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
-        let err = max_abs_diff(&cpu, &a.convert::<f64>());
-        assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
-        let conv = Rgba8Conv { decode: true, premultiply: true };
-        let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-        assert!(fused(&on.image_passes().last_steps()), "{what}");
-        let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
-        assert!(fused(&off.image_passes().last_steps()), "{what}");
-        assert!(a8 == b8, "{what}: rgba8 outputs differ");
+    // With plain sums and with sums from a reference (telescoped).
+    for reference in [false, true] {
+        let on = make(Tuning { row_sync: RowSync::Always, reference, ..staged() });
+        let off = make(Tuning { reference, ..without_row_sync() });
+        for job in [
+            (EdgeMode::Renormalise, Filter::MITCHELL, (53, 141), (26, 70)),
+            (EdgeMode::Clamp, Filter::LANCZOS3, (37, 150), (40, 310)),
+            (EdgeMode::Wrap, Filter::Gaussian { sigma: 0.8 }, (300, 90), (150, 200)),
+            (EdgeMode::Reflect, Filter::MITCHELL, (540, 40), (270, 30)),
+        ] {
+            let (edge, filter, _, dst) = job;
+            let (input, raw, spec) = job_inputs(job, 53);
+            let mut plan = Plan::new(&spec).unwrap();
+            plan.order = PassOrder::HorizontalFirst;
+            let what = format!("{edge:?} {filter} {dst:?} reference {reference}");
+            let resident = |r: &GpuResampler| {
+                let job = f32_job(r, &plan, &input.convert::<f64>(), TapGuard::Unneeded);
+                let kernels = job.step_names();
+                assert!(kernels.iter().all(|s| s.starts_with("pass_hv")), "{what}: {kernels:?}");
+                let ctx = gpu().context();
+                let mut e = ctx.device.create_command_encoder(&Default::default());
+                job.encode(&mut e);
+                ctx.read_buffer::<[f32; 4]>(e, &job.out, dst.0 * dst.1).unwrap()
+            };
+            assert!(bits(&resident(&on)) == bits(&resident(&off)), "{what}: device-resident f32 outputs differ");
+            let (a, b) = (on.run(&plan, &input).unwrap(), off.run(&plan, &input).unwrap());
+            let (sa, sb) = (on.image_passes().last_steps(), off.image_passes().last_steps());
+            assert!(sa[0] == "copy" && fused(&sa), "{what}: {sa:?}");
+            assert!(sb[0] == "copy" && fused(&sb), "{what}: {sb:?}");
+            assert!(bits(&a.pixels) == bits(&b.pixels), "{what}: host-to-host f32 outputs differ");
+            let cpu = nyquist::cpu::resample(&plan, &input.convert::<f64>());
+            let err = max_abs_diff(&cpu, &a.convert::<f64>());
+            assert!(err <= 1e-5, "{what}: error {err:e} against the reference");
+            let conv = Rgba8Conv { decode: true, premultiply: true };
+            let a8 = on.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+            assert!(fused(&on.image_passes().last_steps()), "{what}");
+            let b8 = off.run_rgba8(&plan, &raw, conv).unwrap().unwrap();
+            assert!(fused(&off.image_passes().last_steps()), "{what}");
+            assert!(a8 == b8, "{what}: rgba8 outputs differ");
+        }
     }
 }
 
