@@ -57,7 +57,7 @@
 // (plus the f32 rounding of each weight, relative 2^-24); under REFERENCE,
 // x_i - r in place of x_i, so that a flat row comes back exactly. Partial
 // sums overflow where the values come within the weights' L1 norm of the
-// f32 limit: the host scales such images first (crate::headroom).
+// f32 limit: the host scales such images first (crate::gpu::headroom).
 
 struct Params {
     src_width: u32,

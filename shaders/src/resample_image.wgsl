@@ -198,7 +198,7 @@
 // flat neighbourhood of the reference comes back exactly). Integer stores clamp
 // to [0, 1] and round to nearest, ties away from zero; NaN stores 0. Values
 // near the f32 limit (which nyquist's host scales down first,
-// crate::headroom) can overflow a first pass to infinity, which the
+// crate::gpu::headroom) can overflow a first pass to infinity, which the
 // second pass then carries (as NaN where a block kernel weighs it by 0
 // inside the output's reach; in pass_hv, in every slot that weighs it by
 // 0, up to SLOTS rows away); the f64 reference stays finite there. So the
