@@ -149,15 +149,16 @@ unsafe fn stream<const OP: u8>(dst: *mut u8, src: &[u8]) -> Scanned {
 /// integer tests on the bits, without early exits, so that the loop
 /// vectorises.
 fn scan(px: &[u8]) -> Scanned {
-    let (mut bad, mut off) = (0u32, 0u32);
+    let (mut bad, mut off, mut largest) = (0u32, 0u32, 0u32);
     for p in px.chunks_exact(16) {
         let word = |c: usize| u32::from_ne_bytes([p[4 * c], p[4 * c + 1], p[4 * c + 2], p[4 * c + 3]]);
         for c in 0..4 {
             bad |= u32::from(!word(c) & EXP == 0);
         }
         off |= word(3) ^ ONE;
+        largest = largest.max(super::headroom::largest_finite((0..4).map(word)));
     }
-    Scanned { nonfinite: bad != 0, opaque: off == 0, largest: largest_finite_bits(px) }
+    Scanned { nonfinite: bad != 0, opaque: off == 0, largest }
 }
 
 /// [`largest_finite`](super::headroom::largest_finite) of f32 samples held

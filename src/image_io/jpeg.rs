@@ -81,20 +81,8 @@ mod turbo {
     /// Decodes at 1/`denom` scale (one of [`super::SHRINK_DENOMINATORS`]),
     /// grey as grey: `(w, h)` is the stored size.
     pub fn decode(bytes: &[u8], (w, h): (usize, usize), grey: bool, denom: u32) -> Result<DynamicImage, String> {
-        let d = denom as usize;
-        let (sw, sh) = (w.div_ceil(d), h.div_ceil(d));
-        let ch = if grey { 1 } else { 3 };
-        let mut pixels = vec![0u8; sw * sh * ch];
         let format = if grey { turbojpeg::PixelFormat::GRAY } else { turbojpeg::PixelFormat::RGB };
-        let image = turbojpeg::Image { pixels: &mut pixels[..], width: sw, pitch: sw * ch, height: sh, format };
-        DECOMPRESSOR.with(|cell| {
-            let mut cell = cell.borrow_mut();
-            if cell.is_none() {
-                *cell = Some(turbojpeg::Decompressor::new().map_err(|e| e.to_string())?);
-            }
-            let dec = cell.as_mut().expect("made above");
-            dec.decompress(bytes, image).map_err(|e| e.to_string())
-        })?;
+        let (pixels, (sw, sh)) = decompress(bytes, (w, h), format, denom)?;
         let (w32, h32) = (sw as u32, sh as u32);
         let sized = "the buffer holds the scaled size";
         Ok(if grey {
@@ -111,15 +99,20 @@ mod turbo {
         matches!(h.colorspace, turbojpeg::Colorspace::CMYK | turbojpeg::Colorspace::YCCK).then_some((h.width, h.height))
     }
 
-    /// Decodes a CMYK or YCCK JPEG to its CMYK samples at 1/`denom`
-    /// scale, four bytes a pixel as stored (Adobe's files store them
+    /// Decodes a JPEG of stored size `(w, h)` at 1/`denom` scale into
+    /// `format`'s samples (CMYK as stored: Adobe's files hold them
     /// inverted), with the scaled size.
-    pub fn decode_cmyk(bytes: &[u8], (w, h): super::Size, denom: u32) -> Result<(Vec<u8>, super::Size), String> {
+    pub fn decompress(
+        bytes: &[u8],
+        (w, h): super::Size,
+        format: turbojpeg::PixelFormat,
+        denom: u32,
+    ) -> Result<(Vec<u8>, super::Size), String> {
         let d = denom as usize;
         let (sw, sh) = (w.div_ceil(d), h.div_ceil(d));
-        let mut pixels = vec![0u8; sw * sh * 4];
-        let format = turbojpeg::PixelFormat::CMYK;
-        let image = turbojpeg::Image { pixels: &mut pixels[..], width: sw, pitch: sw * 4, height: sh, format };
+        let ch = format.size();
+        let mut pixels = vec![0u8; sw * sh * ch];
+        let image = turbojpeg::Image { pixels: &mut pixels[..], width: sw, pitch: sw * ch, height: sh, format };
         DECOMPRESSOR.with(|cell| {
             let mut cell = cell.borrow_mut();
             if cell.is_none() {
@@ -168,15 +161,10 @@ pub(super) fn decode(bytes: &[u8], allow: &dyn Fn((usize, usize)) -> u32) -> Opt
             Ok(None) => return None,
             Err(e) => return Some(Err(e)),
         };
-        let o = orientation(bytes);
-        use image::metadata::Orientation as O;
-        let swaps = matches!(o, O::Rotate90 | O::Rotate270 | O::Rotate90FlipH | O::Rotate270FlipH);
-        let full = if swaps { (size.1, size.0) } else { size };
-        if u64::try_from(full.0 * full.1).map_or(true, |n| n > super::MAX_INPUT_PIXELS) {
-            return Some(Err(format!("image {}x{} is larger than the limit", full.0, full.1)));
-        }
-        let denom = allow(full).clamp(1, 8);
-        let denom = SHRINK_DENOMINATORS.into_iter().filter(|&d| d <= denom).max().unwrap_or(1);
+        let (o, full, denom) = match scaling(bytes, size, allow) {
+            Ok(s) => s,
+            Err(e) => return Some(Err(e)),
+        };
         Some(turbo::decode(bytes, size, grey, denom).map(|mut img| {
             img.apply_orientation(o);
             (img, full, denom)
@@ -189,6 +177,25 @@ pub(super) fn decode(bytes: &[u8], allow: &dyn Fn((usize, usize)) -> u32) -> Opt
     }
 }
 
+/// A JPEG of stored `size`: its orientation, its oriented full size (an
+/// error past the input limit), and the IDCT scale `allow` gives it.
+#[cfg(feature = "turbojpeg")]
+fn scaling(
+    bytes: &[u8],
+    size: Size,
+    allow: &dyn Fn((usize, usize)) -> u32,
+) -> Result<(image::metadata::Orientation, Size, u32), String> {
+    let o = orientation(bytes);
+    use image::metadata::Orientation as O;
+    let swaps = matches!(o, O::Rotate90 | O::Rotate270 | O::Rotate90FlipH | O::Rotate270FlipH);
+    let full = if swaps { (size.1, size.0) } else { size };
+    if u64::try_from(full.0 * full.1).map_or(true, |n| n > super::MAX_INPUT_PIXELS) {
+        return Err(format!("image {}x{} is larger than the limit", full.0, full.1));
+    }
+    let denom = allow(full).clamp(1, 8);
+    Ok((o, full, SHRINK_DENOMINATORS.into_iter().filter(|&d| d <= denom).max().unwrap_or(1)))
+}
+
 /// A CMYK JPEG's samples as ink amounts (0 none, 255 full: an Adobe
 /// APP14 segment means they are stored inverted, as Photoshop writes
 /// them, and libvips and Pillow read them), decoded at the scale `allow`
@@ -199,16 +206,12 @@ pub(super) fn decode_cmyk(bytes: &[u8], allow: &dyn Fn((usize, usize)) -> u32) -
     #[cfg(feature = "turbojpeg")]
     {
         let size = turbo::cmyk_size(bytes)?;
-        let o = orientation(bytes);
-        use image::metadata::Orientation as O;
-        let swaps = matches!(o, O::Rotate90 | O::Rotate270 | O::Rotate90FlipH | O::Rotate270FlipH);
-        let full = if swaps { (size.1, size.0) } else { size };
-        if u64::try_from(full.0 * full.1).map_or(true, |n| n > super::MAX_INPUT_PIXELS) {
-            return Some(Err(format!("image {}x{} is larger than the limit", full.0, full.1)));
-        }
-        let denom = SHRINK_DENOMINATORS.into_iter().filter(|&d| d <= allow(full).clamp(1, 8)).max().unwrap_or(1);
+        let (o, full, denom) = match scaling(bytes, size, allow) {
+            Ok(s) => s,
+            Err(e) => return Some(Err(e)),
+        };
         let adobe = segments(bytes).any(|(marker, body)| marker == 0xEE && body.starts_with(b"Adobe"));
-        Some(turbo::decode_cmyk(bytes, size, denom).map(|(mut cmyk, scaled)| {
+        Some(turbo::decompress(bytes, size, turbojpeg::PixelFormat::CMYK, denom).map(|(mut cmyk, scaled)| {
             if adobe {
                 cmyk.iter_mut().for_each(|v| *v = 255 - *v);
             }

@@ -525,22 +525,22 @@ impl ImagePasses {
         Some(ImageJob { steps, out, size: (dw, dh), stride, dst, keep, textures: Vec::new() })
     }
 
+    /// Whether a pass over `table` in a job whose output is `dst` (`None`:
+    /// working values) sums from a reference pixel (the shader's
+    /// `REFERENCE`): where the table's rows sum to 1, for f32 outputs. A
+    /// quantised output cannot show the few ulp a plain sum is off by on a
+    /// flat region (a code k/255 or k/65535 comes back k), and integer
+    /// input never nears f32's limit, so 8- and 16-bit jobs leave out the
+    /// subtraction per tap (docs/performance.md, "2026-12-24").
+    fn sums_from_reference(&self, table: &WeightTable, dst: Option<Layout>) -> bool {
+        self.tuning.reference && table.sums_to_one() && dst.is_none_or(|l| l.depth == Depth::F32)
+    }
+
     /// The fused kernel's schedule where fusing is on and the plan allows
     /// it from a source whose taps need `nonfinite` (integer sources need
     /// no guard): both passes, horizontal first, no NaN or infinity to
     /// honour, blocks, slots, table and loop trips within the shader's and
     /// the device's limits. `None` where the plan runs as two passes.
-    /// Whether a pass over `table` in a job whose output is `dst` (`None`:
-    /// working values) sums from a reference pixel (the shader's
-    /// `REFERENCE`): where the table's rows sum to 1, for f32 outputs. A quantised output cannot show the few ulp a
-    /// plain sum is off by on a flat region (a code k/255 or k/65535 comes
-    /// back k), and integer input never nears f32's limit, so 8- and 16-bit
-    /// jobs leave out the subtraction per tap (3 to 6% on lavapipe,
-    /// docs/performance.md).
-    fn sums_from_reference(&self, table: &WeightTable, dst: Option<Layout>) -> bool {
-        self.tuning.reference && table.sums_to_one() && dst.is_none_or(|l| l.depth == Depth::F32)
-    }
-
     pub(super) fn fused_schedule(&self, plan: &Plan, nonfinite: TapGuard, dst: Option<Layout>) -> Option<Schedule> {
         // Sums from a reference need a common tap in every horizontal block
         // (the vertical ones telescope), and both tables or neither.
