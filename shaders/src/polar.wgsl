@@ -20,8 +20,10 @@
 //   src is src_rows x src_width RGBA f32 pixels, row-major: the input
 //   rectangle whose top-left pixel has input index (rect_x, rect_y). The host
 //   either gathers it already mapped by the edge mode (EDGE = 0; zero edges
-//   read 0 outside the image), or binds the whole image (rect 0, 0) and lets
-//   EDGE map each tap. dst is dst_rows x dst_width pixels, or under PARTIAL
+//   read 0 outside the image), or binds a band of a whole image's rows
+//   (rect 0, 0) and lets EDGE map each tap over img_rows rows, pixel
+//   (x, y) of the image at src[src_origin + y * src_width + x] (ZERO: 0 outside
+//   the image). dst is dst_rows x dst_width pixels from dst[dst_base], or under PARTIAL
 //   two per output,
 //   (sum K * value) and (sum K, sum |K|, 0, 0), six with ANTIRING: then the
 //   soft-range sums hi_w, hi_s, lo_w, lo_s (see `ring`)
@@ -43,6 +45,8 @@
 //   override ANTIRING: bool = false   range false..=true: pull each output into
 //     the soft range of its main lobe's taps, by params.antiring (libplacebo's
 //     polar anti-ringing; under PARTIAL the four range sums follow the raw sums)
+//   override ZERO: bool = false   range false..=true: taps outside the image
+//     read 0 (zero edges on a bound image, with EDGE = 0)
 //
 // struct Params (uniform, 80 bytes):
 //   offset 0 src_width: u32    pixels per src row (the row stride)
@@ -62,9 +66,9 @@
 //   offset 56 guard: f32       a sum of weights at most guard * sum |K| is no sum
 //   offset 60 antiring: f32   anti-ringing strength, 0 to 1 (with ANTIRING)
 //   offset 64 ar_radius: f32  the main lobe's radius (the kernel's first zero), kernel units
-//   offset 68 pad0: u32
-//   offset 72 pad1: u32
-//   offset 76 pad2: u32
+//   offset 68 img_rows: u32   rows of the image that EDGE maps over (src_rows for a rectangle)
+//   offset 72 src_origin: i32 index in src of image pixel (0, 0), which may lie outside a band
+//   offset 76 dst_base: u32   index in dst of this tile's first output
 //
 // Reach (vec4<u32>, 16 bytes), one per output column, then one per row: x =
 //   first input index lo (an i32, bit-cast), y = count, z = d0 (an f32,
@@ -101,9 +105,9 @@ struct Params {
     guard: f32,
     antiring: f32,
     ar_radius: f32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
+    img_rows: u32,
+    src_origin: i32,
+    dst_base: u32,
 }
 
 override EDGE: u32 = 0u;
@@ -111,6 +115,7 @@ override NONFINITE: u32 = 0u;
 override REFERENCE: bool = false;
 override PARTIAL: bool = false;
 override ANTIRING: bool = false;
+override ZERO: bool = false;
 
 // #include nonfinite.wgsl
 // #include reference.wgsl
@@ -124,9 +129,13 @@ override ANTIRING: bool = false;
 
 // Input pixel (x, y), an index before edge mapping, from the rectangle.
 fn texel(x: i32, y: i32) -> vec4<f32> {
-    let mx = map_edge(x - params.rect_x, i32(params.src_width));
-    let my = map_edge(y - params.rect_y, i32(params.src_rows));
-    return src[u32(my) * params.src_width + u32(mx)];
+    let w = i32(params.src_width);
+    let mx = map_edge(x - params.rect_x, w);
+    let my = map_edge(y - params.rect_y, i32(params.img_rows));
+    if (ZERO && (mx < 0 || mx >= w || my < 0 || my >= i32(params.img_rows))) {
+        return vec4<f32>(0.0);
+    }
+    return src[u32(params.src_origin + my * w + mx)];
 }
 
 // One output's running sums, and its main lobe's soft-range sums.
@@ -265,7 +274,7 @@ fn centre(b: Box) -> vec4<f32> {
 }
 
 fn finish(acc: Acc, c: vec4<f32>, r: vec4<f32>, i: u32, j: u32) {
-    let o = j * params.dst_width + i;
+    let o = params.dst_base + j * params.dst_width + i;
     if (PARTIAL) {
         let n = select(2u, 6u, ANTIRING);
         dst[n * o] = select(acc.sum, nan4(), acc.bad & vec4<bool>(NONFINITE == NONFINITE_PROPAGATE));

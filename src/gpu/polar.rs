@@ -239,7 +239,15 @@ impl GpuPolar {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let pass = self.bind(pp, bufs, t, o, (&sb, &db));
+        let rows = (t.rect[3] - t.rect[1]) as u32;
+        let pass = self.bind(
+            pp,
+            bufs,
+            t,
+            o,
+            (sb.as_entire_buffer_binding(), db.as_entire_buffer_binding()),
+            Placement::rectangle(rows),
+        );
         let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("polar") });
         pass.record(&mut encoder);
         let flat: Vec<f32> = self.ctx.read_buffer(encoder, &db, n_out * 4)?;
@@ -253,7 +261,8 @@ impl GpuPolar {
         bufs: &JobBuffers,
         t: &Tile,
         o: Overrides,
-        (src, dst): (&wgpu::Buffer, &wgpu::Buffer),
+        (src, dst): (wgpu::BufferBinding<'_>, wgpu::BufferBinding<'_>),
+        place: Placement,
     ) -> PolarPass {
         let [x0, y0, x1, y1] = t.rect;
         let (tw, th) = (t.cols.1 - t.cols.0, t.rows.1 - t.rows.0);
@@ -277,7 +286,9 @@ impl GpuPolar {
             guard: GUARD_RATIO as f32,
             antiring: pp.antiring as f32,
             ar_radius: bufs.ar_radius,
-            ..Params::default()
+            img_rows: place.img_rows,
+            src_origin: place.src_origin,
+            dst_base: place.dst_base,
         };
         let d = &self.ctx.device;
         let ub = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -292,8 +303,8 @@ impl GpuPolar {
                 wgpu::BindGroupEntry { binding: 0, resource: ub.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: bufs.reach.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: bufs.lut.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: src.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: dst.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Buffer(src) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Buffer(dst) },
             ],
         });
         PolarPass {
@@ -305,49 +316,151 @@ impl GpuPolar {
     }
 
     /// A polar job over a device-resident RGBA f32 buffer of the plan's
-    /// source size, written into `dst` (its output size): one pass, the
-    /// edge mode mapped in the shader. It must run in one invocation's loop
-    /// budget and one binding (a larger job is for [`run`](Self::run),
-    /// which tiles it), and zero edges are the host's.
+    /// source size, written into `dst` (its output size), with the edge
+    /// mode mapped in the shader: one pass per band of output rows, each
+    /// binding the source rows its footprints reach and its own output
+    /// rows, so that the images may exceed one binding. `guard` is what
+    /// its taps do about NaN and infinity. Footprints past one invocation's
+    /// loop budget are for [`run`](Self::run), which sums them in strips.
     pub fn prepare(
         &self,
         plan: &Plan,
-        src: &wgpu::Buffer,
-        dst: &wgpu::Buffer,
+        (src, dst): (&wgpu::Buffer, &wgpu::Buffer),
+        guard: TapGuard,
         limits: &TileLimits,
-    ) -> Result<PolarPass, GpuError> {
+    ) -> Result<Vec<PolarPass>, GpuError> {
         let pp = PolarPlan::new(&plan.spec).map_err(|e| GpuError::Unsupported(e.to_string()))?;
-        if pp.edge == EdgeMode::Zero {
-            return Err(GpuError::Unsupported("device-resident polar jobs take every edge mode but zero".into()));
-        }
         let (sw, sh) = plan.spec.src;
         let (dw, dh) = plan.spec.dst;
-        let box_taps = |a: &PolarAxis| a.reaches.iter().map(|r| u64::from(r.count)).max().unwrap_or(1);
-        let max_px = limits.max_binding_bytes / PIXEL;
-        let groups_ok = (dw as u64).div_ceil(8) <= u64::from(limits.max_groups)
-            && (dh as u64).div_ceil(8) <= u64::from(limits.max_groups);
-        if box_taps(&pp.x) * box_taps(&pp.y) > LOOP_BUDGET
-            || (sw * sh) as u64 > max_px
-            || (dw * dh) as u64 > max_px
-            || !groups_ok
-        {
-            return Err(GpuError::TooLarge(
-                "the polar job's footprints or images exceed one invocation or binding: run() tiles it".into(),
-            ));
+        for (what, buf, px) in [("source", src, sw * sh), ("output", dst, dw * dh)] {
+            if buf.size() < px as u64 * PIXEL {
+                return Err(GpuError::Unsupported(format!(
+                    "the {what} buffer holds {} bytes; the plan's {what} needs {} (RGBA f32)",
+                    buf.size(),
+                    px as u64 * PIXEL
+                )));
+            }
         }
-        let antiring = pp.antiring > 0.0;
+        let box_taps = |a: &PolarAxis| a.reaches.iter().map(|r| u64::from(r.count)).max().unwrap_or(1);
+        let taps = box_taps(&pp.x) * box_taps(&pp.y);
+        if taps > LOOP_BUDGET {
+            return Err(GpuError::TooLarge(format!(
+                "the polar footprints reach {taps} input pixels, past one invocation's budget of \
+                 {LOOP_BUDGET}: run() sums them in strips"
+            )));
+        }
+        if (dw as u64).div_ceil(8) > u64::from(limits.max_groups) {
+            return Err(GpuError::TooLarge(format!("an output row of {dw} pixels exceeds the dispatch limit")));
+        }
+        let zero = pp.edge == EdgeMode::Zero;
         let o = Overrides {
             edge: pp.edge.shader_code(),
-            // Device data cannot be scanned: check every tap.
-            nonfinite: plan.spec.nonfinite.guard(true).shader_code(),
+            nonfinite: guard.shader_code(),
             reference: pp.sums_to_one(),
             partial: false,
-            antiring,
+            antiring: pp.antiring > 0.0,
+            zero,
         };
+        let align = u64::from(self.ctx.device.limits().min_storage_buffer_offset_alignment);
         let bufs = self.job_buffers(&pp);
-        let t = Tile { cols: (0, dw), rows: (0, dh), rect: [0, 0, sw as i64, sh as i64] };
-        Ok(self.bind(&pp, &bufs, &t, o, (src, dst)))
+        let mut passes = Vec::new();
+        for band in bands(&pp, (sw, sh), align, limits)? {
+            let t = Tile { cols: (0, dw), rows: band.rows, rect: [0, 0, sw as i64, sh as i64] };
+            let place = Placement {
+                img_rows: sh as u32,
+                src_origin: -((band.src.0 / PIXEL) as i64) as i32,
+                dst_base: (band.dst.1 / PIXEL) as u32,
+            };
+            let windows = (window(src, band.src), window(dst, (band.dst.0, dst_end(&band, dw))));
+            passes.push(self.bind(&pp, &bufs, &t, o, windows, place));
+        }
+        Ok(passes)
     }
+}
+
+/// Where a pass's tile lies in the buffers it binds: for a gathered
+/// rectangle, all zero but `img_rows` (its rows).
+#[derive(Debug, Clone, Copy)]
+struct Placement {
+    img_rows: u32,
+    src_origin: i32,
+    dst_base: u32,
+}
+
+impl Placement {
+    fn rectangle(rows: u32) -> Placement {
+        Placement { img_rows: rows, src_origin: 0, dst_base: 0 }
+    }
+}
+
+/// A band of output rows of a device-resident job: its rows, the source
+/// window it binds (aligned start, end, in bytes) and its output window
+/// (aligned start, the bytes from there to its first output).
+struct Band {
+    rows: (usize, usize),
+    src: (u64, u64),
+    dst: (u64, u64),
+}
+
+fn dst_end(b: &Band, dw: usize) -> u64 {
+    b.dst.0 + b.dst.1 + ((b.rows.1 - b.rows.0) * dw) as u64 * PIXEL
+}
+
+fn window(buffer: &wgpu::Buffer, (start, end): (u64, u64)) -> wgpu::BufferBinding<'_> {
+    wgpu::BufferBinding { buffer, offset: start, size: std::num::NonZeroU64::new(end - start) }
+}
+
+/// Splits a device-resident job's output rows into bands whose source rows
+/// (those their footprints read, after edge mapping) and outputs each fit
+/// one binding, halving a band that does not.
+fn bands(pp: &PolarPlan, (sw, sh): (usize, usize), align: u64, l: &TileLimits) -> Result<Vec<Band>, GpuError> {
+    let dw = pp.x.reaches.len();
+    let row_bytes = sw as u64 * PIXEL;
+    let mut out = Vec::new();
+    let mut todo = vec![(0, pp.y.reaches.len())];
+    while let Some((r0, r1)) = todo.pop() {
+        let (y0, y1) = pp.y.span(r0..r1);
+        let (a, b) = source_rows(pp.edge, y0, y1, sh as i64);
+        let s0 = a as u64 * row_bytes;
+        let src = (s0 - s0 % align, (b as u64 * row_bytes).max(s0 - s0 % align + PIXEL));
+        let d0 = (r0 * dw) as u64 * PIXEL;
+        let dst = (d0 - d0 % align, d0 % align);
+        let band = Band { rows: (r0, r1), src, dst };
+        let fits = src.1 - src.0 <= l.max_binding_bytes
+            && dst_end(&band, dw) - dst.0 <= l.max_binding_bytes
+            && ((r1 - r0) as u64).div_ceil(8) <= u64::from(l.max_groups);
+        if fits {
+            out.push(band);
+        } else if r1 - r0 > 1 {
+            let m = r0 + (r1 - r0) / 2;
+            todo.push((m, r1));
+            todo.push((r0, m));
+        } else {
+            return Err(GpuError::TooLarge(format!(
+                "output row {r0} of the polar job reads source rows {a}..{b} ({} bytes), past one binding \
+                 of {} bytes{}: run() tiles it from a host image",
+                src.1 - src.0,
+                l.max_binding_bytes,
+                if pp.edge == EdgeMode::Wrap { " (wrap edges reach the far side)" } else { "" }
+            )));
+        }
+    }
+    Ok(out)
+}
+
+/// The source rows `[a, b)` that input rows `[y0, y1)` read under `edge`.
+fn source_rows(edge: EdgeMode, y0: i64, y1: i64, h: i64) -> (i64, i64) {
+    if edge == EdgeMode::Zero || (y0 >= 0 && y1 <= h) {
+        let (a, b) = (y0.clamp(0, h), y1.clamp(0, h));
+        return (a, b.max(a));
+    }
+    let (mut a, mut b) = (h, 0);
+    for y in y0..y1 {
+        let m = edge.map(y, h);
+        a = a.min(m);
+        b = b.max(m + 1);
+    }
+    (a, b.max(a))
 }
 
 /// A polar pass bound to its buffers, ready to record.

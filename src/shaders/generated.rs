@@ -193,6 +193,7 @@ pub mod polar {
             Override { name: "REFERENCE", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
             Override { name: "PARTIAL", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
             Override { name: "ANTIRING", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
+            Override { name: "ZERO", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
         ],
         params_size: 80,
     };
@@ -235,12 +236,12 @@ pub mod polar {
         pub antiring: f32,
         /// Offset 64: the main lobe's radius (the kernel's first zero), kernel units.
         pub ar_radius: f32,
-        /// Offset 68.
-        pub pad0: u32,
-        /// Offset 72.
-        pub pad1: u32,
-        /// Offset 76.
-        pub pad2: u32,
+        /// Offset 68: rows of the image that EDGE maps over (src\_rows for a rectangle).
+        pub img_rows: u32,
+        /// Offset 72: index in src of image pixel (0, 0), which may lie outside a band.
+        pub src_origin: i32,
+        /// Offset 76: index in dst of this tile's first output.
+        pub dst_base: u32,
     }
 
     /// Every override, typed; `Default` is the shader's own defaults.
@@ -267,6 +268,9 @@ pub mod polar {
         /// the soft range of its main lobe's taps, by params.antiring (libplacebo's
         /// polar anti-ringing; under PARTIAL the four range sums follow the raw sums)
         pub antiring: bool,
+        /// `ZERO`: taps outside the image
+        /// read 0 (zero edges on a bound image, with EDGE = 0)
+        pub zero: bool,
     }
 
     impl Default for Overrides {
@@ -277,6 +281,7 @@ pub mod polar {
                 reference: false,
                 partial: false,
                 antiring: false,
+                zero: false,
             }
         }
     }
@@ -284,13 +289,14 @@ pub mod polar {
     impl Overrides {
         /// The pipeline constants, every override set by name (booleans as 0
         /// or 1); a value outside its range is the caller's bug.
-        pub fn constants(&self) -> [(&'static str, f64); 5] {
+        pub fn constants(&self) -> [(&'static str, f64); 6] {
             [
                 ("EDGE", f64::from(self.edge.code())),
                 ("NONFINITE", f64::from(self.nonfinite.code())),
                 ("REFERENCE", f64::from(u8::from(self.reference))),
                 ("PARTIAL", f64::from(u8::from(self.partial))),
                 ("ANTIRING", f64::from(u8::from(self.antiring))),
+                ("ZERO", f64::from(u8::from(self.zero))),
             ]
         }
     }

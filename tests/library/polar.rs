@@ -220,6 +220,17 @@ fn polar_stored_rgba8_matches_the_twin_within_one_lsb_in_both_lights() {
     }
 }
 
+/// Runs a prepared job and reads its RGBA f32 output (`out`, or the job's own).
+fn read_job(job: &nyquist::gpu::PreparedJob, out: Option<&wgpu::Buffer>, (w, h): Size) -> Image<f64> {
+    let ctx = gpu().context();
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    job.encode(&mut encoder);
+    let buf = out.or(job.output()).expect("an output buffer");
+    let flat: Vec<f32> = ctx.read_buffer(encoder, buf, w * h * 4).unwrap();
+    let pixels = flat.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+    Image { width: w, height: h, pixels }.convert::<f64>()
+}
+
 #[test]
 fn a_device_resident_polar_job_maps_edges_in_the_shader_as_the_host_gathers_them() {
     use nyquist::gpu::DeviceSource;
@@ -231,10 +242,14 @@ fn a_device_resident_polar_job_maps_edges_in_the_shader_as_the_host_gathers_them
         contents: bytemuck::cast_slice(&input.pixels),
         usage: wgpu::BufferUsages::STORAGE,
     });
+    // Bindings of 20 source rows force bands, each binding a window of the
+    // buffers that starts off the rows (offsets are aligned down).
+    let mut banded = GpuResampler::with_tuning(ctx, Tuning::for_adapter(&ctx.info));
+    banded.limits_mut().max_binding_bytes = 16 * 37 * 20;
     let k = Kernel::resolve(Some("ewa-lanczossharp"), &FilterParams::default(), "mitchell").unwrap();
-    for edge in [EdgeMode::Renormalise, EdgeMode::Clamp, EdgeMode::Reflect, EdgeMode::Wrap] {
-        for (dst, antiring) in [((15, 11), 0.0), ((80, 61), 0.7)] {
-            let spec = ResizeSpec { edge, antiring, ..ResizeSpec::new(k, (37, 29), dst) };
+    for edge in EdgeMode::ALL {
+        for (dst, antiring, crop) in [((15, 11), 0.0, None), ((80, 61), 0.7, Some([-3.5, 2.0, 40.0, 20.0]))] {
+            let spec = ResizeSpec { edge, antiring, crop, ..ResizeSpec::new(k, (37, 29), dst) };
             let plan = Plan::new(&spec).unwrap();
             let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("polar test dst"),
@@ -242,24 +257,45 @@ fn a_device_resident_polar_job_maps_edges_in_the_shader_as_the_host_gathers_them
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             });
-            let job = gpu().prepare(&plan, DeviceSource::Buffer { channels: 4, src: &src, dst: &out }).unwrap();
-            let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
-            job.encode(&mut encoder);
-            let flat: Vec<f32> = ctx.read_buffer(encoder, &out, dst.0 * dst.1 * 4).unwrap();
-            let pixels = flat.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
-            let device = Image { width: dst.0, height: dst.1, pixels }.convert::<f64>();
             let host = gpu().run(&plan, &input).unwrap().convert::<f64>();
-            let e = max_abs_diff(&host, &device);
-            assert!(e < 1e-6, "{} {dst:?}: the device-resident job differs from the host's by {e:e}", edge.name());
+            let name = edge.name();
+            let buffer = DeviceSource::Buffer { channels: 4, src: &src, dst: &out };
+            let whole = gpu().prepare(&plan, buffer).unwrap();
+            let e = max_abs_diff(&host, &read_job(&whole, Some(&out), dst));
+            assert!(e < 1e-6, "{name} {dst:?}: the device-resident job differs from the host's by {e:e}");
+            if edge != EdgeMode::Wrap {
+                let job = banded.prepare(&plan, buffer).unwrap();
+                assert!(job.step_names().len() > 2, "{name} {dst:?}: {:?}", job.step_names());
+                let e = max_abs_diff(&host, &read_job(&job, Some(&out), dst));
+                assert!(e < 1e-6, "{name} {dst:?}: the banded job differs from the host's by {e:e}");
+            }
+            let from_host = banded.prepare(&plan, DeviceSource::Host(&input));
+            if edge == EdgeMode::Wrap {
+                // Wrapped top and bottom rows read both ends: no band fits.
+                let e = from_host.unwrap_err().to_string();
+                assert!(e.contains("wrap edges reach the far side"), "{e}");
+            } else {
+                let e = max_abs_diff(&host, &read_job(&from_host.unwrap(), None, dst));
+                assert!(e < 1e-6, "{name} {dst:?}: the job from a host image differs from run() by {e:e}");
+            }
         }
     }
-    // Zero edges and other channel counts are refused in words.
-    let zero = Plan::new(&ResizeSpec { edge: EdgeMode::Zero, ..ResizeSpec::new(k, (37, 29), (15, 11)) }).unwrap();
-    let e = gpu().prepare(&zero, DeviceSource::Buffer { channels: 4, src: &src, dst: &src }).unwrap_err();
-    assert!(e.to_string().contains("zero"), "{e}");
+    // Other channel counts, textures and short buffers are refused in words.
     let plan = Plan::new(&ResizeSpec::new(k, (37, 29), (15, 11))).unwrap();
     let e = gpu().prepare(&plan, DeviceSource::Buffer { channels: 1, src: &src, dst: &src }).unwrap_err();
     assert!(e.to_string().contains("4 channels"), "{e}");
+    let big = Plan::new(&ResizeSpec::new(k, (37, 29), (150, 110))).unwrap();
+    let e = gpu().prepare(&big, DeviceSource::Buffer { channels: 4, src: &src, dst: &src }).unwrap_err();
+    assert!(e.to_string().contains("the output buffer holds"), "{e}");
+    let tex = gpu().source_texture((37, 29), wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&input.pixels));
+    let source = DeviceSource::Texture {
+        src: &tex,
+        rgba8_out: false,
+        conv: Default::default(),
+        guard: nyquist::plan::TapGuard::Propagate,
+    };
+    let e = gpu().prepare(&plan, source).unwrap_err();
+    assert!(e.to_string().contains("not textures"), "{e}");
 }
 
 #[test]

@@ -21,7 +21,9 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
     let ctx = GpuContext::new()?;
     let mut notes = vec![
         format!("adapter: {}", ctx.describe()),
-        "device-resident: polar from an RGBA f32 buffer, separable from its source texture (RGBA32F jobs only)".into(),
+        "device-resident: polar from an RGBA f32 buffer in bands of rows, separable from its source texture \
+         (RGBA32F jobs only: polar jobs read no RGBA8 textures)"
+            .into(),
     ];
     let gpu = GpuResampler::new(&ctx);
     let n = if cfg.quick { 1024 } else { 4096 };
@@ -109,6 +111,11 @@ fn polar_resident(
     runs: usize,
 ) -> Result<f64, BenchError> {
     use wgpu::util::DeviceExt;
+    let (bytes, most) = ((src.pixels.len() * 16) as u64, ctx.device.limits().max_buffer_size);
+    if bytes > most {
+        let why = format!("the source needs a buffer of {bytes} bytes, past the device's {most}");
+        return Err(BenchError::Gpu(nyquist::gpu::GpuError::TooLarge(why)));
+    }
     let sb = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("bench polar src"),
         contents: bytemuck::cast_slice(&src.pixels),

@@ -8,6 +8,7 @@ use crate::gpu::image_pass::{Conv, ImageJob, Rgba8Conv};
 use crate::gpu::GpuError;
 use crate::image::Image;
 use crate::plan::{Plan, TapGuard};
+use wgpu::util::DeviceExt;
 
 /// What a device-resident job reads, and where it writes.
 #[derive(Debug, Clone, Copy)]
@@ -15,7 +16,9 @@ pub enum DeviceSource<'a> {
     /// `channels` (1 to 4) interleaved f32 per pixel in a storage buffer,
     /// row-major and premultiplied, written into `dst` in the same layout
     /// (the buffer path: the plan must [fit](GpuResampler::fits_direct)
-    /// one binding; NaN and infinity are checked at every tap).
+    /// one binding; NaN and infinity are checked at every tap). A polar
+    /// plan takes 4 channels and runs in bands of rows, so its images may
+    /// exceed a binding.
     Buffer {
         /// Channels per pixel.
         channels: u32,
@@ -42,8 +45,9 @@ pub enum DeviceSource<'a> {
         guard: TapGuard,
     },
     /// Working values (linear, premultiplied RGBA) on the host, uploaded
-    /// once into a texture the job keeps; scanned, so that the plan's
-    /// [`NonFinite`](crate::plan::NonFinite) policy picks the kernels.
+    /// once into a texture the job keeps (a buffer, for a polar plan);
+    /// scanned, so that the plan's [`NonFinite`](crate::plan::NonFinite)
+    /// policy picks the kernels.
     Host(&'a Image<f32>),
 }
 
@@ -69,21 +73,38 @@ impl PreparedJob {
     /// The names of the dispatches and copies it records, in order.
     pub fn step_names(&self) -> Vec<&'static str> {
         match self {
-            PreparedJob::Buffers(j) => vec!["resample"; j.pass_count()],
+            PreparedJob::Buffers(j) => j.pass_names(),
             PreparedJob::Image(j, _) => j.step_names(),
         }
     }
 
     /// The buffer the job writes where it owns one (rows
     /// [`ImageJob::stride`] pixels apart, 16 bytes per pixel, or 4 for
-    /// RGBA8); `None` where it writes the
-    /// caller's buffer.
+    /// RGBA8; a polar job from a host image writes RGBA f32 rows its width
+    /// apart); `None` where it writes the caller's buffer.
     pub fn output(&self) -> Option<&wgpu::Buffer> {
         match self {
-            PreparedJob::Buffers(_) => None,
+            PreparedJob::Buffers(j) => j.out.as_ref(),
             PreparedJob::Image(j, _) => Some(&j.out),
         }
     }
+}
+
+/// The tap guard for a host image the job scans: an error under
+/// [`NonFinite::Error`](crate::plan::NonFinite::Error) where it holds a NaN
+/// or infinity, and no checks where it holds none.
+fn scanned_guard(plan: &Plan, img: &Image<f32>) -> Result<TapGuard, GpuError> {
+    if (img.width, img.height) != plan.spec.src {
+        return Err(GpuError::Unsupported(format!(
+            "the image is {}x{}, the plan's source {}x{}",
+            img.width, img.height, plan.spec.src.0, plan.spec.src.1
+        )));
+    }
+    let bad = img.first_nonfinite();
+    if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
+        return Err(GpuError::NonFinite(x, y));
+    }
+    Ok(plan.spec.nonfinite.guard(bad.is_some()))
 }
 
 impl GpuResampler {
@@ -98,13 +119,37 @@ impl GpuResampler {
                         "device-resident polar jobs take RGBA buffers (4 channels), got {channels}"
                     )));
                 }
-                let polar = self.polar.get_or_init(|| crate::gpu::polar::GpuPolar::new(&self.ctx));
-                let p = polar.prepare(plan, src, dst, &self.limits)?;
-                let pass = RecordedPass { pipeline: p.pipeline, bind: p.bind, groups: p.groups, label: "polar" };
-                Ok(PreparedJob::Buffers(DeviceJob { passes: vec![pass], _buffers: p.buffers }))
+                // Device data cannot be scanned: check every tap (Error acts as Propagate).
+                let guard = plan.spec.nonfinite.guard(true);
+                Ok(PreparedJob::Buffers(self.prepare_polar(plan, (src, dst), guard, Vec::new(), None)?))
             }
-            _ if plan.is_polar() => Err(GpuError::Unsupported(
-                "polar jobs run on host images (GpuResampler::run) or RGBA buffers (DeviceSource::Buffer)".into(),
+            DeviceSource::Host(img) if plan.is_polar() => {
+                let guard = scanned_guard(plan, img)?;
+                let d = &self.ctx.device;
+                let bytes = |px: usize| px as u64 * 16;
+                let (need, most) =
+                    (bytes(img.pixels.len()).max(bytes(plan.spec.dst.0 * plan.spec.dst.1)), d.limits().max_buffer_size);
+                if need > most {
+                    return Err(GpuError::TooLarge(format!(
+                        "the polar job's images need buffers of {need} bytes, past the device's {most}: run() tiles it"
+                    )));
+                }
+                let src = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("polar job source"),
+                    contents: bytemuck::cast_slice(&img.pixels),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+                let out = d.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("polar job output"),
+                    size: crate::gpu::context::buffer_size(bytes(plan.spec.dst.0 * plan.spec.dst.1)),
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                });
+                let job = self.prepare_polar(plan, (&src, &out), guard, vec![src.clone()], Some(out.clone()))?;
+                Ok(PreparedJob::Buffers(job))
+            }
+            DeviceSource::Texture { .. } if plan.is_polar() => Err(GpuError::Unsupported(
+                "polar jobs read RGBA f32 buffers or host images, not textures: copy the texture into a buffer".into(),
             )),
             DeviceSource::Buffer { channels, src, dst } => {
                 if !(1..=4).contains(&channels) {
@@ -122,22 +167,12 @@ impl GpuResampler {
             }
             DeviceSource::Host(img) => {
                 self.check_image_path(plan)?;
-                if (img.width, img.height) != plan.spec.src {
-                    return Err(GpuError::Unsupported(format!(
-                        "the image is {}x{}, the plan's source {}x{}",
-                        img.width, img.height, plan.spec.src.0, plan.spec.src.1
-                    )));
-                }
-                let bad = img.first_nonfinite();
-                if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
-                    return Err(GpuError::NonFinite(x, y));
-                }
+                let guard = scanned_guard(plan, img)?;
                 let tex = self.image.source_texture(
                     plan.spec.src,
                     wgpu::TextureFormat::Rgba32Float,
                     bytemuck::cast_slice(&img.pixels),
                 );
-                let guard = plan.spec.nonfinite.guard(bad.is_some());
                 let job = self.image.prepare(plan, &tex, None, Conv::default(), guard, &self.limits)?;
                 Ok(PreparedJob::Image(job, Some(tex)))
             }
@@ -166,6 +201,29 @@ impl GpuResampler {
         self.textures
             .get_or_init(|| crate::gpu::TextureResampler::new(&self.ctx.device))
             .encode(encoder, src, dst, params)
+    }
+
+    /// A polar job over `src` into `dst` (RGBA f32), keeping `keep` alive
+    /// and owning `out` where it is the job's.
+    fn prepare_polar(
+        &self,
+        plan: &Plan,
+        buffers: (&wgpu::Buffer, &wgpu::Buffer),
+        guard: TapGuard,
+        keep: Vec<wgpu::Buffer>,
+        out: Option<wgpu::Buffer>,
+    ) -> Result<DeviceJob, GpuError> {
+        let polar = self.polar.get_or_init(|| crate::gpu::polar::GpuPolar::new(&self.ctx));
+        let mut buffers_kept = keep;
+        let passes = polar
+            .prepare(plan, buffers, guard, &self.limits)?
+            .into_iter()
+            .map(|p| {
+                buffers_kept.extend(p.buffers);
+                RecordedPass { pipeline: p.pipeline, bind: p.bind, groups: p.groups, label: "polar" }
+            })
+            .collect();
+        Ok(DeviceJob { passes, _buffers: buffers_kept, out })
     }
 
     fn check_image_path(&self, plan: &Plan) -> Result<(), GpuError> {

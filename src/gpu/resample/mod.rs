@@ -81,6 +81,8 @@ impl RecordedPass {
 pub struct DeviceJob {
     passes: Vec<RecordedPass>,
     _buffers: Vec<wgpu::Buffer>,
+    /// The output where the job owns it (a polar job from a host image).
+    out: Option<wgpu::Buffer>,
 }
 
 impl DeviceJob {
@@ -92,9 +94,15 @@ impl DeviceJob {
         }
     }
 
-    /// Number of compute passes it records: 1 or 2.
+    /// Number of compute passes it records: 1 or 2 for separable jobs,
+    /// one per band of output rows for polar ones.
     pub fn pass_count(&self) -> usize {
         self.passes.len()
+    }
+
+    /// The names of the passes it records, in order.
+    pub fn pass_names(&self) -> Vec<&'static str> {
+        self.passes.iter().map(|p| p.label).collect()
     }
 }
 
@@ -611,7 +619,7 @@ impl GpuResampler {
             current = target;
             (w, h) = (nw, nh);
         }
-        Ok(DeviceJob { passes, _buffers: buffers })
+        Ok(DeviceJob { passes, _buffers: buffers, out: None })
     }
 
     /// Submits `encoder` with a copy of `buf`, waits, and returns the
