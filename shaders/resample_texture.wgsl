@@ -41,6 +41,9 @@
 //     tables keep indices in range), 1 clamp, 2 reflect, 3 wrap
 //   override PREMULTIPLY: bool = false   range false..=true: multiply colour
 //     by alpha on load and divide after filtering (alpha < 0.5/255 gives 0)
+//   override ENCODE: bool = false   range false..=true: encode colour to sRGB
+//     after filtering (linear-light work stored as sRGB codes in an rgba8unorm
+//     texture, which cannot be an -srgb storage texture)
 //   override REFERENCE: bool = false   range false..=true: sum each row as
 //     differences from its middle tap (common/reference.wgsl), so that a
 //     flat region comes back exactly; only where every row's weights sum
@@ -73,6 +76,7 @@ struct Params {
 
 override EDGE: u32 = 0u;
 override PREMULTIPLY: bool = false;
+override ENCODE: bool = false;
 override REFERENCE: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -143,6 +147,33 @@ fn reference(v: vec4<f32>) -> vec4<f32> {
     }
     return select(v, vec4<f32>(0.0), nonfinite(v));
 }
+// The sRGB encoding of a linear value, odd about 0 (as crate::color).
+fn encode(v: f32) -> f32 {
+    let a = abs(v);
+    var e = a * 12.92;
+    if (a > 0.0031308) {
+        e = 1.055 * pow(a, 1.0 / 2.4) - 0.055;
+    }
+    return select(e, -e, v < 0.0);
+}
+
+// The linear value of an sRGB-encoded one (as crate::color::srgb_to_linear).
+fn to_linear(e: f32) -> f32 {
+    if (e <= 0.04045) {
+        return e / 12.92;
+    }
+    return pow((e + 0.055) / 1.055, 2.4);
+}
+
+// Clamps to [0, 1] and rounds to a code of 0 ..= max (255 or 65535), ties
+// away from zero; NaN gives 0 (found from the bits). The fraction test is
+// exact where adding 0.5 could round a value just under a tie up.
+fn quantise(v: f32, max: f32) -> u32 {
+    let is_nan = (bitcast<u32>(v) & 0x7fffffffu) > 0x7f800000u;
+    let x = select(clamp(v, 0.0, 1.0), 0.0, is_nan) * max;
+    let f = floor(x);
+    return u32(f) + select(0u, 1u, x - f >= 0.5);
+}
 
 fn load(x: i32, y: i32) -> vec4<f32> {
     let p = textureLoad(src, vec2<i32>(x, y), 0);
@@ -178,12 +209,16 @@ fn vertical_value(gid: vec3<u32>) -> vec4<f32> {
         let m = u32(first + i32(t) - params.v0);
         sum = sum + weights_v[row.z + t] * (mid[m * params.dst_width + gid.x] - r);
     }
-    let acc = r + sum;
+    var acc = r + sum;
     if (PREMULTIPLY) {
         if (acc.a < 0.5 / 255.0) {
-            return vec4<f32>(0.0, 0.0, 0.0, acc.a);
+            acc = vec4<f32>(0.0, 0.0, 0.0, acc.a);
+        } else {
+            acc = vec4<f32>(acc.rgb / acc.a, acc.a);
         }
-        return vec4<f32>(acc.rgb / acc.a, acc.a);
+    }
+    if (ENCODE) {
+        return vec4<f32>(encode(acc.r), encode(acc.g), encode(acc.b), acc.a);
     }
     return acc;
 }

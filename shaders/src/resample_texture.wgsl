@@ -41,6 +41,9 @@
 //     tables keep indices in range), 1 clamp, 2 reflect, 3 wrap
 //   override PREMULTIPLY: bool = false   range false..=true: multiply colour
 //     by alpha on load and divide after filtering (alpha < 0.5/255 gives 0)
+//   override ENCODE: bool = false   range false..=true: encode colour to sRGB
+//     after filtering (linear-light work stored as sRGB codes in an rgba8unorm
+//     texture, which cannot be an -srgb storage texture)
 //   override REFERENCE: bool = false   range false..=true: sum each row as
 //     differences from its middle tap (common/reference.wgsl), so that a
 //     flat region comes back exactly; only where every row's weights sum
@@ -73,6 +76,7 @@ struct Params {
 
 override EDGE: u32 = 0u;
 override PREMULTIPLY: bool = false;
+override ENCODE: bool = false;
 override REFERENCE: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -89,6 +93,7 @@ override REFERENCE: bool = false;
 // #include edge.wgsl
 // #include nonfinite.wgsl
 // #include reference.wgsl
+// #include srgb.wgsl
 
 fn load(x: i32, y: i32) -> vec4<f32> {
     let p = textureLoad(src, vec2<i32>(x, y), 0);
@@ -124,12 +129,16 @@ fn vertical_value(gid: vec3<u32>) -> vec4<f32> {
         let m = u32(first + i32(t) - params.v0);
         sum = sum + weights_v[row.z + t] * (mid[m * params.dst_width + gid.x] - r);
     }
-    let acc = r + sum;
+    var acc = r + sum;
     if (PREMULTIPLY) {
         if (acc.a < 0.5 / 255.0) {
-            return vec4<f32>(0.0, 0.0, 0.0, acc.a);
+            acc = vec4<f32>(0.0, 0.0, 0.0, acc.a);
+        } else {
+            acc = vec4<f32>(acc.rgb / acc.a, acc.a);
         }
-        return vec4<f32>(acc.rgb / acc.a, acc.a);
+    }
+    if (ENCODE) {
+        return vec4<f32>(encode(acc.r), encode(acc.g), encode(acc.b), acc.a);
     }
     return acc;
 }

@@ -536,7 +536,9 @@ impl Filter {
                 }
                 Filter::WindowedSinc { window: Window::Lanczos, lobes: n as u32 }
             }
-            "hann" | "hamming" | "blackman" | "welch" | "kaiser" => windowed(Window::parse(&lname, beta)?, 3)?,
+            "hann" | "hanning" | "hamming" | "blackman" | "welch" | "kaiser" => {
+                windowed(Window::parse(&lname, beta)?, 3)?
+            }
             "box" => Filter::Box,
             "nearest" | "point" => Filter::Nearest,
             "triangle" | "linear" | "bilinear" | "tent" => Filter::Triangle,

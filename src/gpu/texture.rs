@@ -40,6 +40,10 @@ pub struct TextureParams {
     /// Multiply colour by alpha before filtering and divide after (for
     /// straight-alpha textures; leave false for premultiplied or opaque).
     pub premultiply: bool,
+    /// Encode colour to sRGB after filtering: linear-light work whose
+    /// `Rgba8Unorm` destination holds sRGB codes (a storage texture cannot
+    /// be `Rgba8UnormSrgb`).
+    pub encode: bool,
     /// Source window `(x, y, w, h)` in source pixels; `None` is all of it.
     pub crop: Option<[f64; 4]>,
     /// Sub-pixel shift of every output centre, in source pixels.
@@ -61,6 +65,7 @@ impl TextureParams {
             filter,
             edge: EdgeMode::default(),
             premultiply: false,
+            encode: false,
             crop: None,
             shift: (0.0, 0.0),
             src_mip_level: 0,
@@ -126,7 +131,7 @@ pub struct TextureResampler {
     module: wgpu::ShaderModule,
     h_layout: wgpu::BindGroupLayout,
     v_layouts: HashMap<wgpu::TextureFormat, wgpu::BindGroupLayout>,
-    pipelines: Pipelines<(&'static str, EdgeMode, bool)>,
+    pipelines: Pipelines<(&'static str, EdgeMode, bool, bool)>,
     tables: Tables<TableKey, Arc<GeometryTables>>,
     /// Band shaping limits (the intermediate band must fit one binding).
     limits: TileLimits,
@@ -233,9 +238,9 @@ impl TextureResampler {
         entry: &'static str,
         layout: &wgpu::BindGroupLayout,
         edge: EdgeMode,
-        premul: bool,
+        (premul, encode): (bool, bool),
     ) -> wgpu::ComputePipeline {
-        self.pipelines.get((entry, edge, premul), || {
+        self.pipelines.get((entry, edge, premul, encode), || {
             let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
                 bind_group_layouts: &[Some(layout)],
@@ -243,7 +248,7 @@ impl TextureResampler {
             });
             // Every table of one edge mode sums to 1 but the zero mode's.
             let reference = edge != EdgeMode::Zero;
-            let constants = Overrides { edge: edge.shader_code(), premultiply: premul, reference }.constants();
+            let constants = Overrides { edge: edge.shader_code(), premultiply: premul, encode, reference }.constants();
             compute_pipeline(&self.device, &pl, &self.module, entry, &constants)
         })
     }
@@ -328,8 +333,8 @@ impl TextureResampler {
         let (dw, dh) = spec.dst;
         let edge = spec.edge;
         let v_layout = &self.v_layouts[&dst_format];
-        let h_pipe = self.pipeline("horizontal", &self.h_layout, edge, params.premultiply);
-        let v_pipe = self.pipeline(entry, v_layout, edge, params.premultiply);
+        let h_pipe = self.pipeline("horizontal", &self.h_layout, edge, (params.premultiply, false));
+        let v_pipe = self.pipeline(entry, v_layout, edge, (params.premultiply, params.encode));
         // Row bands: each band's intermediate must fit one binding and one
         // dispatch's rows.
         let max_rows_mid =

@@ -705,6 +705,7 @@ pub mod resample_texture {
         overrides: &[
             Override { name: "EDGE", ty: "u32", default: 0.0, min: 0.0, max: 3.0 },
             Override { name: "PREMULTIPLY", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
+            Override { name: "ENCODE", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
             Override { name: "REFERENCE", ty: "bool", default: 0.0, min: 0.0, max: 1.0 },
         ],
         params_size: 32,
@@ -741,6 +742,10 @@ pub mod resample_texture {
         /// `PREMULTIPLY`: multiply colour
         /// by alpha on load and divide after filtering (alpha \< 0.5/255 gives 0)
         pub premultiply: bool,
+        /// `ENCODE`: encode colour to sRGB
+        /// after filtering (linear-light work stored as sRGB codes in an rgba8unorm
+        /// texture, which cannot be an -srgb storage texture)
+        pub encode: bool,
         /// `REFERENCE`: sum each row as
         /// differences from its middle tap (common/reference.wgsl), so that a
         /// flat region comes back exactly; only where every row's weights sum
@@ -753,6 +758,7 @@ pub mod resample_texture {
             Overrides {
                 edge: super::codes::Edge::InRange,
                 premultiply: false,
+                encode: false,
                 reference: false,
             }
         }
@@ -761,10 +767,11 @@ pub mod resample_texture {
     impl Overrides {
         /// The pipeline constants, every override set by name (booleans as 0
         /// or 1); a value outside its range is the caller's bug.
-        pub fn constants(&self) -> [(&'static str, f64); 3] {
+        pub fn constants(&self) -> [(&'static str, f64); 4] {
             [
                 ("EDGE", f64::from(self.edge.code())),
                 ("PREMULTIPLY", f64::from(u8::from(self.premultiply))),
+                ("ENCODE", f64::from(u8::from(self.encode))),
                 ("REFERENCE", f64::from(u8::from(self.reference))),
             ]
         }

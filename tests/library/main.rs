@@ -20,3 +20,4 @@ mod ringing;
 mod shader_sources;
 mod shaders;
 mod stored_layouts;
+mod web_golden;

@@ -173,6 +173,32 @@ fn texture_api_premultiplies_straight_alpha_when_asked() {
     }
 }
 
+#[test]
+fn texture_api_encodes_linear_light_into_srgb_codes_within_one_code() {
+    let ctx = gpu().context();
+    let input = random_image(31, 27, 8);
+    let src = texture(ctx, &input);
+    let dst = storage_texture(ctx, 17, 40, wgpu::TextureFormat::Rgba8Unorm, 1);
+    let mut params = TextureParams::new(Filter::CATMULL_ROM);
+    params.premultiply = true;
+    params.encode = true;
+    let r = TextureResampler::new(&ctx.device);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    r.encode(&mut enc, &src.create_view(&Default::default()), &dst.create_view(&Default::default()), &params).unwrap();
+    let got = read(ctx, &dst, enc);
+    let plan = Plan::new(&ResizeSpec::new(Filter::CATMULL_ROM, (31, 27), (17, 40))).unwrap();
+    let cpu = nyquist::resize::resample_cpu(&plan, input);
+    let code = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round();
+    let mut worst = 0.0f64;
+    for (p, q) in cpu.pixels.iter().zip(&got.pixels) {
+        for c in 0..4 {
+            let want = if c == 3 { code(p[3]) } else { code(nyquist::color::linear_to_srgb(p[c])) };
+            worst = worst.max((want - (q[c] * 255.0).round()).abs());
+        }
+    }
+    assert!(worst <= 1.0, "the encoded texture is {worst} codes from the CPU's");
+}
+
 fn example_binary() -> PathBuf {
     // target/<profile>/deps/embedding-… → target/<profile>/examples/embed
     let exe = std::env::current_exe().unwrap();
