@@ -6,7 +6,7 @@ CARGO ?= cargo
 # wgpu/Mesa warn when this is unset; any private directory will do.
 export XDG_RUNTIME_DIR ?= /tmp/nyquist-xdg-$(shell id -u)
 
-.PHONY: demo test build build-deps vulkan deps fmt clippy unit python wheel pytest shaders clean-out
+.PHONY: demo test build build-deps vulkan deps fmt clippy unit python wheel pytest shaders web web-test web-bench web-golden clean-out
 
 demo: vulkan build
 	@bash scripts/demo.sh
@@ -39,7 +39,7 @@ unit:
 	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
 	$(CARGO) test
 
-test: deps fmt clippy unit pytest
+test: deps fmt clippy unit pytest web-test
 
 # The Python package (python/): a venv under target/ filled from PyPI
 # (maturin, numpy, pytest, Pillow, Ray Data), and the extension module built
@@ -78,6 +78,28 @@ pytest: python
 # generated file is stale).
 shaders:
 	NYQUIST_WRITE_SHADERS=1 $(CARGO) test --test library shader_sources::
+
+# The browser package (web/): npm dependencies, then web/dist bundled by
+# esbuild with the exported shaders inlined.
+web:
+	@bash scripts/ensure-web.sh
+	cd web && node build.mjs
+
+# Its tests: the planner against the Rust tables (node), and the package and
+# page in headless Chromium against the CLI built by `cargo test`.
+web-test: web
+	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
+	test -x $(TARGET_DIR)/debug/nyquist || $(CARGO) build --bin nyquist
+	cd web && NYQUIST_BIN=$(abspath $(TARGET_DIR)/debug/nyquist) node --test test/
+
+# nyquist-webgpu against pica in the same headless Chromium (README table).
+web-bench: web
+	cd web && node bench/run.mjs
+
+# Rewrites web/test/golden/tables.json from the Rust tables
+# (tests/library/web_golden.rs; `make test` fails while it is stale).
+web-golden:
+	NYQUIST_WRITE_WEB_GOLDEN=1 $(CARGO) test --test library web_golden
 
 clean-out:
 	rm -rf out

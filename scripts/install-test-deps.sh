@@ -40,3 +40,5 @@ python3 -c "import PIL; print('Pillow', PIL.__version__)" >&2
 convert -version | head -1 >&2
 # The Dawn (Tint) check of the shaders: node, Mesa EGL/GL ES and the webgpu npm package.
 bash "$here/ensure-dawn.sh"
+# The web package's tests: Debian's chromium and web/'s npm packages.
+bash "$here/ensure-web.sh"
