@@ -119,6 +119,24 @@ test('the package runs at default limits, with a device that grants more, and in
   assert.ok(worst(cli(img, ['--width', '50', '--height', '120', '--filter', 'lanczos3']), plain) <= 1);
 });
 
+test('every kind of source gives the same bytes: ImageData, ImageBitmap, canvas and textures in either sRGB-ness', async () => {
+  // Opaque: a 2-D canvas holds premultiplied colour, exact only where alpha is 1.
+  const img = testCard(37, 29, 3, 11);
+  for (const light of ['linear', 'stored']) {
+    const options = { width: 20, height: 41, filter: 'lanczos3', light };
+    const all = await harness.page.evaluate((w, h, b, o) => resizeEverySource(w, h, b, o), img.width, img.height, Array.from(toRgba(img)), options);
+    for (const [name, bytes] of Object.entries(all)) {
+      assert.deepEqual(bytes, all.imagedata, `${light}: ${name} differs from ImageData`);
+    }
+  }
+  // With alpha, the bitmap (premultiplyAlpha: 'none') is exact too.
+  const rgba = testCard(37, 29, 4, 12);
+  const all = await harness.page.evaluate((w, h, b, o) => resizeEverySource(w, h, b, o), rgba.width, rgba.height, Array.from(rgba.data), { width: 20, filter: 'mitchell' });
+  for (const name of ['bitmap', 'texture rgba8unorm', 'texture rgba8unorm-srgb']) {
+    assert.deepEqual(all[name], all.imagedata, `alpha: ${name} differs from ImageData`);
+  }
+});
+
 test('bad options throw the CLI words', async () => {
   const cases = [
     [{ width: 10, filter: 'lanczoz' }, "unknown filter 'lanczoz'; did you mean 'lanczos'?"],
