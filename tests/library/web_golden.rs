@@ -1,16 +1,17 @@
 //! The web package's planner (`web/src/planner.js`) is held to the Rust
 //! weight tables by a golden file, `web/test/golden/tables.json`: the
 //! tables of every separable filter name and preset over axes that shrink,
-//! grow, crop, shift and cut, under every edge mode, and the words of the
-//! errors bad options give. This test fails when the file is stale;
+//! grow, crop, shift and cut, under every edge mode, the filter table with
+//! its aliases and separable presets, and the words of the errors bad
+//! options give. This test fails when the file is stale;
 //! `make web-golden` (`NYQUIST_WRITE_WEB_GOLDEN=1`) rewrites it. The web
 //! tests (`web/test/planner.test.mjs`) read it.
 
 use std::fmt::Write;
 use std::path::PathBuf;
 
-use nyquist::filter::FilterParams;
-use nyquist::kernel::Kernel;
+use nyquist::filter::{FilterParams, Spelling, ALIASES, FILTERS};
+use nyquist::kernel::{Kernel, PRESETS};
 use nyquist::weights::{AxisSpec, EdgeMode, WeightTable};
 
 /// (name, keyword parameters as JSON, parameters): every separable
@@ -170,6 +171,25 @@ fn golden() -> String {
             .unwrap();
         }
     }
+    s.push_str("\n],\n\"filters\": [\n");
+    let rows: Vec<String> = FILTERS
+        .iter()
+        .map(|f| {
+            let params = quote(&f.params_spelled(Spelling::Keywords));
+            format!("{{\"name\":{},\"params\":{params},\"about\":{}}}", quote(f.name), quote(f.about))
+        })
+        .collect();
+    s.push_str(&rows.join(",\n"));
+    s.push_str("\n],\n\"aliases\": [");
+    let aliases: Vec<String> = ALIASES.iter().map(|(a, n)| format!("[{},{}]", quote(a), quote(n))).collect();
+    s.push_str(&aliases.join(","));
+    s.push_str("],\n\"presets\": [\n");
+    let presets: Vec<String> = PRESETS
+        .iter()
+        .filter(|p| !p.name.starts_with("ewa-"))
+        .map(|p| format!("{{\"name\":{},\"about\":{}}}", quote(p.name), quote(p.about)))
+        .collect();
+    s.push_str(&presets.join(",\n"));
     s.push_str("\n],\n\"errors\": [\n");
     let errs: Vec<String> = errors()
         .into_iter()

@@ -131,3 +131,26 @@ test('names are read case-insensitively with _ as -, and no name means mitchell'
   assert.equal(resolveKernel('lanczossharp').label, 'lanczos3[blur=0.9813]');
   assert.throws(() => resolveKernel('ewa-lanczossharpp'), { message: /did you mean 'ewa-lanczossharp'/ });
 });
+
+test('the filter table, its aliases and the separable presets are the Rust ones, word for word', () => {
+  const js = new Map(filters().map((f) => [f.name, f]));
+  const seen = new Set();
+  for (const row of golden.filters) {
+    for (const name of row.name.split(', ')) {
+      const f = js.get(name);
+      assert.ok(f, `${name} is missing from filters()`);
+      assert.equal(f.about, row.about, name);
+      assert.equal(f.params, row.params, name);
+      seen.add(name);
+    }
+  }
+  for (const [alias, name] of golden.aliases) {
+    assert.ok(js.get(name)?.aliases.includes(alias), `${alias} is not an alias of ${name}`);
+    assert.doesNotThrow(() => resolveKernel(alias), alias);
+  }
+  for (const p of golden.presets) {
+    assert.equal(js.get(p.name)?.about, p.about, p.name);
+    seen.add(p.name);
+  }
+  assert.deepEqual([...js.keys()].filter((n) => !seen.has(n)), [], 'filters() lists names Rust does not');
+});
