@@ -11,11 +11,13 @@ try {
   const r = await page.evaluate((n) => runBench(n), runs);
   if (errors.length) throw new Error(errors.join('\n'));
   console.log(`adapter: ${r.adapter} (Chromium, SwiftShader), ${r.cores} cores; mks2013, medians of ${runs} runs, ms`);
-  console.log('| job | nyquist-webgpu (stored values) | pica | pica ÷ nyquist | nyquist-webgpu (linear light) | planning the tables |');
-  console.log('|---|---|---|---|---|---|');
+  console.log('| job | nyquist-webgpu (stored values) | pica | nyquist ÷ pica (time) | nyquist-webgpu (linear light) | nyquist, bitmap by copyExternalImageToTexture | planning the tables |');
+  console.log('|---|---|---|---|---|---|---|');
   for (const x of r.rows) {
     const f = (v) => v.toFixed(1);
-    console.log(`| ${x.job} | ${f(x.nyquist_stored)} | ${f(x.pica)} | ${(x.pica / x.nyquist_stored).toFixed(2)} | ${f(x.nyquist_linear)} | ${x.plan_ms.toFixed(2)} |`);
+    console.log(
+      `| ${x.job} | ${f(x.nyquist_stored)} | ${f(x.pica)} | ${(x.nyquist_stored / x.pica).toFixed(2)} | ${f(x.nyquist_linear)} | ${f(x.nyquist_copy)} | ${x.plan_ms.toFixed(2)} |`,
+    );
   }
 } finally {
   await browser.close();

@@ -34,6 +34,14 @@ export class Resizer {
     // An intermediate band must fit one storage binding, and its rows one dispatch.
     this.maxMidBytes = Math.min(device.limits.maxStorageBufferBindingSize, device.limits.maxBufferSize);
     this.maxGroups = device.limits.maxComputeWorkgroupsPerDimension;
+    /**
+     * How an ImageBitmap goes up: 'copy' (copyExternalImageToTexture, a
+     * GPU copy on real hardware) or 'frame' (its bytes through a
+     * VideoFrame and writeTexture, 9× faster where the GPU is emulated on
+     * the CPU: docs/performance.md). 'auto' picks 'frame' on CPU adapters.
+     * @type {'auto' | 'copy' | 'frame'}
+     */
+    this.bitmapUpload = 'auto';
   }
 
   /** The pipeline of one entry point under one set of overrides. */
@@ -63,7 +71,7 @@ export class Resizer {
     const kernel = resolveKernel(o.filter, o.params);
     const edge = parseEdge(o.edge);
     const linear = o.light === 'linear';
-    const src = this.upload(source, size, linear);
+    const src = await this.upload(source, size, linear);
     const [dw, dh] = o.size;
     const [cx, cy, cw, ch] = o.crop;
     const axes = [
@@ -211,14 +219,14 @@ export class Resizer {
    * float texture as it is.
    * @returns {{texture: GPUTexture, owned: boolean}}
    */
-  upload(source, [w, h], linear) {
+  async upload(source, [w, h], linear) {
     const d = this.device;
     const format = linear ? 'rgba8unorm-srgb' : 'rgba8unorm';
-    const make = () =>
+    const make = (f = format) =>
       d.createTexture({
         label: 'nyquist source',
         size: [w, h],
-        format,
+        format: f,
         usage: GPUTextureUsage.TEXTURE_BINDING | GPUTextureUsage.COPY_DST | GPUTextureUsage.RENDER_ATTACHMENT,
       });
     if (typeof GPUTexture !== 'undefined' && source instanceof GPUTexture) {
@@ -235,6 +243,10 @@ export class Resizer {
       d.queue.submit([e.finish()]);
       return { texture: t, owned: true };
     }
+    if (typeof ImageBitmap !== 'undefined' && source instanceof ImageBitmap && this.framesUpload()) {
+      const t = await frameUpload(d, source, [w, h], linear, make);
+      if (t) return { texture: t, owned: true };
+    }
     const t = make();
     if (typeof ImageData !== 'undefined' && source instanceof ImageData) {
       d.queue.writeTexture({ texture: t }, source.data, { bytesPerRow: 4 * w }, [w, h]);
@@ -243,6 +255,44 @@ export class Resizer {
       d.queue.copyExternalImageToTexture({ source }, { texture: t, premultipliedAlpha: false }, [w, h]);
     }
     return { texture: t, owned: true };
+  }
+}
+
+Resizer.prototype.framesUpload = function framesUpload() {
+  if (this.bitmapUpload !== 'auto') return this.bitmapUpload === 'frame';
+  return typeof VideoFrame !== 'undefined' && isCpuAdapter(this.device);
+};
+
+/** Whether the device runs on the CPU (SwiftShader, llvmpipe), where GPU copies are emulated. */
+function isCpuAdapter(device) {
+  const info = device.adapterInfo;
+  if (!info) return false;
+  return Boolean(info.isFallbackAdapter) || /swiftshader|llvmpipe|lavapipe/i.test(`${info.architecture} ${info.description} ${info.device}`);
+}
+
+/** VideoFrame pixel formats whose bytes a texture of this format holds as they are. */
+const FRAME_FORMATS = { RGBA: 'rgba8unorm', RGBX: 'rgba8unorm', BGRA: 'bgra8unorm', BGRX: 'bgra8unorm' };
+
+/**
+ * An ImageBitmap's bytes, exactly (straight alpha), through a VideoFrame
+ * and writeTexture; null where the frame's format is not 8-bit RGB.
+ */
+async function frameUpload(d, bitmap, [w, h], linear, make) {
+  const frame = new VideoFrame(bitmap, { timestamp: 0, alpha: 'keep' });
+  try {
+    const base = FRAME_FORMATS[frame.format];
+    if (!base) return null;
+    const bytes = new Uint8Array(frame.allocationSize());
+    const [plane] = await frame.copyTo(bytes);
+    if (frame.format.endsWith('X')) {
+      // The fourth byte is padding: opaque.
+      for (let i = plane.offset + 3; i < bytes.length; i += 4) bytes[i] = 255;
+    }
+    const t = make(linear ? `${base}-srgb` : base);
+    d.queue.writeTexture({ texture: t }, bytes, { offset: plane.offset, bytesPerRow: plane.stride }, [w, h]);
+    return t;
+  } finally {
+    frame.close();
   }
 }
 

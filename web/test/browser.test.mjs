@@ -132,7 +132,7 @@ test('every kind of source gives the same bytes: ImageData, ImageBitmap, canvas 
   // With alpha, the bitmap (premultiplyAlpha: 'none') is exact too.
   const rgba = testCard(37, 29, 4, 12);
   const all = await harness.page.evaluate((w, h, b, o) => resizeEverySource(w, h, b, o), rgba.width, rgba.height, Array.from(rgba.data), { width: 20, filter: 'mitchell' });
-  for (const name of ['bitmap', 'texture rgba8unorm', 'texture rgba8unorm-srgb']) {
+  for (const name of ['bitmap', 'bitmap by copy', 'bitmap by frame', 'texture rgba8unorm', 'texture rgba8unorm-srgb']) {
     assert.deepEqual(all[name], all.imagedata, `alpha: ${name} differs from ImageData`);
   }
 });
