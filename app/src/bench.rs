@@ -260,7 +260,7 @@ pub(crate) fn device_resident(
     format: Format,
     runs: usize,
 ) -> Result<f64, BenchError> {
-    let job = resident_job(gpu, plan, src, src8, format)?;
+    let job = resident_prepared(gpu, plan, src, src8, format)?;
     let submit = || -> Result<(), GpuError> {
         let mut e = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bench") });
         job.encode(&mut e);
@@ -270,7 +270,8 @@ pub(crate) fn device_resident(
     Ok(crate::timing::gpu_median(ctx, runs, submit)?.1)
 }
 
-/// The bench job bound to a device-resident source texture.
+/// The bench job bound to a device-resident source texture, on the image
+/// path.
 fn resident_job(
     gpu: &GpuResampler,
     plan: &Plan,
@@ -278,6 +279,21 @@ fn resident_job(
     src8: &image::RgbaImage,
     format: Format,
 ) -> Result<ImageJob, BenchError> {
+    match resident_prepared(gpu, plan, src, src8, format)? {
+        PreparedJob::Image(job, _) => Ok(job),
+        _ => Err(BenchError::Job("a texture source took another path than the image path".into())),
+    }
+}
+
+/// The bench job bound to a device-resident source texture (a polar plan
+/// converts it for its own passes).
+fn resident_prepared(
+    gpu: &GpuResampler,
+    plan: &Plan,
+    src: &Image<f32>,
+    src8: &image::RgbaImage,
+    format: Format,
+) -> Result<PreparedJob, BenchError> {
     let size = (src.width, src.height);
     let (tex, rgba8, conv) = match format {
         Format::Rgba32f => (
@@ -294,10 +310,7 @@ fn resident_job(
     // The bench made the data and knows it finite: the promise of
     // NONFINITE 2, as the host path gives after its scan.
     let source = DeviceSource::Texture { src: &tex, rgba8_out: rgba8, conv, guard: TapGuard::Unneeded };
-    match gpu.prepare(plan, source)? {
-        PreparedJob::Image(job, _) => Ok(job),
-        PreparedJob::Buffers(_) => Err(BenchError::Job("a texture source took the buffer path".into())),
-    }
+    Ok(gpu.prepare(plan, source)?)
 }
 
 /// Where the time goes: each step of the device-resident 4096² → 2048²

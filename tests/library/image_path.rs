@@ -98,7 +98,7 @@ fn f32_job(r: &GpuResampler, plan: &Plan, input: &Image<f64>, nonfinite: TapGuar
 fn image_job(job: PreparedJob) -> ImageJob {
     match job {
         PreparedJob::Image(job, _) => job,
-        PreparedJob::Buffers(_) => panic!("a texture source took the buffer path"),
+        other => panic!("a texture source took another path: {:?}", other.step_names()),
     }
 }
 

@@ -280,22 +280,69 @@ fn a_device_resident_polar_job_maps_edges_in_the_shader_as_the_host_gathers_them
             }
         }
     }
-    // Other channel counts, textures and short buffers are refused in words.
+    // Other channel counts and short buffers are refused in words.
     let plan = Plan::new(&ResizeSpec::new(k, (37, 29), (15, 11))).unwrap();
     let e = gpu().prepare(&plan, DeviceSource::Buffer { channels: 1, src: &src, dst: &src }).unwrap_err();
     assert!(e.to_string().contains("4 channels"), "{e}");
     let big = Plan::new(&ResizeSpec::new(k, (37, 29), (150, 110))).unwrap();
     let e = gpu().prepare(&big, DeviceSource::Buffer { channels: 4, src: &src, dst: &src }).unwrap_err();
     assert!(e.to_string().contains("the output buffer holds"), "{e}");
+}
+
+#[test]
+fn a_polar_job_from_a_texture_matches_the_host_routes_in_f32_and_stored_rgba8() {
+    use nyquist::gpu::image_pass::Rgba8Conv;
+    use nyquist::gpu::DeviceSource;
+    use nyquist::image_io::{Channels, Depth, Layout, Light};
+    use nyquist::plan::TapGuard;
+    use nyquist::resize::{resize_stored, Engine};
+    let k = Kernel::resolve(Some("ewa-lanczossharp"), &FilterParams::default(), "mitchell").unwrap();
+    // Working values from an Rgba32Float texture: the host run's values.
+    let input = random_image(37, 29, 9).convert::<f32>();
     let tex = gpu().source_texture((37, 29), wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&input.pixels));
-    let source = DeviceSource::Texture {
-        src: &tex,
-        rgba8_out: false,
-        conv: Default::default(),
-        guard: nyquist::plan::TapGuard::Propagate,
-    };
-    let e = gpu().prepare(&plan, source).unwrap_err();
-    assert!(e.to_string().contains("not textures"), "{e}");
+    for dst in [(15, 11), (80, 61)] {
+        let plan = Plan::new(&ResizeSpec::new(k, (37, 29), dst)).unwrap();
+        let source = DeviceSource::Texture {
+            src: &tex,
+            rgba8_out: false,
+            conv: Rgba8Conv::default(),
+            guard: TapGuard::Propagate,
+        };
+        let job = gpu().prepare(&plan, source).unwrap();
+        assert_eq!(job.output_stride(), Some(dst.0));
+        let e = max_abs_diff(&gpu().run(&plan, &input).unwrap().convert::<f64>(), &read_job(&job, None, dst));
+        assert!(e < 1e-6, "{dst:?}: the texture job differs from run() by {e:e}");
+    }
+    // Stored RGBA8 in and out, converted on the device: within 1 LSB of the
+    // CPU reference, in both lights.
+    let mut rng = common::Rng::new(4);
+    let raw: Vec<u8> = (0..37 * 29 * 4).map(|_| (rng.next_u64() >> 56) as u8).collect();
+    let tex8 = gpu().source_texture((37, 29), wgpu::TextureFormat::Rgba8Unorm, &raw);
+    let img = image::DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(37, 29, raw).unwrap());
+    let layout = Layout { channels: Channels::Rgba, depth: Depth::U8 };
+    let ctx = gpu().context();
+    for dst in [(15, 11), (80, 61)] {
+        let plan = Plan::new(&ResizeSpec::new(k, (37, 29), dst)).unwrap();
+        for light in [Light::Linear, Light::Stored] {
+            let conv = Rgba8Conv { decode: light == Light::Linear, premultiply: true };
+            let source = DeviceSource::Texture { src: &tex8, rgba8_out: true, conv, guard: TapGuard::Unneeded };
+            let job = gpu().prepare(&plan, source).unwrap();
+            let names = job.step_names();
+            assert!(names.contains(&"polar"), "{names:?}");
+            let stride = job.output_stride().unwrap();
+            let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+            job.encode(&mut encoder);
+            let words: Vec<u32> = ctx.read_buffer(encoder, job.output().unwrap(), stride * dst.1).unwrap();
+            let bytes: Vec<u8> = bytemuck::cast_slice(&words).to_vec();
+            let want = resize_stored(&img, &plan, light, layout, Engine::Cpu).unwrap().into_rgba8();
+            for (i, p) in want.pixels().enumerate() {
+                let (x, y) = (i % dst.0, i / dst.0);
+                let q = &bytes[(y * stride + x) * 4..][..4];
+                let d = (0..4).map(|c| (i32::from(p[c]) - i32::from(q[c])).abs()).max().unwrap();
+                assert!(d <= 1 || p[3] == 0, "{dst:?} {light:?} at ({x}, {y}): {p:?} against {q:?}");
+            }
+        }
+    }
 }
 
 #[test]

@@ -21,8 +21,9 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
     let ctx = GpuContext::new()?;
     let mut notes = vec![
         format!("adapter: {}", ctx.describe()),
-        "device-resident: polar from an RGBA f32 buffer in bands of rows, separable from its source texture \
-         (RGBA32F jobs only: polar jobs read no RGBA8 textures)"
+        "device-resident: polar from an RGBA f32 buffer in bands of rows (RGBA8: from the stored bytes' \
+         texture, converted to working values and back by identity image-path jobs), separable from its \
+         source texture"
             .into(),
     ];
     let gpu = GpuResampler::new(&ctx);
@@ -55,10 +56,16 @@ pub fn run(cfg: Config, mut progress: impl FnMut(&str)) -> Result<(Vec<Row>, Vec
             let mut rows_here =
                 vec![("nyquist-gpu ewa-lanczos host-to-host", polar_ms), ("nyquist-gpu lanczos3 host-to-host", sep_ms)];
             notes.push(format!("{job}: polar / separable time {:.2}", polar_ms / sep_ms));
-            if format == Format::Rgba32f {
-                // Device-resident: polar from an RGBA f32 buffer, separable
-                // from its source texture (the image path), timestamps.
-                match polar_resident(&ctx, &gpu, &polar, &src, cfg.runs) {
+            {
+                // Device-resident: polar from an RGBA f32 buffer (RGBA8: from
+                // the stored bytes' texture, converted on the device both
+                // ways), separable from its source texture (the image
+                // path), timestamps.
+                let resident = match format {
+                    Format::Rgba32f => polar_resident(&ctx, &gpu, &polar, &src, cfg.runs),
+                    Format::Rgba8 => super::device_resident(&ctx, &gpu, &polar, &src, &src8, format, cfg.runs),
+                };
+                match resident {
                     Ok(p) => {
                         let s = super::device_resident(&ctx, &gpu, &separable, &src, &src8, format, cfg.runs)?;
                         rows_here.push(("nyquist-gpu ewa-lanczos device-resident", p));

@@ -221,6 +221,20 @@ impl ImagePasses {
         self.prepare_input(plan, input, dst, conv, nonfinite, limits)
     }
 
+    /// [`prepare`](Self::prepare) from working values in a storage buffer
+    /// of the plan's source size, rows `stride` pixels apart.
+    pub(crate) fn prepare_from_buffer(
+        &self,
+        plan: &Plan,
+        (src, stride): (&wgpu::Buffer, usize),
+        dst: Option<Layout>,
+        conv: Conv,
+        nonfinite: TapGuard,
+        limits: &TileLimits,
+    ) -> Result<ImageJob, GpuError> {
+        self.prepare_input(plan, Input::Buffer(src, stride), dst, conv, nonfinite, limits)
+    }
+
     /// [`prepare`](Self::prepare) from `src`.
     pub(super) fn prepare_input(
         &self,

@@ -59,6 +59,18 @@ pub enum PreparedJob {
     Buffers(DeviceJob),
     /// From a texture or a host image: it writes [`ImageJob::out`].
     Image(ImageJob, Option<wgpu::Texture>),
+    /// A polar plan from a texture: the texture's values converted into
+    /// working values (an identity image-path job), the polar passes, and,
+    /// for stored RGBA8 out, the conversion back (another identity job,
+    /// whose `out` is the result).
+    Polar {
+        /// Texture to working values.
+        input: ImageJob,
+        /// The polar passes, into [`DeviceJob`]'s own output.
+        polar: DeviceJob,
+        /// Working values to stored RGBA8, where asked.
+        output: Option<ImageJob>,
+    },
 }
 
 impl PreparedJob {
@@ -67,6 +79,13 @@ impl PreparedJob {
         match self {
             PreparedJob::Buffers(j) => j.encode(encoder),
             PreparedJob::Image(j, _) => j.encode(encoder),
+            PreparedJob::Polar { input, polar, output } => {
+                input.encode(encoder);
+                polar.encode(encoder);
+                if let Some(o) = output {
+                    o.encode(encoder);
+                }
+            }
         }
     }
 
@@ -75,17 +94,34 @@ impl PreparedJob {
         match self {
             PreparedJob::Buffers(j) => j.pass_names(),
             PreparedJob::Image(j, _) => j.step_names(),
+            PreparedJob::Polar { input, polar, output } => {
+                let mut names = input.step_names();
+                names.extend(polar.pass_names());
+                names.extend(output.iter().flat_map(|o| o.step_names()));
+                names
+            }
         }
     }
 
-    /// The buffer the job writes where it owns one (rows
-    /// [`ImageJob::stride`] pixels apart, 16 bytes per pixel, or 4 for
-    /// RGBA8; a polar job from a host image writes RGBA f32 rows its width
-    /// apart); `None` where it writes the caller's buffer.
+    /// The buffer the job writes where it owns one, rows
+    /// [`output_stride`](Self::output_stride) pixels apart (16 bytes per
+    /// pixel, or 4 for RGBA8); `None` where it writes the caller's buffer.
     pub fn output(&self) -> Option<&wgpu::Buffer> {
         match self {
             PreparedJob::Buffers(j) => j.out.as_ref(),
             PreparedJob::Image(j, _) => Some(&j.out),
+            PreparedJob::Polar { polar, output, .. } => output.as_ref().map(|o| &o.out).or(polar.out.as_ref()),
+        }
+    }
+
+    /// Pixels from one row of [`output`](Self::output) to the next: the
+    /// width, or [`ImageJob::stride`] for stored values; `None` where the
+    /// job writes the caller's buffer.
+    pub fn output_stride(&self) -> Option<usize> {
+        match self {
+            PreparedJob::Buffers(j) => j.out.as_ref().map(|_| j.width),
+            PreparedJob::Image(j, _) => Some(j.stride),
+            PreparedJob::Polar { polar, output, .. } => Some(output.as_ref().map_or(polar.width, |o| o.stride)),
         }
     }
 }
@@ -148,9 +184,9 @@ impl GpuResampler {
                 let job = self.prepare_polar(plan, (&src, &out), guard, vec![src.clone()], Some(out.clone()))?;
                 Ok(PreparedJob::Buffers(job))
             }
-            DeviceSource::Texture { .. } if plan.is_polar() => Err(GpuError::Unsupported(
-                "polar jobs read RGBA f32 buffers or host images, not textures: copy the texture into a buffer".into(),
-            )),
+            DeviceSource::Texture { src, rgba8_out, conv, guard } if plan.is_polar() => {
+                self.prepare_polar_texture(plan, src, rgba8_out, Conv::rgba8(conv), guard)
+            }
             DeviceSource::Buffer { channels, src, dst } => {
                 if !(1..=4).contains(&channels) {
                     return Err(GpuError::Unsupported(format!("channels must be 1 to 4, got {channels}")));
@@ -223,7 +259,52 @@ impl GpuResampler {
                 RecordedPass { pipeline: p.pipeline, bind: p.bind, groups: p.groups, label: "polar" }
             })
             .collect();
-        Ok(DeviceJob { passes, _buffers: buffers_kept, out })
+        Ok(DeviceJob { passes, _buffers: buffers_kept, out, width: plan.spec.dst.0 })
+    }
+
+    /// A polar plan over a texture ([`PreparedJob::Polar`]): the texture
+    /// into working values by an identity job of the image path (a one-tap
+    /// box: exact), the polar bands, and back to stored RGBA8 the same way.
+    fn prepare_polar_texture(
+        &self,
+        plan: &Plan,
+        src: &wgpu::Texture,
+        rgba8_out: bool,
+        conv: Conv,
+        guard: TapGuard,
+    ) -> Result<PreparedJob, GpuError> {
+        let identity = |size: (usize, usize)| {
+            let spec = crate::plan::ResizeSpec {
+                force_both_passes: true,
+                nonfinite: plan.spec.nonfinite,
+                ..crate::plan::ResizeSpec::new(crate::filter::Filter::Box, size, size)
+            };
+            let p = Plan::new(&spec).map_err(|e| GpuError::Unsupported(e.to_string()))?;
+            self.check_image_path(&p)?;
+            Ok::<Plan, GpuError>(p)
+        };
+        let (sw, sh) = plan.spec.src;
+        let (dw, dh) = plan.spec.dst;
+        let input = self.image.prepare(&identity((sw, sh))?, src, None, conv, guard, &self.limits)?;
+        if input.stride != sw {
+            return Err(GpuError::Unsupported(format!("working rows {} pixels apart, not {sw}", input.stride)));
+        }
+        let d = &self.ctx.device;
+        let out = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("polar job output"),
+            size: crate::gpu::context::buffer_size((dw * dh) as u64 * 16),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let polar = self.prepare_polar(plan, (&input.out, &out), guard, Vec::new(), Some(out.clone()))?;
+        let output = if rgba8_out {
+            let p = identity((dw, dh))?;
+            let layout = Some(crate::pixel::Layout::RGBA8);
+            Some(self.image.prepare_from_buffer(&p, (&out, dw), layout, conv, guard, &self.limits)?)
+        } else {
+            None
+        };
+        Ok(PreparedJob::Polar { input, polar, output })
     }
 
     fn check_image_path(&self, plan: &Plan) -> Result<(), GpuError> {

@@ -83,6 +83,8 @@ pub struct DeviceJob {
     _buffers: Vec<wgpu::Buffer>,
     /// The output where the job owns it (a polar job from a host image).
     out: Option<wgpu::Buffer>,
+    /// The output's width (its row stride).
+    width: usize,
 }
 
 impl DeviceJob {
@@ -619,7 +621,7 @@ impl GpuResampler {
             current = target;
             (w, h) = (nw, nh);
         }
-        Ok(DeviceJob { passes, _buffers: buffers, out: None })
+        Ok(DeviceJob { passes, _buffers: buffers, out: None, width: plan.spec.dst.0 })
     }
 
     /// Submits `encoder` with a copy of `buf`, waits, and returns the
