@@ -147,7 +147,8 @@ impl App {
             };
             let then = if self.panel == crate::explorer::Panel::Display {
                 let from = panes[0].0.clone();
-                self.magnifier.passes(self.a.filter()).into_iter().map(|(to, p)| (from.clone(), to, p)).collect()
+                self.fill_host_pane();
+                self.magnifier.passes(&self.a).into_iter().map(|(to, p)| (from.clone(), to, p)).collect()
             } else {
                 Vec::new()
             };

@@ -28,13 +28,18 @@ impl App {
     /// plate, every side's RMSE of those and anisotropy readout follow.
     pub(super) fn host_views(&mut self) {
         self.anisotropy = [None, None];
+        self.host_out = [None, None];
         let (Some(src), Some(img)) = (self.source.clone(), self.source_img.clone()) else { return };
         for (i, s) in self.settings().iter().enumerate() {
             let spec = self.side_spec(s, src.size);
             let grey: Option<Vec<f64>> = if s.on_host() {
                 let Some(view) = self.views[i].clone() else { continue };
                 match self.gpu.host_view(&img, &spec, &view) {
-                    Ok(out) => Some(out.pixels.iter().map(|p| f64::from(p[0])).collect()),
+                    Ok(out) => {
+                        let grey = out.pixels.iter().map(|p| f64::from(p[0])).collect();
+                        self.host_out[i] = Some(std::sync::Arc::new(out));
+                        Some(grey)
+                    }
                     Err(e) => {
                         self.status = format!("{}: {e}", s.caption());
                         None
@@ -58,6 +63,22 @@ impl App {
             }
             let bands = nyquist::zoneplate::anisotropy::by_angle(&got, iso, &zp, &[0.75, 1.0]);
             self.anisotropy[i] = bands.into_iter().next();
+        }
+    }
+}
+
+impl App {
+    /// The magnifier's filter display where view A runs on host images
+    /// (polar, anti-ringing, the sigmoid): A's own job over the part of
+    /// its view the window reads, written into the pane, as the texture
+    /// route fills the other two.
+    pub(super) fn fill_host_pane(&mut self) {
+        let Some(view) = self.host_out[0].clone() else { return };
+        let Some((pane, [x, y, w, h], spec)) = self.magnifier.host_pane(&self.a, self.view_size) else { return };
+        let pixels = (y..y + h).flat_map(|r| view.pixels[r * view.width + x..][..w].iter().copied()).collect();
+        let part = nyquist::image::Image { width: w, height: h, pixels };
+        if let Err(e) = self.gpu.host_view(&part, &spec, &pane) {
+            self.status = format!("magnifier: {e}");
         }
     }
 }

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use egui::{Color32, Pos2, Rect, Stroke, Vec2};
 
 use super::gpu::{View, ViewGpu};
+use super::setting::Setting;
 use crate::explorer::{DisplayMode, MAGNIFY, SIGMA};
 use nyquist::filter::Filter;
 use nyquist::gpu::texture::TextureParams;
@@ -105,21 +106,30 @@ impl Magnifier {
         changed
     }
 
-    fn kernel(&self, mode: DisplayMode, chosen: Filter) -> Filter {
-        mode.kernel(self.sigma, chosen)
+    /// A display's job: the hold and Gaussian displays' own kernels; the
+    /// filter display runs as view A does (polar, anti-ringing and the
+    /// sigmoid included).
+    fn apply(&self, mode: DisplayMode, chosen: &Setting, spec: ResizeSpec) -> ResizeSpec {
+        match mode {
+            DisplayMode::Filter => chosen.apply(spec),
+            _ => ResizeSpec { filter: mode.kernel(self.sigma, chosen.filter()).into(), ..spec },
+        }
     }
 
     fn crop(&self) -> [f64; 4] {
         self.window.map(|v| v as f64)
     }
 
-    /// The passes that fill the panes from the view: (pane, parameters).
-    pub fn passes(&self, chosen: Filter) -> Vec<(Arc<View>, TextureParams)> {
+    /// The passes that fill the panes from the view on the texture route:
+    /// (pane, parameters); the filter display is left to
+    /// [`host_pane`](Self::host_pane) where view A runs on host images.
+    pub fn passes(&self, chosen: &Setting) -> Vec<(Arc<View>, TextureParams)> {
         DisplayMode::ALL
             .iter()
             .zip(&self.panes)
+            .filter(|(&mode, _)| !(mode == DisplayMode::Filter && chosen.on_host()))
             .map(|(&mode, pane)| {
-                let mut p = TextureParams::new(self.kernel(mode, chosen));
+                let mut p = TextureParams::new(mode.kernel(self.sigma, chosen.filter()));
                 p.edge = EdgeMode::Clamp;
                 p.crop = Some(self.crop());
                 (pane.clone(), p)
@@ -127,21 +137,34 @@ impl Magnifier {
             .collect()
     }
 
+    /// The filter display's pane and job where view A runs on host images:
+    /// the part of A's view it reads (`[x, y, w, h]`) and the job over it.
+    pub fn host_pane(&self, chosen: &Setting, view: (usize, usize)) -> Option<(Arc<View>, [usize; 4], ResizeSpec)> {
+        if !chosen.on_host() {
+            return None;
+        }
+        let i = DisplayMode::ALL.iter().position(|&m| m == DisplayMode::Filter)?;
+        let (part, specs) = self.specs(chosen, view);
+        Some((self.panes.get(i)?.clone(), part, specs[i].clone()))
+    }
+
     /// The same upscales as [`Self::passes`], for the grey values behind
     /// the readouts: the part of a `view`-sized view they read (the window
     /// and the kernels' reach around it, `[x, y, w, h]`), and the upscales
     /// of that part.
-    pub fn specs(&self, chosen: Filter, view: (usize, usize)) -> ([usize; 4], Vec<ResizeSpec>) {
+    pub fn specs(&self, chosen: &Setting, view: (usize, usize)) -> ([usize; 4], Vec<ResizeSpec>) {
         let m = self.factor as usize;
         let [x0, y0, w, h] = self.window;
-        let reach = DisplayMode::ALL.iter().map(|&d| self.kernel(d, chosen).support()).fold(1.0, f64::max);
+        let support =
+            |d: DisplayMode| self.apply(d, chosen, ResizeSpec::new(Filter::Box, (1, 1), (1, 1))).filter.support();
+        let reach = DisplayMode::ALL.iter().map(|&d| support(d)).fold(1.0, f64::max);
         let margin = reach.ceil() as usize + 1;
         let (px, py) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
         let part = [px, py, (x0 + w + margin).min(view.0) - px, (y0 + h + margin).min(view.1) - py];
         let specs = DisplayMode::ALL
             .iter()
             .map(|&mode| {
-                let mut s = ResizeSpec::new(self.kernel(mode, chosen), (part[2], part[3]), (w * m, h * m));
+                let mut s = self.apply(mode, chosen, ResizeSpec::new(Filter::Box, (part[2], part[3]), (w * m, h * m)));
                 s.edge = EdgeMode::Clamp;
                 s.crop = Some([(x0 - px) as f64, (y0 - py) as f64, w as f64, h as f64]);
                 s
@@ -243,7 +266,7 @@ mod tests {
     /// pixels, through the CPU twin of the GPU passes.
     fn magnified(mag: &Magnifier, plate: &ZonePlate, mode: DisplayMode, shift: f64) -> Vec<f32> {
         let view = exact_plane(plate, &Filter::Box, Method::Best);
-        let (part, specs) = mag.specs(Filter::CATMULL_ROM, (view.width, view.height));
+        let (part, specs) = mag.specs(&Setting::cubic(0.0, 0.5), (view.width, view.height));
         let [px, py, pw, ph] = part;
         let pixels = (py..py + ph).flat_map(|y| (px..px + pw).map(move |x| (x, y)));
         let img =
@@ -273,5 +296,22 @@ mod tests {
         assert!(errors[1] > 3.0 * errors[0], "{errors:?}");
         // Half a pixel off, the truth no longer lines up.
         assert!(errors[2] > 3.0 * errors[0], "{errors:?}");
+    }
+
+    #[test]
+    fn the_filter_display_runs_as_view_a_does_polar_included() {
+        let mut mag = Magnifier::new(DisplayMode::Filter, 0.5, 8);
+        mag.window = [40, 30, 12, 16];
+        let i = DisplayMode::ALL.iter().position(|&m| m == DisplayMode::Filter).unwrap();
+        for (setting, polar) in
+            [(Setting::cubic(0.0, 0.5), false), (Setting::cubic(0.0, 0.5).running(true, 0.0, false), true)]
+        {
+            let (_, specs) = mag.specs(&setting, (256, 256));
+            assert_eq!(specs[i].filter.is_polar(), polar);
+            // The hold and Gaussian displays stay separable.
+            assert!(specs.iter().enumerate().all(|(k, s)| k == i || !s.filter.is_polar()));
+        }
+        let ringing = Setting::cubic(0.0, 0.5).running(false, 0.6, false);
+        assert!(mag.specs(&ringing, (256, 256)).1[i].antiring > 0.0);
     }
 }

@@ -171,6 +171,9 @@ struct App {
     exact_host: Option<(Plane, Plane)>,
     /// Each side's anisotropy readout near Nyquist (zone plates).
     anisotropy: [Option<BandErrors>; 2],
+    /// Each side's view where it ran on host images: the magnifier's
+    /// filter display reads A's.
+    host_out: [Option<Arc<nyquist::image::Image<f32>>>; 2],
     /// The kernel panel's 2-D pictures.
     kernel2d: kernel2d::Kernel2d,
     a: Setting,
@@ -283,6 +286,7 @@ impl App {
             exact_view: None,
             exact_host: None,
             anisotropy: [None, None],
+            host_out: [None, None],
             kernel2d: kernel2d::Kernel2d::default(),
             a: Setting::cubic(o.bc.0, o.bc.1).running(o.polar, o.antiring, o.sigmoid),
             b: Setting::cubic(0.0, 0.5),
@@ -691,7 +695,7 @@ impl App {
                 }
                 drop(renderer);
                 if let (Some(plate), None) = (self.view_plate, self.magnifier.errors) {
-                    let (part, specs) = self.magnifier.specs(self.a.filter(), self.view_size);
+                    let (part, specs) = self.magnifier.specs(&self.a, self.view_size);
                     match self.chain(&src, &self.view_part(&src, part), &specs) {
                         Ok(out) => self.magnifier.measure(&out[1..], &plate),
                         Err(e) => self.status = format!("magnifier: {e}"),

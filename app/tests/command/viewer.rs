@@ -155,6 +155,12 @@ fn the_display_panel_renders_and_follows_b_c_and_the_display_mode() {
     let hold_error = number_after(&sharp_report, "hold ");
     assert!(sharp_filter > 0.0 && sharp_filter < soft_filter, "{sharp_report} / {soft_report}");
     assert!(sharp_filter < hold_error, "{sharp_report}");
+    // A polar A reconstructs radially in the filter pane too (on host
+    // images): its pane and readout differ from the separable one's.
+    let (polar, polar_report) = run("polar.png", &["--b", "0", "--c", "0.5", "--polar"]);
+    assert!(differing(&sharp, &polar, right, w) > 200, "the polar filter pane looks separable");
+    let polar_filter = number_after(&polar_report, "filter ");
+    assert!((polar_filter - sharp_filter).abs() > 0.05 * sharp_filter, "{polar_report} / {sharp_report}");
 }
 
 #[test]
