@@ -32,10 +32,12 @@
 //     rows x width running sums (sum K/n, sum K z/n, sum |K|/n, 0)
 //
 // Overrides:
-//   override FILTER: u32 = 0u   range 0..=5: 0 box, 1 triangle, 2 cubic (b, c),
-//     3 gaussian (sigma), 4 sinc (lobes), 5 windowed sinc (lobes, WINDOW)
-//   override WINDOW: u32 = 0u   range 0..=5: 0 lanczos, 1 hann, 2 hamming,
-//     3 blackman, 4 kaiser (beta), 5 welch
+//   override FILTER: u32 = 0u   range 0..=8: 0 box, 1 triangle, 2 cubic (b, c),
+//     3 gaussian (sigma), 4 sinc (lobes), 5 windowed sinc (lobes, WINDOW),
+//     6 jinc (support: its lobes-th zero; WINDOW, or none), 7 Magic Kernel
+//     Sharp 2013, 8 Magic Kernel Sharp 2021
+//   override WINDOW: u32 = 0u   range 0..=7: 0 lanczos, 1 hann, 2 hamming,
+//     3 blackman, 4 kaiser (beta), 5 welch, 6 jinc, 7 none
 //   override PATTERN: u32 = 1u  range 0..=2: 0 grid, 1 jitter, 2 sobol (Owen-scrambled)
 //
 // struct Params (uniform, 128 bytes):
@@ -129,12 +131,17 @@ const FILTER_CUBIC: u32 = 2u;         // params.b, params.c
 const FILTER_GAUSSIAN: u32 = 3u;      // params.sigma
 const FILTER_SINC: u32 = 4u;          // params.lobes
 const FILTER_WINDOWED_SINC: u32 = 5u; // params.lobes, WINDOW
+const FILTER_JINC: u32 = 6u;          // params.support, WINDOW
+const FILTER_MKS2013: u32 = 7u;
+const FILTER_MKS2021: u32 = 8u;
 const WINDOW_LANCZOS: u32 = 0u;
 const WINDOW_HANN: u32 = 1u;
 const WINDOW_HAMMING: u32 = 2u;
 const WINDOW_BLACKMAN: u32 = 3u;
 const WINDOW_KAISER: u32 = 4u;        // params.beta
 const WINDOW_WELCH: u32 = 5u;
+const WINDOW_JINC: u32 = 6u;
+const WINDOW_NONE: u32 = 7u;
 const PATTERN_GRID: u32 = 0u;
 const PATTERN_JITTER: u32 = 1u;
 const PATTERN_SOBOL: u32 = 2u;        // Owen-scrambled
@@ -316,8 +323,46 @@ fn bessel_i0_scaled(x: f32) -> f32 {
     return sum / sqrt(2.0 * PI * ax);
 }
 
+// J1(pi x) for x >= 0, from rational and asymptotic approximations with
+// errors near 1e-8 (Hart's, via Numerical Recipes' bessj1); the phase of the
+// asymptotic form in turns (x - 3/4), so that it is reduced exactly.
+fn bessel_j1_pi(x: f32) -> f32 {
+    let u = PI * x;
+    if (u < 8.0) {
+        let y = u * u;
+        let n = u * (72362614232.0 + y * (-7895059235.0 + y * (242396853.1 + y * (-2972611.439
+            + y * (15704.48260 + y * -30.16036606)))));
+        let d = 144725228442.0 + y * (2300535178.0 + y * (18583304.74 + y * (99447.43394
+            + y * (376.9991397 + y))));
+        return n / d;
+    }
+    let z = 8.0 / u;
+    let y = z * z;
+    let p = 1.0 + y * (0.183105e-2 + y * (-0.3516396496e-4 + y * (0.2457520174e-5 + y * -0.240337019e-6)));
+    let q = 0.04687499995 + y * (-0.2002690873e-3 + y * (0.8449199096e-5 + y * (-0.88228987e-6
+        + y * 0.105787412e-6)));
+    return sqrt(0.636619772 / u) * (cos_pi(x - 0.75) * p - z * sin_pi(x - 0.75) * q);
+}
+
+// 2 J1(pi x) / (pi x), 1 at 0 (as crate::special::jinc).
+fn jinc(x: f32) -> f32 {
+    let ax = abs(x);
+    if (ax < 1e-4) {
+        let p2 = PI * PI * x * x;
+        return 1.0 - p2 / 8.0;
+    }
+    return 2.0 * bessel_j1_pi(ax) / (PI * ax);
+}
+
+// jinc's first zero: the jinc window's scale.
+const JINC_ZERO_1: f32 = 1.2196698912665045;
+
 fn window(t: f32) -> f32 {
-    if (WINDOW == WINDOW_LANCZOS) {
+    if (WINDOW == WINDOW_NONE) {
+        return 1.0;
+    } else if (WINDOW == WINDOW_JINC) {
+        return jinc(t * JINC_ZERO_1);
+    } else if (WINDOW == WINDOW_LANCZOS) {
         return sinc(t);
     } else if (WINDOW == WINDOW_HANN) {
         return 0.5 + 0.5 * cos_pi(t);
@@ -353,6 +398,29 @@ fn kernel(x: f32) -> f32 {
         return select(0.0, exp(-x * x / (2.0 * s * s)), ax < 4.0 * s);
     } else if (FILTER == FILTER_SINC) {
         return select(0.0, sinc(x), ax < params.lobes);
+    } else if (FILTER == FILTER_JINC) {
+        if (ax >= params.support) {
+            return 0.0;
+        }
+        return jinc(x) * window(x / params.support);
+    } else if (FILTER == FILTER_MKS2013) {
+        if (ax <= 0.5) {
+            return 17.0 / 16.0 - 7.0 / 4.0 * ax * ax;
+        } else if (ax <= 1.5) {
+            return (1.0 - ax) * (7.0 / 4.0 - ax);
+        }
+        return select(0.0, -(ax - 2.5) * (ax - 2.5) / 8.0, ax < 2.5);
+    } else if (FILTER == FILTER_MKS2021) {
+        if (ax <= 0.5) {
+            return 577.0 / 576.0 - 239.0 / 144.0 * ax * ax;
+        } else if (ax <= 1.5) {
+            return (140.0 * ax * ax - 379.0 * ax + 239.0) / 144.0;
+        } else if (ax <= 2.5) {
+            return -(24.0 * ax * ax - 113.0 * ax + 130.0) / 144.0;
+        } else if (ax <= 3.5) {
+            return (4.0 * ax * ax - 27.0 * ax + 45.0) / 144.0;
+        }
+        return select(0.0, -(2.0 * ax - 9.0) * (2.0 * ax - 9.0) / 1152.0, ax < 4.5);
     }
     // FILTER_WINDOWED_SINC
     if (ax >= params.lobes) {

@@ -431,6 +431,15 @@ fn gpu_kernels_match_f64_at_the_same_f32_arguments() {
         Filter::Gaussian { sigma: 0.5 },
         Filter::Box,
         Filter::Triangle,
+        // J1 from its rational form (πx < 8) and its asymptotic one, out to
+        // the 16th zero; windowed by jinc (ewa-lanczos's kernel) and by
+        // hann; jinc as a window (ginseng); the piecewise quadratics.
+        n("jinc", FilterParams { lobes: Some(16), ..Default::default() }),
+        n("jinc", FilterParams { window: Some("jinc".into()), ..Default::default() }),
+        n("jinc", FilterParams { window: Some("hann".into()), lobes: Some(4), ..Default::default() }),
+        n("ginseng", FilterParams::default()),
+        n("mks2013", FilterParams::default()),
+        n("mks2021", FilterParams::default()),
     ];
     let mut worst = 0.0f64;
     for f in filters {

@@ -26,23 +26,36 @@ fn inner_cost(filter: &Filter, pattern: crate::zoneplate::pattern::Pattern, max_
     let sobol =
         if pattern == crate::zoneplate::pattern::Pattern::Sobol { u64::from(32 - max_spp.leading_zeros()) } else { 0 };
     let kaiser = match filter {
-        Filter::WindowedSinc { window: Window::Kaiser { beta }, .. } => 2 * (beta.min(15.0) as u64 + 20),
+        Filter::WindowedSinc { window: Window::Kaiser { beta }, .. }
+        | Filter::Jinc { window: Some(Window::Kaiser { beta }), .. } => 2 * (beta.min(15.0) as u64 + 20),
         _ => 0,
     };
-    1 + sobol + kaiser
+    // J1 costs about what a dozen loop iterations do, twice with a jinc window.
+    let jinc = match filter {
+        Filter::Jinc { window: Some(Window::Jinc), .. } => 24,
+        Filter::Jinc { .. } | Filter::WindowedSinc { window: Window::Jinc, .. } => 12,
+        _ => 0,
+    };
+    1 + sobol + kaiser + jinc
 }
 
 /// The `FILTER` and `WINDOW` overrides of a kernel, and a uniform with its
 /// f32 parameters set (`b`, `c`, `sigma`, `lobes`, `beta`, `support`,
-/// `i0_beta`), the rest left for the caller; an error for the kernels the
-/// plate's shader does not evaluate (jinc, ginseng, Magic Kernel Sharp).
+/// `i0_beta`), the rest left for the caller. Every 1-D filter has one.
 pub fn kernel_shader_params(filter: &Filter) -> Result<(codes::Filter, codes::Window, Params), GpuError> {
     use codes::{Filter as F, Window as W};
     let p = Params { support: filter.support() as f32, i0_beta: 1.0, ..Params::default() };
-    let unsupported = || {
-        GpuError::Unsupported(format!(
-            "the zone plate's pixel filter cannot be {filter} (box, triangle, cubics, gaussian and sincs can)"
-        ))
+    let window_code = |w: Window, p: Params| match w {
+        Window::Lanczos => (W::Lanczos, p),
+        Window::Hann => (W::Hann, p),
+        Window::Hamming => (W::Hamming, p),
+        Window::Blackman => (W::Blackman, p),
+        Window::Kaiser { beta } => {
+            let i0_beta = crate::filter::bessel_i0_scaled(beta) as f32;
+            (W::Kaiser, Params { beta: beta as f32, i0_beta, ..p })
+        }
+        Window::Welch => (W::Welch, p),
+        Window::Jinc => (W::Jinc, p),
     };
     Ok(match *filter {
         // A pixel filter in the plate: point sampling is the box's pixel.
@@ -52,22 +65,17 @@ pub fn kernel_shader_params(filter: &Filter) -> Result<(codes::Filter, codes::Wi
         Filter::Gaussian { sigma } => (F::Gaussian, W::Lanczos, Params { sigma: sigma as f32, ..p }),
         Filter::Sinc { lobes } => (F::Sinc, W::Lanczos, Params { lobes: lobes as f32, ..p }),
         Filter::WindowedSinc { window, lobes } => {
-            let p = Params { lobes: lobes as f32, ..p };
-            let (w, p) = match window {
-                Window::Lanczos => (W::Lanczos, p),
-                Window::Hann => (W::Hann, p),
-                Window::Hamming => (W::Hamming, p),
-                Window::Blackman => (W::Blackman, p),
-                Window::Kaiser { beta } => {
-                    let i0_beta = crate::filter::bessel_i0_scaled(beta) as f32;
-                    (W::Kaiser, Params { beta: beta as f32, i0_beta, ..p })
-                }
-                Window::Welch => (W::Welch, p),
-                Window::Jinc => return Err(unsupported()),
-            };
+            let (w, p) = window_code(window, Params { lobes: lobes as f32, ..p });
             (F::WindowedSinc, w, p)
         }
-        Filter::Jinc { .. } | Filter::MagicKernelSharp(_) => return Err(unsupported()),
+        // The support (the lobes-th zero) is already in p.
+        Filter::Jinc { window: None, .. } => (F::Jinc, W::None, p),
+        Filter::Jinc { window: Some(w), .. } => {
+            let (w, p) = window_code(w, p);
+            (F::Jinc, w, p)
+        }
+        Filter::MagicKernelSharp(crate::filter::MagicKernel::Y2013) => (F::Mks2013, W::Lanczos, p),
+        Filter::MagicKernelSharp(crate::filter::MagicKernel::Y2021) => (F::Mks2021, W::Lanczos, p),
     })
 }
 

@@ -85,17 +85,26 @@ pub mod codes {
         Sinc = 4,
         /// `FILTER_WINDOWED_SINC = 5u`.
         WindowedSinc = 5,
+        /// `FILTER_JINC = 6u`.
+        Jinc = 6,
+        /// `FILTER_MKS2013 = 7u`.
+        Mks2013 = 7,
+        /// `FILTER_MKS2021 = 8u`.
+        Mks2021 = 8,
     }
 
     impl Filter {
         /// Every value, in the order of their codes.
-        pub const ALL: [Filter; 6] = [
+        pub const ALL: [Filter; 9] = [
             Filter::Box,
             Filter::Triangle,
             Filter::Cubic,
             Filter::Gaussian,
             Filter::Sinc,
             Filter::WindowedSinc,
+            Filter::Jinc,
+            Filter::Mks2013,
+            Filter::Mks2021,
         ];
 
         /// The number the shader compares with.
@@ -119,17 +128,23 @@ pub mod codes {
         Kaiser = 4,
         /// `WINDOW_WELCH = 5u`.
         Welch = 5,
+        /// `WINDOW_JINC = 6u`.
+        Jinc = 6,
+        /// `WINDOW_NONE = 7u`.
+        None = 7,
     }
 
     impl Window {
         /// Every value, in the order of their codes.
-        pub const ALL: [Window; 6] = [
+        pub const ALL: [Window; 8] = [
             Window::Lanczos,
             Window::Hann,
             Window::Hamming,
             Window::Blackman,
             Window::Kaiser,
             Window::Welch,
+            Window::Jinc,
+            Window::None,
         ];
 
         /// The number the shader compares with.
@@ -845,8 +860,8 @@ pub mod zoneplate {
             Binding { group: 0, binding: 4, decl: "var<storage, read_write> accum: array<vec4<f32>>" },
         ],
         overrides: &[
-            Override { name: "FILTER", ty: "u32", default: 0.0, min: 0.0, max: 5.0 },
-            Override { name: "WINDOW", ty: "u32", default: 0.0, min: 0.0, max: 5.0 },
+            Override { name: "FILTER", ty: "u32", default: 0.0, min: 0.0, max: 8.0 },
+            Override { name: "WINDOW", ty: "u32", default: 0.0, min: 0.0, max: 7.0 },
             Override { name: "PATTERN", ty: "u32", default: 1.0, min: 0.0, max: 2.0 },
         ],
         params_size: 128,
@@ -925,11 +940,13 @@ pub mod zoneplate {
     /// Every override, typed; `Default` is the shader's own defaults.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
     pub struct Overrides {
-        /// `FILTER`, 0..=5: 0 box, 1 triangle, 2 cubic (b, c),
-        /// 3 gaussian (sigma), 4 sinc (lobes), 5 windowed sinc (lobes, WINDOW)
+        /// `FILTER`, 0..=8: 0 box, 1 triangle, 2 cubic (b, c),
+        /// 3 gaussian (sigma), 4 sinc (lobes), 5 windowed sinc (lobes, WINDOW),
+        /// 6 jinc (support: its lobes-th zero; WINDOW, or none), 7 Magic Kernel
+        /// Sharp 2013, 8 Magic Kernel Sharp 2021
         pub filter: super::codes::Filter,
-        /// `WINDOW`, 0..=5: 0 lanczos, 1 hann, 2 hamming,
-        /// 3 blackman, 4 kaiser (beta), 5 welch
+        /// `WINDOW`, 0..=7: 0 lanczos, 1 hann, 2 hamming,
+        /// 3 blackman, 4 kaiser (beta), 5 welch, 6 jinc, 7 none
         pub window: super::codes::Window,
         /// `PATTERN`, 0..=2: 0 grid, 1 jitter, 2 sobol (Owen-scrambled)
         pub pattern: super::codes::Pattern,

@@ -74,6 +74,11 @@ fn pieces(filter: &Filter) -> Vec<f64> {
     match filter {
         Filter::Cubic { .. } => vec![-2.0, -1.0, 0.0, 1.0, 2.0],
         Filter::Triangle => vec![-1.0, 0.0, 1.0],
+        // Piecewise quadratics: their knots.
+        Filter::MagicKernelSharp(_) => {
+            let half: Vec<f64> = (0..).map(|k| 0.5 + f64::from(k)).take_while(|&x| x < r + 0.25).collect();
+            half.iter().rev().map(|x| -x).chain([0.0]).chain(half.iter().copied()).collect()
+        }
         _ => vec![-r, 0.0, r],
     }
 }

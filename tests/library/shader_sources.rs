@@ -127,7 +127,7 @@ fn generator_stops_where_a_header_and_its_module_disagree() {
     let cases = [
         (
             "an override range",
-            zp.replace("override FILTER: u32 = 0u   range 0..=5", "override FILTER: u32 = 0u   range 0..=6"),
+            zp.replace("override FILTER: u32 = 0u   range 0..=8", "override FILTER: u32 = 0u   range 0..=9"),
         ),
         ("an override default", zp.replace("override PATTERN: u32 = 1u  range", "override PATTERN: u32 = 2u  range")),
         ("a missing named value", zp.replace("const FILTER_SINC: u32 = 4u;", "")),

@@ -31,6 +31,11 @@ fn filters() -> Vec<Filter> {
         n("hamming"),
         Filter::Sinc { lobes: 2 },
         Filter::CATMULL_ROM,
+        n("jinc"),
+        Filter::from_name("jinc", &FilterParams { window: Some("jinc".into()), ..FilterParams::default() }).unwrap(),
+        n("ginseng"),
+        n("mks2013"),
+        n("mks2021"),
     ]
 }
 
@@ -193,7 +198,11 @@ fn exact_reference_matches_brute_force_supersampling_for_every_kernel() {
             "{filter}: exact vs brute force {err:.2e} (plain midpoint at h=1/64: {:.2e})",
             exact.max_abs_diff(&b2)
         );
-        assert!(err <= 2e-6, "{filter}: exact vs brute force {err:e}");
+        // Unwindowed jinc stops at its third zero, 3.2383, with a kink off
+        // the brute force's cells: there its error is O(h²) (4.2e-6 seen),
+        // the exact quadrature's panels end at the kink.
+        let bound = if matches!(filter, Filter::Jinc { window: None, .. }) { 1e-5 } else { 2e-6 };
+        assert!(err <= bound, "{filter}: exact vs brute force {err:e}");
     }
 }
 
