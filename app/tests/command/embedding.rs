@@ -152,20 +152,31 @@ fn texture_api_matches_the_cpu_reference_for_every_edge_mode_and_format() {
     }
 }
 
-#[test]
-fn texture_api_premultiplies_straight_alpha_when_asked() {
+/// `input` resampled by the texture API into a `dst`-sized texture of
+/// `format` with `params`, and the CPU's premultiplied resize of the same.
+fn texture_and_cpu(
+    input: Image<f64>,
+    dst: (u32, u32),
+    format: wgpu::TextureFormat,
+    params: &TextureParams,
+) -> (Image<f64>, Image<f64>) {
     let ctx = gpu().context();
-    let input = random_image(20, 20, 5);
     let src = texture(ctx, &input);
-    let dst = storage_texture(ctx, 9, 13, wgpu::TextureFormat::Rgba32Float, 1);
-    let mut params = TextureParams::new(Filter::MITCHELL);
-    params.premultiply = true;
+    let out = storage_texture(ctx, dst.0, dst.1, format, 1);
     let r = TextureResampler::new(&ctx.device);
     let mut enc = ctx.device.create_command_encoder(&Default::default());
-    r.encode(&mut enc, &src.create_view(&Default::default()), &dst.create_view(&Default::default()), &params).unwrap();
-    let got = read(ctx, &dst, enc);
-    let plan = Plan::new(&ResizeSpec::new(Filter::MITCHELL, (20, 20), (9, 13))).unwrap();
-    let cpu = nyquist::resize::resample_cpu(&plan, input);
+    r.encode(&mut enc, &src.create_view(&Default::default()), &out.create_view(&Default::default()), params).unwrap();
+    let got = read(ctx, &out, enc);
+    let size = (input.width, input.height);
+    let plan = Plan::new(&ResizeSpec::new(params.filter, size, (dst.0 as usize, dst.1 as usize))).unwrap();
+    (got, nyquist::resize::resample_cpu(&plan, input))
+}
+
+#[test]
+fn texture_api_premultiplies_straight_alpha_when_asked() {
+    let mut params = TextureParams::new(Filter::MITCHELL);
+    params.premultiply = true;
+    let (got, cpu) = texture_and_cpu(random_image(20, 20, 5), (9, 13), wgpu::TextureFormat::Rgba32Float, &params);
     // Un-premultiplying divides the f32 error by alpha: allow for it.
     for (p, q) in cpu.pixels.iter().zip(&got.pixels) {
         let tol = 1e-5 / p[3].max(1e-3);
@@ -175,19 +186,10 @@ fn texture_api_premultiplies_straight_alpha_when_asked() {
 
 #[test]
 fn texture_api_encodes_linear_light_into_srgb_codes_within_one_code() {
-    let ctx = gpu().context();
-    let input = random_image(31, 27, 8);
-    let src = texture(ctx, &input);
-    let dst = storage_texture(ctx, 17, 40, wgpu::TextureFormat::Rgba8Unorm, 1);
     let mut params = TextureParams::new(Filter::CATMULL_ROM);
     params.premultiply = true;
     params.encode = true;
-    let r = TextureResampler::new(&ctx.device);
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    r.encode(&mut enc, &src.create_view(&Default::default()), &dst.create_view(&Default::default()), &params).unwrap();
-    let got = read(ctx, &dst, enc);
-    let plan = Plan::new(&ResizeSpec::new(Filter::CATMULL_ROM, (31, 27), (17, 40))).unwrap();
-    let cpu = nyquist::resize::resample_cpu(&plan, input);
+    let (got, cpu) = texture_and_cpu(random_image(31, 27, 8), (17, 40), wgpu::TextureFormat::Rgba8Unorm, &params);
     let code = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round();
     let mut worst = 0.0f64;
     for (p, q) in cpu.pixels.iter().zip(&got.pixels) {
