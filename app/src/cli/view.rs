@@ -33,7 +33,8 @@ pub struct ViewArgs {
     /// Zone plate chirp rate in rad/px² [default: π/size].
     #[arg(long)]
     pub k: Option<f64>,
-    /// Zone plate pixel filter: box, gaussian, mitchell or lanczos3.
+    /// Zone plate pixel filter: box, gaussian, mitchell, lanczos3, mks2013 or
+    /// jinc-jinc.
     #[arg(long, default_value = "gaussian")]
     pub zp_filter: String,
     /// Zone plate samples per pixel.
@@ -81,7 +82,6 @@ pub struct ViewArgs {
 #[cfg(feature = "viewer")]
 pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     use crate::explorer::{MAGNIFY, SIGMA};
-    use nyquist::filter::Filter;
     use nyquist::zoneplate::pattern::Pattern;
     let usage = CliError::Usage;
     use crate::viewer::bcplane::{RANGE_B, RANGE_C};
@@ -121,12 +121,12 @@ pub(super) fn run(args: &ViewArgs) -> Result<(), CliError> {
     if let Some(p) = &args.screenshot {
         super::check_output_dir(p)?;
     }
-    let zp_filter = match args.zp_filter.as_str() {
-        "box" => Filter::Box,
-        "gaussian" => Filter::Gaussian { sigma: 0.5 },
-        "mitchell" => Filter::MITCHELL,
-        "lanczos3" => Filter::WindowedSinc { window: nyquist::filter::Window::Lanczos, lobes: 3 },
-        other => return Err(usage(format!("--zp-filter must be box, gaussian, mitchell or lanczos3, got '{other}'"))),
+    let zp_filter = match crate::viewer::ZP_FILTERS.iter().find(|(n, _)| *n == args.zp_filter) {
+        Some(&(_, f)) => f,
+        None => {
+            let names: Vec<&str> = crate::viewer::ZP_FILTERS.iter().map(|(n, _)| *n).collect();
+            return Err(usage(format!("--zp-filter must be one of {}, got '{}'", names.join(", "), args.zp_filter)));
+        }
     };
     let pattern = Pattern::parse(&args.pattern).map_err(|e| usage(e.to_string()))?;
     pattern.check_spp(u64::from(args.spp)).map_err(|e| usage(e.to_string()))?;

@@ -137,11 +137,15 @@ enum Scene {
     Image(PathBuf),
 }
 
-const ZP_FILTERS: [(&str, Filter); 4] = [
+/// The zone plate's pixel filters the viewer offers (`--zp-filter`).
+pub const ZP_FILTERS: [(&str, Filter); 6] = [
     ("box", Filter::Box),
     ("gaussian", Filter::Gaussian { sigma: 0.5 }),
     ("mitchell", Filter::MITCHELL),
     ("lanczos3", Filter::WindowedSinc { window: Window::Lanczos, lobes: 3 }),
+    ("mks2013", Filter::MagicKernelSharp(nyquist::filter::MagicKernel::Y2013)),
+    // ewa-lanczos's kernel, read along one axis.
+    ("jinc-jinc", Filter::Jinc { window: Some(Window::Jinc), lobes: 3 }),
 ];
 const PATTERNS: [Pattern; 3] = [Pattern::Grid, Pattern::Jitter, Pattern::Sobol];
 
