@@ -2,7 +2,7 @@
 # Installs what the web package (web/) needs to build and test and is
 # missing: node and npm, Debian's chromium (headless, WebGPU on
 # SwiftShader), and the npm packages web/package-lock.json pins (esbuild,
-# puppeteer-core, pica). Idempotent: does nothing when all of it is there.
+# puppeteer-core, pica, typescript and @webgpu/types). Idempotent: does nothing when all of it is there.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
