@@ -90,7 +90,7 @@ web:
 web-test: web
 	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
 	test -x $(TARGET_DIR)/debug/nyquist || $(CARGO) build --bin nyquist
-	cd web && NYQUIST_BIN=$(abspath $(TARGET_DIR)/debug/nyquist) node --test test/
+	cd web && NYQUIST_BIN=$(abspath $(TARGET_DIR)/debug/nyquist) node --test test/*.test.mjs
 
 # nyquist-webgpu against pica in the same headless Chromium (README table).
 web-bench: web

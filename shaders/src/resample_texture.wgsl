@@ -12,9 +12,14 @@
 //    source rows map_v(v0 + r), r = 0 .. mid_rows;
 // 2. vertical_<format> writes dst rows row0 .. row0 + rows from mid.
 //
-// Entry points (one invocation per output pixel):
+// Entry points (one invocation per output pixel, but horizontal4):
 //   entry horizontal @workgroup_size(64, 1, 1)
 //     dispatch (ceil(dst_width / 64), mid_rows, 1)
+//   entry horizontal4 @workgroup_size(64, 1, 1)
+//     the horizontal pass four outputs at a time (a block: outputs 4i .. 4i + 3),
+//     over their common span of taps; taps_h holds one row per block and
+//     block_weights_h a vec4 (one weight per output, 0 outside its taps) per
+//     tap; dispatch (ceil(ceil(dst_width / 4) / 64), mid_rows, 1)
 //   entry vertical_rgba8unorm @workgroup_size(64, 1, 1)
 //     dispatch (ceil(dst_width / 64), rows, 1); writes dst_rgba8unorm
 //   entry vertical_rgba16float @workgroup_size(64, 1, 1)
@@ -34,7 +39,9 @@
 //   @group(0) @binding(7) var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>
 //   @group(0) @binding(8) var dst_rgba16float: texture_storage_2d<rgba16float, write>
 //   @group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>
-//   horizontal uses 0, 1, 2, 5, 6; vertical_<format> uses 0, 3, 4, 6 and its dst.
+//   @group(0) @binding(10) var<storage, read> block_weights_h: array<vec4<f32>>
+//   horizontal uses 0, 1, 2, 5, 6; horizontal4 uses 0, 1, 5, 6, 10;
+//   vertical_<format> uses 0, 3, 4, 6 and its dst.
 //
 // Overrides:
 //   override EDGE: u32 = 0u          range 0..=3: 0 renormalise or zero (the
@@ -62,6 +69,10 @@
 // Tables: as in resample.wgsl (vec4<u32> rows: first index as i32 bits,
 // count, weight offset, 0; f32 weights), one row per destination column
 // (taps_h) and per destination row (taps_v), indexed by absolute position.
+// For horizontal4, a row per block: the first input index of the block's
+// span (i32 bits), the span's tap count, the index of its first vec4 in
+// block_weights_h, and the input index (i32 bits, before edge mapping) of
+// a pixel every output of the block reads: its reference under REFERENCE.
 
 struct Params {
     src_width: u32,
@@ -89,6 +100,7 @@ override REFERENCE: bool = false;
 @group(0) @binding(7) var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>;
 @group(0) @binding(8) var dst_rgba16float: texture_storage_2d<rgba16float, write>;
 @group(0) @binding(9) var dst_rgba32float: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(10) var<storage, read> block_weights_h: array<vec4<f32>>;
 
 // #include edge.wgsl
 // #include nonfinite.wgsl
@@ -118,6 +130,41 @@ fn horizontal(@builtin(global_invocation_id) gid: vec3<u32>) {
         acc = acc + weights_h[row.z + t] * (load(x, y) - r);
     }
     mid[gid.y * params.dst_width + gid.x] = r + acc;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn horizontal4(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i0 = 4u * gid.x;
+    if (i0 >= params.dst_width || gid.y >= params.mid_rows) {
+        return;
+    }
+    let y = map_edge(params.v0 + i32(gid.y), i32(params.src_height));
+    let blk = taps_h[gid.x];
+    let first = bitcast<i32>(blk.x);
+    let r = reference(load(map_edge(bitcast<i32>(blk.w), i32(params.src_width)), y));
+    var a0 = vec4<f32>(0.0);
+    var a1 = vec4<f32>(0.0);
+    var a2 = vec4<f32>(0.0);
+    var a3 = vec4<f32>(0.0);
+    for (var t = 0u; t < blk.y; t = t + 1u) {
+        let w = block_weights_h[blk.z + t];
+        let p = load(map_edge(first + i32(t), i32(params.src_width)), y) - r;
+        a0 = a0 + w.x * p;
+        a1 = a1 + w.y * p;
+        a2 = a2 + w.z * p;
+        a3 = a3 + w.w * p;
+    }
+    let o = gid.y * params.dst_width + i0;
+    mid[o] = r + a0;
+    if (i0 + 1u < params.dst_width) {
+        mid[o + 1u] = r + a1;
+    }
+    if (i0 + 2u < params.dst_width) {
+        mid[o + 2u] = r + a2;
+    }
+    if (i0 + 3u < params.dst_width) {
+        mid[o + 3u] = r + a3;
+    }
 }
 
 fn vertical_value(gid: vec3<u32>) -> vec4<f32> {

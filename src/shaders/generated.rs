@@ -701,6 +701,7 @@ pub mod resample_texture {
         about: "separable resampling from a texture into a storage texture, for engines that hold images as textures",
         entry_points: &[
             EntryPoint { name: "horizontal", workgroup_size: ["64", "1", "1"], limits: &[] },
+            EntryPoint { name: "horizontal4", workgroup_size: ["64", "1", "1"], limits: &[] },
             EntryPoint { name: "vertical_rgba8unorm", workgroup_size: ["64", "1", "1"], limits: &[] },
             EntryPoint { name: "vertical_rgba16float", workgroup_size: ["64", "1", "1"], limits: &[] },
             EntryPoint { name: "vertical_rgba32float", workgroup_size: ["64", "1", "1"], limits: &[] },
@@ -716,6 +717,7 @@ pub mod resample_texture {
             Binding { group: 0, binding: 7, decl: "var dst_rgba8unorm: texture_storage_2d<rgba8unorm, write>" },
             Binding { group: 0, binding: 8, decl: "var dst_rgba16float: texture_storage_2d<rgba16float, write>" },
             Binding { group: 0, binding: 9, decl: "var dst_rgba32float: texture_storage_2d<rgba32float, write>" },
+            Binding { group: 0, binding: 10, decl: "var<storage, read> block_weights_h: array<vec4<f32>>" },
         ],
         overrides: &[
             Override { name: "EDGE", ty: "u32", default: 0.0, min: 0.0, max: 3.0 },

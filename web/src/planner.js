@@ -267,3 +267,44 @@ export function gpuTables(table) {
   weights.set(table.weights);
   return { taps, weights };
 }
+
+/**
+ * A table in the layout of resample_texture.wgsl's `horizontal4`: per
+ * block of four outputs, (first input of their common span as i32 bits,
+ * span length, index of its first vec4 of weights, a pixel every output
+ * reads as i32 bits), and a vec4 of weights per tap (0 outside an output's
+ * own taps). Null where `needReference` and some block's outputs share no
+ * pixel (a strong box downscale): the per-output kernel runs those.
+ * @param {{rows: {first: number, count: number, offset: number}[], weights: Float64Array}} table
+ * @param {boolean} needReference
+ */
+export function gpuBlockTables(table, needReference) {
+  const n = table.rows.length;
+  const blocks = Math.ceil(n / 4);
+  const taps = new Uint32Array(blocks * 4);
+  const spans = [];
+  let total = 0;
+  for (let b = 0; b < blocks; b++) {
+    const rows = table.rows.slice(4 * b, 4 * b + 4);
+    const live = rows.filter((r) => r.count > 0);
+    const lo = live.length ? Math.min(...live.map((r) => r.first)) : rows[0].first;
+    const hi = live.length ? Math.max(...live.map((r) => r.first + r.count)) : lo;
+    const a = live.length ? Math.max(...live.map((r) => r.first)) : lo;
+    const e = live.length ? Math.min(...live.map((r) => r.first + r.count)) : lo;
+    if (a >= e && needReference && live.length) return null;
+    const ref = a < e ? a + Math.floor((e - a) / 2) : lo;
+    taps.set([lo >>> 0, hi - lo, total, ref >>> 0], 4 * b);
+    spans.push([rows, lo, hi]);
+    total += hi - lo;
+  }
+  const weights = new Float32Array(Math.max(total, 1) * 4);
+  let t = 0;
+  for (const [rows, lo, hi] of spans) {
+    for (let x = lo; x < hi; x++, t++) {
+      rows.forEach((r, k) => {
+        if (x >= r.first && x < r.first + r.count) weights[4 * t + k] = table.weights[r.offset + x - r.first];
+      });
+    }
+  }
+  return { taps, weights };
+}

@@ -5,7 +5,7 @@
 // docs/embedding.md ("The self-contained route") says.
 
 import SHADER from '../../shaders/resample_texture.wgsl';
-import { resolveKernel, weightTable, gpuTables, parseEdge } from './planner.js';
+import { resolveKernel, weightTable, gpuTables, gpuBlockTables, parseEdge } from './planner.js';
 import { resolveOptions } from './options.js';
 
 /** Workgroup width of every entry point of resample_texture.wgsl. */
@@ -42,6 +42,14 @@ export class Resizer {
      * @type {'auto' | 'copy' | 'frame'}
      */
     this.bitmapUpload = 'auto';
+    /**
+     * The horizontal pass: 'block' (`horizontal4`, four outputs an
+     * invocation over their common span, where every block has a pixel all
+     * its outputs read), or 'plain' (`horizontal`). 'auto' is 'block'
+     * wherever it applies (docs/performance.md).
+     * @type {'auto' | 'plain' | 'block'}
+     */
+    this.horizontalKernel = 'auto';
   }
 
   /** The pipeline of one entry point under one set of overrides. */
@@ -126,12 +134,18 @@ export class Resizer {
       b.unmap();
       return b;
     };
-    const [gh, gv] = [th, tv].map(gpuTables);
+    const blocks = this.horizontalKernel === 'plain' ? null : gpuBlockTables(th, constants.REFERENCE === 1);
+    if (this.horizontalKernel === 'block' && !blocks) {
+      throw new Error('horizontalKernel block: some block of four outputs shares no input pixel; use auto');
+    }
+    const [gh, gv] = [blocks ?? gpuTables(th), gpuTables(tv)];
     const tapsH = storage(gh.taps);
     const weightsH = storage(gh.weights);
     const tapsV = storage(gv.taps);
     const weightsV = storage(gv.weights);
-    const h = this.pipeline('horizontal', { EDGE: constants.EDGE, PREMULTIPLY: constants.PREMULTIPLY, REFERENCE: constants.REFERENCE });
+    const hConstants = { EDGE: constants.EDGE, PREMULTIPLY: constants.PREMULTIPLY, REFERENCE: constants.REFERENCE };
+    const h = this.pipeline(blocks ? 'horizontal4' : 'horizontal', hConstants);
+    const hGroups = Math.ceil((blocks ? Math.ceil(dw / 4) : dw) / WG);
     const v = this.pipeline('vertical_rgba8unorm', { ...constants, ENCODE: encodeSrgb ? 1 : 0 });
     const srcView = srcTexture.createView();
     const dstView = dst.createView();
@@ -150,7 +164,7 @@ export class Resizer {
         entries: entries([
           [0, { buffer: ub }],
           [1, { buffer: tapsH }],
-          [2, { buffer: weightsH }],
+          [blocks ? 10 : 2, { buffer: weightsH }],
           [5, srcView],
           [6, { buffer: mid }],
         ]),
@@ -165,14 +179,14 @@ export class Resizer {
           [7, dstView],
         ]),
       });
-      for (const [pipe, bind, rows] of [
-        [h, hb, band.midRows],
-        [v, vb, band.r1 - band.r0],
+      for (const [pipe, bind, groups, rows] of [
+        [h, hb, hGroups, band.midRows],
+        [v, vb, Math.ceil(dw / WG), band.r1 - band.r0],
       ]) {
         const pass = encoder.beginComputePass();
         pass.setPipeline(pipe);
         pass.setBindGroup(0, bind);
-        pass.dispatchWorkgroups(Math.ceil(dw / WG), rows, 1);
+        pass.dispatchWorkgroups(groups, rows, 1);
         pass.end();
       }
     }

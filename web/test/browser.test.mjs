@@ -119,6 +119,29 @@ test('the package runs at default limits, with a device that grants more, and in
   assert.ok(worst(cli(img, ['--width', '50', '--height', '120', '--filter', 'lanczos3']), plain) <= 1);
 });
 
+test('both horizontal kernels, per output and four outputs at a time, give the CLI output within 1 LSB', async () => {
+  const img = testCard(61, 47, 4, 13);
+  for (const [w, h, filter, edge] of [[23, 17, 'lanczos3', 'renormalise'], [130, 101, 'catmull-rom', 'reflect'], [10, 9, 'mks2021', 'zero'], [2, 40, 'mitchell', 'wrap']]) {
+    const want = cli(img, ['--width', `${w}`, '--height', `${h}`, '--filter', filter, '--edge', edge]);
+    for (const kernel of ['plain', 'block']) {
+      const e = worst(want, await web(img, { width: w, height: h, filter, edge }, { kernel }));
+      assert.ok(e <= 1, `${filter} ${w}x${h} ${edge} ${kernel}: ${e} codes from the CLI`);
+    }
+  }
+  // A box shrinking 61 -> 3 leaves each block's outputs no common pixel: block is refused in words, auto runs plain.
+  const e = await harness.page.evaluate(async (b) => {
+    try {
+      await resizeBytes(61, 47, b, { width: 3, height: 3, filter: 'box' }, { kernel: 'block' });
+      return null;
+    } catch (err) {
+      return err.message;
+    }
+  }, Array.from(img.data));
+  assert.match(e ?? '', /shares no input pixel/);
+  const auto = await web(img, { width: 3, height: 3, filter: 'box' });
+  assert.ok(worst(cli(img, ['--width', '3', '--height', '3', '--filter', 'box']), auto) <= 1);
+});
+
 test('every kind of source gives the same bytes: ImageData, ImageBitmap, canvas and textures in either sRGB-ness', async () => {
   // Opaque: a 2-D canvas holds premultiplied colour, exact only where alpha is 1.
   const img = testCard(37, 29, 3, 11);

@@ -9,6 +9,7 @@ import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 
 import {
+  gpuBlockTables,
   resolveKernel, weightTable, gpuTables, filters, EDGES, parseEdge, edgeCode, mapEdge, POLAR_REFUSED,
 } from '../src/planner.js';
 
@@ -153,4 +154,29 @@ test('the filter table, its aliases and the separable presets are the Rust ones,
     seen.add(p.name);
   }
   assert.deepEqual([...js.keys()].filter((n) => !seen.has(n)), [], 'filters() lists names Rust does not');
+});
+
+test('gpuBlockTables packs four outputs over their common span, with zero weights outside each one\'s taps', () => {
+  const t = weightTable(resolveKernel('lanczos3'), { n_in: 10, n_out: 6 }, 'clamp');
+  const b = gpuBlockTables(t, true);
+  assert.equal(b.taps.length, 8); // two blocks
+  for (let blk = 0; blk < 2; blk++) {
+    const [first, count, offset, ref] = b.taps.subarray(4 * blk, 4 * blk + 4);
+    const rows = t.rows.slice(4 * blk, 4 * blk + 4);
+    assert.equal(first | 0, Math.min(...rows.map((r) => r.first)));
+    assert.equal(count, Math.max(...rows.map((r) => r.first + r.count)) - (first | 0));
+    assert.ok(rows.every((r) => (ref | 0) >= r.first && (ref | 0) < r.first + r.count), 'every output reads the reference');
+    for (let k = 0; k < rows.length; k++) {
+      for (let x = first | 0; x < (first | 0) + count; x++) {
+        const r = rows[k];
+        const inside = x >= r.first && x < r.first + r.count;
+        const want = inside ? Math.fround(t.weights[r.offset + x - r.first]) : 0;
+        assert.equal(b.weights[4 * (offset + x - (first | 0)) + k], want);
+      }
+    }
+  }
+  // A strong box shrink leaves the outputs of a block no common pixel.
+  const box = weightTable(resolveKernel('box'), { n_in: 60, n_out: 3 }, 'renormalise');
+  assert.equal(gpuBlockTables(box, true), null);
+  assert.notEqual(gpuBlockTables(box, false), null);
 });
