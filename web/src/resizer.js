@@ -79,8 +79,13 @@ export class Resizer {
     const kernel = resolveKernel(o.filter, o.params);
     const edge = parseEdge(o.edge);
     const linear = o.light === 'linear';
-    const src = await this.upload(source, size, linear);
     const [dw, dh] = o.size;
+    const most = this.device.limits.maxTextureDimension2D;
+    for (const [what, [w, h]] of [['the source', size], ['the output', o.size]]) {
+      if (w > most || h > most) {
+        throw new Error(`${what} is ${w}x${h}, past this device's texture limit of ${most} a side`);
+      }
+    }
     const [cx, cy, cw, ch] = o.crop;
     const axes = [
       { n_in: size[0], n_out: dw, crop_start: cx, crop_len: cw, shift: o.shift[0] },
@@ -94,26 +99,41 @@ export class Resizer {
         throw new Error(`${i === 0 ? 'horizontal' : 'vertical'} axis: ${e.message}`);
       }
     });
-    const dst = this.device.createTexture({
-      label: 'nyquist output',
-      size: [dw, dh],
-      format: 'rgba8unorm',
-      usage:
-        GPUTextureUsage.STORAGE_BINDING |
-        GPUTextureUsage.TEXTURE_BINDING |
-        GPUTextureUsage.COPY_SRC |
-        GPUTextureUsage.COPY_DST,
-    });
     const constants = {
       EDGE: EDGE_CODE[edge],
       PREMULTIPLY: o.alpha === 'premultiply' ? 1 : 0,
       // Every row of a table sums to 1 but under zero edges.
       REFERENCE: edge === 'zero' ? 0 : 1,
     };
-    const encoder = this.device.createCommandEncoder({ label: 'nyquist resize' });
-    this.encode(encoder, src.texture, dst, [th, tv], constants, linear);
-    this.device.queue.submit([encoder.finish()]);
-    if (src.owned) src.texture.destroy();
+    // Device errors surface here, in words, rather than as a blank result.
+    const d = this.device;
+    d.pushErrorScope('out-of-memory');
+    d.pushErrorScope('validation');
+    let dst;
+    try {
+      const src = await this.upload(source, size, linear);
+      dst = d.createTexture({
+        label: 'nyquist output',
+        size: [dw, dh],
+        format: 'rgba8unorm',
+        usage:
+          GPUTextureUsage.STORAGE_BINDING |
+          GPUTextureUsage.TEXTURE_BINDING |
+          GPUTextureUsage.COPY_SRC |
+          GPUTextureUsage.COPY_DST,
+      });
+      const encoder = d.createCommandEncoder({ label: 'nyquist resize' });
+      this.encode(encoder, src.texture, dst, [th, tv], constants, linear);
+      d.queue.submit([encoder.finish()]);
+      if (src.owned) src.texture.destroy();
+    } finally {
+      const invalid = await d.popErrorScope();
+      const memory = await d.popErrorScope();
+      if (invalid || memory) {
+        dst?.destroy();
+        throw new Error(`WebGPU refused the resize: ${(invalid ?? memory).message}`);
+      }
+    }
     return new ResizeResult(this.device, dst, dw, dh);
   }
 
@@ -244,6 +264,9 @@ export class Resizer {
         usage: GPUTextureUsage.TEXTURE_BINDING | GPUTextureUsage.COPY_DST | GPUTextureUsage.RENDER_ATTACHMENT,
       });
     if (typeof GPUTexture !== 'undefined' && source instanceof GPUTexture) {
+      if (!(source.usage & GPUTextureUsage.TEXTURE_BINDING)) {
+        throw new Error('source texture: it needs TEXTURE_BINDING usage to be read');
+      }
       if (source.format === format || source.format.endsWith('float')) {
         return { texture: source, owned: false };
       }
@@ -251,6 +274,11 @@ export class Resizer {
         throw new Error(`source texture format ${source.format}: expected rgba8unorm, rgba8unorm-srgb, rgba16float or rgba32float`);
       }
       // The other sRGB-ness: a copy reinterprets the same bytes.
+      if (!(source.usage & GPUTextureUsage.COPY_SRC)) {
+        throw new Error(
+          `source texture: a ${source.format} texture needs COPY_SRC usage for ${linear ? 'linear' : 'stored'} light (or give it as ${format})`,
+        );
+      }
       const t = make();
       const e = d.createCommandEncoder();
       e.copyTextureToTexture({ texture: source }, { texture: t }, [w, h]);

@@ -160,7 +160,7 @@ test('every kind of source gives the same bytes: ImageData, ImageBitmap, canvas 
   }
 });
 
-test('bad options throw the CLI words', async () => {
+test('bad options throw the CLI words, and what the device refuses comes back as an Error', async () => {
   const cases = [
     [{ width: 10, filter: 'lanczoz' }, "unknown filter 'lanczoz'; did you mean 'lanczos'?"],
     [{ width: 10, filter: 'lanczos', b: 0.3 }, "b does not apply to filter='lanczos'"],
@@ -175,6 +175,19 @@ test('bad options throw the CLI words', async () => {
     const e = await harness.page.evaluate((o) => resizeError(o), options);
     assert.ok(e && e.includes(words), `${JSON.stringify(options)}: got ${e}`);
   }
+  // Sizes past the device and textures it cannot read say so.
+  const big = await harness.page.evaluate(() => resizeError({ width: 4, height: 9000 }));
+  assert.match(big ?? '', /the output is 4x9000, past this device's texture limit of 8192/);
+  const usage = { TEXTURE_BINDING: 4, COPY_SRC: 1 };
+  const unreadable = await harness.page.evaluate((u) => textureError('rgba8unorm', u, { width: 4 }), 0);
+  assert.match(unreadable ?? '', /needs TEXTURE_BINDING/);
+  const uncopyable = await harness.page.evaluate((u) => textureError('rgba8unorm', u, { width: 4 }), usage.TEXTURE_BINDING);
+  assert.match(uncopyable ?? '', /needs COPY_SRC usage for linear light/);
+  const fine = await harness.page.evaluate((u) => textureError('rgba8unorm', u, { width: 4, light: 'stored' }), usage.TEXTURE_BINDING);
+  assert.equal(fine, null, 'a stored-light job reads an rgba8unorm texture as it is');
+  // What only the device finds (a destroyed texture) comes back as an Error too.
+  const gone = await harness.page.evaluate((u) => textureError('rgba8unorm', u, { width: 4, light: 'stored' }, true), usage.TEXTURE_BINDING);
+  assert.match(gone ?? '', /WebGPU refused the resize: /);
 });
 
 /** The page, once it has its device and listeners. */
