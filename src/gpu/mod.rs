@@ -90,3 +90,18 @@ pub enum GpuError {
     #[error("f32 values near the top of the range need headroom (run them through GpuResampler::run)")]
     NeedsHeadroom,
 }
+
+/// What a job's taps over host image `img` do about NaN and infinity, from
+/// one scan of it: an error naming the first under
+/// [`NonFinite::Error`](crate::plan::NonFinite::Error), no checks where it
+/// holds none (docs/theory.md, "Leave out what a job does not need").
+pub(crate) fn scanned_guard(
+    plan: &crate::plan::Plan,
+    img: &crate::image::Image<f32>,
+) -> Result<crate::plan::TapGuard, GpuError> {
+    let bad = img.first_nonfinite();
+    if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
+        return Err(GpuError::NonFinite(x, y));
+    }
+    Ok(plan.spec.nonfinite.guard(bad.is_some()))
+}

@@ -9,7 +9,7 @@ use super::cache::Pipelines;
 use super::context::{buffer_size, compute_pipeline, shader_layout, ShaderLayout};
 use super::{GpuContext, GpuError, TileLimits, LOOP_BUDGET};
 use crate::image::Image;
-use crate::plan::{NonFinite, Plan, TapGuard};
+use crate::plan::{Plan, TapGuard};
 use crate::polar::{read, PolarAxis, PolarPlan, RingSums};
 use crate::shaders::polar::{Overrides, Params, SOURCE};
 use crate::weights::{EdgeMode, GUARD_RATIO};
@@ -84,11 +84,7 @@ impl GpuPolar {
     /// the result back.
     pub fn run(&self, plan: &Plan, src: &Image<f32>, limits: &TileLimits) -> Result<Image<f32>, GpuError> {
         let pp = PolarPlan::new(&plan.spec).map_err(|e| GpuError::Unsupported(e.to_string()))?;
-        let bad = src.first_nonfinite();
-        if let (Some((x, y)), NonFinite::Error) = (bad, plan.spec.nonfinite) {
-            return Err(GpuError::NonFinite(x, y));
-        }
-        let guard = plan.spec.nonfinite.guard(bad.is_some());
+        let guard = super::scanned_guard(plan, src)?;
         let (dw, dh) = plan.spec.dst;
         let bufs = self.job_buffers(&pp);
         let max_px = (limits.max_binding_bytes / PIXEL / 2) as usize;

@@ -126,21 +126,16 @@ impl PreparedJob {
     }
 }
 
-/// The tap guard for a host image the job scans: an error under
-/// [`NonFinite::Error`](crate::plan::NonFinite::Error) where it holds a NaN
-/// or infinity, and no checks where it holds none.
-fn scanned_guard(plan: &Plan, img: &Image<f32>) -> Result<TapGuard, GpuError> {
+/// The tap guard of a job over a host image of the plan's source size
+/// ([`scanned_guard`](crate::gpu::scanned_guard)).
+fn host_guard(plan: &Plan, img: &Image<f32>) -> Result<TapGuard, GpuError> {
     if (img.width, img.height) != plan.spec.src {
         return Err(GpuError::Unsupported(format!(
             "the image is {}x{}, the plan's source {}x{}",
             img.width, img.height, plan.spec.src.0, plan.spec.src.1
         )));
     }
-    let bad = img.first_nonfinite();
-    if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
-        return Err(GpuError::NonFinite(x, y));
-    }
-    Ok(plan.spec.nonfinite.guard(bad.is_some()))
+    crate::gpu::scanned_guard(plan, img)
 }
 
 impl GpuResampler {
@@ -160,7 +155,7 @@ impl GpuResampler {
                 Ok(PreparedJob::Buffers(self.prepare_polar(plan, (src, dst), guard, Vec::new(), None)?))
             }
             DeviceSource::Host(img) if plan.is_polar() => {
-                let guard = scanned_guard(plan, img)?;
+                let guard = host_guard(plan, img)?;
                 let d = &self.ctx.device;
                 let bytes = |px: usize| px as u64 * 16;
                 let (need, most) =
@@ -175,12 +170,7 @@ impl GpuResampler {
                     contents: bytemuck::cast_slice(&img.pixels),
                     usage: wgpu::BufferUsages::STORAGE,
                 });
-                let out = d.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("polar job output"),
-                    size: crate::gpu::context::buffer_size(bytes(plan.spec.dst.0 * plan.spec.dst.1)),
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
-                });
+                let out = self.polar_output(plan);
                 let job = self.prepare_polar(plan, (&src, &out), guard, vec![src.clone()], Some(out.clone()))?;
                 Ok(PreparedJob::Buffers(job))
             }
@@ -203,7 +193,7 @@ impl GpuResampler {
             }
             DeviceSource::Host(img) => {
                 self.check_image_path(plan)?;
-                let guard = scanned_guard(plan, img)?;
+                let guard = host_guard(plan, img)?;
                 let tex = self.image.source_texture(
                     plan.spec.src,
                     wgpu::TextureFormat::Rgba32Float,
@@ -237,6 +227,17 @@ impl GpuResampler {
         self.textures
             .get_or_init(|| crate::gpu::TextureResampler::new(&self.ctx.device))
             .encode(encoder, src, dst, params)
+    }
+
+    /// The RGBA f32 output a polar job owns, of the plan's output size.
+    fn polar_output(&self, plan: &Plan) -> wgpu::Buffer {
+        let (dw, dh) = plan.spec.dst;
+        self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("polar job output"),
+            size: crate::gpu::context::buffer_size((dw * dh) as u64 * 16),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        })
     }
 
     /// A polar job over `src` into `dst` (RGBA f32), keeping `keep` alive
@@ -289,13 +290,7 @@ impl GpuResampler {
         if input.stride != sw {
             return Err(GpuError::Unsupported(format!("working rows {} pixels apart, not {sw}", input.stride)));
         }
-        let d = &self.ctx.device;
-        let out = d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("polar job output"),
-            size: crate::gpu::context::buffer_size((dw * dh) as u64 * 16),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
+        let out = self.polar_output(plan);
         let polar = self.prepare_polar(plan, (&input.out, &out), guard, Vec::new(), Some(out.clone()))?;
         let output = if rgba8_out {
             let p = identity((dw, dh))?;

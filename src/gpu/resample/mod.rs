@@ -373,17 +373,10 @@ impl GpuResampler {
         }
         // Leave out the channels the image does not need, and the
         // non-finite checks when it holds no NaN or infinity (docs/theory.md, "Leave out what a job does not need").
-        let bad = src.first_nonfinite();
-        if let (Some((x, y)), crate::plan::NonFinite::Error) = (bad, plan.spec.nonfinite) {
-            return Err(GpuError::NonFinite(x, y));
-        }
+        let nonfinite = super::scanned_guard(plan, src)?;
         // The variant is chosen per chunk on the long-row path, so the
         // channel scan happens only where it is used.
-        let variant = || Variant {
-            channels: channels_needed(src, plan.spec.edge),
-            nonfinite: plan.spec.nonfinite.guard(bad.is_some()),
-            reference: false,
-        };
+        let variant = || Variant { channels: channels_needed(src, plan.spec.edge), nonfinite, reference: false };
         let long_rows = [&plan.h, &plan.v].iter().any(|t| t.max_taps() as u64 > crate::gpu::LOOP_BUDGET);
         self.with_scopes("resampling", || {
             if long_rows {
