@@ -37,8 +37,9 @@ export class Resizer {
     /**
      * How an ImageBitmap goes up: 'copy' (copyExternalImageToTexture, a
      * GPU copy on real hardware) or 'frame' (its bytes through a
-     * VideoFrame and writeTexture, 9× faster where the GPU is emulated on
-     * the CPU: docs/performance.md). 'auto' picks 'frame' on CPU adapters.
+     * VideoFrame and writeTexture, which a CPU adapter, emulating that
+     * copy, takes far faster: docs/performance.md). 'auto' picks 'frame'
+     * on CPU adapters.
      * @type {'auto' | 'copy' | 'frame'}
      */
     this.bitmapUpload = 'auto';
@@ -247,6 +248,12 @@ export class Resizer {
     return out;
   }
 
+  /** Whether an ImageBitmap goes up through a VideoFrame (see `bitmapUpload`). */
+  framesUpload() {
+    if (this.bitmapUpload !== 'auto') return this.bitmapUpload === 'frame';
+    return typeof VideoFrame !== 'undefined' && isCpuAdapter(this.device);
+  }
+
   /**
    * The source as a texture the shader samples: rgba8unorm-srgb for linear
    * light (the texture unit decodes), rgba8unorm for stored values; a
@@ -299,11 +306,6 @@ export class Resizer {
     return { texture: t, owned: true };
   }
 }
-
-Resizer.prototype.framesUpload = function framesUpload() {
-  if (this.bitmapUpload !== 'auto') return this.bitmapUpload === 'frame';
-  return typeof VideoFrame !== 'undefined' && isCpuAdapter(this.device);
-};
 
 /** Whether the device runs on the CPU (SwiftShader, llvmpipe), where GPU copies are emulated. */
 function isCpuAdapter(device) {
